@@ -1,0 +1,60 @@
+// Uniform cell grid (side >= one diameter) with intrusive doubly linked lists, so a disk moves
+// between cells in O(1) and the neighbours of a disk are the disks in its 3 x 3 block of cells.
+// Each cell also lists the walls a disk centred in it can touch (distance <= R from the cell),
+// so a disk predicts wall events against those walls only: before it can reach any other wall
+// it has to cross into another cell, and then predicts again.
+//
+// A disk's cell index changes only through a cell-crossing event (set from the event, never by
+// re-evaluating floor(x / side), which roundoff can put on the wrong side of the face).
+#pragma once
+#include <cstdint>
+#include <vector>
+
+#include "walls.h"
+
+namespace impulse {
+
+class CellGrid {
+public:
+    CellGrid() = default;
+    // Grid over [lo, hi]; periodic grids tile [lo, hi) exactly and need >= 3 cells a side.
+    CellGrid(const Vec2& lo, const Vec2& hi, double min_side, bool periodic, std::size_t particles);
+
+    int nx() const { return nx_; }
+    int ny() const { return ny_; }
+    bool periodic() const { return periodic_; }
+    const Vec2& origin() const { return origin_; }
+    const Vec2& side() const { return side_; }
+    Vec2 extent() const { return Vec2(side_.x() * nx_, side_.y() * ny_); }
+
+    int index(int cx, int cy) const { return cy * nx_ + cx; }
+    int cx(int cell) const { return cell % nx_; }
+    int cy(int cell) const { return cell / nx_; }
+    // Initial assignment only (placement, injection): clamped floor.
+    int locate(const Vec2& r) const;
+    Vec2 cell_lo(int cell) const {
+        return origin_ + Vec2(side_.x() * cx(cell), side_.y() * cy(cell));
+    }
+
+    void insert(int particle, int cell);
+    void remove(int particle, int cell);
+    int head(int cell) const { return head_[cell]; }
+    int next(int particle) const { return next_[particle]; }
+
+    // Walls reachable from a cell.
+    void assign_walls(const std::vector<Wall>& walls, double radius);
+    const std::uint16_t* walls_begin(int cell) const { return wall_idx_.data() + wall_off_[cell]; }
+    const std::uint16_t* walls_end(int cell) const {
+        return wall_idx_.data() + wall_off_[cell + 1];
+    }
+
+private:
+    Vec2 origin_{0, 0}, side_{1, 1};
+    int nx_ = 1, ny_ = 1;
+    bool periodic_ = false;
+    std::vector<std::int32_t> head_, next_, prev_;
+    std::vector<std::uint32_t> wall_off_;
+    std::vector<std::uint16_t> wall_idx_;
+};
+
+}  // namespace impulse

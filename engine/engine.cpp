@@ -1,0 +1,313 @@
+#include "engine.h"
+
+#include <cmath>
+#include <cstring>
+
+#include "engine_loop.h"
+
+namespace impulse {
+
+namespace {
+
+// Gravity from magnitude and direction, exact on the axes: a vertical wall must see n.g == 0
+// exactly, not 6e-17 (cos(-90 deg) in floating point), or its contact times pick up a spurious
+// quadratic term.
+Vec2 gravity_vector(double magnitude, double degrees) {
+    double r = std::fmod(degrees, 360.0);
+    if (r < 0) r += 360.0;
+    if (r == 0) return Vec2(magnitude, 0);
+    if (r == 90) return Vec2(0, magnitude);
+    if (r == 180) return Vec2(-magnitude, 0);
+    if (r == 270) return Vec2(0, -magnitude);
+    const double a = degrees * M_PI / 180.0;
+    return magnitude * Vec2(std::cos(a), std::sin(a));
+}
+
+EngineParams make_params(const SceneDef& s) {
+    EngineParams p;
+    p.sigma = s.particles.diameter;
+    p.sigma2 = p.sigma * p.sigma;
+    p.radius = 0.5 * p.sigma;
+    p.mass = s.particles.mass;
+    p.restitution = s.physics.restitution;
+    p.sieve_reflect = s.hopper.sieve_reflect;
+    p.tc = s.physics.tc;
+    p.v_cutoff = s.physics.v_cutoff;
+    p.gravity = gravity_vector(s.physics.gravity, s.physics.gravity_direction);
+    p.regularise = s.physics.regularise;  // reset to None in init() if nothing dissipates
+    p.inject_velocity = s.hopper.inject_velocity;
+    p.window = s.analysis.window;
+    return p;
+}
+
+// Initial velocities: Gaussian components from the seed, total momentum removed, then scaled so
+// that sum m v^2 / 2 = n_dof / 2 * T (box) or the rms speed is `rms` (hopper).
+std::vector<Vec2> random_velocities(std::size_t n, Random& rng, double mean_square) {
+    std::vector<Vec2> v(n);
+    Vec2 mean(0, 0);
+    for (auto& x : v) {
+        x = Vec2(rng.normal(), rng.normal());
+        mean += x;
+    }
+    mean /= static_cast<double>(n);
+    double sq = 0;
+    for (auto& x : v) {
+        if (n > 1) x -= mean;
+        sq += x.squaredNorm();
+    }
+    const double scale = sq > 0 ? std::sqrt(mean_square * static_cast<double>(n) / sq) : 0.0;
+    for (auto& x : v) x *= scale;
+    return v;
+}
+
+}  // namespace
+
+Engine::Engine(const SceneDef& scene) : scene_(scene), p_(make_params(scene)), rng_(scene.run.seed) {
+    std::vector<Vec2> pos, vel;
+    const auto n = static_cast<std::size_t>(scene.particles.count);
+    if (scene.scene.kind == SceneKind::Box) {
+        geometry_ = build_box(scene);
+        const double L = geometry_.hi.x();
+        const int side = static_cast<int>(std::ceil(std::sqrt(static_cast<double>(n))));
+        const double a = L / side;
+        for (std::size_t k = 0; k < n; ++k)
+            pos.emplace_back((static_cast<double>(k % side) + 0.5) * a,
+                             (static_cast<double>(k / side) + 0.5) * a);
+        // T = sum m v^2 / 2 / (N - 1)  =>  <v^2> = 2 (N - 1) T / (N m).
+        const double T = scene.particles.temperature;
+        vel = random_velocities(n, rng_, 2.0 * (static_cast<double>(n) - 1) * T /
+                                             (static_cast<double>(n) * p_.mass));
+    } else {
+        geometry_ = build_hopper(scene);
+        Placement pl = place_in_hopper(geometry_, scene);
+        if (pl.positions.empty())
+            throw ValidationFailure(
+                {"particles.count", std::to_string(n) + " disks do not fit below the injection "
+                                    "line of this hopper (room for " + std::to_string(pl.room) +
+                                    "); make it taller or wider"});
+        pos = std::move(pl.positions);
+        const double v0 = scene.run.initial_speed;
+        vel = random_velocities(n, rng_, v0 * v0);
+    }
+    init(pos, vel);
+}
+
+Engine::Engine(const SceneDef& scene, Geometry geometry, const std::vector<Vec2>& positions,
+               const std::vector<Vec2>& velocities)
+    : scene_(scene), geometry_(std::move(geometry)), p_(make_params(scene)), rng_(scene.run.seed) {
+    IMPULSE_CHECK_OP(positions.size(), ==, velocities.size());
+    init(positions, velocities);
+}
+
+void Engine::init(const std::vector<Vec2>& pos, const std::vector<Vec2>& vel) {
+    effects_ = impulse::effects(scene_);
+    if (geometry_.walls.empty()) {
+        // Hand-built geometries without walls: no wall effects even for a hopper-kind scene.
+        std::erase_if(effects_, [](const std::string& e) {
+            return e == "walls" || e.rfind("wall_", 0) == 0 || e.rfind("sieve", 0) == 0 ||
+                   e == "reinjection";
+        });
+    }
+    if (geometry_.sieve < 0)
+        std::erase_if(effects_, [](const std::string& e) {
+            return e.rfind("sieve", 0) == 0 || e == "reinjection";
+        });
+    if (p_.gravity.squaredNorm() == 0) std::erase(effects_, std::string("gravity"));
+
+    // Regularisation only where something dissipates: an elastic world runs the plain loop.
+    bool lossy = p_.restitution < 1;
+    for (const auto& w : geometry_.walls) lossy = lossy || w.restitution < 1 || w.tangential < 1;
+    if (!lossy) p_.regularise = Regularise::None;
+
+    const std::size_t n = pos.size();
+    double v2 = 0;
+    for (const auto& v : vel) v2 += v.squaredNorm();
+    const double v_scale = std::max(std::sqrt(p_.gravity.norm() * p_.sigma),
+                                    n > 0 ? std::sqrt(v2 / static_cast<double>(n)) : 0.0);
+    p_.stall_span = v_scale > 0 ? 1e-10 * p_.sigma / v_scale : 0.0;
+    stall_ring_.assign(static_cast<std::size_t>(p_.stall_block), -kInf);
+    disk_.resize(n);
+    pending_.assign(n, PendingEvent{});
+    t_last_.assign(p_.regularise == Regularise::TC ? n : 0, -kInf);
+    queue_.reset(n);
+    Vec2 lo = geometry_.lo, hi = geometry_.hi;
+    if (!geometry_.periodic) {  // a margin of one diameter: roundoff never leaves the grid
+        lo -= Vec2(p_.sigma, p_.sigma);
+        hi += Vec2(p_.sigma, p_.sigma);
+    }
+    cells_ = CellGrid(lo, hi, p_.sigma, geometry_.periodic, n);
+    cells_.assign_walls(geometry_.walls, p_.radius);
+    for (std::size_t i = 0; i < n; ++i) {
+        disk_[i].r = pos[i];
+        disk_[i].v = vel[i];
+        disk_[i].t = 0;
+        disk_[i].cell = cells_.locate(pos[i]);
+        cells_.insert(static_cast<int>(i), disk_[i].cell);
+    }
+    records_.reserve(static_cast<std::size_t>(p_.window));
+    with_loop(false, [](auto& loop) { loop.predict_all(); });
+}
+
+// Picks the loop instantiation for this scene's effects and hands it to `f`. Everything is
+// decided here, once per call, never inside the loop.
+template <class F>
+void Engine::with_loop(bool record, F&& f) {
+    const bool gravity = p_.gravity.squaredNorm() > 0;
+    const bool periodic = geometry_.periodic;
+    auto go = [&](auto config) {
+        EventLoop<decltype(config)> loop(*this);
+        f(loop);
+    };
+    auto with_record = [&](auto g, auto p, auto r) {
+        if (record) go(LoopConfig<decltype(g)::value, decltype(p)::value, decltype(r)::value, true>{});
+        else go(LoopConfig<decltype(g)::value, decltype(p)::value, decltype(r)::value, false>{});
+    };
+    auto with_reg = [&](auto g, auto p) {
+        switch (p_.regularise) {
+            case Regularise::TC:
+                with_record(g, p, std::integral_constant<Regularise, Regularise::TC>{});
+                break;
+            case Regularise::Cutoff:
+                with_record(g, p, std::integral_constant<Regularise, Regularise::Cutoff>{});
+                break;
+            case Regularise::None:
+                with_record(g, p, std::integral_constant<Regularise, Regularise::None>{});
+                break;
+        }
+    };
+    auto with_periodic = [&](auto g) {
+        if (periodic) with_reg(g, std::true_type{});
+        else with_reg(g, std::false_type{});
+    };
+    if (gravity) with_periodic(std::true_type{});
+    else with_periodic(std::false_type{});
+}
+
+void Engine::run(std::int64_t collisions, const std::vector<Observer*>& observers) {
+    if (collisions <= 0) return;
+    with_loop(!observers.empty(), [&](auto& loop) { loop.run(collisions, observers); });
+}
+
+Vec2 Engine::position(std::size_t i) const {
+    const DiskState& d = disk_[i];
+    if (d.cell < 0) return d.r;
+    return flight_position(d.r, d.v, p_.gravity, now_ - d.t);
+}
+
+Vec2 Engine::velocity(std::size_t i) const {
+    const DiskState& d = disk_[i];
+    if (d.cell < 0) return d.v;
+    return flight_velocity(d.v, p_.gravity, now_ - d.t);
+}
+
+double Engine::kinetic_energy() const {
+    double ke = 0;
+    for (std::size_t i = 0; i < size(); ++i) ke += 0.5 * p_.mass * velocity(i).squaredNorm();
+    return ke;
+}
+
+double Engine::potential_energy() const {
+    double pe = 0;
+    for (std::size_t i = 0; i < size(); ++i) pe -= p_.mass * p_.gravity.dot(position(i));
+    return pe;
+}
+
+Vec2 Engine::momentum() const {
+    Vec2 p(0, 0);
+    for (std::size_t i = 0; i < size(); ++i) p += p_.mass * velocity(i);
+    return p;
+}
+
+double Engine::temperature() const {
+    const std::size_t n = size();
+    if (n < 2) return 0;
+    const Vec2 mean = momentum() / (p_.mass * static_cast<double>(n));
+    double sum = 0;
+    for (std::size_t i = 0; i < n; ++i) sum += (velocity(i) - mean).squaredNorm();
+    return 0.5 * p_.mass * sum / static_cast<double>(n - 1);
+}
+
+double Engine::measure_overlap() const {
+    double worst = 0;
+    const Vec2 L = cells_.extent();
+    for (std::size_t i = 0; i < size(); ++i) {
+        if (parked(i)) continue;
+        const Vec2 ri = position(i);
+        const int c = disk_[i].cell, cx = cells_.cx(c), cy = cells_.cy(c);
+        for (int dy = -1; dy <= 1; ++dy)
+            for (int dx = -1; dx <= 1; ++dx) {
+                int x = cx + dx, y = cy + dy;
+                if (geometry_.periodic) {
+                    x = (x + cells_.nx()) % cells_.nx();
+                    y = (y + cells_.ny()) % cells_.ny();
+                } else if (x < 0 || y < 0 || x >= cells_.nx() || y >= cells_.ny()) {
+                    continue;
+                }
+                for (int j = cells_.head(cells_.index(x, y)); j >= 0; j = cells_.next(j)) {
+                    if (static_cast<std::size_t>(j) <= i) continue;
+                    Vec2 dr = ri - position(static_cast<std::size_t>(j));
+                    if (geometry_.periodic) {
+                        dr.x() -= L.x() * std::nearbyint(dr.x() / L.x());
+                        dr.y() -= L.y() * std::nearbyint(dr.y() / L.y());
+                    }
+                    worst = std::max(worst, p_.sigma - dr.norm());
+                }
+            }
+        for (const auto& w : geometry_.walls)
+            if (segment_distance(w, ri) < p_.sigma)
+                worst = std::max(worst, p_.radius - wall_distance(w, ri));
+    }
+    return worst;
+}
+
+bool Engine::all_inside(double tol) const {
+    for (std::size_t i = 0; i < size(); ++i) {
+        if (parked(i)) continue;
+        const Vec2 r = position(i);
+        if (!std::isfinite(r.x()) || !std::isfinite(r.y())) return false;
+        if (geometry_.periodic) {
+            if (r.x() < -tol || r.y() < -tol || r.x() > geometry_.hi.x() + tol ||
+                r.y() > geometry_.hi.y() + tol)
+                return false;
+        } else if (!geometry_.contains(r, p_.radius, -tol)) {
+            return false;
+        }
+    }
+    return true;
+}
+
+std::uint64_t Engine::state_hash() const {
+    std::uint64_t h = 1469598103934665603ULL;
+    auto mix = [&h](double x) {
+        unsigned char b[sizeof x];
+        std::memcpy(b, &x, sizeof x);
+        for (unsigned char c : b) h = (h ^ c) * 1099511628211ULL;
+    };
+    for (std::size_t i = 0; i < size(); ++i) {
+        const Vec2 r = position(i), v = velocity(i);
+        mix(r.x());
+        mix(r.y());
+        mix(v.x());
+        mix(v.y());
+    }
+    mix(time());
+    return h;
+}
+
+Snapshot Engine::snapshot(std::int64_t event) const {
+    Snapshot s;
+    s.t = time();
+    s.event = event;
+    s.radius = p_.radius;
+    s.positions.resize(size());
+    s.velocities.resize(size());
+    s.classes.assign(size(), DiskClass::Rare);
+    for (std::size_t i = 0; i < size(); ++i) {
+        s.positions[i] = position(i);
+        s.velocities[i] = velocity(i);
+        if (parked(i)) s.classes[i] = DiskClass::Parked;
+    }
+    return s;
+}
+
+}  // namespace impulse

@@ -1,0 +1,486 @@
+// The event loop, instantiated once per combination of the scene's effects (see engine.cpp):
+//   Gravity  - curved flights (else straight lines: no g terms anywhere);
+//   Periodic - a periodic box with image shifts (else walls and a sieve, and no wrapping);
+//   Reg      - the collapse remedy (TC keeps a last-collision clock per disk; Cutoff compares the
+//              normal speed; None does neither);
+//   Record   - observers present: one CollisionRecord per collision and a window call every
+//              `window` collisions (else nothing is written at all).
+// Per event: pop the earliest slot, re-validate, advance the one or two disks involved to the
+// event time, apply the rule, predict their next events, record. No virtual calls, no allocation
+// (the record buffer is reserved up front), no I/O.
+#pragma once
+#include <cmath>
+#include <sstream>
+
+#include "check.h"
+#include "collide.h"
+#include "engine.h"
+#include "predict.h"
+
+namespace impulse {
+
+template <bool G, bool P, Regularise R, bool Rec>
+struct LoopConfig {
+    static constexpr bool Gravity = G;
+    static constexpr bool Periodic = P;
+    static constexpr Regularise Reg = R;
+    static constexpr bool Record = Rec;
+};
+
+template <class Config>
+class EventLoop {
+    static constexpr bool Gravity = Config::Gravity;
+    static constexpr bool Periodic = Config::Periodic;
+    static constexpr Regularise Reg = Config::Reg;
+    static constexpr bool Record = Config::Record;
+
+public:
+    explicit EventLoop(Engine& e) : e_(e), g_(Gravity ? e.p_.gravity : Vec2(0, 0)) {}
+
+    // Predict every disk's next event from scratch (start, and after any outside change).
+    void predict_all() {
+        for (std::uint32_t i = 0; i < e_.disk_.size(); ++i)
+            if (e_.disk_[i].cell >= 0) predict_full(i);
+    }
+
+    void run(std::int64_t collisions, const std::vector<Observer*>& observers) {
+        Engine& e = e_;
+        const std::int64_t target = e.collisions_done_ + collisions;
+        double window_begin = e.time();
+        while (e.collisions_done_ < target) {
+            const std::uint32_t i = e.queue_.top();
+            const double t = e.queue_.key(i);
+            if (!(t < kInf)) {
+                std::ostringstream os;
+                os << "no further events at t = " << e.time()
+                   << ": every disk is at rest or moving apart for ever";
+                throw StallError(os.str());
+            }
+            if (t > e.now_) {
+                e.stall_run_events_ = 0;
+            } else if (++e.stall_run_events_ >= e.p_.stall_events) {
+                std::ostringstream os;
+                os << "simulated time stopped advancing at t = " << e.time() << " (event "
+                   << e.collisions_done_ << ", disk " << i << ")";
+                throw StallError(os.str());
+            }
+            e.now_ = t;
+            PendingEvent& pe = e.pending_[i];
+            if (pe.t_cell <= pe.t_coll) {
+                cross_cell(i);
+                continue;
+            }
+            bool collided = false;
+            switch (pe.kind) {
+                case EventKind::Disk: {
+                    const std::uint32_t j = pe.partner;
+                    if (e.disk_[j].count != pe.partner_count) {
+                        ++e.counts_.stale;
+                        predict_full(i);
+                        break;
+                    }
+                    collided = collide_pair(i, j);
+                    break;
+                }
+                case EventKind::Wall:
+                    collided = collide_with_wall(i, pe.partner);
+                    break;
+                case EventKind::Inject:
+                    if constexpr (!Periodic) inject(i);
+                    break;
+                case EventKind::None:
+                    IMPULSE_CHECK_OP(static_cast<int>(pe.kind), !=, static_cast<int>(EventKind::None));
+                    break;
+            }
+            if (!collided) continue;
+
+            ++e.collisions_done_;
+            {
+                // Collapse or Zeno: the last `stall_block` collisions span a vanishing time.
+                double& oldest = e.stall_ring_[e.collisions_done_ % e.stall_ring_.size()];
+                if (e.collisions_done_ > static_cast<std::int64_t>(e.stall_ring_.size()) &&
+                    e.now_ - oldest < e.p_.stall_span) {
+                    std::ostringstream os;
+                    os << "inelastic collapse: " << e.stall_ring_.size()
+                       << " collisions within " << (e.now_ - oldest) << " time units at t = "
+                       << e.time() << " (event " << e.collisions_done_ << ", disk " << i
+                       << "); use physics.regularise = \"tc\" or \"cutoff\"";
+                    throw StallError(os.str());
+                }
+                oldest = e.now_;
+            }
+            if constexpr (Record) {
+                if (static_cast<std::int64_t>(e.records_.size()) >= e.p_.window) {
+                    flush(observers, window_begin);
+                }
+            }
+            if (e.now_ > e.p_.rebase_after) rebase();
+        }
+        if constexpr (Record) {
+            if (!e.records_.empty()) flush(observers, window_begin);
+        }
+    }
+
+private:
+    // --- state at the current time -------------------------------------------------------------
+    void advance(std::uint32_t i) {
+        DiskState& d = e_.disk_[i];
+        const double dt = e_.now_ - d.t;
+        if (dt != 0) {
+            if constexpr (Gravity) {
+                d.r = flight_position(d.r, d.v, g_, dt);
+                d.v = flight_velocity(d.v, g_, dt);
+            } else {
+                d.r += dt * d.v;
+            }
+            d.t = e_.now_;
+        }
+    }
+
+    // --- prediction ----------------------------------------------------------------------------
+    void predict_full(std::uint32_t i) {
+        advance(i);
+        PendingEvent& pe = e_.pending_[i];
+        pe.t_coll = kInf;
+        pe.kind = EventKind::None;
+        const int c = e_.disk_[i].cell;
+        const int cx = e_.cells_.cx(c), cy = e_.cells_.cy(c);
+        for (int dy = -1; dy <= 1; ++dy)
+            for (int dx = -1; dx <= 1; ++dx) scan_cell(i, cx + dx, cy + dy);
+        if constexpr (!Periodic) scan_walls(i, c);
+        cell_crossing(i);
+        schedule(i);
+    }
+
+    void schedule(std::uint32_t i) {
+        const PendingEvent& pe = e_.pending_[i];
+        e_.queue_.set(i, pe.t_cell < pe.t_coll ? pe.t_cell : pe.t_coll);
+    }
+
+    void scan_cell(std::uint32_t i, int x, int y) {
+        const CellGrid& cg = e_.cells_;
+        Vec2 shift(0, 0);
+        if constexpr (Periodic) {
+            const Vec2 L = cg.extent();
+            if (x < 0) { x += cg.nx(); shift.x() = -L.x(); }
+            else if (x >= cg.nx()) { x -= cg.nx(); shift.x() = L.x(); }
+            if (y < 0) { y += cg.ny(); shift.y() = -L.y(); }
+            else if (y >= cg.ny()) { y -= cg.ny(); shift.y() = L.y(); }
+        } else {
+            if (x < 0 || x >= cg.nx() || y < 0 || y >= cg.ny()) return;
+        }
+        for (int j = cg.head(cg.index(x, y)); j >= 0; j = cg.next(j))
+            if (static_cast<std::uint32_t>(j) != i) consider_pair(i, static_cast<std::uint32_t>(j), shift);
+    }
+
+    void consider_pair(std::uint32_t i, std::uint32_t j, const Vec2& shift) {
+        const DiskState& a = e_.disk_[i];  // already at now
+        const DiskState& b = e_.disk_[j];
+        const double dt = e_.now_ - b.t;
+        Vec2 rb, vb;
+        if constexpr (Gravity) {
+            rb = flight_position(b.r, b.v, g_, dt);
+            vb = flight_velocity(b.v, g_, dt);
+        } else {
+            rb = b.r + dt * b.v;
+            vb = b.v;
+        }
+        Vec2 dr = a.r - rb;
+        if constexpr (Periodic) dr -= shift;
+        const double tau = predict_disk_disk(dr, a.v - vb, e_.p_.sigma2);
+        PendingEvent& pe = e_.pending_[i];
+        const double t = e_.now_ + tau;
+        if (t < pe.t_coll) {
+            pe.t_coll = t;
+            pe.kind = EventKind::Disk;
+            pe.partner = j;
+            pe.partner_count = b.count;
+        }
+    }
+
+    void scan_walls(std::uint32_t i, int cell) {
+        const DiskState& d = e_.disk_[i];
+        const auto& walls = e_.geometry_.walls;
+        PendingEvent& pe = e_.pending_[i];
+        for (const std::uint16_t* w = e_.cells_.walls_begin(cell); w != e_.cells_.walls_end(cell); ++w) {
+            const Wall& wall = walls[*w];
+            const double h0 = wall_distance(wall, d.r) - e_.p_.radius;
+            const double h1 = wall.normal.dot(d.v);
+            const double h2 = Gravity ? wall.normal.dot(g_) : 0.0;
+            const double tau = predict_gap_closing(h0, h1, h2);
+            const double t = e_.now_ + tau;
+            if (!(t < pe.t_coll)) continue;
+            // The contact point must lie on the segment. The domain is convex, so a contact off
+            // the segment is always preceded by one with the neighbouring wall; the tolerance of
+            // half a radius only keeps roundoff at a corner from rejecting a real contact.
+            Vec2 rc;
+            if constexpr (Gravity) rc = flight_position(d.r, d.v, g_, tau);
+            else rc = d.r + tau * d.v;
+            const double s = wall.tangent.dot(rc - wall.p0);
+            const double tol = 0.5 * e_.p_.radius;
+            if (s < -tol || s > wall.length + tol) continue;
+            pe.t_coll = t;
+            pe.kind = EventKind::Wall;
+            pe.partner = *w;
+        }
+    }
+
+    // Time to leave the current cell, and through which face.
+    void cell_crossing(std::uint32_t i) {
+        const DiskState& d = e_.disk_[i];
+        const CellGrid& cg = e_.cells_;
+        const Vec2 lo = cg.cell_lo(d.cell);
+        const Vec2 hi = lo + cg.side();
+        PendingEvent& pe = e_.pending_[i];
+        double best = kInf;
+        std::int8_t fx = 0, fy = 0;
+        auto face = [&](double h0, double h1, double h2, std::int8_t dx, std::int8_t dy) {
+            const double tau = predict_gap_closing(h0, h1, h2);
+            if (tau < best) { best = tau; fx = dx; fy = dy; }
+        };
+        const double gx = Gravity ? g_.x() : 0.0, gy = Gravity ? g_.y() : 0.0;
+        face(d.r.x() - lo.x(), d.v.x(), gx, -1, 0);
+        face(hi.x() - d.r.x(), -d.v.x(), -gx, 1, 0);
+        face(d.r.y() - lo.y(), d.v.y(), gy, 0, -1);
+        face(hi.y() - d.r.y(), -d.v.y(), -gy, 0, 1);
+        pe.t_cell = e_.now_ + best;
+        pe.cell_dx = fx;
+        pe.cell_dy = fy;
+    }
+
+    void cross_cell(std::uint32_t i) {
+        ++e_.counts_.cell;
+        advance(i);
+        DiskState& d = e_.disk_[i];
+        PendingEvent& pe = e_.pending_[i];
+        CellGrid& cg = e_.cells_;
+        int x = cg.cx(d.cell) + pe.cell_dx, y = cg.cy(d.cell) + pe.cell_dy;
+        if constexpr (Periodic) {
+            const Vec2 L = cg.extent();
+            if (x < 0) { x += cg.nx(); d.r.x() += L.x(); }
+            else if (x >= cg.nx()) { x -= cg.nx(); d.r.x() -= L.x(); }
+            if (y < 0) { y += cg.ny(); d.r.y() += L.y(); }
+            else if (y >= cg.ny()) { y -= cg.ny(); d.r.y() -= L.y(); }
+        } else if (x < 0 || x >= cg.nx() || y < 0 || y >= cg.ny()) {
+            std::ostringstream os;
+            os.precision(17);
+            os << "disk " << i << " left the domain at t = " << e_.time() << " (r = " << d.r.x()
+               << ", " << d.r.y() << ")";
+            throw InvariantError(os.str());
+        }
+        const int dx = pe.cell_dx, dy = pe.cell_dy;
+        const int cell = cg.index(x, y);
+        cg.remove(static_cast<int>(i), d.cell);
+        cg.insert(static_cast<int>(i), cell);
+        d.cell = cell;
+        // The kept collision candidate is still right unless its partner has collided since.
+        if (pe.kind == EventKind::Disk && e_.disk_[pe.partner].count != pe.partner_count) {
+            predict_full(i);
+            return;
+        }
+        // Only the strip of cells that just became adjacent can hold new partners.
+        if (dx != 0) for (int k = -1; k <= 1; ++k) scan_cell(i, x + dx, y + k);
+        if (dy != 0) for (int k = -1; k <= 1; ++k) scan_cell(i, x + k, y + dy);
+        if constexpr (!Periodic) scan_walls(i, cell);
+        cell_crossing(i);
+        schedule(i);
+    }
+
+    // --- collision rules -----------------------------------------------------------------------
+    void note_overlap(double overlap, std::uint32_t i) {
+        if (overlap > e_.max_overlap_) {
+            e_.max_overlap_ = overlap;
+            if (overlap > 1e-6 * e_.p_.sigma) {
+                std::ostringstream os;
+                os << "overlap of " << overlap << " d at disk " << i << ", t = " << e_.time()
+                   << " (event " << e_.collisions_done_ << ")";
+                throw InvariantError(os.str());
+            }
+        }
+    }
+
+    bool collide_pair(std::uint32_t i, std::uint32_t j) {
+        advance(i);
+        advance(j);
+        DiskState& a = e_.disk_[i];
+        DiskState& b = e_.disk_[j];
+        Vec2 dr = a.r - b.r;
+        if constexpr (Periodic) {
+            const Vec2 L = e_.cells_.extent();
+            dr.x() -= L.x() * std::nearbyint(dr.x() / L.x());
+            dr.y() -= L.y() * std::nearbyint(dr.y() / L.y());
+        }
+        const double dist = dr.norm();
+        const Vec2 n = dr / dist;
+        const double gn = (a.v - b.v).dot(n);
+        if (!(gn < 0)) {  // re-validation: roundoff turned a grazing approach into a separation
+            ++e_.counts_.graze;
+            predict_full(i);
+            return false;
+        }
+        note_overlap(e_.p_.sigma - dist, i);
+        double e = e_.p_.restitution;
+        bool regularised = false;
+        if constexpr (Reg == Regularise::TC) {
+            if (e_.now_ - e_.t_last_[i] < e_.p_.tc || e_.now_ - e_.t_last_[j] < e_.p_.tc) {
+                regularised = e < 1;
+                e = 1;
+            }
+            e_.t_last_[i] = e_.t_last_[j] = e_.now_;
+        } else if constexpr (Reg == Regularise::Cutoff) {
+            if (-gn < e_.p_.v_cutoff) {
+                regularised = e < 1;
+                e = 1;
+            }
+        }
+        const double impulse = collide_disks(a.v, b.v, n, gn, e, e_.p_.mass);
+        ++a.count;
+        ++b.count;
+        ++e_.counts_.disk;
+        e_.counts_.regularised += regularised;
+        predict_full(i);
+        predict_full(j);
+        record(i, j, CollisionKind::Disk, regularised, impulse, -gn);
+        return true;
+    }
+
+    bool collide_with_wall(std::uint32_t i, std::uint32_t w) {
+        advance(i);
+        DiskState& d = e_.disk_[i];
+        const Wall& wall = e_.geometry_.walls[w];
+        const double vn = d.v.dot(wall.normal);
+        if (!(vn < 0)) {
+            ++e_.counts_.graze;
+            predict_full(i);
+            return false;
+        }
+        const double h = wall_distance(wall, d.r) - e_.p_.radius;
+        note_overlap(-h, i);
+        // Remove a roundoff overlap so it cannot accumulate over many bounces (<= 1e-6 d by the
+        // watchdog above, ~1e-15 d in practice).
+        if (h < 0) d.r -= h * wall.normal;
+
+        CollisionKind kind = CollisionKind::Wall;
+        double e = wall.restitution, beta = wall.tangential;
+        if (wall.kind == WallKind::Sieve) {
+            const double p = e_.p_.sieve_reflect;
+            const bool reflect = p >= 1 || (p > 0 && e_.rng_.uniform() < p);
+            if (!reflect) {
+                ++e_.counts_.sieve_exit;
+                ++d.count;
+                record(i, w, CollisionKind::SieveExit, false, 0.0, -vn);
+                if constexpr (!Periodic) {
+                    e_.cells_.remove(static_cast<int>(i), d.cell);
+                    d.cell = -1;
+                    inject(i);
+                }
+                return true;
+            }
+            kind = CollisionKind::SieveReflect;
+        }
+        bool regularised = false;
+        // The remedy makes the normal direction elastic only. Collapse and Zeno come from the
+        // decay of normal speeds; tangential friction is kept, so a disk micro-bouncing on a
+        // funnel wall still loses its sliding speed as the unregularised physics says. (Making
+        // beta = 1 too leaves a disk in a V corner sliding for ever with ~1e-3 of energy.)
+        if constexpr (Reg == Regularise::TC) {
+            if (e_.now_ - e_.t_last_[i] < e_.p_.tc) {
+                regularised = e < 1;
+                e = 1;
+            }
+            e_.t_last_[i] = e_.now_;
+        } else if constexpr (Reg == Regularise::Cutoff) {
+            if (-vn < e_.p_.v_cutoff) {
+                regularised = e < 1;
+                e = 1;
+            }
+        }
+        const double impulse = collide_wall(d.v, wall.normal, wall.tangent, e, beta, e_.p_.mass);
+        ++d.count;
+        if (kind == CollisionKind::Wall) ++e_.counts_.wall;
+        else ++e_.counts_.sieve_reflect;
+        e_.counts_.regularised += regularised;
+        predict_full(i);
+        record(i, w, kind, regularised, impulse, -vn);
+        return true;
+    }
+
+    // Re-injection at the top (PHYSICS.md §2): up to 100 random places on the injection line;
+    // if all overlap a disk, try again 0.1 time units later. The disk count never changes.
+    void inject(std::uint32_t i) {
+        DiskState& d = e_.disk_[i];
+        const Geometry& geo = e_.geometry_;
+        const double sigma2 = e_.p_.sigma2 * (1 + 1e-9) * (1 + 1e-9);
+        const Vec2 v_in = e_.p_.inject_velocity == InjectVelocity::Exit ? Vec2(0, d.v.y()) : Vec2(0, 0);
+        const CellGrid& cg = e_.cells_;
+        for (int attempt = 0; attempt < 100; ++attempt) {
+            const double span = (geo.inject_x_hi - geo.inject_x_lo) * (1 - 1e-9);
+            const Vec2 r(geo.inject_x_lo + span * e_.rng_.uniform(), geo.inject_y);
+            const int c = cg.locate(r);
+            bool free = true;
+            for (int dy = -1; dy <= 1 && free; ++dy)
+                for (int dx = -1; dx <= 1 && free; ++dx) {
+                    const int x = cg.cx(c) + dx, y = cg.cy(c) + dy;
+                    if (x < 0 || x >= cg.nx() || y < 0 || y >= cg.ny()) continue;
+                    for (int j = cg.head(cg.index(x, y)); j >= 0 && free; j = cg.next(j)) {
+                        const DiskState& b = e_.disk_[j];
+                        const Vec2 rb = flight_position(b.r, b.v, g_, e_.now_ - b.t);
+                        free = (r - rb).squaredNorm() >= sigma2;
+                    }
+                }
+            if (!free) continue;
+            d.r = r;
+            d.v = v_in;
+            d.t = e_.now_;
+            d.cell = c;
+            e_.cells_.insert(static_cast<int>(i), c);
+            if constexpr (Reg == Regularise::TC) e_.t_last_[i] = -kInf;
+            ++e_.counts_.injection;
+            predict_full(i);
+            return;
+        }
+        ++e_.counts_.inject_retry;
+        PendingEvent& pe = e_.pending_[i];
+        pe.t_coll = e_.now_ + 0.1;
+        pe.t_cell = kInf;
+        pe.kind = EventKind::Inject;
+        schedule(i);
+    }
+
+    // --- bookkeeping ---------------------------------------------------------------------------
+    void record(std::uint32_t i, std::uint32_t j, CollisionKind kind, bool regularised,
+                double impulse, double normal_speed) {
+        if constexpr (Record) {
+            e_.records_.push_back(
+                CollisionRecord{e_.time(), i, j, kind, regularised, impulse, normal_speed});
+        }
+    }
+
+    void flush(const std::vector<Observer*>& observers, double& window_begin) {
+        const auto n = static_cast<std::int64_t>(e_.records_.size());
+        const Window w{e_.collisions_done_ - n, window_begin, e_.time(), e_.records_, e_};
+        for (Observer* o : observers) o->on_window(w);
+        e_.records_.clear();
+        window_begin = e_.time();
+    }
+
+    // Shift every clock back by `now` so absolute times stay small (PHYSICS.md §1).
+    void rebase() {
+        const double dt = e_.now_;
+        for (auto& d : e_.disk_) d.t -= dt;
+        for (auto& t : e_.t_last_) t -= dt;
+        for (auto& p : e_.pending_) {
+            p.t_coll -= dt;
+            p.t_cell -= dt;
+        }
+        e_.queue_.shift(dt);
+        e_.t_offset_ += dt;
+        e_.now_ = 0;
+        for (auto& t : e_.stall_ring_) t -= dt;
+    }
+
+    Engine& e_;
+    const Vec2 g_;
+};
+
+}  // namespace impulse

@@ -1,0 +1,37 @@
+// Flow velocity and discharge rate of a hopper.
+// v_f is the time average of -<v_y> over the disks whose centres lie in a fixed horizontal band
+// of the vertical section (analysis.flow_window_bottom..top above the funnel top): the state is
+// sampled at the end of every window and weighted by the window's duration, so busy periods
+// (many collisions per unit time) are not over-counted. The error is from batch means (20
+// contiguous batches). The discharge rate Q is disks leaving through the sieve per unit time.
+#pragma once
+#include <vector>
+
+#include "observe/observer.h"
+
+namespace impulse {
+
+struct BatchMean {
+    double mean = 0, error = 0;
+};
+// Weighted mean of samples and its error from `batches` contiguous batch means.
+BatchMean batch_mean(const std::vector<double>& values, const std::vector<double>& weights,
+                     int batches = 20);
+
+class FlowObserver final : public Observer {
+public:
+    FlowObserver(double y_lo, double y_hi) : y_lo_(y_lo), y_hi_(y_hi) {}
+    void on_window(const Window& w) override;
+
+    BatchMean flow_velocity() const { return batch_mean(v_, dt_); }
+    double discharge_rate() const { return time_ > 0 ? static_cast<double>(exits_) / time_ : 0; }
+    double measured_time() const { return time_; }
+
+private:
+    double y_lo_, y_hi_;
+    std::vector<double> v_, dt_;
+    double time_ = 0;
+    long long exits_ = 0;
+};
+
+}  // namespace impulse

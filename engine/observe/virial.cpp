@@ -1,0 +1,40 @@
+#include "observe/virial.h"
+
+#include "engine.h"
+
+namespace impulse {
+
+void VirialObserver::on_window(const Window& w) {
+    const Engine& e = w.engine;
+    sigma_ = e.params().sigma;
+    n_disks_ = static_cast<double>(e.size());
+    double si = 0;
+    long long n = 0;
+    for (const auto& rec : w.records)
+        if (rec.kind == CollisionKind::Disk) {
+            si += rec.impulse;
+            ++n;
+        }
+    sum_i_ += si;
+    n_ += n;
+    const double dt = w.t_end - w.t_begin;
+    if (!(dt > 0)) return;
+    const double T = e.temperature();
+    time_ += dt;
+    sum_tdt_ += T * dt;
+    // Per-window estimate of Z - 1, weighted by the window's duration.
+    z_.push_back(sigma_ * si / (2.0 * n_disks_ * T * dt));
+    dt_.push_back(dt);
+}
+
+BatchMean VirialObserver::compressibility() const {
+    BatchMean b = batch_mean(z_, dt_);
+    b.mean = time_ > 0 ? 1.0 + sigma_ * sum_i_ / (2.0 * n_disks_ * temperature() * time_) : 0;
+    return b;
+}
+
+double VirialObserver::collision_rate() const {
+    return time_ > 0 ? 2.0 * static_cast<double>(n_) / (n_disks_ * time_) : 0;
+}
+
+}  // namespace impulse

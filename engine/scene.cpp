@@ -1,0 +1,146 @@
+#include "scene.h"
+
+#include <cmath>
+
+namespace impulse {
+
+namespace {
+std::optional<ValidationError> fail(const char* key, std::string reason) {
+    return ValidationError{key, std::move(reason)};
+}
+bool finite_positive(double x) { return std::isfinite(x) && x > 0; }
+}  // namespace
+
+double box_side(const SceneDef& s) {
+    const double d = s.particles.diameter;
+    return std::sqrt(static_cast<double>(s.particles.count) * M_PI * d * d / 4.0 /
+                     s.particles.packing_fraction);
+}
+
+std::optional<ValidationError> validate(const SceneDef& s) {
+    const auto& p = s.particles;
+    const auto& h = s.hopper;
+    const auto& ph = s.physics;
+    const auto& r = s.run;
+    const auto& a = s.analysis;
+    const auto& o = s.output;
+
+    if (p.count < 1) return fail("particles.count", "must be at least 1");
+    if (p.count > 50000000) return fail("particles.count", "more than 5e7 disks is not supported");
+    if (!finite_positive(p.diameter)) return fail("particles.diameter", "must be positive");
+    if (!finite_positive(p.mass)) return fail("particles.mass", "must be positive");
+
+    if (!(ph.restitution > 0 && ph.restitution <= 1))
+        return fail("physics.restitution", "must lie in (0, 1]");
+    if (!(ph.wall_restitution > 0 && ph.wall_restitution <= 1))
+        return fail("physics.wall_restitution", "must lie in (0, 1]");
+    if (!(ph.wall_tangential >= 0 && ph.wall_tangential <= 1))
+        return fail("physics.wall_tangential", "must lie in [0, 1]");
+    if (!(std::isfinite(ph.gravity) && ph.gravity >= 0))
+        return fail("physics.gravity", "must be zero or positive (set its direction with "
+                                       "physics.gravity_direction)");
+    if (!std::isfinite(ph.gravity_direction)) return fail("physics.gravity_direction", "not finite");
+    if (!(std::isfinite(ph.tc) && ph.tc >= 0)) return fail("physics.tc", "must not be negative");
+    if (!(std::isfinite(ph.v_cutoff) && ph.v_cutoff >= 0))
+        return fail("physics.v_cutoff", "must not be negative");
+
+    if (r.events < 0) return fail("run.events", "must not be negative");
+    if (r.discard < 0) return fail("run.discard", "must not be negative");
+    if (r.discard > r.events)
+        return fail("run.discard", "discards more collisions than run.events simulates");
+    if (!(std::isfinite(r.initial_speed) && r.initial_speed >= 0))
+        return fail("run.initial_speed", "must not be negative");
+
+    if (!finite_positive(a.frequent_factor))
+        return fail("analysis.frequent_factor", "must be positive");
+    if (a.window < 1) return fail("analysis.window", "must be at least 1 collision");
+    if (!(a.i_min > 0 && a.i_min < 1)) return fail("analysis.i_min", "must lie in (0, 1)");
+    if (!(a.flow_window_top > a.flow_window_bottom))
+        return fail("analysis.flow_window_top", "must lie above analysis.flow_window_bottom");
+
+    if (o.snapshot_every < 1) return fail("output.snapshot_every", "must be at least 1");
+    if (o.width < 16 || o.width > 16384) return fail("output.width", "must lie in [16, 16384]");
+    if (o.height < 16 || o.height > 16384) return fail("output.height", "must lie in [16, 16384]");
+    if (o.fps < 1 || o.fps > 1000) return fail("output.fps", "must lie in [1, 1000]");
+    if (o.trajectory != "none" && o.trajectory != "xyz")
+        return fail("output.trajectory", "expected \"none\" or \"xyz\"");
+
+    if (s.scene.kind == SceneKind::Box) {
+        if (!(p.packing_fraction > 0 && p.packing_fraction <= 0.65))
+            return fail("particles.packing_fraction",
+                        "must lie in (0, 0.65]: denser fluids crystallise (hexatic at 0.70)");
+        if (!(std::isfinite(p.temperature) && p.temperature > 0))
+            return fail("particles.temperature", "must be positive");
+        if (p.count < 2) return fail("particles.count", "a box needs at least 2 disks");
+        const double L = box_side(s);
+        if (L < 3.0 * p.diameter)
+            return fail("particles.count",
+                        "box side " + std::to_string(L) +
+                            " d is under 3 d: too few disks for a periodic box");
+        // The initial square lattice needs spacing >= d (plus a margin).
+        const double n = std::ceil(std::sqrt(static_cast<double>(p.count)));
+        if (L / n < p.diameter * (1.0 + 1e-6))
+            return fail("particles.packing_fraction",
+                        "too dense to place the disks on a square lattice without overlap");
+        return std::nullopt;
+    }
+
+    // Hopper.
+    const double d = p.diameter;
+    if (!finite_positive(h.width)) return fail("hopper.width", "must be positive");
+    if (h.width < 3 * d) return fail("hopper.width", "must be at least 3 disk diameters");
+    if (!finite_positive(h.height)) return fail("hopper.height", "must be positive");
+    if (!(h.funnel_angle > 0 && h.funnel_angle < 90))
+        return fail("hopper.funnel_angle", "must lie strictly between 0 and 90 degrees");
+    if (!finite_positive(h.opening)) return fail("hopper.opening", "must be positive");
+    if (h.opening > h.width)
+        return fail("hopper.opening", "is wider than the hopper (hopper.width)");
+    if (h.opening < d) return fail("hopper.opening", "is narrower than one disk diameter");
+    if (!(h.sieve_reflect >= 0 && h.sieve_reflect <= 1))
+        return fail("hopper.sieve_reflect", "is a probability: must lie in [0, 1]");
+    if (!(h.sieve_restitution > 0 && h.sieve_restitution <= 1))
+        return fail("hopper.sieve_restitution", "must lie in (0, 1]");
+    if (!(h.inject_below_ceiling >= 0.5 * d * (1 + 1e-9)) || !std::isfinite(h.inject_below_ceiling))
+        return fail("hopper.inject_below_ceiling", "must be at least one disk radius");
+    if (h.inject_below_ceiling > h.height)
+        return fail("hopper.inject_below_ceiling", "puts the injection line below the funnel");
+    if (a.flow_window_top > h.height)
+        return fail("analysis.flow_window_top", "lies above the vertical section");
+    return std::nullopt;
+}
+
+bool dissipative(const SceneDef& s) {
+    const auto& ph = s.physics;
+    if (ph.restitution < 1) return true;
+    if (s.scene.kind == SceneKind::Box) return false;
+    return ph.wall_restitution < 1 || ph.wall_tangential < 1 || s.hopper.sieve_restitution < 1;
+}
+
+std::vector<std::string> effects(const SceneDef& s) {
+    std::vector<std::string> e;
+    const auto& ph = s.physics;
+    if (ph.gravity > 0) e.push_back("gravity");
+    if (ph.restitution < 1) e.push_back("inelastic_collisions");
+    if (s.scene.kind == SceneKind::Box) {
+        e.push_back("periodic_box");
+    } else {
+        e.push_back("walls");
+        if (ph.wall_restitution < 1) e.push_back("wall_normal_dissipation");
+        if (ph.wall_tangential < 1) e.push_back("wall_tangential_friction");
+        e.push_back("sieve");
+        if (s.hopper.sieve_reflect > 0 && s.hopper.sieve_reflect < 1) e.push_back("sieve_random");
+        if (s.hopper.sieve_reflect < 1) e.push_back("reinjection");
+    }
+    // Regularisation is an effect only where something dissipates: an elastic scene runs the
+    // unregularised loop whatever physics.regularise says (engine.cpp picks the same way).
+    if (dissipative(s)) {
+        switch (ph.regularise) {
+            case Regularise::TC: e.push_back("regularise_tc"); break;
+            case Regularise::Cutoff: e.push_back("regularise_cutoff"); break;
+            case Regularise::None: break;
+        }
+    }
+    return e;
+}
+
+}  // namespace impulse

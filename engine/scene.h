@@ -1,0 +1,113 @@
+// SceneDef: the plain, validated description of a run. Defaults are the paper's (Ferguson, Fisher,
+// Chakraborty 2004) where it states them and documented proposals where it does not (PHYSICS.md
+// [P] items; README "Scene keys"). The parser (tools/scene_file) only fills these records; the
+// engine is built from them once and never sees the parser (STYLE.md §5).
+#pragma once
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace impulse {
+
+enum class SceneKind { Hopper, Box };
+enum class Regularise { TC, Cutoff, None };
+enum class InjectVelocity { Exit, Rest };
+
+struct SceneSection {
+    SceneKind kind = SceneKind::Hopper;
+};
+
+struct ParticlesDef {
+    std::int64_t count = 500;
+    double diameter = 1.0;
+    double mass = 1.0;
+    double packing_fraction = 0.5;  // box only: sets the box side
+    double temperature = 1.0;       // box only: initial T = KE/(N-1), zero total momentum
+};
+
+// Hopper size is not given by the paper; these follow PHYSICS.md §6 (20 d wide, 40 d straight
+// section, 60 degree funnel). All lengths in disk diameters.
+struct HopperDef {
+    double width = 20.0;         // inner width of the vertical section
+    double height = 40.0;        // height of the vertical section above the funnel
+    double funnel_angle = 60.0;  // degrees from the horizontal
+    double opening = 6.0;        // width of the opening (the sieve) at the bottom
+    double sieve_reflect = 0.4;  // probability p that the sieve reflects a disk
+    double sieve_restitution = 1.0;
+    InjectVelocity inject_velocity = InjectVelocity::Exit;  // (0, v_y at exit) or rest
+    double inject_below_ceiling = 1.0;  // injection line, below the ceiling
+};
+
+struct PhysicsDef {
+    double gravity = 1.0;              // |g| in units of g
+    double gravity_direction = -90.0;  // degrees from +x; -90 is straight down
+    double restitution = 0.9;          // disk-disk, mu
+    double wall_restitution = 1.0;     // normal, e_w (PHYSICS §2 proposal)
+    double wall_tangential = 0.9;      // tangential, beta_w
+    Regularise regularise = Regularise::TC;
+    double tc = 1e-4;        // TC model: elastic if a partner collided less than tc ago
+    double v_cutoff = 1e-4;  // cutoff model: elastic if the normal speed is below v_cutoff
+};
+
+struct RunDef {
+    std::int64_t events = 2000000;  // collisions in all, the discarded ones included
+    std::int64_t discard = 150000;  // first collisions not measured
+    std::uint64_t seed = 1;
+    double initial_speed = 0.5;  // hopper: rms speed of the initial random velocities
+};
+
+struct AnalysisDef {
+    bool impulses = true;
+    double frequent_factor = 50.0;
+    std::int64_t window = 1000;
+    bool clusters = true;
+    double i_min = 0.0075;
+    bool flow = true;
+    // Flow velocity window: disks whose centre lies this far above the top of the funnel.
+    double flow_window_bottom = 1.0;
+    double flow_window_top = 6.0;
+};
+
+struct OutputDef {
+    std::int64_t snapshot_every = 1000;
+    bool movie = true;
+    bool frames = false;
+    bool plots = true;
+    std::int64_t width = 720;
+    std::int64_t height = 1280;
+    std::int64_t fps = 30;
+    std::string trajectory = "none";
+};
+
+struct SceneDef {
+    SceneSection scene;
+    ParticlesDef particles;
+    HopperDef hopper;
+    PhysicsDef physics;
+    RunDef run;
+    AnalysisDef analysis;
+    OutputDef output;
+};
+
+// One line naming the key and why (exit code 2 in the CLI).
+struct ValidationError {
+    std::string key;
+    std::string reason;
+    std::string message() const { return key + ": " + reason; }
+};
+
+// Checks everything that can be checked without building the world; the geometric checks that
+// need the hopper (does N fit) are done by the builder and reported the same way.
+std::optional<ValidationError> validate(const SceneDef& scene);
+
+// Side of the periodic box for a box scene: N pi d^2 / 4 = eta L^2.
+double box_side(const SceneDef& scene);
+
+// Does any collision of this scene lose energy?
+bool dissipative(const SceneDef& scene);
+
+// The physical effects a scene switches on, by name; summary.json lists them.
+std::vector<std::string> effects(const SceneDef& scene);
+
+}  // namespace impulse

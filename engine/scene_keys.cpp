@@ -1,0 +1,265 @@
+#include "scene_keys.h"
+
+#include <cerrno>
+#include <charconv>
+#include <cmath>
+#include <cstdlib>
+#include <map>
+#include <utility>
+
+namespace impulse {
+
+std::string format_double(double x) {
+    char buf[64];
+    auto res = std::to_chars(buf, buf + sizeof buf, x);  // shortest round-trip form
+    std::string s(buf, res.ptr);
+    // Keep floats visibly floats in TOML ("20.0", not "20").
+    if (s.find_first_of(".eEn") == std::string::npos) s += ".0";
+    return s;
+}
+
+namespace {
+
+std::optional<std::string> parse_double(const std::string& text, double& out) {
+    const char* b = text.c_str();
+    char* e = nullptr;
+    errno = 0;
+    const double v = std::strtod(b, &e);
+    if (e == b || *e != '\0') return "expected a number, got '" + text + "'";
+    if (errno == ERANGE || !std::isfinite(v)) return "number out of range: '" + text + "'";
+    out = v;
+    return std::nullopt;
+}
+
+template <class Int>
+std::optional<std::string> parse_int(const std::string& text, Int& out) {
+    // Accept 2000000, 2e6 and 2_000_000: scene files are written by hand.
+    std::string t;
+    for (char c : text)
+        if (c != '_') t += c;
+    Int v{};
+    auto [p, ec] = std::from_chars(t.data(), t.data() + t.size(), v);
+    if (ec == std::errc() && p == t.data() + t.size()) {
+        out = v;
+        return std::nullopt;
+    }
+    double d = 0;
+    if (!parse_double(t, d) && d == std::floor(d) && std::fabs(d) < 9.0e15) {
+        if (d < 0 && std::is_unsigned_v<Int>) return "expected a non-negative integer, got '" + text + "'";
+        out = static_cast<Int>(d);
+        return std::nullopt;
+    }
+    return "expected an integer, got '" + text + "'";
+}
+
+std::optional<std::string> parse_bool(const std::string& text, bool& out) {
+    if (text == "true" || text == "1") {
+        out = true;
+        return std::nullopt;
+    }
+    if (text == "false" || text == "0") {
+        out = false;
+        return std::nullopt;
+    }
+    return "expected true or false, got '" + text + "'";
+}
+
+std::string quote(const std::string& s) { return "\"" + s + "\""; }
+
+template <class Section, class T>
+SceneKey make_key(std::string name, std::string unit, std::string help, Section SceneDef::*sec,
+                  T Section::*mem) {
+    SceneKey k{std::move(name), std::move(unit), std::move(help), {}, {}};
+    k.set = [sec, mem](SceneDef& s, const std::string& text) -> std::optional<std::string> {
+        T& ref = s.*sec.*mem;
+        if constexpr (std::is_same_v<T, double>) return parse_double(text, ref);
+        else if constexpr (std::is_same_v<T, bool>) return parse_bool(text, ref);
+        else if constexpr (std::is_integral_v<T>) return parse_int(text, ref);
+        else {
+            ref = text;
+            return std::nullopt;
+        }
+    };
+    k.get = [sec, mem](const SceneDef& s) -> std::string {
+        const T& ref = s.*sec.*mem;
+        if constexpr (std::is_same_v<T, double>) return format_double(ref);
+        else if constexpr (std::is_same_v<T, bool>) return ref ? "true" : "false";
+        else if constexpr (std::is_integral_v<T>) return std::to_string(ref);
+        else return quote(ref);
+    };
+    return k;
+}
+
+template <class Section, class E>
+SceneKey make_enum_key(std::string name, std::string help, Section SceneDef::*sec, E Section::*mem,
+                       std::vector<std::pair<std::string, E>> names) {
+    std::string choices;
+    for (auto& [n, v] : names) choices += (choices.empty() ? "" : " | ") + quote(n);
+    SceneKey k{std::move(name), "-", help + " (" + choices + ")", {}, {}};
+    k.set = [sec, mem, names, choices](SceneDef& s, const std::string& text)
+        -> std::optional<std::string> {
+        for (auto& [n, v] : names)
+            if (n == text) {
+                s.*sec.*mem = v;
+                return std::nullopt;
+            }
+        return "expected one of " + choices + ", got '" + text + "'";
+    };
+    k.get = [sec, mem, names](const SceneDef& s) -> std::string {
+        for (auto& [n, v] : names)
+            if (v == s.*sec.*mem) return quote(n);
+        return "\"?\"";
+    };
+    return k;
+}
+
+std::vector<SceneKey> build_keys() {
+    using S = SceneDef;
+    std::vector<SceneKey> k;
+    k.push_back(make_enum_key("scene.kind",
+                              "geometry: the paper's hopper, or a periodic box for validation",
+                              &S::scene, &SceneSection::kind,
+                              {{"hopper", SceneKind::Hopper}, {"box", SceneKind::Box}}));
+
+    k.push_back(make_key("particles.count", "-", "number of disks (constant during a run)",
+                         &S::particles, &ParticlesDef::count));
+    k.push_back(make_key("particles.diameter", "d", "disk diameter (the length unit)",
+                         &S::particles, &ParticlesDef::diameter));
+    k.push_back(make_key("particles.mass", "m", "disk mass (the mass unit)", &S::particles,
+                         &ParticlesDef::mass));
+    k.push_back(make_key("particles.packing_fraction", "-",
+                         "box only: area fraction covered by disks; sets the box side",
+                         &S::particles, &ParticlesDef::packing_fraction));
+    k.push_back(make_key("particles.temperature", "m g d",
+                         "box only: initial granular temperature T = KE/(N-1)", &S::particles,
+                         &ParticlesDef::temperature));
+
+    k.push_back(make_key("hopper.width", "d", "inner width of the vertical section", &S::hopper,
+                         &HopperDef::width));
+    k.push_back(make_key("hopper.height", "d", "height of the vertical section above the funnel",
+                         &S::hopper, &HopperDef::height));
+    k.push_back(make_key("hopper.funnel_angle", "degrees",
+                         "angle of the funnel walls from the horizontal", &S::hopper,
+                         &HopperDef::funnel_angle));
+    k.push_back(make_key("hopper.opening", "d", "width of the opening (sieve) at the bottom",
+                         &S::hopper, &HopperDef::opening));
+    k.push_back(make_key("hopper.sieve_reflect", "-",
+                         "probability p that the sieve reflects a disk (else it leaves and is "
+                         "re-injected at the top)",
+                         &S::hopper, &HopperDef::sieve_reflect));
+    k.push_back(make_key("hopper.sieve_restitution", "-",
+                         "normal restitution of a sieve reflection", &S::hopper,
+                         &HopperDef::sieve_restitution));
+    k.push_back(make_enum_key("hopper.inject_velocity",
+                              "velocity of a re-injected disk: (0, v_y at exit) or at rest",
+                              &S::hopper, &HopperDef::inject_velocity,
+                              {{"exit", InjectVelocity::Exit}, {"rest", InjectVelocity::Rest}}));
+    k.push_back(make_key("hopper.inject_below_ceiling", "d",
+                         "height of the injection line below the ceiling", &S::hopper,
+                         &HopperDef::inject_below_ceiling));
+
+    k.push_back(make_key("physics.gravity", "g", "magnitude of gravity (0 for none)",
+                         &S::physics, &PhysicsDef::gravity));
+    k.push_back(make_key("physics.gravity_direction", "degrees",
+                         "direction of gravity from the +x axis (-90 = down)", &S::physics,
+                         &PhysicsDef::gravity_direction));
+    k.push_back(make_key("physics.restitution", "-", "disk-disk coefficient of restitution mu",
+                         &S::physics, &PhysicsDef::restitution));
+    k.push_back(make_key("physics.wall_restitution", "-", "wall restitution, normal direction",
+                         &S::physics, &PhysicsDef::wall_restitution));
+    k.push_back(make_key("physics.wall_tangential", "-",
+                         "wall restitution, tangential direction (1 = smooth wall)", &S::physics,
+                         &PhysicsDef::wall_tangential));
+    k.push_back(make_enum_key("physics.regularise",
+                              "inelastic-collapse remedy: TC model, velocity cutoff, or none",
+                              &S::physics, &PhysicsDef::regularise,
+                              {{"tc", Regularise::TC},
+                               {"cutoff", Regularise::Cutoff},
+                               {"none", Regularise::None}}));
+    k.push_back(make_key("physics.tc", "sqrt(d/g)",
+                         "TC model: a collision is elastic if a partner collided within tc",
+                         &S::physics, &PhysicsDef::tc));
+    k.push_back(make_key("physics.v_cutoff", "sqrt(g d)",
+                         "cutoff model: a collision is elastic below this normal speed",
+                         &S::physics, &PhysicsDef::v_cutoff));
+
+    k.push_back(make_key("run.events", "-", "collisions to simulate, discarded ones included",
+                         &S::run, &RunDef::events));
+    k.push_back(make_key("run.discard", "-", "first collisions left out of every measurement",
+                         &S::run, &RunDef::discard));
+    k.push_back(make_key("run.seed", "-", "random seed (initial state, sieve, injection)",
+                         &S::run, &RunDef::seed));
+    k.push_back(make_key("run.initial_speed", "sqrt(g d)",
+                         "hopper: rms speed of the random initial velocities", &S::run,
+                         &RunDef::initial_speed));
+
+    k.push_back(make_key("analysis.impulses", "-", "record the impulse distribution",
+                         &S::analysis, &AnalysisDef::impulses));
+    k.push_back(make_key("analysis.frequent_factor", "-",
+                         "omega0 = 1/(factor * tau_bar) defines frequent colliders", &S::analysis,
+                         &AnalysisDef::frequent_factor));
+    k.push_back(make_key("analysis.window", "events", "classification window (collisions)",
+                         &S::analysis, &AnalysisDef::window));
+    k.push_back(make_key("analysis.clusters", "-", "find clusters of frequent colliders",
+                         &S::analysis, &AnalysisDef::clusters));
+    k.push_back(make_key("analysis.i_min", "<I>", "I_min of the ratio P(I_peak)/P(I_min)",
+                         &S::analysis, &AnalysisDef::i_min));
+    k.push_back(make_key("analysis.flow", "-", "measure the flow velocity (hopper)",
+                         &S::analysis, &AnalysisDef::flow));
+    k.push_back(make_key("analysis.flow_window_bottom", "d",
+                         "flow velocity window: lower edge above the funnel top", &S::analysis,
+                         &AnalysisDef::flow_window_bottom));
+    k.push_back(make_key("analysis.flow_window_top", "d",
+                         "flow velocity window: upper edge above the funnel top", &S::analysis,
+                         &AnalysisDef::flow_window_top));
+
+    k.push_back(make_key("output.snapshot_every", "events", "collisions between snapshots",
+                         &S::output, &OutputDef::snapshot_every));
+    k.push_back(make_key("output.movie", "-", "write movie.mp4", &S::output, &OutputDef::movie));
+    k.push_back(make_key("output.frames", "-", "write PNG frames", &S::output, &OutputDef::frames));
+    k.push_back(make_key("output.plots", "-", "write plots", &S::output, &OutputDef::plots));
+    k.push_back(make_key("output.width", "px", "frame width", &S::output, &OutputDef::width));
+    k.push_back(make_key("output.height", "px", "frame height", &S::output, &OutputDef::height));
+    k.push_back(make_key("output.fps", "1/s", "movie frame rate", &S::output, &OutputDef::fps));
+    k.push_back(make_key("output.trajectory", "-", "trajectory export: \"none\" or \"xyz\"",
+                         &S::output, &OutputDef::trajectory));
+    return k;
+}
+
+}  // namespace
+
+const std::vector<SceneKey>& scene_keys() {
+    static const std::vector<SceneKey> keys = build_keys();
+    return keys;
+}
+
+const SceneKey* find_scene_key(const std::string& name) {
+    for (const auto& k : scene_keys())
+        if (k.name == name) return &k;
+    return nullptr;
+}
+
+std::optional<ValidationError> set_scene_key(SceneDef& scene, const std::string& name,
+                                             const std::string& text) {
+    const SceneKey* k = find_scene_key(name);
+    if (!k) return ValidationError{name, "unknown key (see `impulse run --help` for the list)"};
+    if (auto err = k->set(scene, text)) return ValidationError{name, *err};
+    return std::nullopt;
+}
+
+std::string scene_to_toml(const SceneDef& scene) {
+    std::string out;
+    std::string section;
+    for (const auto& k : scene_keys()) {
+        const auto dot = k.name.find('.');
+        const std::string sec = k.name.substr(0, dot);
+        if (sec != section) {
+            out += (section.empty() ? "" : "\n") + std::string("[") + sec + "]\n";
+            section = sec;
+        }
+        out += k.name.substr(dot + 1) + " = " + k.get(scene) + "    # " + k.unit + "\n";
+    }
+    return out;
+}
+
+}  // namespace impulse

@@ -1,0 +1,39 @@
+// The table of scene keys: one entry per key, with its unit and help text, a parser and a
+// formatter. It is the single source for reading a scene (tools/scene_file), for --set overrides,
+// for `impulse run --help`, for README's key list and for writing scene.resolved.toml, so the
+// four can never disagree. Text in, text out: no file access here.
+#pragma once
+#include <functional>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "scene.h"
+
+namespace impulse {
+
+struct SceneKey {
+    std::string name;  // "section.key", as in the TOML file and in --set
+    std::string unit;  // "d", "sqrt(g d)", "-", ...
+    std::string help;
+    // Parses `text` into the scene; returns the reason on failure (malformed value).
+    std::function<std::optional<std::string>(SceneDef&, const std::string&)> set;
+    // The value as TOML text (strings quoted), exact: doubles round-trip.
+    std::function<std::string(const SceneDef&)> get;
+};
+
+const std::vector<SceneKey>& scene_keys();
+const SceneKey* find_scene_key(const std::string& name);
+
+// Sets one key from text; unknown keys and malformed values are ValidationErrors naming the key.
+std::optional<ValidationError> set_scene_key(SceneDef& scene, const std::string& name,
+                                             const std::string& text);
+
+// A complete TOML scene with every key as used, one section per group; reading it back gives
+// the same SceneDef (tested).
+std::string scene_to_toml(const SceneDef& scene);
+
+// Shortest decimal text that reads back as the same double.
+std::string format_double(double x);
+
+}  // namespace impulse

@@ -1,0 +1,81 @@
+// Three disks in a line (McNamara & Young; PHYSICS.md §3.2): below r_c = 7 - 4 sqrt(3) the
+// collision sequence converges to a finite time (inelastic collapse). Gaps (1, 1), velocities
+// (1, 0, -1.001), no gravity, inside an elastic smooth box so the disks keep meeting.
+#include <catch2/catch.hpp>
+#include <cmath>
+
+#include "worlds.h"
+
+using namespace impulse;
+using namespace impulse::test;
+
+namespace {
+Engine three_disks(double r, Regularise reg) {
+    SceneDef s = scene_with(0.0, r, reg, 1e-4);
+    return Engine(s, walled_box(-20, -5, 20, 5, 1.0, 1.0), {{0, 0}, {2, 0}, {4, 0}},
+                  {{1, 0}, {0, 0}, {-1.001, 0}});
+}
+}  // namespace
+
+TEST_CASE("r_c for three-disk collapse is 7 - 4 sqrt(3)", "[collapse]") {
+    // tr P = (1 - 6r + r^2)/4, det P = r^2: real eigenvalues iff tr^2 >= 4 det.
+    auto real_eigen = [](double r) {
+        const double tr = (1 - 6 * r + r * r) / 4, det = r * r;
+        return tr * tr - 4 * det >= 0;
+    };
+    const double rc = 7 - 4 * std::sqrt(3.0);
+    CHECK(rc == Approx(0.0717968).epsilon(1e-6));
+    CHECK(real_eigen(rc - 1e-9));
+    CHECK_FALSE(real_eigen(rc + 1e-9));
+}
+
+TEST_CASE("collapse below r_c without regularisation is reported, never an infinite loop",
+          "[collapse]") {
+    Engine eng = three_disks(0.03, Regularise::None);
+    Recorder rec;
+    eng.run(40, {&rec});
+    // The sequence accumulates at t* = 0.9996907 (PHYSICS.md §3.2), alternating 1-2, 2-3.
+    CHECK(rec.records.back().t == Approx(0.9996907).epsilon(1e-6));
+    for (std::size_t k = 2; k < rec.records.size(); ++k) {
+        CHECK(rec.records[k].kind == CollisionKind::Disk);
+        CHECK(rec.records[k].impulse < rec.records[k - 1].impulse);
+    }
+    // Left alone, the collapsed block reaches a wall and collapses again there; the engine must
+    // stop with a StallError rather than loop or run on with nonsense.
+    CHECK_THROWS_AS(eng.run(1000000), StallError);
+}
+
+TEST_CASE("collapse below r_c with the TC model: events complete, clock advances", "[collapse]") {
+    for (double tc : {1e-5, 1e-4, 1e-3}) {
+        SceneDef s = scene_with(0.0, 0.03, Regularise::TC, tc);
+        Engine eng(s, walled_box(-20, -5, 20, 5, 1.0, 1.0), {{0, 0}, {2, 0}, {4, 0}},
+                   {{1, 0}, {0, 0}, {-1.001, 0}});
+        Recorder rec;
+        eng.run(2000, {&rec});
+        INFO("tc = " << tc);
+        CHECK(eng.time() > 1.0);
+        double last = 0;
+        for (const auto& r : rec.records) {
+            CHECK(std::isfinite(r.impulse));
+            CHECK(r.t >= last);
+            last = r.t;
+        }
+        CHECK(eng.all_inside());
+        CHECK(eng.max_overlap() < 1e-9);
+        CHECK(eng.measure_overlap() < 1e-9);
+        CHECK(eng.counts().regularised > 0);
+    }
+}
+
+TEST_CASE("above r_c the three disks separate after a finite number of collisions", "[collapse]") {
+    Engine eng = three_disks(0.075, Regularise::None);
+    Recorder rec;
+    eng.run(17, {&rec});
+    // PHYSICS.md §3.2: with r = 0.075 they separate after 17 collisions; the 18th event is a wall.
+    int disk = 0;
+    for (const auto& r : rec.records) disk += r.kind == CollisionKind::Disk;
+    CHECK(disk == 17);
+    Recorder more;
+    eng.run(1, {&more});
+    CHECK(more.records.at(0).kind == CollisionKind::Wall);
+}

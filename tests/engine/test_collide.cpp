@@ -1,0 +1,73 @@
+// Two-disk collisions through the whole engine: outgoing velocities, impulse and momentum.
+#include <catch2/catch.hpp>
+
+#include "worlds.h"
+
+using namespace impulse;
+using namespace impulse::test;
+
+namespace {
+struct Outcome {
+    Vec2 va, vb;
+    CollisionRecord rec;
+    double t;
+};
+Outcome collide_once(Vec2 ra, Vec2 va, Vec2 rb, Vec2 vb, double e) {
+    SceneDef s = scene_with(0.0, e, Regularise::None);
+    Engine eng(s, walled_box(-20, -20, 20, 20, 1, 1), {ra, rb}, {va, vb});
+    Recorder rec;
+    eng.run(1, {&rec});
+    REQUIRE(rec.records.size() == 1);
+    return {eng.velocity(0), eng.velocity(1), rec.records[0], eng.time()};
+}
+}  // namespace
+
+TEST_CASE("head-on collision of two disks", "[collide]") {
+    const double mu = 0.9;
+    auto o = collide_once({-1, 0}, {1, 0}, {1, 0}, {-1, 0}, mu);
+    CHECK(o.rec.kind == CollisionKind::Disk);
+    CHECK(o.t == Approx(0.5).epsilon(1e-14));  // gap 1, closing speed 2
+    CHECK(o.va.x() == Approx(-mu).epsilon(1e-14));
+    CHECK(o.vb.x() == Approx(mu).epsilon(1e-14));
+    CHECK(o.rec.impulse == Approx(0.5 * (1 + mu) * 2.0).epsilon(1e-14));
+    CHECK(o.rec.normal_speed == Approx(2.0).epsilon(1e-14));
+    CHECK((o.va + o.vb).norm() < 1e-15);
+}
+
+TEST_CASE("oblique collision keeps tangential velocity and momentum", "[collide]") {
+    const double mu = 0.9;
+    const Vec2 va(1, 0), vb(0, 0);
+    auto o = collide_once({0, 0}, va, {3, 0.5}, vb, mu);
+    const double tau = 3 - std::sqrt(0.75);
+    CHECK(o.t == Approx(tau).epsilon(1e-14));
+    // Normal at contact, from b to a.
+    const Vec2 n = Vec2(tau - 3, -0.5).normalized();
+    const Vec2 t(-n.y(), n.x());
+    const double gn = (va - vb).dot(n);
+    const Vec2 va_exp = va - 0.5 * (1 + mu) * gn * n;
+    const Vec2 vb_exp = vb + 0.5 * (1 + mu) * gn * n;
+    CHECK((o.va - va_exp).norm() < 1e-14);
+    CHECK((o.vb - vb_exp).norm() < 1e-14);
+    CHECK(((o.va - o.vb).dot(t)) == Approx((va - vb).dot(t)).epsilon(1e-13));
+    CHECK(((o.va - o.vb).dot(n)) == Approx(-mu * gn).epsilon(1e-13));
+    CHECK((o.va + o.vb - va - vb).norm() < 1e-15);
+    CHECK(o.rec.impulse == Approx(0.5 * (1 + mu) * std::fabs(gn)).epsilon(1e-14));
+    // Energy lost: (1 - mu^2) gn^2 / 4 (m = 1).
+    const double lost = 0.5 * (va.squaredNorm() + vb.squaredNorm()) -
+                        0.5 * (o.va.squaredNorm() + o.vb.squaredNorm());
+    CHECK(lost == Approx(0.25 * (1 - mu * mu) * gn * gn).epsilon(1e-12));
+}
+
+TEST_CASE("disks collide across the periodic boundary", "[collide]") {
+    SceneDef s = scene_with(0.0, 1.0, Regularise::None);
+    // Disk 0 just inside x = 0 moving left; disk 1 just inside x = L moving right: gap 1.
+    const double L = 10;
+    Engine eng(s, periodic_square(L), {{1.0, 5}, {L - 1.0, 5}}, {{-1, 0}, {1, 0}});
+    Recorder rec;
+    eng.run(1, {&rec});
+    REQUIRE(rec.records.size() == 1);
+    CHECK(rec.records[0].kind == CollisionKind::Disk);
+    CHECK(eng.time() == Approx(0.5).epsilon(1e-14));
+    CHECK(eng.velocity(0).x() == Approx(1.0).epsilon(1e-14));
+    CHECK(eng.velocity(1).x() == Approx(-1.0).epsilon(1e-14));
+}

@@ -1,0 +1,61 @@
+// Elastic hard disks in a periodic box: conservation, and the equation of state from the
+// collision virial against the virial series (PHYSICS.md §4a).
+#include <catch2/catch.hpp>
+#include <cmath>
+
+#include "engine.h"
+#include "observe/virial.h"
+
+using namespace impulse;
+
+namespace {
+SceneDef elastic_box(int n, double eta, std::uint64_t seed) {
+    SceneDef s;
+    s.scene.kind = SceneKind::Box;
+    s.particles.count = n;
+    s.particles.packing_fraction = eta;
+    s.particles.temperature = 1.0;
+    s.physics.gravity = 0;
+    s.physics.restitution = 1.0;
+    s.run.seed = seed;
+    return s;
+}
+}  // namespace
+
+TEST_CASE("elastic gas conserves energy to 1e-10 and momentum over 1e6 collisions", "[gas]") {
+    SceneDef s = elastic_box(500, 0.3, 7);
+    REQUIRE_FALSE(validate(s));
+    Engine eng(s);
+    const double e0 = eng.kinetic_energy();
+    CHECK(eng.temperature() == Approx(1.0).epsilon(1e-12));
+    CHECK(eng.momentum().norm() < 1e-12);
+    eng.run(1000000);
+    CHECK(eng.counts().disk == 1000000);
+    CHECK(std::fabs(eng.kinetic_energy() - e0) / e0 < 1e-10);
+    CHECK(eng.momentum().norm() < 1e-10);
+    CHECK(eng.measure_overlap() < 1e-9);
+    CHECK(eng.all_inside());
+}
+
+TEST_CASE("compressibility from the collision virial matches the virial series", "[gas]") {
+    // Z_ref from B2..B10 (Clisby & McCoy), PHYSICS.md §4a table.
+    struct Point { double eta, z_ref, ref_err; };
+    for (Point p : {Point{0.2, 1.570366, 2e-6}, Point{0.4, 2.8294, 1e-3}}) {
+        SceneDef s = elastic_box(500, p.eta, 11);
+        Engine eng(s);
+        eng.run(50000);  // equilibrate from the lattice (100 collisions per disk)
+        VirialObserver virial;
+        eng.run(1000000, {&virial});
+        const BatchMean z = virial.compressibility();
+        INFO("eta = " << p.eta << " Z = " << z.mean << " +- " << z.error);
+        // Tolerance: 4 standard errors (batch means) plus the reference's own error plus a
+        // finite-size allowance of 0.2% of Z - 1 for N = 500 (O(1/N) corrections).
+        const double tol = 4 * z.error + p.ref_err + 0.002 * (p.z_ref - 1);
+        CHECK(z.error < 0.01);
+        CHECK(std::fabs(z.mean - p.z_ref) < tol);
+        // Enskog identity Z - 1 = sigma omega <I> / (4 T) holds exactly for the same sums.
+        const double T = virial.temperature();
+        CHECK(z.mean - 1 ==
+              Approx(virial.collision_rate() * virial.mean_impulse() / (4 * T)).epsilon(1e-9));
+    }
+}

@@ -1,0 +1,47 @@
+// The paper's hopper: long-run invariants and determinism.
+#include <catch2/catch.hpp>
+
+#include "engine.h"
+#include "observe/flow.h"
+
+using namespace impulse;
+
+TEST_CASE("hopper, 1e6 collisions: no overlap, nothing leaks, count constant, it flows",
+          "[hopper]") {
+    SceneDef s;  // the paper's defaults
+    REQUIRE_FALSE(validate(s));
+    Engine eng(s);
+    REQUIRE(eng.size() == 500);
+    eng.run(150000);
+    const Geometry& g = eng.geometry();
+    FlowObserver flow(g.funnel_top + s.analysis.flow_window_bottom,
+                      g.funnel_top + s.analysis.flow_window_top);
+    eng.run(850000, {&flow});
+    CHECK(eng.counts().collisions() == 1000000);
+    CHECK(eng.size() == 500);
+    CHECK(eng.max_overlap() < 1e-9);
+    CHECK(eng.measure_overlap() < 1e-9);
+    CHECK(eng.all_inside(1e-9));
+    CHECK(eng.counts().sieve_exit > 0);
+    CHECK(eng.counts().injection + eng.counts().inject_retry >= eng.counts().sieve_exit);
+    const BatchMean v = flow.flow_velocity();
+    INFO("flow velocity " << v.mean << " +- " << v.error << ", discharge "
+                          << flow.discharge_rate());
+    CHECK(v.mean > 0);
+    CHECK(v.mean > 3 * v.error);
+    CHECK(flow.discharge_rate() > 0);
+}
+
+TEST_CASE("determinism: the same seed gives the same final state, another seed does not",
+          "[hopper]") {
+    SceneDef s;
+    auto final_hash = [](SceneDef sc) {
+        Engine eng(sc);
+        eng.run(100000);
+        return eng.state_hash();
+    };
+    const auto a = final_hash(s), b = final_hash(s);
+    CHECK(a == b);
+    s.run.seed = 2;
+    CHECK(final_hash(s) != a);
+}
