@@ -47,7 +47,8 @@ std::optional<ValidationError> validate(const SceneDef& s) {
     if (r.events < 0) return fail("run.events", "must not be negative");
     if (r.discard < 0) return fail("run.discard", "must not be negative");
     if (r.discard > r.events)
-        return fail("run.discard", "discards more collisions than run.events simulates");
+        return fail("run.discard", std::to_string(r.discard) + " exceeds run.events = " +
+                                       std::to_string(r.events) + " (lower run.discard)");
     if (!(std::isfinite(r.initial_speed) && r.initial_speed >= 0))
         return fail("run.initial_speed", "must not be negative");
 

@@ -1,1 +1,37 @@
-int main(){}
+// impulse: event-driven simulation of dense granular flow through a 2D hopper.
+// Exit codes: 0 success, 1 runtime failure, 2 bad usage or bad scene (DESIGN.md).
+#include <iostream>
+
+#include "commands.h"
+
+#ifndef IMPULSE_VERSION
+#define IMPULSE_VERSION "dev"
+#endif
+
+int main(int argc, char** argv) {
+    CLI::App app{
+        "impulse: exact event-driven simulation of inelastic hard disks flowing through a 2D "
+        "hopper (Ferguson, Fisher & Chakraborty, EPL 66, 277 (2004)). Units: disk diameter = "
+        "mass = g = 1."};
+    app.set_version_flag("--version", std::string("impulse ") + IMPULSE_VERSION);
+    app.require_subcommand(1);
+    int exit_code = 0;
+    impulse::cli::add_run_command(app, exit_code);
+    impulse::cli::add_bench_command(app, exit_code);
+    try {
+        app.parse(argc, argv);
+    } catch (const CLI::CallForHelp& e) {
+        return app.exit(e);
+    } catch (const CLI::CallForAllHelp& e) {
+        return app.exit(e);
+    } catch (const CLI::CallForVersion& e) {
+        return app.exit(e);
+    } catch (const CLI::ParseError& e) {
+        std::cerr << "impulse: " << e.what() << " (see impulse --help)\n";
+        return 2;
+    } catch (const std::exception& e) {
+        std::cerr << "impulse: " << e.what() << "\n";
+        return 1;
+    }
+    return exit_code;
+}

@@ -1,0 +1,121 @@
+// impulse bench events [--out DIR] [--repeats N] [--quick]
+// Collisions per second of the engine alone (nothing rendered), median of N runs:
+//   (a) the paper's hopper with the flow observer on (collision records written every event);
+//   (b) elastic disks in a periodic box at packing fraction 0.5, N = 500 ... 1e6.
+// Each timed run starts from an equilibrated state (the warm-up is not timed). Figures go to
+// stdout as a markdown table and to DIR/bench_events.csv with the machine they came from.
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+#include <memory>
+
+#include "bench_table.h"
+#include "commands.h"
+#include "engine.h"
+#include "observe/flow.h"
+#include "output.h"
+
+namespace impulse::cli {
+
+namespace {
+
+struct Case {
+    std::string name;
+    SceneDef scene;
+    std::int64_t warmup, timed;
+    bool observe;
+    double target;  // collisions/s the engine issue asks for, 0 if none
+};
+
+double time_case(const Case& c) {
+    Engine eng(c.scene);
+    std::unique_ptr<FlowObserver> flow;
+    std::vector<Observer*> obs;
+    if (c.observe) {
+        const double top = eng.geometry().funnel_top;
+        flow = std::make_unique<FlowObserver>(top + 1, top + 6);
+        obs.push_back(flow.get());
+    }
+    eng.run(c.warmup);
+    const auto t0 = std::chrono::steady_clock::now();
+    eng.run(c.timed, obs);
+    const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    return static_cast<double>(c.timed) / s;
+}
+
+int bench_events(const std::filesystem::path& out, int repeats, bool quick) {
+    std::vector<Case> cases;
+    {
+        SceneDef s;  // the paper's hopper
+        cases.push_back({"hopper N=500 (paper), observers on", s, 150000, quick ? 200000 : 1000000,
+                         true, 3.0e6});
+    }
+    const std::vector<std::int64_t> sizes =
+        quick ? std::vector<std::int64_t>{500, 4096} : std::vector<std::int64_t>{500, 4096, 65536, 1000000};
+    for (std::int64_t n : sizes) {
+        SceneDef s;
+        s.scene.kind = SceneKind::Box;
+        s.particles.count = n;
+        s.particles.packing_fraction = 0.5;
+        s.physics.gravity = 0;
+        s.physics.restitution = 1.0;
+        const std::int64_t timed = quick ? 200000 : std::max<std::int64_t>(1000000, 2 * n);
+        const double target = n == 4096 ? 2.5e6 : (n == 1000000 ? 1.25e6 : 0.0);
+        cases.push_back({"box N=" + std::to_string(n) + " eta=0.5 elastic", s, std::max<std::int64_t>(n, 100000),
+                         timed, false, target});
+    }
+    if (auto err = make_output_dir(out); !err.empty()) {
+        std::cerr << "impulse: " << err << "\n";
+        return 2;
+    }
+    const std::string machine = machine_description();
+    std::cout << "impulse bench events: collisions per second, median of " << repeats
+              << " runs\nmachine: " << machine << "\n\n"
+              << "| case | median collisions/s | min | max | target | median / target |\n"
+              << "|---|---|---|---|---|---|\n";
+    std::string csv = "case,median_per_s,min_per_s,max_per_s,target_per_s,repeats,timed_collisions,machine\n";
+    for (const auto& c : cases) {
+        std::vector<double> rates;
+        for (int r = 0; r < repeats; ++r) rates.push_back(time_case(c));
+        const double med = median(rates);
+        const double lo = *std::min_element(rates.begin(), rates.end());
+        const double hi = *std::max_element(rates.begin(), rates.end());
+        char line[512];
+        std::snprintf(line, sizeof line, "| %s | %.3g | %.3g | %.3g | %s | %s |\n", c.name.c_str(),
+                      med, lo, hi, c.target > 0 ? std::to_string(c.target / 1e6).substr(0, 4).append("M").c_str() : "-",
+                      c.target > 0 ? std::to_string(med / c.target).substr(0, 4).c_str() : "-");
+        std::cout << line << std::flush;
+        std::snprintf(line, sizeof line, "\"%s\",%.6g,%.6g,%.6g,%.6g,%d,%lld,\"%s\"\n", c.name.c_str(),
+                      med, lo, hi, c.target, repeats, static_cast<long long>(c.timed), machine.c_str());
+        csv += line;
+    }
+    write_file_atomic(out / "bench_events.csv", csv);
+    std::cout << "\nwrote " << (out / "bench_events.csv").string() << "\n";
+    return 0;
+}
+
+}  // namespace
+
+void add_bench_command(CLI::App& app, int& exit_code) {
+    struct Args {
+        std::string which;
+        std::string out = "bench";
+        int repeats = 5;
+        bool quick = false;
+    };
+    auto args = std::make_shared<Args>();
+    CLI::App* bench = app.add_subcommand("bench", "Benchmarks that print measured figures");
+    bench->add_option("which", args->which, "events: engine collisions per second")
+        ->required()
+        ->check(CLI::IsMember({"events"}));
+    bench->add_option("--out", args->out, "folder for the CSV results (default bench)");
+    bench->add_option("--repeats", args->repeats, "timed runs per case; the median is reported (default 5)")
+        ->check(CLI::Range(1, 1000));
+    bench->add_flag("--quick", args->quick, "short runs and small sizes only (a smoke test, not a figure)");
+    bench->callback([args, &exit_code] {
+        exit_code = bench_events(args->out, args->repeats, args->quick);
+    });
+}
+
+}  // namespace impulse::cli

@@ -1,0 +1,68 @@
+// impulse run [SCENE.toml] [--set KEY=VALUE]... [--events N] [--seed S] [--out DIR] [--quiet]
+#include <unistd.h>
+
+#include <iostream>
+
+#include "commands.h"
+#include "scene_file.h"
+#include "scene_keys.h"
+#include "simulate.h"
+
+namespace impulse::cli {
+
+std::string scene_keys_help() {
+    const SceneDef defaults;
+    std::string s = "Scene keys (TOML sections; override any with --set section.key=value):\n";
+    for (const auto& k : scene_keys()) {
+        std::string line = "  " + k.name;
+        line.resize(std::max<std::size_t>(line.size() + 1, 34), ' ');
+        std::string def = k.get(defaults);
+        line += def;
+        line.resize(std::max<std::size_t>(line.size() + 1, 46), ' ');
+        s += line + "[" + k.unit + "] " + k.help + "\n";
+    }
+    return s;
+}
+
+void add_run_command(CLI::App& app, int& exit_code) {
+    struct Args {
+        SceneSource src;
+        std::int64_t events = -1;
+        std::uint64_t seed = 0;
+        std::string out = "out";
+        bool quiet = false;
+    };
+    auto args = std::make_shared<Args>();
+    CLI::App* run = app.add_subcommand(
+        "run", "Simulate a scene (default: the paper's hopper) and write its results to --out");
+    run->add_option("scene", args->src.file,
+                    "scene file (TOML); without one, the embedded default: the paper's hopper");
+    run->add_option("--set", args->src.sets,
+                    "override a scene key, e.g. --set hopper.opening=5 (repeatable)")
+        ->type_name("KEY=VALUE");
+    CLI::Option* events = run->add_option("--events", args->events,
+                    "collisions to simulate, discarded ones included (run.events; default 2e6)");
+    CLI::Option* seed = run->add_option("--seed", args->seed, "random seed (run.seed; default 1)");
+    run->add_option("--out", args->out, "output folder (created; default out)");
+    run->add_flag("--quiet,-q", args->quiet, "no progress line on stderr");
+    run->footer(scene_keys_help());
+    run->callback([args, events, seed, &exit_code] {
+        SceneSource src = args->src;
+        if (events->count()) src.sets.push_back("run.events=" + std::to_string(args->events));
+        if (seed->count()) src.sets.push_back("run.seed=" + std::to_string(args->seed));
+        SceneResult res = load_scene(src);
+        if (!res.error.empty()) {
+            std::cerr << "impulse: " << res.error << "\n";
+            exit_code = 2;
+            return;
+        }
+        SimulateOptions opt;
+        opt.out = args->out;
+        opt.progress = !args->quiet && isatty(STDERR_FILENO);
+        exit_code = simulate(res.scene, opt);
+        if (exit_code == 0 && !args->quiet)
+            std::cout << "impulse: wrote " << (opt.out / "summary.json").string() << "\n";
+    });
+}
+
+}  // namespace impulse::cli

@@ -1,0 +1,146 @@
+#include "simulate.h"
+
+#include <chrono>
+#include <cstdio>
+#include <iostream>
+#include <memory>
+
+#include "check.h"
+#include "engine.h"
+#include "observe/flow.h"
+#include "observe/virial.h"
+#include "output.h"
+#include "progress.h"
+#include "scene_keys.h"
+
+namespace impulse::cli {
+
+namespace {
+
+Json counts_json(const EventCounts& c) {
+    Json v;
+    v.add("cell", c.cell)
+        .add("stale", c.stale)
+        .add("graze", c.graze)
+        .add("injection", c.injection)
+        .add("inject_retry", c.inject_retry);
+    Json j;
+    j.add("disk", c.disk)
+        .add("wall", c.wall)
+        .add("sieve_reflect", c.sieve_reflect)
+        .add("sieve_exit", c.sieve_exit)
+        .add("virtual", v);
+    return j;
+}
+
+// 64-bit hash as 16 hex digits: JSON numbers above 2^53 do not survive most readers.
+std::string hex64(std::uint64_t h) {
+    char buf[17];
+    std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(h));
+    return buf;
+}
+
+}  // namespace
+
+int simulate(const SceneDef& scene, const SimulateOptions& opt) {
+    const auto t_start = std::chrono::steady_clock::now();
+    std::unique_ptr<Engine> engine;
+    try {
+        engine = std::make_unique<Engine>(scene);
+    } catch (const ValidationFailure& f) {
+        std::cerr << "impulse: " << f.error.message() << "\n";
+        return 2;
+    }
+    if (auto err = make_output_dir(opt.out); !err.empty()) {
+        std::cerr << "impulse: " << err << "\n";
+        return 2;
+    }
+    write_file_atomic(opt.out / "scene.resolved.toml",
+                      "# impulse: every parameter of this run as used; `impulse run` on this file "
+                      "reproduces it.\n" + scene_to_toml(scene));
+
+    Engine& eng = *engine;
+    std::vector<Observer*> observers;
+    std::unique_ptr<FlowObserver> flow;
+    std::unique_ptr<VirialObserver> virial;
+    if (scene.scene.kind == SceneKind::Hopper && scene.analysis.flow) {
+        const double top = eng.geometry().funnel_top;
+        flow = std::make_unique<FlowObserver>(top + scene.analysis.flow_window_bottom,
+                                              top + scene.analysis.flow_window_top);
+        observers.push_back(flow.get());
+    }
+    if (scene.scene.kind == SceneKind::Box) {
+        virial = std::make_unique<VirialObserver>();
+        observers.push_back(virial.get());
+    }
+
+    // Chunks of whole windows, so the split into progress chunks never changes a result.
+    const std::int64_t chunk = scene.analysis.window * 100;
+    std::string error;
+    Progress progress(opt.progress, "[run]", scene.run.events);
+    const auto t_sim = std::chrono::steady_clock::now();
+    try {
+        std::int64_t done = 0;
+        while (done < scene.run.discard) {
+            const std::int64_t n = std::min(chunk, scene.run.discard - done);
+            eng.run(n);
+            done += n;
+            progress.update(done, eng.time());
+        }
+        while (done < scene.run.events) {
+            const std::int64_t n = std::min(chunk, scene.run.events - done);
+            eng.run(n, observers);
+            done += n;
+            progress.update(done, eng.time());
+        }
+    } catch (const InvariantError& e) {  // StallError included
+        error = e.what();
+    }
+    progress.finish();
+    const double sim_seconds =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t_sim).count();
+
+    const EventCounts& c = eng.counts();
+    const std::int64_t collisions = c.collisions();
+    Json s;
+    s.add("completed", error.empty());
+    if (!error.empty()) s.add("error", error);
+    s.add("interrupted", false)
+        .add("events", collisions)
+        .add("discarded_events", std::min<std::int64_t>(collisions, scene.run.discard))
+        .add("sim_time", eng.time())
+        .add("wall_seconds",
+             std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count())
+        .add("events_per_second", sim_seconds > 0 ? static_cast<double>(collisions) / sim_seconds : 0.0)
+        .add("seed", scene.run.seed)
+        .add("effects", eng.effects())
+        .add("counts", counts_json(c))
+        .add("regularised_fraction",
+             collisions > 0 ? static_cast<double>(c.regularised) / static_cast<double>(collisions) : 0.0);
+    if (flow) {
+        const BatchMean v = flow->flow_velocity();
+        s.add("flow_velocity", v.mean)
+            .add("flow_velocity_error", v.error)
+            .add("discharge_rate", flow->discharge_rate());
+    }
+    if (virial) {
+        const BatchMean z = virial->compressibility();
+        s.add("compressibility", z.mean)
+            .add("compressibility_error", z.error)
+            .add("collision_rate", virial->collision_rate())
+            .add("mean_impulse", virial->mean_impulse());
+    }
+    s.add("max_overlap", std::max(eng.max_overlap(), eng.measure_overlap()))
+        .add("kinetic_energy", eng.kinetic_energy())
+        .add("temperature", eng.temperature())
+        .add("state_hash", hex64(eng.state_hash()));
+    write_file_atomic(opt.out / "summary.json", s.str() + "\n");
+
+    if (!error.empty()) {
+        std::cerr << "impulse: " << error << " (partial results in " << opt.out.string() << ")\n";
+        return 1;
+    }
+    return 0;
+}
+
+}  // namespace impulse::cli
