@@ -35,7 +35,8 @@ class EventLoop {
     static constexpr bool Record = Config::Record;
 
 public:
-    explicit EventLoop(Engine& e) : e_(e), g_(Gravity ? e.p_.gravity : Vec2(0, 0)) {}
+    explicit EventLoop(Engine& e)
+        : e_(e), g_(Gravity ? e.p_.gravity : Vec2(0, 0)), period_(e.cells_.extent()) {}
 
     // Predict every disk's next event from scratch (start, and after any outside change).
     void predict_all() {
@@ -138,18 +139,36 @@ private:
     }
 
     // --- prediction ----------------------------------------------------------------------------
+    // The best collision candidate found so far, as a time from now, kept in registers while the
+    // neighbour cells are scanned and written back to the disk's PendingEvent once.
+    struct Candidate {
+        double tau;
+        std::uint32_t partner, partner_count;
+        EventKind kind;
+    };
+
     void predict_full(std::uint32_t i) {
         advance(i);
-        PendingEvent& pe = e_.pending_[i];
-        pe.t_coll = kInf;
-        pe.kind = EventKind::None;
+        Candidate best{kInf, 0, 0, EventKind::None};
         const int c = e_.disk_[i].cell;
         const int cx = e_.cells_.cx(c), cy = e_.cells_.cy(c);
+        // Own cell first: the likeliest partners give a tight bound early (predict.h).
+        scan_cell(i, cx, cy, best);
         for (int dy = -1; dy <= 1; ++dy)
-            for (int dx = -1; dx <= 1; ++dx) scan_cell(i, cx + dx, cy + dy);
-        if constexpr (!Periodic) scan_walls(i, c);
+            for (int dx = -1; dx <= 1; ++dx)
+                if (dx != 0 || dy != 0) scan_cell(i, cx + dx, cy + dy, best);
+        if constexpr (!Periodic) scan_walls(i, c, best);
+        store(i, best);
         cell_crossing(i);
         schedule(i);
+    }
+
+    void store(std::uint32_t i, const Candidate& best) {
+        PendingEvent& pe = e_.pending_[i];
+        pe.t_coll = e_.now_ + best.tau;
+        pe.kind = best.kind;
+        pe.partner = best.partner;
+        pe.partner_count = best.partner_count;
     }
 
     void schedule(std::uint32_t i) {
@@ -157,59 +176,50 @@ private:
         e_.queue_.set(i, pe.t_cell < pe.t_coll ? pe.t_cell : pe.t_coll);
     }
 
-    void scan_cell(std::uint32_t i, int x, int y) {
+    // Disks of cell (x, y) as partners of disk i (which is at the current time).
+    void scan_cell(std::uint32_t i, int x, int y, Candidate& best) {
         const CellGrid& cg = e_.cells_;
         Vec2 shift(0, 0);
         if constexpr (Periodic) {
-            const Vec2 L = cg.extent();
-            if (x < 0) { x += cg.nx(); shift.x() = -L.x(); }
-            else if (x >= cg.nx()) { x -= cg.nx(); shift.x() = L.x(); }
-            if (y < 0) { y += cg.ny(); shift.y() = -L.y(); }
-            else if (y >= cg.ny()) { y -= cg.ny(); shift.y() = L.y(); }
+            if (x < 0) { x += cg.nx(); shift.x() = -period_.x(); }
+            else if (x >= cg.nx()) { x -= cg.nx(); shift.x() = period_.x(); }
+            if (y < 0) { y += cg.ny(); shift.y() = -period_.y(); }
+            else if (y >= cg.ny()) { y -= cg.ny(); shift.y() = period_.y(); }
         } else {
             if (x < 0 || x >= cg.nx() || y < 0 || y >= cg.ny()) return;
         }
-        for (int j = cg.head(cg.index(x, y)); j >= 0; j = cg.next(j))
-            if (static_cast<std::uint32_t>(j) != i) consider_pair(i, static_cast<std::uint32_t>(j), shift);
-    }
-
-    void consider_pair(std::uint32_t i, std::uint32_t j, const Vec2& shift) {
-        const DiskState& a = e_.disk_[i];  // already at now
-        const DiskState& b = e_.disk_[j];
-        const double dt = e_.now_ - b.t;
-        Vec2 rb, vb;
-        if constexpr (Gravity) {
-            rb = flight_position(b.r, b.v, g_, dt);
-            vb = flight_velocity(b.v, g_, dt);
-        } else {
-            rb = b.r + dt * b.v;
-            vb = b.v;
-        }
-        Vec2 dr = a.r - rb;
-        if constexpr (Periodic) dr -= shift;
-        const double tau = predict_disk_disk(dr, a.v - vb, e_.p_.sigma2);
-        PendingEvent& pe = e_.pending_[i];
-        const double t = e_.now_ + tau;
-        if (t < pe.t_coll) {
-            pe.t_coll = t;
-            pe.kind = EventKind::Disk;
-            pe.partner = j;
-            pe.partner_count = b.count;
+        const DiskState& a = e_.disk_[i];
+        Vec2 ra = a.r;
+        if constexpr (Periodic) ra -= shift;  // the image of i next to this cell
+        const Vec2 va = a.v;
+        const double now = e_.now_, sigma2 = e_.p_.sigma2;
+        for (int j = cg.head(cg.index(x, y)); j >= 0; j = cg.next(j)) {
+            if (static_cast<std::uint32_t>(j) == i) continue;
+            const DiskState& b = e_.disk_[j];
+            const double dt = now - b.t;
+            Vec2 rb, vb;
+            if constexpr (Gravity) {
+                rb = flight_position(b.r, b.v, g_, dt);
+                vb = flight_velocity(b.v, g_, dt);
+            } else {
+                rb = b.r + dt * b.v;
+                vb = b.v;
+            }
+            const double tau = predict_disk_disk(ra - rb, va - vb, sigma2, best.tau);
+            if (tau < best.tau) best = {tau, static_cast<std::uint32_t>(j), b.count, EventKind::Disk};
         }
     }
 
-    void scan_walls(std::uint32_t i, int cell) {
+    void scan_walls(std::uint32_t i, int cell, Candidate& best) {
         const DiskState& d = e_.disk_[i];
         const auto& walls = e_.geometry_.walls;
-        PendingEvent& pe = e_.pending_[i];
         for (const std::uint16_t* w = e_.cells_.walls_begin(cell); w != e_.cells_.walls_end(cell); ++w) {
             const Wall& wall = walls[*w];
             const double h0 = wall_distance(wall, d.r) - e_.p_.radius;
             const double h1 = wall.normal.dot(d.v);
             const double h2 = Gravity ? wall.normal.dot(g_) : 0.0;
             const double tau = predict_gap_closing(h0, h1, h2);
-            const double t = e_.now_ + tau;
-            if (!(t < pe.t_coll)) continue;
+            if (!(tau < best.tau)) continue;
             // The contact point must lie on the segment. The domain is convex, so a contact off
             // the segment is always preceded by one with the neighbouring wall; the tolerance of
             // half a radius only keeps roundoff at a corner from rejecting a real contact.
@@ -219,9 +229,7 @@ private:
             const double s = wall.tangent.dot(rc - wall.p0);
             const double tol = 0.5 * e_.p_.radius;
             if (s < -tol || s > wall.length + tol) continue;
-            pe.t_coll = t;
-            pe.kind = EventKind::Wall;
-            pe.partner = *w;
+            best = {tau, *w, 0, EventKind::Wall};
         }
     }
 
@@ -256,7 +264,7 @@ private:
         CellGrid& cg = e_.cells_;
         int x = cg.cx(d.cell) + pe.cell_dx, y = cg.cy(d.cell) + pe.cell_dy;
         if constexpr (Periodic) {
-            const Vec2 L = cg.extent();
+            const Vec2& L = period_;
             if (x < 0) { x += cg.nx(); d.r.x() += L.x(); }
             else if (x >= cg.nx()) { x -= cg.nx(); d.r.x() -= L.x(); }
             if (y < 0) { y += cg.ny(); d.r.y() += L.y(); }
@@ -279,9 +287,11 @@ private:
             return;
         }
         // Only the strip of cells that just became adjacent can hold new partners.
-        if (dx != 0) for (int k = -1; k <= 1; ++k) scan_cell(i, x + dx, y + k);
-        if (dy != 0) for (int k = -1; k <= 1; ++k) scan_cell(i, x + k, y + dy);
-        if constexpr (!Periodic) scan_walls(i, cell);
+        Candidate best{pe.t_coll - e_.now_, pe.partner, pe.partner_count, pe.kind};
+        if (dx != 0) for (int k = -1; k <= 1; ++k) scan_cell(i, x + dx, y + k, best);
+        if (dy != 0) for (int k = -1; k <= 1; ++k) scan_cell(i, x + k, y + dy, best);
+        if constexpr (!Periodic) scan_walls(i, cell, best);
+        store(i, best);
         cell_crossing(i);
         schedule(i);
     }
@@ -306,9 +316,8 @@ private:
         DiskState& b = e_.disk_[j];
         Vec2 dr = a.r - b.r;
         if constexpr (Periodic) {
-            const Vec2 L = e_.cells_.extent();
-            dr.x() -= L.x() * std::nearbyint(dr.x() / L.x());
-            dr.y() -= L.y() * std::nearbyint(dr.y() / L.y());
+            dr.x() -= period_.x() * std::nearbyint(dr.x() / period_.x());
+            dr.y() -= period_.y() * std::nearbyint(dr.y() / period_.y());
         }
         const double dist = dr.norm();
         const Vec2 n = dr / dist;
@@ -481,6 +490,7 @@ private:
 
     Engine& e_;
     const Vec2 g_;
+    const Vec2 period_;  // periodic box side lengths
 };
 
 }  // namespace impulse

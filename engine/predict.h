@@ -22,11 +22,19 @@ namespace impulse {
 // Two disks at separation dr = r_i - r_j and relative velocity dv = v_i - v_j at the same time;
 // contact distance sigma (sigma2 = sigma^2). Gravity cancels in relative motion, so this is exact
 // with or without it, provided both disks were brought to the same time first.
-inline double predict_disk_disk(const Vec2& dr, const Vec2& dv, double sigma2) {
+//
+// `bound`: the caller only wants events sooner than this (its best candidate so far). Since
+// sqrt(disc) <= |b|, tau >= c / (2|b|); when that lower bound already reaches `bound` the
+// square root and the division are skipped and kInf returned. The margin of 1e-12 keeps the
+// shortcut from ever deciding a near-tie that full evaluation would decide the other way by
+// rounding. Events sooner than the bound come out bit-identical to the unbounded call.
+inline double predict_disk_disk(const Vec2& dr, const Vec2& dv, double sigma2,
+                                double bound = kInf) {
     const double b = dr.dot(dv);
     if (b >= 0) return kInf;  // receding or sliding past: never an event
-    const double a = dv.squaredNorm();
     const double c = dr.squaredNorm() - sigma2;
+    if (c > 0 && c >= -2.0 * b * bound * (1.0 + 1e-12)) return kInf;  // cannot beat `bound`
+    const double a = dv.squaredNorm();
     const double disc = b * b - a * c;
     if (disc <= 0) return kInf;  // miss
     return std::max(0.0, c / (-b + std::sqrt(disc)));

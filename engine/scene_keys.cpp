@@ -193,16 +193,16 @@ std::vector<SceneKey> build_keys() {
                          "hopper: rms speed of the random initial velocities", &S::run,
                          &RunDef::initial_speed));
 
-    k.push_back(make_key("analysis.impulses", "-", "record the impulse distribution",
+    k.push_back(make_key("analysis.impulses", "-", "record the impulse distribution [reserved: measurements not yet built]",
                          &S::analysis, &AnalysisDef::impulses));
     k.push_back(make_key("analysis.frequent_factor", "-",
-                         "omega0 = 1/(factor * tau_bar) defines frequent colliders", &S::analysis,
+                         "omega0 = 1/(factor * tau_bar) defines frequent colliders [reserved]", &S::analysis,
                          &AnalysisDef::frequent_factor));
-    k.push_back(make_key("analysis.window", "events", "classification window (collisions)",
+    k.push_back(make_key("analysis.window", "events", "collisions per observer window (flow and pressure samples, frequent-collider classification)",
                          &S::analysis, &AnalysisDef::window));
-    k.push_back(make_key("analysis.clusters", "-", "find clusters of frequent colliders",
+    k.push_back(make_key("analysis.clusters", "-", "find clusters of frequent colliders [reserved]",
                          &S::analysis, &AnalysisDef::clusters));
-    k.push_back(make_key("analysis.i_min", "<I>", "I_min of the ratio P(I_peak)/P(I_min)",
+    k.push_back(make_key("analysis.i_min", "<I>", "I_min of the ratio P(I_peak)/P(I_min) [reserved]",
                          &S::analysis, &AnalysisDef::i_min));
     k.push_back(make_key("analysis.flow", "-", "measure the flow velocity (hopper)",
                          &S::analysis, &AnalysisDef::flow));
@@ -213,15 +213,15 @@ std::vector<SceneKey> build_keys() {
                          "flow velocity window: upper edge above the funnel top", &S::analysis,
                          &AnalysisDef::flow_window_top));
 
-    k.push_back(make_key("output.snapshot_every", "events", "collisions between snapshots",
+    k.push_back(make_key("output.snapshot_every", "events", "collisions between snapshots [reserved: renderer not yet built]",
                          &S::output, &OutputDef::snapshot_every));
-    k.push_back(make_key("output.movie", "-", "write movie.mp4", &S::output, &OutputDef::movie));
-    k.push_back(make_key("output.frames", "-", "write PNG frames", &S::output, &OutputDef::frames));
-    k.push_back(make_key("output.plots", "-", "write plots", &S::output, &OutputDef::plots));
-    k.push_back(make_key("output.width", "px", "frame width", &S::output, &OutputDef::width));
-    k.push_back(make_key("output.height", "px", "frame height", &S::output, &OutputDef::height));
-    k.push_back(make_key("output.fps", "1/s", "movie frame rate", &S::output, &OutputDef::fps));
-    k.push_back(make_key("output.trajectory", "-", "trajectory export: \"none\" or \"xyz\"",
+    k.push_back(make_key("output.movie", "-", "write movie.mp4 [reserved]", &S::output, &OutputDef::movie));
+    k.push_back(make_key("output.frames", "-", "write PNG frames [reserved]", &S::output, &OutputDef::frames));
+    k.push_back(make_key("output.plots", "-", "write plots [reserved]", &S::output, &OutputDef::plots));
+    k.push_back(make_key("output.width", "px", "frame width [reserved]", &S::output, &OutputDef::width));
+    k.push_back(make_key("output.height", "px", "frame height [reserved]", &S::output, &OutputDef::height));
+    k.push_back(make_key("output.fps", "1/s", "movie frame rate [reserved]", &S::output, &OutputDef::fps));
+    k.push_back(make_key("output.trajectory", "-", "trajectory export: \"none\" or \"xyz\" [reserved]",
                          &S::output, &OutputDef::trajectory));
     return k;
 }

@@ -40,17 +40,20 @@ TEST_CASE("elastic gas conserves energy to 1e-10 and momentum over 1e6 collision
 TEST_CASE("compressibility from the collision virial matches the virial series", "[gas]") {
     // Z_ref from B2..B10 (Clisby & McCoy), PHYSICS.md §4a table.
     struct Point { double eta, z_ref, ref_err; };
+    // N = 2000: at N = 500 the microcanonical O(1/N) corrections are visible (Z - 1 is 0.6% low
+    // at eta = 0.2: 1.5670 +- 0.0006), at 2000 and 8000 they are within the statistics
+    // (1.5704 +- 0.0003, 1.5706 +- 0.0004; `impulse run media/scenes/elastic-box.toml`).
     for (Point p : {Point{0.2, 1.570366, 2e-6}, Point{0.4, 2.8294, 1e-3}}) {
-        SceneDef s = elastic_box(500, p.eta, 11);
+        SceneDef s = elastic_box(2000, p.eta, 11);
         Engine eng(s);
-        eng.run(50000);  // equilibrate from the lattice (100 collisions per disk)
+        eng.run(40000);  // equilibrate from the lattice (40 collisions per disk)
         VirialObserver virial;
         eng.run(1000000, {&virial});
         const BatchMean z = virial.compressibility();
         INFO("eta = " << p.eta << " Z = " << z.mean << " +- " << z.error);
         // Tolerance: 4 standard errors (batch means) plus the reference's own error plus a
-        // finite-size allowance of 0.2% of Z - 1 for N = 500 (O(1/N) corrections).
-        const double tol = 4 * z.error + p.ref_err + 0.002 * (p.z_ref - 1);
+        // finite-size allowance of 0.1% of Z - 1 for N = 2000.
+        const double tol = 4 * z.error + p.ref_err + 0.001 * (p.z_ref - 1);
         CHECK(z.error < 0.01);
         CHECK(std::fabs(z.mean - p.z_ref) < tol);
         // Enskog identity Z - 1 = sigma omega <I> / (4 T) holds exactly for the same sums.

@@ -1,0 +1,196 @@
+// The `impulse` command line, exercised through the real binary: exit codes, one-line errors,
+// overrides, and reproducibility from scene.resolved.toml.
+#include <sys/wait.h>
+
+#include <catch2/catch.hpp>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <regex>
+#include <sstream>
+
+namespace fs = std::filesystem;
+
+namespace {
+
+struct Result {
+    int code;
+    std::string out, err;
+};
+
+std::string slurp(const fs::path& p) {
+    std::ifstream in(p);
+    std::stringstream s;
+    s << in.rdbuf();
+    return s.str();
+}
+
+fs::path scratch(const std::string& name) {
+    const fs::path d = fs::temp_directory_path() / ("impulse-cli-" + std::to_string(getpid())) / name;
+    fs::remove_all(d);
+    fs::create_directories(d.parent_path());
+    return d;
+}
+
+Result impulse(const std::string& args) {
+    const fs::path base = scratch("io");
+    fs::create_directories(base);
+    const std::string cmd = std::string(IMPULSE_BIN) + " " + args + " > " + (base / "out").string() +
+                            " 2> " + (base / "err").string() + " < /dev/null";
+    const int status = std::system(cmd.c_str());
+    return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, slurp(base / "out"), slurp(base / "err")};
+}
+
+int lines(const std::string& s) {
+    int n = 0;
+    for (char c : s) n += c == '\n';
+    return n;
+}
+
+// The value of a top-level number in summary.json (enough for the keys we check).
+double json_number(const std::string& json, const std::string& key) {
+    std::smatch m;
+    const std::regex re("\"" + key + "\": (-?[0-9.eE+-]+)");
+    REQUIRE(std::regex_search(json, m, re));
+    return std::stod(m[1]);
+}
+
+const std::string kShort = "--events 20000 --set run.discard=5000 -q";
+
+}  // namespace
+
+TEST_CASE("bad input: one line naming the key or path, exit 2, no output folder", "[cli]") {
+    const fs::path out = scratch("bad");
+    const fs::path scene = scratch("scene.toml");
+    struct Case {
+        std::string args, needle;
+    };
+    std::ofstream(scene.string() + ".malformed") << "[hopper]\nwidth = 20\nopening = six\n";
+    std::ofstream(scene.string() + ".unknown") << "[hopper]\nwidht = 20\n";
+    std::ofstream(scene.string() + ".range") << "[physics]\n\nrestitution = 1.5\n";
+    std::ofstream(scene.string() + ".geometry") << "[hopper]\nopening = 30\n";
+    const std::vector<Case> cases = {
+        {"run /no/such/scene.toml", "/no/such/scene.toml"},
+        {"run " + scene.string() + ".malformed", "scene.toml.malformed:3: hopper.opening"},
+        {"run " + scene.string() + ".unknown", "hopper.widht: unknown key"},
+        {"run " + scene.string() + ".range", "scene.toml.range:3: physics.restitution"},
+        {"run " + scene.string() + ".geometry", "hopper.opening: is wider than the hopper"},
+        {"run --set physics.tc=-1", "physics.tc"},
+        {"run --set hopper.sieve_reflect", "expected KEY=VALUE"},
+        {"run --set particles.count=100000", "particles.count"},
+        {"run --events -5", "run.events"},
+        {"run --nonsense", "--nonsense"},
+    };
+    for (const auto& c : cases) {
+        INFO(c.args);
+        const Result r = impulse(c.args + " --out " + out.string());
+        CHECK(r.code == 2);
+        CHECK(lines(r.err) == 1);
+        CHECK(r.err.find(c.needle) != std::string::npos);
+        CHECK(r.err.rfind("impulse: ", 0) == 0);
+        CHECK_FALSE(fs::exists(out));
+    }
+}
+
+TEST_CASE("an output folder that cannot be created is bad input", "[cli]") {
+    const fs::path file = scratch("a-file");
+    std::ofstream(file) << "x";
+    const Result r = impulse("run " + kShort + " --out " + (file / "sub").string());
+    CHECK(r.code == 2);
+    CHECK(lines(r.err) == 1);
+    CHECK(r.err.find("a-file") != std::string::npos);
+}
+
+TEST_CASE("run writes summary.json with the contract keys and a valid resolved scene", "[cli]") {
+    const fs::path out = scratch("run");
+    const Result r = impulse("run " + kShort + " --out " + out.string());
+    REQUIRE(r.code == 0);
+    const std::string s = slurp(out / "summary.json");
+    for (const char* key : {"events", "discarded_events", "sim_time", "wall_seconds",
+                            "events_per_second", "seed", "effects", "counts", "flow_velocity",
+                            "max_overlap", "kinetic_energy", "temperature", "regularised_fraction",
+                            "interrupted"}) {
+        INFO(key);
+        CHECK(s.find(std::string("\"") + key + "\":") != std::string::npos);
+    }
+    CHECK(json_number(s, "events") == 20000);
+    CHECK(json_number(s, "discarded_events") == 5000);
+    CHECK(json_number(s, "max_overlap") < 1e-9);
+    CHECK(s.find("\"gravity\"") != std::string::npos);
+    // No temporary files left behind.
+    for (const auto& f : fs::directory_iterator(out)) CHECK(f.path().extension() != ".tmp");
+
+    // The resolved scene reproduces the run (wall-clock fields aside).
+    const fs::path again = scratch("again");
+    REQUIRE(impulse("run " + (out / "scene.resolved.toml").string() + " -q --out " +
+                    again.string()).code == 0);
+    const std::string t = slurp(again / "summary.json");
+    auto strip = [](std::string x) {
+        return std::regex_replace(x, std::regex("\"(wall_seconds|events_per_second)\": [^\n]*\n"), "");
+    };
+    CHECK(strip(s) == strip(t));
+}
+
+TEST_CASE("set overrides the scene file (--set, --seed), and the resolved scene says so", "[cli]") {
+    const fs::path scene = scratch("set.toml");
+    std::ofstream(scene) << "[hopper]\nopening = 5\n[run]\nseed = 3\n";
+    const fs::path out = scratch("set");
+    REQUIRE(impulse("run " + scene.string() + " " + kShort + " --set hopper.opening=7 --out " +
+                    out.string()).code == 0);
+    const std::string resolved = slurp(out / "scene.resolved.toml");
+    CHECK(resolved.find("opening = 7.0") != std::string::npos);
+    CHECK(resolved.find("seed = 3") != std::string::npos);
+    // --seed is --set run.seed: it overrides the file too.
+    const fs::path out2 = scratch("set2");
+    REQUIRE(impulse("run " + scene.string() + " " + kShort + " --seed 9 --out " + out2.string())
+                .code == 0);
+    CHECK(slurp(out2 / "scene.resolved.toml").find("seed = 9") != std::string::npos);
+}
+
+TEST_CASE("shipped scenes load, run and validate", "[cli]") {
+    for (const auto& f : fs::directory_iterator(fs::path(IMPULSE_SOURCE_DIR) / "media" / "scenes")) {
+        if (f.path().extension() != ".toml") continue;
+        INFO(f.path());
+        const fs::path out = scratch("shipped");
+        const Result r = impulse("run " + f.path().string() + " " + kShort + " --out " + out.string());
+        CHECK(r.code == 0);
+        CHECK(r.err.empty());
+        // The first line of every shipped scene says what it shows.
+        CHECK(slurp(f.path()).rfind("# ", 0) == 0);
+    }
+}
+
+TEST_CASE("the paper scene file is the embedded default", "[cli]") {
+    const fs::path a = scratch("default"), b = scratch("paper");
+    REQUIRE(impulse("run " + kShort + " --out " + a.string()).code == 0);
+    REQUIRE(impulse("run " + (fs::path(IMPULSE_SOURCE_DIR) / "media/scenes/paper.toml").string() +
+                    " " + kShort + " --out " + b.string()).code == 0);
+    CHECK(slurp(a / "scene.resolved.toml") == slurp(b / "scene.resolved.toml"));
+}
+
+TEST_CASE("an unregularised collapse is a runtime failure with a valid partial summary", "[cli]") {
+    const fs::path out = scratch("stall");
+    // Elastic walls, perfectly inelastic-ish disks, no remedy: the hopper jams into collapse.
+    const Result r = impulse("run --set physics.regularise=none --set physics.restitution=0.05 "
+                             "--events 3000000 --set run.discard=0 -q --out " + out.string());
+    CHECK(r.code == 1);
+    CHECK(lines(r.err) == 1);
+    CHECK(r.err.find("collapse") != std::string::npos);
+    const std::string s = slurp(out / "summary.json");
+    CHECK(s.find("\"completed\": false") != std::string::npos);
+    CHECK(s.find("\"error\":") != std::string::npos);
+}
+
+TEST_CASE("README lists every scene key", "[cli]") {
+    const std::string readme = slurp(fs::path(IMPULSE_SOURCE_DIR) / "README.md");
+    const Result help = impulse("run --help");
+    REQUIRE(help.code == 0);
+    std::regex key_re("\n  ([a-z]+\\.[a-z_]+) ");
+    int n = 0;
+    for (std::sregex_iterator it(help.out.begin(), help.out.end(), key_re), end; it != end; ++it) {
+        INFO((*it)[1]);
+        CHECK(readme.find((*it)[1].str()) != std::string::npos);
+        ++n;
+    }
+    CHECK(n > 30);
+}
