@@ -153,10 +153,11 @@ private:
         const int c = e_.disk_[i].cell;
         const int cx = e_.cells_.cx(c), cy = e_.cells_.cy(c);
         // Own cell first: the likeliest partners give a tight bound early (predict.h).
-        scan_cell(i, cx, cy, best);
-        for (int dy = -1; dy <= 1; ++dy)
-            for (int dx = -1; dx <= 1; ++dx)
-                if (dx != 0 || dy != 0) scan_cell(i, cx + dx, cy + dy, best);
+        scan_cells(i, cx, cx, cy, cy, best);
+        scan_cells(i, cx - 1, cx + 1, cy - 1, cy - 1, best);
+        scan_cells(i, cx - 1, cx - 1, cy, cy, best);
+        scan_cells(i, cx + 1, cx + 1, cy, cy, best);
+        scan_cells(i, cx - 1, cx + 1, cy + 1, cy + 1, best);
         if constexpr (!Periodic) scan_walls(i, c, best);
         store(i, best);
         cell_crossing(i);
@@ -176,37 +177,53 @@ private:
         e_.queue_.set(i, pe.t_cell < pe.t_coll ? pe.t_cell : pe.t_coll);
     }
 
-    // Disks of cell (x, y) as partners of disk i (which is at the current time).
-    void scan_cell(std::uint32_t i, int x, int y, Candidate& best) {
+    // Disks of the cells [x0, x1] x [y0, y1] (wrapped in a periodic box, clipped otherwise) as
+    // partners of disk i, which is at the current time. One call per row or block keeps disk
+    // i's state and the clock in registers across the cells.
+    void scan_cells(std::uint32_t i, int x0, int x1, int y0, int y1, Candidate& best) {
         const CellGrid& cg = e_.cells_;
-        Vec2 shift(0, 0);
-        if constexpr (Periodic) {
-            if (x < 0) { x += cg.nx(); shift.x() = -period_.x(); }
-            else if (x >= cg.nx()) { x -= cg.nx(); shift.x() = period_.x(); }
-            if (y < 0) { y += cg.ny(); shift.y() = -period_.y(); }
-            else if (y >= cg.ny()) { y -= cg.ny(); shift.y() = period_.y(); }
-        } else {
-            if (x < 0 || x >= cg.nx() || y < 0 || y >= cg.ny()) return;
+        if constexpr (!Periodic) {
+            x0 = std::max(x0, 0);
+            x1 = std::min(x1, cg.nx() - 1);
+            y0 = std::max(y0, 0);
+            y1 = std::min(y1, cg.ny() - 1);
         }
         const DiskState& a = e_.disk_[i];
-        Vec2 ra = a.r;
-        if constexpr (Periodic) ra -= shift;  // the image of i next to this cell
         const Vec2 va = a.v;
         const double now = e_.now_, sigma2 = e_.p_.sigma2;
-        for (int j = cg.head(cg.index(x, y)); j >= 0; j = cg.next(j)) {
-            if (static_cast<std::uint32_t>(j) == i) continue;
-            const DiskState& b = e_.disk_[j];
-            const double dt = now - b.t;
-            Vec2 rb, vb;
-            if constexpr (Gravity) {
-                rb = flight_position(b.r, b.v, g_, dt);
-                vb = flight_velocity(b.v, g_, dt);
-            } else {
-                rb = b.r + dt * b.v;
-                vb = b.v;
+        for (int y = y0; y <= y1; ++y) {
+            int yy = y;
+            double shift_y = 0;
+            if constexpr (Periodic) {
+                if (yy < 0) { yy += cg.ny(); shift_y = -period_.y(); }
+                else if (yy >= cg.ny()) { yy -= cg.ny(); shift_y = period_.y(); }
             }
-            const double tau = predict_disk_disk(ra - rb, va - vb, sigma2, best.tau);
-            if (tau < best.tau) best = {tau, static_cast<std::uint32_t>(j), b.count, EventKind::Disk};
+            for (int x = x0; x <= x1; ++x) {
+                int xx = x;
+                Vec2 ra = a.r;
+                if constexpr (Periodic) {  // the image of i next to this cell
+                    double shift_x = 0;
+                    if (xx < 0) { xx += cg.nx(); shift_x = -period_.x(); }
+                    else if (xx >= cg.nx()) { xx -= cg.nx(); shift_x = period_.x(); }
+                    ra -= Vec2(shift_x, shift_y);
+                }
+                for (int j = cg.head(cg.index(xx, yy)); j >= 0; j = cg.next(j)) {
+                    if (static_cast<std::uint32_t>(j) == i) continue;
+                    const DiskState& b = e_.disk_[j];
+                    const double dt = now - b.t;
+                    Vec2 rb, vb;
+                    if constexpr (Gravity) {
+                        rb = flight_position(b.r, b.v, g_, dt);
+                        vb = flight_velocity(b.v, g_, dt);
+                    } else {
+                        rb = b.r + dt * b.v;
+                        vb = b.v;
+                    }
+                    const double tau = predict_disk_disk(ra - rb, va - vb, sigma2, best.tau);
+                    if (tau < best.tau)
+                        best = {tau, static_cast<std::uint32_t>(j), b.count, EventKind::Disk};
+                }
+            }
         }
     }
 
@@ -288,8 +305,8 @@ private:
         }
         // Only the strip of cells that just became adjacent can hold new partners.
         Candidate best{pe.t_coll - e_.now_, pe.partner, pe.partner_count, pe.kind};
-        if (dx != 0) for (int k = -1; k <= 1; ++k) scan_cell(i, x + dx, y + k, best);
-        if (dy != 0) for (int k = -1; k <= 1; ++k) scan_cell(i, x + k, y + dy, best);
+        if (dx != 0) scan_cells(i, x + dx, x + dx, y - 1, y + 1, best);
+        if (dy != 0) scan_cells(i, x - 1, x + 1, y + dy, y + dy, best);
         if constexpr (!Periodic) scan_walls(i, cell, best);
         store(i, best);
         cell_crossing(i);

@@ -3,9 +3,15 @@
 // stale entries; an event invalidated by a partner's collision is detected when popped (the
 // partner's collision counter no longer matches) and the particle simply predicts again.
 //
-// Tie policy: equal times are won by the lower particle index, so the order of simultaneous
-// events (a disk dropped into a V corner touches both walls at once) is fixed and a run is
-// reproducible bit for bit.
+// Every node stores the winning (time, index) pair itself, not just the index: siblings then sit
+// side by side in memory, and an update walks up reading one cache line per level instead of
+// looking up two leaves' times per level in a separate array. An update stops as soon as a node's
+// winner is unchanged, since nothing above it can change then; most updates of a large system
+// stop within a few levels. (Measured with `impulse bench events`, box N = 1e6.)
+//
+// Tie policy: equal times are won by the lower particle index (the left child), so the order of
+// simultaneous events (a disk dropped into a V corner touches both walls at once) is fixed and a
+// run is reproducible bit for bit.
 #pragma once
 #include <cstdint>
 #include <vector>
@@ -21,38 +27,44 @@ public:
     void reset(std::size_t n) {
         leaves_ = 1;
         while (leaves_ < n) leaves_ <<= 1;
-        key_.assign(leaves_, kInf);
-        node_.assign(2 * leaves_, 0);
-        for (std::size_t i = 0; i < leaves_; ++i) node_[leaves_ + i] = static_cast<std::uint32_t>(i);
-        for (std::size_t p = leaves_ - 1; p >= 1; --p) node_[p] = winner(node_[2 * p], node_[2 * p + 1]);
+        node_.assign(2 * leaves_, Node{kInf, 0});
+        for (std::size_t i = 0; i < leaves_; ++i) node_[leaves_ + i] = Node{kInf, static_cast<std::uint32_t>(i)};
+        rebuild();
     }
 
     void set(std::uint32_t i, double t) {
-        key_[i] = t;
-        std::size_t p = (leaves_ + i) >> 1;
-        while (p >= 1) {
-            node_[p] = winner(node_[2 * p], node_[2 * p + 1]);
-            p >>= 1;
+        std::size_t p = leaves_ + i;
+        node_[p].t = t;
+        for (p >>= 1; p >= 1; p >>= 1) {
+            const Node w = winner(node_[2 * p], node_[2 * p + 1]);
+            if (w.i == node_[p].i && w.t == node_[p].t) break;  // unchanged: so is all above
+            node_[p] = w;
         }
     }
 
-    std::uint32_t top() const { return node_[1]; }
-    double top_time() const { return key_[top()]; }
-    double key(std::uint32_t i) const { return key_[i]; }
+    std::uint32_t top() const { return node_[1].i; }
+    double top_time() const { return node_[1].t; }
+    double key(std::uint32_t i) const { return node_[leaves_ + i].t; }
 
-    // Shift every key by -dt (clock rebase) and rebuild.
+    // Shift every time by -dt (clock rebase) and rebuild: rounding may create new ties.
     void shift(double dt) {
-        for (auto& k : key_) k -= dt;
-        for (std::size_t p = leaves_ - 1; p >= 1; --p) node_[p] = winner(node_[2 * p], node_[2 * p + 1]);
+        for (std::size_t i = 0; i < leaves_; ++i) node_[leaves_ + i].t -= dt;
+        rebuild();
     }
 
 private:
+    struct Node {
+        double t;
+        std::uint32_t i;
+    };
     // Left child always has the lower index: on a tie it wins.
-    std::uint32_t winner(std::uint32_t a, std::uint32_t b) const { return key_[b] < key_[a] ? b : a; }
+    static Node winner(const Node& a, const Node& b) { return b.t < a.t ? b : a; }
+    void rebuild() {
+        for (std::size_t p = leaves_ - 1; p >= 1; --p) node_[p] = winner(node_[2 * p], node_[2 * p + 1]);
+    }
 
     std::size_t leaves_ = 1;
-    std::vector<double> key_;
-    std::vector<std::uint32_t> node_;
+    std::vector<Node> node_;
 };
 
 }  // namespace impulse

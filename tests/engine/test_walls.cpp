@@ -126,3 +126,28 @@ TEST_CASE("disk in a V corner: energy falls monotonically and the clock advances
         }
     }
 }
+
+TEST_CASE("near-parallel approach to a funnel wall from a roundoff overlap: no tunnelling",
+          "[walls]") {
+    // A disk resting against the 60-degree funnel wall of the paper's hopper, overlapping it by
+    // 1e-14 d, moving away from it at 1e-9 and sliding down along it: h0 < 0, h1 > 0, h2 < 0.
+    SceneDef s;
+    Geometry g = build_hopper(s);
+    const Wall& w = g.walls[1];  // right funnel wall
+    const Vec2 r = w.p0 + 0.5 * w.length * w.tangent + (0.5 - 1e-14) * w.normal;
+    const Vec2 v = 1e-9 * w.normal - 0.1 * w.tangent;
+    for (Regularise reg : {Regularise::TC, Regularise::Cutoff, Regularise::None}) {
+        s.physics.regularise = reg;
+        Engine eng(s, g, {r}, {v});
+        INFO("regularise " << static_cast<int>(reg));
+        try {
+            eng.run(2000);
+        } catch (const StallError&) {
+            // Unregularised, the disk may come to rest on the funnel by Zeno: reported, fine.
+            CHECK(reg == Regularise::None);
+        }
+        CHECK(eng.all_inside(1e-12));
+        CHECK(eng.max_overlap() < 1e-12);
+        CHECK(eng.measure_overlap() < 1e-12);
+    }
+}
