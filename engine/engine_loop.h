@@ -250,7 +250,9 @@ private:
         }
     }
 
-    // Time to leave the current cell, and through which face.
+    // Time to leave the current cell, and through which face. Computed at every prediction, so
+    // it is kept cheap: along an axis without acceleration only the face the disk moves towards
+    // can be reached (one division); along an axis with acceleration both faces are tried.
     void cell_crossing(std::uint32_t i) {
         const DiskState& d = e_.disk_[i];
         const CellGrid& cg = e_.cells_;
@@ -259,15 +261,23 @@ private:
         PendingEvent& pe = e_.pending_[i];
         double best = kInf;
         std::int8_t fx = 0, fy = 0;
-        auto face = [&](double h0, double h1, double h2, std::int8_t dx, std::int8_t dy) {
-            const double tau = predict_gap_closing(h0, h1, h2);
-            if (tau < best) { best = tau; fx = dx; fy = dy; }
+        auto axis = [&](double x, double v, double a, double lo_x, double hi_x, std::int8_t dx,
+                        std::int8_t dy) {
+            if (a == 0) {  // straight line along this axis: only the face ahead, if moving
+                double tau = kInf;
+                if (v < 0) tau = std::max(0.0, (lo_x - x) / v);
+                else if (v > 0) tau = std::max(0.0, (hi_x - x) / v);
+                if (tau < best) { best = tau; fx = static_cast<std::int8_t>(dx * (v < 0 ? -1 : 1)); fy = static_cast<std::int8_t>(dy * (v < 0 ? -1 : 1)); }
+                return;
+            }
+            const double t_lo = predict_gap_closing(x - lo_x, v, a);
+            if (t_lo < best) { best = t_lo; fx = static_cast<std::int8_t>(-dx); fy = static_cast<std::int8_t>(-dy); }
+            const double t_hi = predict_gap_closing(hi_x - x, -v, -a);
+            if (t_hi < best) { best = t_hi; fx = dx; fy = dy; }
         };
         const double gx = Gravity ? g_.x() : 0.0, gy = Gravity ? g_.y() : 0.0;
-        face(d.r.x() - lo.x(), d.v.x(), gx, -1, 0);
-        face(hi.x() - d.r.x(), -d.v.x(), -gx, 1, 0);
-        face(d.r.y() - lo.y(), d.v.y(), gy, 0, -1);
-        face(hi.y() - d.r.y(), -d.v.y(), -gy, 0, 1);
+        axis(d.r.x(), d.v.x(), gx, lo.x(), hi.x(), 1, 0);
+        axis(d.r.y(), d.v.y(), gy, lo.y(), hi.y(), 0, 1);
         pe.t_cell = e_.now_ + best;
         pe.cell_dx = fx;
         pe.cell_dy = fy;
