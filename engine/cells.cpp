@@ -46,28 +46,70 @@ void CellGrid::remove(int p, int cell) {
     next_[p] = prev_[p] = -1;
 }
 
+namespace {
+// Distance from the segment a-b to the axis-aligned rectangle [lo, hi]: zero if they meet,
+// else the least of the endpoint-to-rectangle and corner-to-segment distances.
+double point_segment(const Vec2& p, const Vec2& a, const Vec2& b) {
+    const Vec2 d = b - a;
+    const double L2 = d.squaredNorm();
+    const double s = L2 > 0 ? std::clamp((p - a).dot(d) / L2, 0.0, 1.0) : 0.0;
+    return (p - (a + s * d)).norm();
+}
+double point_rect(const Vec2& p, const Vec2& lo, const Vec2& hi) {
+    const Vec2 q(std::clamp(p.x(), lo.x(), hi.x()), std::clamp(p.y(), lo.y(), hi.y()));
+    return (p - q).norm();
+}
+bool segment_meets_rect(const Vec2& a, const Vec2& b, const Vec2& lo, const Vec2& hi) {
+    // Liang-Barsky clipping of the segment against the rectangle.
+    double t0 = 0, t1 = 1;
+    const Vec2 d = b - a;
+    for (int axis = 0; axis < 2; ++axis) {
+        const double p0 = a[axis], dp = d[axis];
+        if (dp == 0) {
+            if (p0 < lo[axis] || p0 > hi[axis]) return false;
+            continue;
+        }
+        double ta = (lo[axis] - p0) / dp, tb = (hi[axis] - p0) / dp;
+        if (ta > tb) std::swap(ta, tb);
+        t0 = std::max(t0, ta);
+        t1 = std::min(t1, tb);
+        if (t0 > t1) return false;
+    }
+    return true;
+}
+double segment_rect(const Vec2& a, const Vec2& b, const Vec2& lo, const Vec2& hi) {
+    if (segment_meets_rect(a, b, lo, hi)) return 0;
+    double d = std::min(point_rect(a, lo, hi), point_rect(b, lo, hi));
+    for (const Vec2& c : {lo, hi, Vec2(lo.x(), hi.y()), Vec2(hi.x(), lo.y())})
+        d = std::min(d, point_segment(c, a, b));
+    return d;
+}
+}  // namespace
+
 void CellGrid::assign_walls(const std::vector<Wall>& walls, double radius) {
+    // A wall is listed for a cell if a disk centred anywhere in the cell could touch it: the
+    // segment comes within the radius (plus a roundoff margin) of the cell's rectangle. Only the
+    // cells in the segment's bounding box, grown by the radius, are examined.
     const int n = nx_ * ny_;
     std::vector<std::vector<std::uint16_t>> lists(n);
-    for (int c = 0; c < n; ++c) {
-        const Vec2 lo = cell_lo(c), hi = lo + side_;
-        for (std::size_t w = 0; w < walls.size(); ++w) {
-            // Distance from the segment to the cell rectangle, bounded by sampling the segment
-            // finely against the rectangle (clamped point) and, conservatively, adding the
-            // sample spacing: a wall is listed if any disk centred in the cell could touch it.
-            const Wall& wall = walls[w];
-            const int samples = std::max(2, static_cast<int>(std::ceil(wall.length / 0.05)) + 1);
-            const double step = wall.length / (samples - 1);
-            bool near = false;
-            for (int k = 0; k < samples && !near; ++k) {
-                const Vec2 p = wall.p0 + (step * k) * wall.tangent;
-                const Vec2 q(std::clamp(p.x(), lo.x(), hi.x()), std::clamp(p.y(), lo.y(), hi.y()));
-                near = (p - q).norm() <= radius + step + 1e-9;
+    const double reach = radius * (1 + 1e-9) + 1e-12;
+    for (std::size_t w = 0; w < walls.size(); ++w) {
+        const Wall& wall = walls[w];
+        const Vec2 blo = wall.p0.cwiseMin(wall.p1) - Vec2(reach, reach) - origin_;
+        const Vec2 bhi = wall.p0.cwiseMax(wall.p1) + Vec2(reach, reach) - origin_;
+        const int x0 = std::clamp(static_cast<int>(std::floor(blo.x() / side_.x())), 0, nx_ - 1);
+        const int x1 = std::clamp(static_cast<int>(std::floor(bhi.x() / side_.x())), 0, nx_ - 1);
+        const int y0 = std::clamp(static_cast<int>(std::floor(blo.y() / side_.y())), 0, ny_ - 1);
+        const int y1 = std::clamp(static_cast<int>(std::floor(bhi.y() / side_.y())), 0, ny_ - 1);
+        for (int y = y0; y <= y1; ++y)
+            for (int x = x0; x <= x1; ++x) {
+                const int c = index(x, y);
+                const Vec2 lo = cell_lo(c);
+                if (segment_rect(wall.p0, wall.p1, lo, lo + side_) <= reach)
+                    lists[c].push_back(static_cast<std::uint16_t>(w));
             }
-            if (near) lists[c].push_back(static_cast<std::uint16_t>(w));
-        }
     }
-    wall_off_.assign(n + 1, 0);
+    wall_off_.assign(static_cast<std::size_t>(n) + 1, 0);
     wall_idx_.clear();
     for (int c = 0; c < n; ++c) {
         wall_off_[c] = static_cast<std::uint32_t>(wall_idx_.size());

@@ -56,6 +56,10 @@ std::optional<ValidationError> validate(const SceneDef& s) {
         return fail("analysis.frequent_factor", "must be positive");
     if (a.window < 1) return fail("analysis.window", "must be at least 1 collision");
     if (!(a.i_min > 0 && a.i_min < 1)) return fail("analysis.i_min", "must lie in (0, 1)");
+    if (a.bin_count < 1 || a.bin_count > 1000000)
+        return fail("analysis.bin_count", "must lie in [1, 1e6]");
+    if (!(a.i_max > (a.bins == BinScale::Log ? 1e-4 : 0.0)) || !std::isfinite(a.i_max))
+        return fail("analysis.i_max", "must be positive (above 1e-4 for log bins)");
     if (!(a.flow_window_top > a.flow_window_bottom))
         return fail("analysis.flow_window_top", "must lie above analysis.flow_window_bottom");
 

@@ -13,6 +13,7 @@ namespace impulse {
 enum class SceneKind { Hopper, Box };
 enum class Regularise { TC, Cutoff, None };
 enum class InjectVelocity { Exit, Rest };
+enum class BinScale { Linear, Log };
 
 struct SceneSection {
     SceneKind kind = SceneKind::Hopper;
@@ -63,6 +64,9 @@ struct AnalysisDef {
     std::int64_t window = 1000;
     bool clusters = true;
     double i_min = 0.0075;
+    BinScale bins = BinScale::Linear;
+    std::int64_t bin_count = 400;
+    double i_max = 8.0;
     bool flow = true;
     // Flow velocity window: disks whose centre lies this far above the top of the funnel.
     double flow_window_bottom = 1.0;

@@ -193,17 +193,25 @@ std::vector<SceneKey> build_keys() {
                          "hopper: rms speed of the random initial velocities", &S::run,
                          &RunDef::initial_speed));
 
-    k.push_back(make_key("analysis.impulses", "-", "record the impulse distribution [reserved: measurements not yet built]",
+    k.push_back(make_key("analysis.impulses", "-", "record impulses: P(I) split by frequent/rare, wall P(I), approach speeds",
                          &S::analysis, &AnalysisDef::impulses));
     k.push_back(make_key("analysis.frequent_factor", "-",
-                         "omega0 = 1/(factor * tau_bar) defines frequent colliders [reserved]", &S::analysis,
+                         "omega0 = 1/(factor * tau_bar) defines frequent colliders", &S::analysis,
                          &AnalysisDef::frequent_factor));
     k.push_back(make_key("analysis.window", "events", "collisions per observer window (flow and pressure samples, frequent-collider classification)",
                          &S::analysis, &AnalysisDef::window));
-    k.push_back(make_key("analysis.clusters", "-", "find clusters of frequent colliders [reserved]",
+    k.push_back(make_key("analysis.clusters", "-", "find clusters of frequent colliders, P(S), S_max",
                          &S::analysis, &AnalysisDef::clusters));
-    k.push_back(make_key("analysis.i_min", "<I>", "I_min of the ratio P(I_peak)/P(I_min) [reserved]",
+    k.push_back(make_key("analysis.i_min", "<I>", "I_min of the ratio P(I_peak)/P(I_min)",
                          &S::analysis, &AnalysisDef::i_min));
+    k.push_back(make_enum_key("analysis.bins", "binning of P(I) in impulse.csv", &S::analysis,
+                              &AnalysisDef::bins,
+                              {{"linear", BinScale::Linear}, {"log", BinScale::Log}}));
+    k.push_back(make_key("analysis.bin_count", "-", "number of P(I) bins", &S::analysis,
+                         &AnalysisDef::bin_count));
+    k.push_back(make_key("analysis.i_max", "<I>",
+                         "upper end of the P(I) bins (linear from 0, log from 1e-4)",
+                         &S::analysis, &AnalysisDef::i_max));
     k.push_back(make_key("analysis.flow", "-", "measure the flow velocity (hopper)",
                          &S::analysis, &AnalysisDef::flow));
     k.push_back(make_key("analysis.flow_window_bottom", "d",

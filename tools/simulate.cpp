@@ -8,6 +8,7 @@
 #include "check.h"
 #include "engine.h"
 #include "observe/flow.h"
+#include "observe/measurements.h"
 #include "observe/virial.h"
 #include "output.h"
 #include "progress.h"
@@ -38,6 +39,79 @@ std::string hex64(std::uint64_t h) {
     char buf[17];
     std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(h));
     return buf;
+}
+
+// CSV of one or more histograms sharing bins: a header row, then one row per bin.
+std::string histogram_csv(const std::string& x_name, const std::vector<std::string>& names,
+                          const std::vector<const Histogram*>& h) {
+    std::string out = x_name;
+    for (const auto& n : names) out += ",count_" + n + ",p_" + n + ",err_" + n;
+    out += "\n";
+    const std::size_t bins = h.front()->centre.size();
+    for (std::size_t k = 0; k < bins; ++k) {
+        out += format_double(h.front()->centre[k]);
+        for (const Histogram* x : h) {
+            const bool have = k < x->count.size();
+            out += "," + (have ? format_double(x->count[k]) : std::string("0")) + "," +
+                   (have ? format_double(x->density[k]) : std::string("0")) + "," +
+                   (have ? format_double(x->error[k]) : std::string("0"));
+        }
+        out += "\n";
+    }
+    return out;
+}
+
+MeasureConfig measure_config(const SceneDef& s) {
+    MeasureConfig c;
+    c.impulses = s.analysis.impulses;
+    c.clusters = s.analysis.clusters;
+    c.frequent_factor = s.analysis.frequent_factor;
+    c.i_min = s.analysis.i_min;
+    const bool log = s.analysis.bins == BinScale::Log;
+    c.bins = Bins{log, log ? 1e-4 : 0.0, s.analysis.i_max, static_cast<int>(s.analysis.bin_count)};
+    return c;
+}
+
+// impulse.csv, impulse_wall.csv, velocity.csv, clusters.csv and the summary keys.
+void write_measurements(const MeasureResults& m, const SceneDef& scene,
+                        const std::filesystem::path& out, Json& s) {
+    if (scene.analysis.impulses) {
+        if (!m.p_all.centre.empty())
+            write_file_atomic(out / "impulse.csv",
+                              histogram_csv("i", {"all", "frequent", "rare", "mixed"},
+                                            {&m.p_all, &m.p_frequent, &m.p_rare, &m.p_mixed}));
+        if (!m.p_wall.centre.empty())
+            write_file_atomic(out / "impulse_wall.csv", histogram_csv("i", {"wall"}, {&m.p_wall}));
+        if (!m.speed_all.centre.empty())
+            write_file_atomic(out / "velocity.csv",
+                              histogram_csv("v", {"all", "rare_on_frequent"},
+                                            {&m.speed_all, &m.speed_rare_on_frequent}));
+        s.add("mean_impulse", m.mean_impulse)
+            .add("impulse_collisions", m.disk_collisions)
+            .add("zero_impulses", m.zero_impulses)
+            .add("ratio_peak_min", m.ratio.value)
+            .add("ratio_error", m.ratio.error)
+            .add("i_peak", m.ratio.i_peak)
+            .add("ratio_peak_min_frequent", m.ratio_frequent.value)
+            .add("ratio_peak_min_rare", m.ratio_rare.value)
+            .add("mean_wall_impulse", m.mean_wall_impulse)
+            .add("mean_approach_speed", m.mean_speed);
+    }
+    s.add("tau_bar", m.tau_bar).add("frequent_fraction", m.frequent_fraction);
+    if (scene.analysis.clusters) {
+        std::string csv = "s,count,p\n";
+        double n = 0;
+        for (std::size_t k = 1; k < m.cluster_count.size(); ++k) n += static_cast<double>(m.cluster_count[k]);
+        for (std::size_t k = 1; k < m.cluster_count.size(); ++k)
+            csv += std::to_string(k) + "," + std::to_string(m.cluster_count[k]) + "," +
+                   format_double(n > 0 ? static_cast<double>(m.cluster_count[k]) / n : 0.0) + "\n";
+        write_file_atomic(out / "clusters.csv", csv);
+        s.add("mean_cluster_size", m.mean_cluster)
+            .add("s_max", m.s_max)
+            .add("s_max_error", m.s_max_error)
+            .add("cluster_aspect", m.cluster_aspect)
+            .add("aspect_clusters", m.aspect_clusters);
+    }
 }
 
 }  // namespace
@@ -72,6 +146,11 @@ int simulate(const SceneDef& scene, const SimulateOptions& opt) {
     if (scene.scene.kind == SceneKind::Box) {
         virial = std::make_unique<VirialObserver>();
         observers.push_back(virial.get());
+    }
+    std::unique_ptr<Measurements> measure;
+    if (scene.analysis.impulses || scene.analysis.clusters) {
+        measure = std::make_unique<Measurements>(measure_config(scene), eng.size());
+        observers.push_back(measure.get());
     }
 
     // Chunks of whole windows, so the split into progress chunks never changes a result.
@@ -128,8 +207,9 @@ int simulate(const SceneDef& scene, const SimulateOptions& opt) {
         s.add("compressibility", z.mean)
             .add("compressibility_error", z.error)
             .add("collision_rate", virial->collision_rate())
-            .add("mean_impulse", virial->mean_impulse());
+            .add("virial_mean_impulse", virial->mean_impulse());
     }
+    if (measure) write_measurements(measure->results(), scene, opt.out, s);
     s.add("max_overlap", std::max(eng.max_overlap(), eng.measure_overlap()))
         .add("kinetic_energy", eng.kinetic_energy())
         .add("temperature", eng.temperature())

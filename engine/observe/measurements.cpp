@@ -1,0 +1,147 @@
+#include "observe/measurements.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "engine.h"
+
+namespace impulse {
+
+Measurements::Measurements(const MeasureConfig& c, std::size_t disks)
+    : cfg_(c), disks_(disks), frequent_(disks, 0), cluster_count_(2, 0) {}
+
+void Measurements::on_window(const Window& w) {
+    const double dt = w.t_end - w.t_begin;
+    std::int64_t n = 0;
+    for (const auto& r : w.records) n += r.kind != CollisionKind::SieveExit;
+    time_ += dt;
+    collisions_ += n;
+    ++windows_;
+    const double tau_bar = collisions_ > 0 ? time_ / static_cast<double>(collisions_) : 0;
+    frequent_ = classify_frequent(collisions_per_disk(w.records, disks_), dt, tau_bar,
+                                  cfg_.frequent_factor);
+    std::int64_t nf = 0;
+    for (auto f : frequent_) nf += f;
+    frequent_sum_ += static_cast<double>(nf) / static_cast<double>(disks_);
+
+    if (cfg_.impulses) {
+        for (const auto& r : w.records) {
+            if (r.kind == CollisionKind::Disk) {
+                const Attribution a = attribute(r, frequent_);
+                impulse_.push_back(r.impulse);
+                attribution_.push_back(static_cast<std::uint8_t>(a));
+                speed_.push_back(r.normal_speed);
+                speed_mixed_.push_back(a == Attribution::Mixed);
+            } else if (r.kind == CollisionKind::Wall || r.kind == CollisionKind::SieveReflect) {
+                wall_impulse_.push_back(r.impulse);
+            }
+        }
+    }
+    if (cfg_.clusters) {
+        const auto clusters = find_clusters(w.records, frequent_);
+        double sum = 0;
+        for (const auto& c : clusters) {
+            const std::size_t s = c.size();
+            if (cluster_count_.size() <= s) cluster_count_.resize(s + 1, 0);
+            ++cluster_count_[s];
+            sum += static_cast<double>(s);
+            if (s >= 3) {
+                std::vector<Vec2> p;
+                p.reserve(s);
+                for (auto i : c) p.push_back(w.engine.position(i));
+                aspect_sum_ += cluster_aspect(p);
+                ++aspect_n_;
+            }
+        }
+        if (!clusters.empty()) {
+            window_mean_s_.push_back(sum / static_cast<double>(clusters.size()));
+            window_s_weight_.push_back(static_cast<double>(clusters.size()));
+        }
+    }
+}
+
+MeasureResults Measurements::results() const {
+    MeasureResults r;
+    r.tau_bar = collisions_ > 0 ? time_ / static_cast<double>(collisions_) : 0;
+    r.frequent_fraction = windows_ > 0 ? frequent_sum_ / static_cast<double>(windows_) : 0;
+
+    if (cfg_.impulses && !impulse_.empty()) {
+        double sum = 0;
+        for (double I : impulse_) sum += I;
+        r.mean_impulse = sum / static_cast<double>(impulse_.size());
+        std::vector<double> all, parts[3];
+        for (std::size_t k = 0; k < impulse_.size(); ++k) {
+            const double i = impulse_[k] / r.mean_impulse;
+            if (i < 1e-12) {
+                ++r.zero_impulses;
+                continue;
+            }
+            all.push_back(i);
+            parts[attribution_[k]].push_back(i);
+        }
+        r.disk_collisions = static_cast<std::int64_t>(impulse_.size());
+        const double n = static_cast<double>(all.size());
+        r.p_all = histogram(all, cfg_.bins, n);
+        r.p_rare = histogram(parts[0], cfg_.bins, n);
+        r.p_mixed = histogram(parts[1], cfg_.bins, n);
+        r.p_frequent = histogram(parts[2], cfg_.bins, n);
+        r.ratio = ratio_peak_min(all, cfg_.i_min);
+        r.ratio_rare = ratio_peak_min(parts[0], cfg_.i_min);
+        r.ratio_frequent = ratio_peak_min(parts[2], cfg_.i_min);
+
+        double vs = 0;
+        std::vector<double> mixed;
+        for (std::size_t k = 0; k < speed_.size(); ++k) {
+            vs += speed_[k];
+            if (speed_mixed_[k]) mixed.push_back(speed_[k]);
+        }
+        r.mean_speed = vs / static_cast<double>(speed_.size());
+        Bins vb{false, 0, 8 * r.mean_speed, 200};
+        r.speed_all = histogram(speed_, vb, static_cast<double>(speed_.size()));
+        r.speed_rare_on_frequent = histogram(mixed, vb, static_cast<double>(mixed.size()));
+    }
+    if (cfg_.impulses && !wall_impulse_.empty()) {
+        double sum = 0;
+        for (double I : wall_impulse_) sum += I;
+        r.mean_wall_impulse = sum / static_cast<double>(wall_impulse_.size());
+        std::vector<double> i;
+        i.reserve(wall_impulse_.size());
+        for (double I : wall_impulse_) i.push_back(I / r.mean_wall_impulse);
+        r.p_wall = histogram(i, cfg_.bins, static_cast<double>(i.size()));
+    }
+    if (cfg_.clusters) {
+        r.cluster_count = cluster_count_;
+        double n = 0, s = 0;
+        for (std::size_t k = 1; k < cluster_count_.size(); ++k) {
+            n += static_cast<double>(cluster_count_[k]);
+            s += static_cast<double>(k) * static_cast<double>(cluster_count_[k]);
+        }
+        r.mean_cluster = n > 0 ? s / n : 0;
+        r.s_max = smax_from_mean(r.mean_cluster);
+        r.cluster_aspect = aspect_n_ > 0 ? aspect_sum_ / static_cast<double>(aspect_n_) : 0;
+        r.aspect_clusters = aspect_n_;
+        // Error of S_max from 20 batch means of <S> over windows, mapped through the estimator.
+        const std::size_t m = window_mean_s_.size();
+        if (m >= 40) {
+            std::vector<double> est;
+            for (int b = 0; b < 20; ++b) {
+                double ws = 0, w = 0;
+                for (std::size_t k = m * b / 20; k < m * (b + 1) / 20; ++k) {
+                    ws += window_mean_s_[k] * window_s_weight_[k];
+                    w += window_s_weight_[k];
+                }
+                if (w > 0) est.push_back(smax_from_mean(ws / w));
+            }
+            double mean = 0;
+            for (double x : est) mean += x;
+            mean /= static_cast<double>(est.size());
+            double var = 0;
+            for (double x : est) var += (x - mean) * (x - mean);
+            r.s_max_error = std::sqrt(var / static_cast<double>(est.size() - 1) /
+                                      static_cast<double>(est.size()));
+        }
+    }
+    return r;
+}
+
+}  // namespace impulse

@@ -1,0 +1,68 @@
+// The paper's measurements as one observer, run only when the scene asks (analysis.impulses,
+// analysis.clusters), after the discarded collisions. Per window, in this order: count each
+// disk's collisions, classify frequent disks, attribute the window's collisions, find clusters.
+// Impulses and approach speeds are kept (in time order) so that the distributions, scaled by the
+// final <I>, and their batch-means errors are computed once at the end.
+#pragma once
+#include <cstdint>
+#include <vector>
+
+#include "observe/frequent.h"
+#include "observe/histogram.h"
+#include "observe/observer.h"
+
+namespace impulse {
+
+struct MeasureConfig {
+    bool impulses = true;
+    bool clusters = true;
+    double frequent_factor = 50;
+    double i_min = 0.0075;
+    Bins bins;  // for P(I), in units of <I>
+};
+
+struct MeasureResults {
+    // Impulses of disk-disk collisions; zero impulses (I < 1e-12 <I>) reported apart.
+    std::int64_t disk_collisions = 0, zero_impulses = 0;
+    double mean_impulse = 0;
+    Histogram p_all, p_frequent, p_rare, p_mixed;  // parts normalised by the count of all
+    Ratio ratio, ratio_frequent, ratio_rare;
+    // Wall and sieve-reflection impulses, in units of their own mean.
+    double mean_wall_impulse = 0;
+    Histogram p_wall;
+    // Frequent colliders and clusters.
+    double tau_bar = 0, frequent_fraction = 0;
+    std::vector<std::int64_t> cluster_count;  // index S (0 unused)
+    double mean_cluster = 0, s_max = 0, s_max_error = 0;
+    double cluster_aspect = 0;  // mean over clusters of S >= 3
+    std::int64_t aspect_clusters = 0;
+    // Approach speeds |g_n| of disk-disk collisions: all, and a rare disk hitting a frequent one.
+    Histogram speed_all, speed_rare_on_frequent;
+    double mean_speed = 0;
+};
+
+class Measurements final : public Observer {
+public:
+    Measurements(const MeasureConfig& config, std::size_t disks);
+    void on_window(const Window& w) override;
+    MeasureResults results() const;
+    // Frequent flags of the last window (for snapshots).
+    const std::vector<std::uint8_t>& frequent() const { return frequent_; }
+
+private:
+    MeasureConfig cfg_;
+    std::size_t disks_;
+    double time_ = 0;
+    std::int64_t collisions_ = 0, windows_ = 0;
+    double frequent_sum_ = 0;
+    std::vector<std::uint8_t> frequent_;
+    std::vector<double> impulse_, wall_impulse_, speed_;
+    std::vector<std::uint8_t> attribution_, speed_mixed_;
+    std::vector<std::int64_t> cluster_count_;
+    std::vector<double> window_mean_s_;  // per window, for the S_max error
+    std::vector<double> window_s_weight_;
+    double aspect_sum_ = 0;
+    std::int64_t aspect_n_ = 0;
+};
+
+}  // namespace impulse

@@ -1,0 +1,200 @@
+// The paper's measurements against independent truth: the exact impulse distribution of an
+// elastic gas (PHYSICS.md §4b'), the primary impulses of a struck chain (§3.3), the S_max
+// estimator on synthetic samples, and frequent/cluster labelling on hand-built sequences.
+#include <catch2/catch.hpp>
+#include <algorithm>
+#include <cmath>
+
+#include "observe/frequent.h"
+#include "observe/histogram.h"
+#include "observe/measurements.h"
+#include "random.h"
+#include "worlds.h"
+
+using namespace impulse;
+using namespace impulse::test;
+
+TEST_CASE("elastic gas: P(I) = (I/2T) exp(-I^2/4T) and <I> = sqrt(pi T)", "[measure]") {
+    SceneDef s;
+    s.scene.kind = SceneKind::Box;
+    s.particles.count = 2000;
+    s.particles.packing_fraction = 0.2;
+    s.physics.gravity = 0;
+    s.physics.restitution = 1.0;
+    Engine eng(s);
+    eng.run(40000);
+    MeasureConfig mc;
+    mc.bins = Bins{false, 0, 4, 40};
+    Measurements m(mc, eng.size());
+    Recorder rec;
+    eng.run(400000, {&m, &rec});
+    const double T = eng.temperature();  // constant: elastic
+    const MeasureResults r = m.results();
+    // <I> = sqrt(pi m T) (m = 1); finite-N corrections at N = 2000 are ~0.03% (test_gas.cpp).
+    CHECK(r.mean_impulse == Approx(std::sqrt(M_PI * T)).epsilon(3e-3));
+
+    // Kolmogorov-Smirnov on the raw impulses against F(I) = 1 - exp(-I^2 / 4T). Consecutive
+    // collisions share disks, so use every 10th collision to keep samples nearly independent;
+    // 1.95 / sqrt(n) is the 0.1% critical value.
+    std::vector<double> x;
+    for (std::size_t k = 0; k < rec.records.size(); k += 10) x.push_back(rec.records[k].impulse);
+    std::sort(x.begin(), x.end());
+    double D = 0;
+    const double n = static_cast<double>(x.size());
+    for (std::size_t k = 0; k < x.size(); ++k) {
+        const double F = 1 - std::exp(-x[k] * x[k] / (4 * T));
+        const double kk = static_cast<double>(k);
+        D = std::max({D, std::fabs(F - kk / n), std::fabs(F - (kk + 1) / n)});
+    }
+    INFO("KS D = " << D << " n = " << n);
+    CHECK(D * std::sqrt(n) < 1.95);
+
+    // The histogram pipeline (in units of <I>): density within 5 error bars of the exact one.
+    const double mI = r.mean_impulse;
+    int checked = 0;
+    for (std::size_t k = 0; k < r.p_all.centre.size(); ++k) {
+        if (r.p_all.count[k] < 200) continue;
+        const double lo = r.p_all.bins.edge(static_cast<int>(k)) * mI;
+        const double hi = r.p_all.bins.edge(static_cast<int>(k) + 1) * mI;
+        const double exact = (std::exp(-lo * lo / (4 * T)) - std::exp(-hi * hi / (4 * T))) /
+                             ((hi - lo) / mI);  // bin average of P(i)
+        INFO("bin " << r.p_all.centre[k]);
+        CHECK(std::fabs(r.p_all.density[k] - exact) < 5 * r.p_all.error[k] + 1e-3);
+        ++checked;
+    }
+    CHECK(checked > 20);
+    // Split parts add up to the whole.
+    for (std::size_t k = 0; k < r.p_all.count.size(); ++k)
+        CHECK(r.p_frequent.count[k] + r.p_rare.count[k] + r.p_mixed.count[k] == r.p_all.count[k]);
+}
+
+TEST_CASE("a resting chain struck by one disk: primary impulses q^k v", "[measure]") {
+    const double mu = 0.9, q = 0.5 * (1 + mu), v = 1.0;
+    for (int S : {3, 10, 20}) {
+        // Disk 0 moves at v towards S resting disks, all gaps 0.5 d; no gravity; walls so far
+        // away that every back-collision (closing speeds down to ~1e-4) happens before the
+        // fastest disk reaches one.
+        std::vector<Vec2> pos{{0, 0}}, vel{{v, 0}};
+        for (int k = 1; k <= S; ++k) {
+            pos.emplace_back(1.5 * k, 0);
+            vel.emplace_back(0, 0);
+        }
+        SceneDef s = scene_with(0.0, mu, Regularise::None);
+        Engine eng(s, walled_box(-1e5, -1.5, 1e5, 1.5, 1.0, 1.0), pos, vel);
+        Recorder rec;
+        std::vector<double> impulses;
+        for (int n = 0; n < 100000; ++n) {
+            rec.records.clear();
+            eng.run(1, {&rec});
+            if (rec.records.at(0).kind != CollisionKind::Disk) break;  // the chain has done
+            impulses.push_back(rec.records[0].impulse);
+        }
+        INFO("S = " << S << ", " << impulses.size() << " collisions");
+        // Every primary impulse q^k v is there, to roundoff; every other one is a small
+        // secondary back-collision.
+        for (int k = 1; k <= S; ++k) {
+            const double want = std::pow(q, k) * v;
+            const bool found = std::any_of(impulses.begin(), impulses.end(), [&](double I) {
+                return std::fabs(I - want) < 1e-12 * want;
+            });
+            INFO("k = " << k);
+            CHECK(found);
+        }
+        int secondary = 0;
+        for (double I : impulses) {
+            bool primary = false;
+            for (int k = 1; k <= S; ++k) primary |= std::fabs(I - std::pow(q, k) * v) < 1e-12;
+            if (!primary) {
+                ++secondary;
+                CHECK(I < 0.05 * v);
+            }
+        }
+        if (S == 3) CHECK(secondary == 3);  // 0.00238, 0.00451, 0.00215 (PHYSICS.md §3.3)
+        if (S == 10) CHECK(impulses.size() == 55);
+        if (S == 20) CHECK(impulses.size() == 210);
+    }
+}
+
+TEST_CASE("S_max model: mean cluster size and the estimator", "[measure]") {
+    // PHYSICS.md §5: Z_S(20) = 3.020628, <S> = 6.457.
+    CHECK(-std::log1p(-std::exp(-1.0 / 20)) == Approx(3.020628).epsilon(1e-6));
+    CHECK(mean_cluster_size(20) == Approx(6.457).epsilon(1e-3));
+    CHECK(smax_from_mean(mean_cluster_size(7.5)) == Approx(7.5).epsilon(1e-9));
+    CHECK(smax_from_mean(1.0) == 0);
+    // Synthetic samples from P(S) = exp(-S/S_max)/(S Z) by inverting the cumulative sum.
+    for (double smax : {3.0, 20.0, 80.0}) {
+        Random rng(42);
+        std::vector<double> cdf;
+        double z = -std::log1p(-std::exp(-1.0 / smax)), c = 0;
+        for (int S = 1; S < 100000 && c < 1 - 1e-13; ++S) {
+            c += std::exp(-S / smax) / (S * z);
+            cdf.push_back(c);
+        }
+        const int n = 20000;
+        double sum = 0, sum2 = 0;
+        for (int k = 0; k < n; ++k) {
+            const double u = rng.uniform();
+            const double S = static_cast<double>(std::lower_bound(cdf.begin(), cdf.end(), u) - cdf.begin() + 1);
+            sum += S;
+            sum2 += S * S;
+        }
+        const double mean = sum / n, se = std::sqrt((sum2 / n - mean * mean) / n);
+        const double est = smax_from_mean(mean);
+        // Error of the estimate by mapping <S> +- 3 standard errors through the estimator.
+        const double lo = smax_from_mean(mean - 3 * se), hi = smax_from_mean(mean + 3 * se);
+        INFO("S_max " << smax << " estimated " << est << " in [" << lo << ", " << hi << "]");
+        CHECK(smax >= lo);
+        CHECK(smax <= hi);
+    }
+}
+
+TEST_CASE("frequent colliders and clusters on a hand-built window", "[measure]") {
+    // 8 disks; 100 collisions in a window of dt = 1 with tau_bar = 0.01: omega0 = 1/(50*0.01)
+    // = 2 per unit time, so a disk is frequent with more than 2 collisions in the window.
+    auto disk = [](std::uint32_t i, std::uint32_t j) {
+        return CollisionRecord{0, i, j, CollisionKind::Disk, false, 1, 1};
+    };
+    auto wall = [](std::uint32_t i) {
+        return CollisionRecord{0, i, 0, CollisionKind::Wall, false, 1, 1};
+    };
+    std::vector<CollisionRecord> w = {
+        disk(0, 1), disk(1, 2), disk(0, 1), disk(1, 2), disk(2, 0),  // 0,1,2: 3,4,3 collisions
+        disk(5, 6), disk(5, 6), disk(5, 6),                          // 5,6: 3 each
+        disk(3, 4), wall(3), wall(7), wall(7),                       // 3: 2, 4: 1, 7: 2
+        disk(2, 3),                                                  // 2 -> 4, 3 -> 3
+    };
+    const auto counts = collisions_per_disk(w, 8);
+    CHECK(counts == std::vector<std::uint32_t>{3, 4, 4, 3, 1, 3, 3, 2});
+    const auto f = classify_frequent(counts, 1.0, 0.01, 50);
+    CHECK(f == std::vector<std::uint8_t>{1, 1, 1, 1, 0, 1, 1, 0});
+    CHECK(attribute(disk(0, 1), f) == Attribution::Frequent);
+    CHECK(attribute(disk(3, 4), f) == Attribution::Mixed);
+    CHECK(attribute(wall(7), f) == Attribution::Rare);
+    // Clusters: {0,1,2,3} (2-3 links 3 in) and {5,6}; 4 and 7 are rare.
+    auto c = find_clusters(w, f);
+    REQUIRE(c.size() == 2);
+    CHECK(c[0] == std::vector<std::uint32_t>{0, 1, 2, 3});
+    CHECK(c[1] == std::vector<std::uint32_t>{5, 6});
+    // Linearity: disks on a line have aspect 0; a square has 1.
+    CHECK(cluster_aspect({{0, 0}, {1, 0}, {2, 0}, {3, 0}}) == Approx(0).margin(1e-12));
+    CHECK(cluster_aspect({{0, 0}, {1, 0}, {0, 1}, {1, 1}}) == Approx(1));
+}
+
+TEST_CASE("ratio P(I_peak)/P(I_min) on a known distribution", "[measure]") {
+    // i uniform on [0, 2): P = 1/2 everywhere, so the ratio is 1; i = sqrt(u) * 2 has
+    // P(i) = i / 2 on [0, 2): P(0.0075) = 0.00375 and the peak is at the top bin, 0.995 ->
+    // ratio ~ 0.995 / 0.00375 = 265.
+    Random rng(5);
+    std::vector<double> flat, ramp;
+    for (int k = 0; k < 400000; ++k) {
+        flat.push_back(2 * rng.uniform());
+        ramp.push_back(2 * std::sqrt(rng.uniform()));
+    }
+    const Ratio a = ratio_peak_min(flat, 0.0075);
+    CHECK(a.value == Approx(1.0).margin(0.25));
+    const Ratio b = ratio_peak_min(ramp, 0.0075);
+    CHECK(b.p_min == Approx(0.00375).epsilon(0.3));
+    CHECK(b.i_peak == Approx(1.99).margin(0.05));
+    CHECK(b.value == Approx(0.995 / 0.00375).epsilon(0.3));
+    CHECK(b.error > 0);
+}
