@@ -7,7 +7,7 @@ target_link_libraries(test_main PUBLIC Catch2::Catch2)
 add_executable(engine_tests
     engine/test_predict.cpp engine/test_collide.cpp engine/test_walls.cpp
     engine/test_collapse.cpp engine/test_gas.cpp engine/test_hopper.cpp engine/test_scene.cpp
-    engine/test_measure.cpp)
+    engine/test_measure.cpp engine/test_model.cpp)
 target_include_directories(engine_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(engine_tests PRIVATE test_main impulse_engine)
 catch_discover_tests(engine_tests TEST_PREFIX "engine: " PROPERTIES LABELS engine)

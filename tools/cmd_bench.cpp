@@ -14,6 +14,7 @@
 #include "commands.h"
 #include "engine.h"
 #include "observe/flow.h"
+#include "observe/measurements.h"
 #include "output.h"
 
 namespace impulse::cli {
@@ -95,6 +96,66 @@ int bench_events(const std::filesystem::path& out, int repeats, bool quick) {
     return 0;
 }
 
+// impulse bench effects: the paper's hopper with each observer off and on. Rounds interleave
+// the cases (none, flow, impulses, clusters, all) so slow drifts of the machine hit them alike;
+// each case's median is compared with the median of "none" from the same rounds.
+int bench_effects(const std::filesystem::path& out, int repeats, bool quick) {
+    struct Obs {
+        std::string name;
+        bool flow, impulses, clusters;
+    };
+    const std::vector<Obs> cases = {{"none", false, false, false},
+                                    {"flow velocity", true, false, false},
+                                    {"impulses (frequent/rare split)", false, true, false},
+                                    {"clusters (with classification)", false, false, true},
+                                    {"all observers", true, true, true}};
+    const std::int64_t timed = quick ? 200000 : 1000000;
+    std::vector<std::vector<double>> rates(cases.size());
+    for (int r = 0; r < repeats; ++r)
+        for (std::size_t c = 0; c < cases.size(); ++c) {
+            SceneDef s;
+            Engine eng(s);
+            eng.run(s.run.discard);
+            std::vector<Observer*> obs;
+            const double top = eng.geometry().funnel_top;
+            FlowObserver flow(top + 1, top + 6);
+            MeasureConfig mc;
+            mc.impulses = cases[c].impulses;
+            mc.clusters = cases[c].clusters;
+            mc.expected_collisions = timed;
+            Measurements meas(mc, eng.size());
+            if (cases[c].flow) obs.push_back(&flow);
+            if (cases[c].impulses || cases[c].clusters) obs.push_back(&meas);
+            const auto t0 = std::chrono::steady_clock::now();
+            eng.run(timed, obs);
+            if (cases[c].impulses || cases[c].clusters) (void)meas.results();  // the end-of-run work
+            const double sec = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+            rates[c].push_back(static_cast<double>(timed) / sec);
+        }
+    if (auto err = make_output_dir(out); !err.empty()) {
+        std::cerr << "impulse: " << err << "\n";
+        return 2;
+    }
+    const std::string machine = machine_description();
+    const double base = median(rates[0]);
+    std::cout << "impulse bench effects: paper hopper, collisions/s with each observer, median of "
+              << repeats << " interleaved rounds\nmachine: " << machine << "\n\n"
+              << "| observers | median collisions/s | ratio to none |\n|---|---|---|\n";
+    std::string csv = "case,median_per_s,ratio_to_none,repeats,timed_collisions,machine\n";
+    for (std::size_t c = 0; c < cases.size(); ++c) {
+        const double m = median(rates[c]);
+        char line[256];
+        std::snprintf(line, sizeof line, "| %s | %.3g | %.2f |\n", cases[c].name.c_str(), m, m / base);
+        std::cout << line << std::flush;
+        std::snprintf(line, sizeof line, "\"%s\",%.6g,%.4f,%d,%lld,\"%s\"\n", cases[c].name.c_str(), m,
+                      m / base, repeats, static_cast<long long>(timed), machine.c_str());
+        csv += line;
+    }
+    write_file_atomic(out / "bench_effects.csv", csv);
+    std::cout << "\nwrote " << (out / "bench_effects.csv").string() << "\n";
+    return 0;
+}
+
 }  // namespace
 
 void add_bench_command(CLI::App& app, int& exit_code) {
@@ -106,15 +167,17 @@ void add_bench_command(CLI::App& app, int& exit_code) {
     };
     auto args = std::make_shared<Args>();
     CLI::App* bench = app.add_subcommand("bench", "Benchmarks that print measured figures");
-    bench->add_option("which", args->which, "events: engine collisions per second")
+    bench->add_option("which", args->which,
+                      "events: engine collisions per second; effects: the cost of each observer")
         ->required()
-        ->check(CLI::IsMember({"events"}));
+        ->check(CLI::IsMember({"events", "effects"}));
     bench->add_option("--out", args->out, "folder for the CSV results (default bench)");
     bench->add_option("--repeats", args->repeats, "timed runs per case; the median is reported (default 5)")
         ->check(CLI::Range(1, 1000));
     bench->add_flag("--quick", args->quick, "short runs and small sizes only (a smoke test, not a figure)");
     bench->callback([args, &exit_code] {
-        exit_code = bench_events(args->out, args->repeats, args->quick);
+        exit_code = args->which == "events" ? bench_events(args->out, args->repeats, args->quick)
+                                            : bench_effects(args->out, args->repeats, args->quick);
     });
 }
 

@@ -67,6 +67,7 @@ MeasureConfig measure_config(const SceneDef& s) {
     c.clusters = s.analysis.clusters;
     c.frequent_factor = s.analysis.frequent_factor;
     c.i_min = s.analysis.i_min;
+    c.expected_collisions = s.run.events - s.run.discard;
     const bool log = s.analysis.bins == BinScale::Log;
     c.bins = Bins{log, log ? 1e-4 : 0.0, s.analysis.i_max, static_cast<int>(s.analysis.bin_count)};
     return c;

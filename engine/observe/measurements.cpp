@@ -8,7 +8,13 @@
 namespace impulse {
 
 Measurements::Measurements(const MeasureConfig& c, std::size_t disks)
-    : cfg_(c), disks_(disks), frequent_(disks, 0), cluster_count_(2, 0) {}
+    : cfg_(c), disks_(disks), frequent_(disks, 0), cluster_count_(2, 0) {
+    // Growing the sample vector while the run goes is what made this observer cost 27% of the
+    // loop's speed (measured, bench effects); reserving brings it to ~8%. Capped at 1e7 samples
+    // (240 MB): longer runs grow from there.
+    if (cfg_.impulses && cfg_.expected_collisions > 0)
+        disk_.reserve(static_cast<std::size_t>(std::min<std::int64_t>(cfg_.expected_collisions, 10000000)));
+}
 
 void Measurements::on_window(const Window& w) {
     const double dt = w.t_end - w.t_begin;
@@ -27,11 +33,7 @@ void Measurements::on_window(const Window& w) {
     if (cfg_.impulses) {
         for (const auto& r : w.records) {
             if (r.kind == CollisionKind::Disk) {
-                const Attribution a = attribute(r, frequent_);
-                impulse_.push_back(r.impulse);
-                attribution_.push_back(static_cast<std::uint8_t>(a));
-                speed_.push_back(r.normal_speed);
-                speed_mixed_.push_back(a == Attribution::Mixed);
+                disk_.push_back({r.impulse, r.normal_speed, attribute(r, frequent_)});
             } else if (r.kind == CollisionKind::Wall || r.kind == CollisionKind::SieveReflect) {
                 wall_impulse_.push_back(r.impulse);
             }
@@ -65,21 +67,27 @@ MeasureResults Measurements::results() const {
     r.tau_bar = collisions_ > 0 ? time_ / static_cast<double>(collisions_) : 0;
     r.frequent_fraction = windows_ > 0 ? frequent_sum_ / static_cast<double>(windows_) : 0;
 
-    if (cfg_.impulses && !impulse_.empty()) {
+    if (cfg_.impulses && !disk_.empty()) {
         double sum = 0;
-        for (double I : impulse_) sum += I;
-        r.mean_impulse = sum / static_cast<double>(impulse_.size());
-        std::vector<double> all, parts[3];
-        for (std::size_t k = 0; k < impulse_.size(); ++k) {
-            const double i = impulse_[k] / r.mean_impulse;
+        for (const auto& d : disk_) sum += d.impulse;
+        r.mean_impulse = sum / static_cast<double>(disk_.size());
+        std::vector<double> all, parts[3], speed, mixed;
+        all.reserve(disk_.size());
+        speed.reserve(disk_.size());
+        double vs = 0;
+        for (const auto& d : disk_) {
+            speed.push_back(d.speed);
+            vs += d.speed;
+            if (d.attribution == Attribution::Mixed) mixed.push_back(d.speed);
+            const double i = d.impulse / r.mean_impulse;
             if (i < 1e-12) {
                 ++r.zero_impulses;
                 continue;
             }
             all.push_back(i);
-            parts[attribution_[k]].push_back(i);
+            parts[static_cast<int>(d.attribution)].push_back(i);
         }
-        r.disk_collisions = static_cast<std::int64_t>(impulse_.size());
+        r.disk_collisions = static_cast<std::int64_t>(disk_.size());
         const double n = static_cast<double>(all.size());
         r.p_all = histogram(all, cfg_.bins, n);
         r.p_rare = histogram(parts[0], cfg_.bins, n);
@@ -88,16 +96,9 @@ MeasureResults Measurements::results() const {
         r.ratio = ratio_peak_min(all, cfg_.i_min);
         r.ratio_rare = ratio_peak_min(parts[0], cfg_.i_min);
         r.ratio_frequent = ratio_peak_min(parts[2], cfg_.i_min);
-
-        double vs = 0;
-        std::vector<double> mixed;
-        for (std::size_t k = 0; k < speed_.size(); ++k) {
-            vs += speed_[k];
-            if (speed_mixed_[k]) mixed.push_back(speed_[k]);
-        }
-        r.mean_speed = vs / static_cast<double>(speed_.size());
+        r.mean_speed = vs / static_cast<double>(speed.size());
         Bins vb{false, 0, 8 * r.mean_speed, 200};
-        r.speed_all = histogram(speed_, vb, static_cast<double>(speed_.size()));
+        r.speed_all = histogram(speed, vb, static_cast<double>(speed.size()));
         r.speed_rare_on_frequent = histogram(mixed, vb, static_cast<double>(mixed.size()));
     }
     if (cfg_.impulses && !wall_impulse_.empty()) {

@@ -19,6 +19,7 @@ struct MeasureConfig {
     double frequent_factor = 50;
     double i_min = 0.0075;
     Bins bins;  // for P(I), in units of <I>
+    std::int64_t expected_collisions = 0;  // reserve room up front (0: grow as needed)
 };
 
 struct MeasureResults {
@@ -56,8 +57,12 @@ private:
     std::int64_t collisions_ = 0, windows_ = 0;
     double frequent_sum_ = 0;
     std::vector<std::uint8_t> frequent_;
-    std::vector<double> impulse_, wall_impulse_, speed_;
-    std::vector<std::uint8_t> attribution_, speed_mixed_;
+    struct Sample {
+        double impulse, speed;
+        Attribution attribution;
+    };
+    std::vector<Sample> disk_;  // disk-disk collisions in time order
+    std::vector<double> wall_impulse_;
     std::vector<std::int64_t> cluster_count_;
     std::vector<double> window_mean_s_;  // per window, for the S_max error
     std::vector<double> window_s_weight_;

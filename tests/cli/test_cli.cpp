@@ -194,3 +194,40 @@ TEST_CASE("README lists every scene key", "[cli]") {
     }
     CHECK(n > 30);
 }
+
+TEST_CASE("run writes the measurement files, and model fits them", "[cli]") {
+    const fs::path out = scratch("measure");
+    REQUIRE(impulse("run --events 200000 --set run.discard=50000 -q --out " + out.string()).code == 0);
+    for (const char* f : {"impulse.csv", "impulse_wall.csv", "velocity.csv", "clusters.csv"}) {
+        INFO(f);
+        CHECK(fs::exists(out / f));
+    }
+    const std::string csv = slurp(out / "impulse.csv");
+    CHECK(csv.rfind("i,count_all,p_all,err_all,count_frequent,p_frequent,", 0) == 0);
+    CHECK(lines(csv) == 401);  // header + 400 bins
+    const std::string s = slurp(out / "summary.json");
+    CHECK(json_number(s, "mean_impulse") > 0);
+    CHECK(json_number(s, "s_max") > 0);
+    CHECK(json_number(s, "ratio_peak_min") > 0);
+
+    const fs::path mod = scratch("model");
+    const Result m = impulse("model --from " + out.string() + " --smax 5,20 --out " + mod.string());
+    CHECK(m.code == 0);
+    CHECK(m.out.find("fit to") != std::string::npos);
+    const std::string ratio = slurp(mod / "model_ratio.csv");
+    CHECK(ratio.rfind("s_max,inv_s_max,ratio_A,ratio_B,ratio_C", 0) == 0);
+    CHECK(lines(ratio) == 4);  // header, 5, 20 and the run's own S_max
+    CHECK(fs::exists(mod / "model_pi.csv"));
+}
+
+TEST_CASE("model: the illustrative table, and bad input", "[cli]") {
+    const fs::path mod = scratch("model-table");
+    const Result m = impulse("model --smax 10 --out " + mod.string());
+    REQUIRE(m.code == 0);
+    CHECK(m.out.find("| 10 | 0.1 | 14.48 | 19.62 |") != std::string::npos);  // PHYSICS.md §5
+    CHECK(impulse("model --smax -3 --out " + mod.string()).code == 2);
+    CHECK(impulse("model --vstar 0.5 --out " + mod.string()).code == 2);
+    const Result r = impulse("model --from /no/such/run --out " + mod.string());
+    CHECK(r.code == 2);
+    CHECK(lines(r.err) == 1);
+}

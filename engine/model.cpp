@@ -1,0 +1,228 @@
+#include "model.h"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+
+namespace impulse {
+
+namespace {
+double core(const SpeedDistribution& p, double v) {
+    const double x = (v - p.v0) / p.s;
+    return std::exp(-0.5 * x * x);
+}
+// Unnormalised P_v.
+double raw(const SpeedDistribution& p, double v) {
+    if (v < 0) return 0;
+    if (v <= p.v_star) return core(p, v);
+    return core(p, p.v_star) * std::exp(-(v - p.v_star) / p.lambda());
+}
+double raw_integral(const SpeedDistribution& p) {
+    const double c = p.s * std::sqrt(M_PI / 2) *
+                     (std::erf((p.v_star - p.v0) / (p.s * M_SQRT2)) - std::erf(-p.v0 / (p.s * M_SQRT2)));
+    return c + core(p, p.v_star) * p.lambda();
+}
+}  // namespace
+
+double SpeedDistribution::density(double v) const { return raw(*this, v) / raw_integral(*this); }
+
+double SpeedDistribution::mean() const {
+    // Numerically (Simpson on [0, v* + 60 lambda]); smooth integrand.
+    const double hi = v_star + 60 * lambda();
+    const int n = 20000;
+    const double h = hi / n;
+    double sum = 0;
+    for (int k = 0; k <= n; ++k) {
+        const double v = k * h;
+        const double w = (k == 0 || k == n) ? 1 : (k % 2 ? 4 : 2);
+        sum += w * v * raw(*this, v);
+    }
+    return sum * h / 3 / raw_integral(*this);
+}
+
+SpeedDistribution fit_speed_distribution(const std::vector<double>& centre,
+                                         const std::vector<double>& count) {
+    double n = 0, m1 = 0, m2 = 0;
+    for (std::size_t k = 0; k < centre.size(); ++k) {
+        n += count[k];
+        m1 += count[k] * centre[k];
+        m2 += count[k] * centre[k] * centre[k];
+    }
+    if (!(n > 0)) return SpeedDistribution{};
+    m1 /= n;
+    const double sd = std::sqrt(std::max(1e-12, m2 / n - m1 * m1));
+    auto make = [](const std::array<double, 3>& x) {
+        return SpeedDistribution{x[0], std::exp(x[1]), x[0] + std::exp(x[2])};
+    };
+    auto nll = [&](const std::array<double, 3>& x) {
+        const SpeedDistribution p = make(x);
+        double l = 0;
+        for (std::size_t k = 0; k < centre.size(); ++k)
+            if (count[k] > 0) l -= count[k] * std::log(std::max(p.density(centre[k]), 1e-300));
+        return std::isfinite(l) ? l : 1e300;
+    };
+    // Nelder-Mead with the standard coefficients.
+    std::array<std::array<double, 3>, 4> x;
+    x[0] = {m1, std::log(sd), std::log(sd)};
+    for (int k = 1; k < 4; ++k) {
+        x[k] = x[0];
+        x[k][k - 1] += 0.3;
+    }
+    std::array<double, 4> f;
+    for (int k = 0; k < 4; ++k) f[k] = nll(x[k]);
+    for (int iter = 0; iter < 2000; ++iter) {
+        std::array<int, 4> o{0, 1, 2, 3};
+        std::sort(o.begin(), o.end(), [&](int a, int b) { return f[a] < f[b]; });
+        if (std::fabs(f[o[3]] - f[o[0]]) < 1e-10 * (1 + std::fabs(f[o[0]]))) break;
+        std::array<double, 3> c{0, 0, 0};
+        for (int k = 0; k < 3; ++k)
+            for (int d = 0; d < 3; ++d) c[d] += x[o[k]][d] / 3;
+        auto along = [&](double t) {
+            std::array<double, 3> y;
+            for (int d = 0; d < 3; ++d) y[d] = c[d] + t * (x[o[3]][d] - c[d]);
+            return y;
+        };
+        const auto xr = along(-1);
+        const double fr = nll(xr);
+        if (fr < f[o[0]]) {
+            const auto xe = along(-2);
+            const double fe = nll(xe);
+            if (fe < fr) { x[o[3]] = xe; f[o[3]] = fe; }
+            else { x[o[3]] = xr; f[o[3]] = fr; }
+        } else if (fr < f[o[2]]) {
+            x[o[3]] = xr;
+            f[o[3]] = fr;
+        } else {
+            const auto xc = along(0.5);
+            const double fc = nll(xc);
+            if (fc < f[o[3]]) {
+                x[o[3]] = xc;
+                f[o[3]] = fc;
+            } else {
+                for (int k = 1; k < 4; ++k) {
+                    for (int d = 0; d < 3; ++d) x[o[k]][d] = x[o[0]][d] + 0.5 * (x[o[k]][d] - x[o[0]][d]);
+                    f[o[k]] = nll(x[o[k]]);
+                }
+            }
+        }
+    }
+    int best = 0;
+    for (int k = 1; k < 4; ++k)
+        if (f[k] < f[best]) best = k;
+    return make(x[best]);
+}
+
+ImpulseModel::ImpulseModel(const SpeedDistribution& pv, double restitution, double s_max,
+                           ModelVariant variant)
+    : pv_(pv), q_(0.5 * (1 + restitution)), s_max_(s_max), variant_(variant) {
+    p_v_norm_ = raw_integral(pv_);
+    // P(S) up to where exp(-S/S_max) < 1e-17.
+    const int s_cap = std::max(2, static_cast<int>(std::ceil(40 * s_max)));
+    const double z = -std::log1p(-std::exp(-1.0 / s_max));
+    p_s_.assign(s_cap + 1, 0);
+    for (int S = 1; S <= s_cap; ++S) p_s_[S] = std::exp(-S / s_max) / (S * z);
+    const double vmean = pv_.mean();
+    if (variant_ == ModelVariant::C) {
+        // Flat bar: each cluster hit contributes a normalised P(I|v,S) (a spike at q v for S = 1),
+        // so <I> = <v> sum_S P(S) <I/v>_S, with the bar's mean (q + q^S)/2 for S >= 2.
+        double m = 0, n = 0;
+        for (int S = 1; S <= s_cap; ++S) {
+            m += p_s_[S] * (S == 1 ? q_ : 0.5 * (q_ + std::pow(q_, S)));
+            n += p_s_[S];
+        }
+        norm_ = n;
+        mean_ = vmean * m / n;
+        // H on a uniform grid in u = ln v, trapezoid rule (unnormalised P_v, like raw()).
+        const int points = 100000;
+        h_lo_ = std::log(1e-9);
+        const double h_hi = std::log(pv_.v_star + 60 * pv_.lambda());
+        h_step_ = (h_hi - h_lo_) / (points - 1);
+        h_.assign(points, 0);
+        double prev = raw(pv_, std::exp(h_lo_));
+        for (int k = 1; k < points; ++k) {
+            const double cur = raw(pv_, std::exp(h_lo_ + k * h_step_));
+            h_[k] = h_[k - 1] + 0.5 * (prev + cur) * h_step_;
+            prev = cur;
+        }
+        return;
+    }
+    // W_k = sum_{S >= k} w_S P(S).
+    w_.assign(s_cap + 2, 0);
+    for (int k = s_cap; k >= 1; --k)
+        w_[k] = w_[k + 1] + (variant_ == ModelVariant::A ? 1.0 : 1.0 / k) * p_s_[k];
+    double nw = 0, m = 0;
+    for (int k = 1; k <= s_cap; ++k) {
+        nw += w_[k];
+        m += w_[k] * std::pow(q_, k);
+    }
+    norm_ = nw;
+    mean_ = vmean * m / nw;
+}
+
+double ImpulseModel::density_I(double I) const {
+    if (!(I > 0)) return 0;
+    const double v_max = pv_.v_star + 60 * pv_.lambda();
+    double sum = 0;
+    if (variant_ != ModelVariant::C) {
+        // Comb: sum_k W_k q^-k P_v(I q^-k), stopping once I q^-k is past the tail.
+        double qk = 1;
+        for (std::size_t k = 1; k < w_.size(); ++k) {
+            qk *= q_;
+            const double v = I / qk;
+            if (v > v_max) break;
+            sum += w_[k] / qk * raw(pv_, v);
+        }
+        return sum / (norm_ * p_v_norm_);
+    }
+    // Flat bar: S = 1 is the spike q v, P(I) = P_v(I/q)/q. For S >= 2 the bar density
+    // 1/(v (q - q^S)) on v in [I/q, I/q^S] integrates to H(ln(I/q^S)) - H(ln(I/q)), with
+    // H(u) = int_{-inf}^u P_v(e^s) ds tabulated in ln v (PHYSICS.md §5).
+    sum += p_s_[1] * raw(pv_, I / q_) / q_;
+    const double a = H(std::log(I / q_));
+    double qs = q_;
+    for (std::size_t S = 2; S < p_s_.size(); ++S) {
+        qs *= q_;
+        sum += p_s_[S] * (H(std::log(I / qs)) - a) / (q_ - qs);
+    }
+    return sum / (norm_ * p_v_norm_);
+}
+
+double ImpulseModel::H(double u) const {
+    if (u <= h_lo_) return 0;
+    const double x = (u - h_lo_) / h_step_;
+    const std::size_t k = static_cast<std::size_t>(x);
+    if (k + 1 >= h_.size()) return h_.back();
+    const double f = x - static_cast<double>(k);
+    return h_[k] * (1 - f) + h_[k + 1] * f;
+}
+
+double ImpulseModel::density(double i) const { return mean_ * density_I(i * mean_); }
+
+std::optional<double> ImpulseModel::ratio(double i_min, bool bin) const {
+    double p_min = density(i_min);
+    if (bin) {  // the average density over [2/3, 4/3] i_min, as the simulation's bin
+        const double lo = i_min * 2 / 3, hi = i_min * 4 / 3;
+        const int n = 200;
+        p_min = 0;
+        for (int k = 0; k <= n; ++k) {
+            const double w = (k == 0 || k == n) ? 1 : (k % 2 ? 4 : 2);
+            p_min += w * density(lo + (hi - lo) * k / n);
+        }
+        p_min /= 3.0 * n;
+    }
+    // Interior local maxima on a fine grid above i_min.
+    const int m = 6000;
+    const double top = 6.0;
+    std::optional<double> best;
+    double prev2 = density(i_min), prev = density(i_min + (top - i_min) / m);
+    for (int k = 2; k <= m; ++k) {
+        const double cur = density(i_min + (top - i_min) * k / m);
+        if (prev > prev2 && prev >= cur && (!best || prev > *best)) best = prev;
+        prev2 = prev;
+        prev = cur;
+    }
+    if (!best || !(p_min > 0)) return std::nullopt;
+    return *best / p_min;
+}
+
+}  // namespace impulse
