@@ -56,6 +56,8 @@ std::optional<ValidationError> validate(const SceneDef& s) {
         return fail("analysis.frequent_factor", "must be positive");
     if (a.window < 1) return fail("analysis.window", "must be at least 1 collision");
     if (!(a.i_min > 0 && a.i_min < 1)) return fail("analysis.i_min", "must lie in (0, 1)");
+    if (!(a.contact_distance >= 1.0 && a.contact_distance <= 3.0))
+        return fail("analysis.contact_distance", "must lie in [1, 3] diameters");
     if (a.bin_count < 1 || a.bin_count > 1000000)
         return fail("analysis.bin_count", "must lie in [1, 1e6]");
     if (!(a.i_max > (a.bins == BinScale::Log ? 1e-4 : 0.0)) || !std::isfinite(a.i_max))

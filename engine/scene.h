@@ -14,6 +14,7 @@ enum class SceneKind { Hopper, Box };
 enum class Regularise { TC, Cutoff, None };
 enum class InjectVelocity { Exit, Rest };
 enum class BinScale { Linear, Log };
+enum class ClusterLink { Collision, Contact };
 
 struct SceneSection {
     SceneKind kind = SceneKind::Hopper;
@@ -63,6 +64,8 @@ struct AnalysisDef {
     double frequent_factor = 50.0;
     std::int64_t window = 1000;
     bool clusters = true;
+    ClusterLink cluster_link = ClusterLink::Collision;
+    double contact_distance = 1.1;  // d, for cluster_link = "contact"
     double i_min = 0.0075;
     BinScale bins = BinScale::Linear;
     std::int64_t bin_count = 400;

@@ -202,6 +202,15 @@ std::vector<SceneKey> build_keys() {
                          &S::analysis, &AnalysisDef::window));
     k.push_back(make_key("analysis.clusters", "-", "find clusters of frequent colliders, P(S), S_max",
                          &S::analysis, &AnalysisDef::clusters));
+    k.push_back(make_enum_key("analysis.cluster_link",
+                              "what joins two frequent disks into a cluster: a collision between "
+                              "them in the window, or centres closer than contact_distance at "
+                              "its end",
+                              &S::analysis, &AnalysisDef::cluster_link,
+                              {{"collision", ClusterLink::Collision}, {"contact", ClusterLink::Contact}}));
+    k.push_back(make_key("analysis.contact_distance", "d",
+                         "cluster_link = \"contact\": largest centre distance of linked disks",
+                         &S::analysis, &AnalysisDef::contact_distance));
     k.push_back(make_key("analysis.i_min", "<I>", "I_min of the ratio P(I_peak)/P(I_min)",
                          &S::analysis, &AnalysisDef::i_min));
     k.push_back(make_enum_key("analysis.bins", "binning of P(I) in impulse.csv", &S::analysis,

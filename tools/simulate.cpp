@@ -65,6 +65,8 @@ MeasureConfig measure_config(const SceneDef& s) {
     MeasureConfig c;
     c.impulses = s.analysis.impulses;
     c.clusters = s.analysis.clusters;
+    c.link_by_contact = s.analysis.cluster_link == ClusterLink::Contact;
+    c.contact_distance = s.analysis.contact_distance;
     c.frequent_factor = s.analysis.frequent_factor;
     c.i_min = s.analysis.i_min;
     c.expected_collisions = s.run.events - s.run.discard;
@@ -97,6 +99,10 @@ void write_measurements(const MeasureResults& m, const SceneDef& scene,
             .add("ratio_peak_min_rare", m.ratio_rare.value)
             .add("mean_wall_impulse", m.mean_wall_impulse)
             .add("mean_approach_speed", m.mean_speed);
+        Json fit;
+        fit.add("v0", m.fit_v0).add("s", m.fit_s).add("v_star", m.fit_v_star)
+            .add("data", m.fit_on_rare_on_frequent ? "rare_on_frequent" : "all");
+        s.add("speed_fit", fit);
     }
     s.add("tau_bar", m.tau_bar).add("frequent_fraction", m.frequent_fraction);
     if (scene.analysis.clusters) {

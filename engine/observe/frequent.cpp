@@ -33,20 +33,28 @@ Attribution attribute(const CollisionRecord& r, const std::vector<std::uint8_t>&
     return Attribution::Rare;
 }
 
-std::vector<std::vector<std::uint32_t>> find_clusters(std::span<const CollisionRecord> records,
-                                                      const std::vector<std::uint8_t>& frequent) {
-    const std::size_t n = frequent.size();
-    std::vector<std::uint32_t> parent(n);
-    std::iota(parent.begin(), parent.end(), 0u);
-    auto find = [&](std::uint32_t x) {
-        while (parent[x] != x) x = parent[x] = parent[parent[x]];
+namespace {
+// Union-find over disks; components listed in order of their smallest member.
+class Components {
+public:
+    explicit Components(std::size_t n) : parent_(n) { std::iota(parent_.begin(), parent_.end(), 0u); }
+    std::uint32_t find(std::uint32_t x) {
+        while (parent_[x] != x) x = parent_[x] = parent_[parent_[x]];
         return x;
-    };
-    for (const auto& r : records) {
-        if (r.kind != CollisionKind::Disk || !frequent[r.i] || !frequent[r.j]) continue;
-        const std::uint32_t a = find(r.i), b = find(r.j);
-        if (a != b) parent[std::max(a, b)] = std::min(a, b);  // smaller root: deterministic
     }
+    void join(std::uint32_t a, std::uint32_t b) {
+        a = find(a);
+        b = find(b);
+        if (a != b) parent_[std::max(a, b)] = std::min(a, b);  // smaller root: deterministic
+    }
+    std::vector<std::vector<std::uint32_t>> groups(const std::vector<std::uint8_t>& member);
+
+private:
+    std::vector<std::uint32_t> parent_;
+};
+
+std::vector<std::vector<std::uint32_t>> Components::groups(const std::vector<std::uint8_t>& frequent) {
+    const std::size_t n = frequent.size();
     std::vector<std::int64_t> index(n, -1);
     std::vector<std::vector<std::uint32_t>> clusters;
     for (std::uint32_t i = 0; i < n; ++i) {
@@ -59,6 +67,28 @@ std::vector<std::vector<std::uint32_t>> find_clusters(std::span<const CollisionR
         clusters[static_cast<std::size_t>(index[root])].push_back(i);
     }
     return clusters;
+}
+}  // namespace
+
+std::vector<std::vector<std::uint32_t>> find_clusters(std::span<const CollisionRecord> records,
+                                                      const std::vector<std::uint8_t>& frequent) {
+    Components c(frequent.size());
+    for (const auto& r : records)
+        if (r.kind == CollisionKind::Disk && frequent[r.i] && frequent[r.j]) c.join(r.i, r.j);
+    return c.groups(frequent);
+}
+
+std::vector<std::vector<std::uint32_t>> find_clusters_by_contact(
+    const std::vector<Vec2>& positions, const std::vector<std::uint8_t>& frequent, double distance) {
+    std::vector<std::uint32_t> f;
+    for (std::uint32_t i = 0; i < frequent.size(); ++i)
+        if (frequent[i]) f.push_back(i);
+    Components c(frequent.size());
+    const double d2 = distance * distance;  // O(F^2) over frequent disks only (~5% of N)
+    for (std::size_t a = 0; a < f.size(); ++a)
+        for (std::size_t b = a + 1; b < f.size(); ++b)
+            if ((positions[f[a]] - positions[f[b]]).squaredNorm() < d2) c.join(f[a], f[b]);
+    return c.groups(frequent);
 }
 
 double cluster_aspect(const std::vector<Vec2>& p) {

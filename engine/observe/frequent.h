@@ -41,6 +41,11 @@ Attribution attribute(const CollisionRecord& r, const std::vector<std::uint8_t>&
 std::vector<std::vector<std::uint32_t>> find_clusters(std::span<const CollisionRecord> records,
                                                       const std::vector<std::uint8_t>& frequent);
 
+// The contact-distance variant: frequent disks whose centres are closer than `distance`
+// (positions indexed by disk; only frequent disks are looked at).
+std::vector<std::vector<std::uint32_t>> find_clusters_by_contact(
+    const std::vector<Vec2>& positions, const std::vector<std::uint8_t>& frequent, double distance);
+
 // sqrt(lambda_min / lambda_max) of the gyration tensor: 0 for disks on a line, 1 for isotropic.
 double cluster_aspect(const std::vector<Vec2>& positions);
 

@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "engine.h"
+#include "model.h"
 
 namespace impulse {
 
@@ -40,7 +41,15 @@ void Measurements::on_window(const Window& w) {
         }
     }
     if (cfg_.clusters) {
-        const auto clusters = find_clusters(w.records, frequent_);
+        std::vector<std::vector<std::uint32_t>> clusters;
+        if (cfg_.link_by_contact) {
+            std::vector<Vec2> pos(disks_);
+            for (std::size_t i = 0; i < disks_; ++i)
+                if (frequent_[i]) pos[i] = w.engine.position(i);
+            clusters = find_clusters_by_contact(pos, frequent_, cfg_.contact_distance);
+        } else {
+            clusters = find_clusters(w.records, frequent_);
+        }
         double sum = 0;
         for (const auto& c : clusters) {
             const std::size_t s = c.size();
@@ -100,6 +109,12 @@ MeasureResults Measurements::results() const {
         Bins vb{false, 0, 8 * r.mean_speed, 200};
         r.speed_all = histogram(speed, vb, static_cast<double>(speed.size()));
         r.speed_rare_on_frequent = histogram(mixed, vb, static_cast<double>(mixed.size()));
+        r.fit_on_rare_on_frequent = mixed.size() >= 1000;
+        const Histogram& h = r.fit_on_rare_on_frequent ? r.speed_rare_on_frequent : r.speed_all;
+        const SpeedDistribution fit = fit_speed_distribution(h.centre, h.count);
+        r.fit_v0 = fit.v0;
+        r.fit_s = fit.s;
+        r.fit_v_star = fit.v_star;
     }
     if (cfg_.impulses && !wall_impulse_.empty()) {
         double sum = 0;
@@ -145,4 +160,12 @@ MeasureResults Measurements::results() const {
     return r;
 }
 
+}  // namespace impulse
+
+namespace impulse {
+void Measurements::classify(Snapshot& s) const {
+    for (std::size_t i = 0; i < s.classes.size() && i < frequent_.size(); ++i)
+        if (s.classes[i] != DiskClass::Parked)
+            s.classes[i] = frequent_[i] ? DiskClass::Frequent : DiskClass::Rare;
+}
 }  // namespace impulse

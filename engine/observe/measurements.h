@@ -10,12 +10,15 @@
 #include "observe/frequent.h"
 #include "observe/histogram.h"
 #include "observe/observer.h"
+#include "snapshot.h"
 
 namespace impulse {
 
 struct MeasureConfig {
     bool impulses = true;
     bool clusters = true;
+    bool link_by_contact = false;   // clusters by contact distance instead of collisions
+    double contact_distance = 1.1;  // d
     double frequent_factor = 50;
     double i_min = 0.0075;
     Bins bins;  // for P(I), in units of <I>
@@ -40,6 +43,10 @@ struct MeasureResults {
     // Approach speeds |g_n| of disk-disk collisions: all, and a rare disk hitting a frequent one.
     Histogram speed_all, speed_rare_on_frequent;
     double mean_speed = 0;
+    // Gaussian core + exponential tail fitted to speed_rare_on_frequent (or to all speeds when
+    // fewer than 1000 rare-on-frequent collisions were seen): the model's P(v).
+    double fit_v0 = 0, fit_s = 0, fit_v_star = 0;
+    bool fit_on_rare_on_frequent = false;
 };
 
 class Measurements final : public Observer {
@@ -47,8 +54,10 @@ public:
     Measurements(const MeasureConfig& config, std::size_t disks);
     void on_window(const Window& w) override;
     MeasureResults results() const;
-    // Frequent flags of the last window (for snapshots).
+    // Frequent flags of the last window, and the same written into a snapshot's classes (parked
+    // disks stay parked) for the renderer.
     const std::vector<std::uint8_t>& frequent() const { return frequent_; }
+    void classify(Snapshot& s) const;
 
 private:
     MeasureConfig cfg_;

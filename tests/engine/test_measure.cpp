@@ -175,6 +175,14 @@ TEST_CASE("frequent colliders and clusters on a hand-built window", "[measure]")
     REQUIRE(c.size() == 2);
     CHECK(c[0] == std::vector<std::uint32_t>{0, 1, 2, 3});
     CHECK(c[1] == std::vector<std::uint32_t>{5, 6});
+    // The contact-distance variant links by position instead: 0-1 and 1-2 touch (distance 1),
+    // 3 is 1.2 away from 2 (beyond 1.1), 5-6 touch; 4 and 7 are rare and ignored even if close.
+    std::vector<Vec2> pos = {{0, 0}, {1, 0}, {2, 0}, {3.2, 0}, {3.3, 0.5}, {10, 0}, {11, 0}, {10.5, 0.2}};
+    auto cc = find_clusters_by_contact(pos, f, 1.1);
+    REQUIRE(cc.size() == 3);
+    CHECK(cc[0] == std::vector<std::uint32_t>{0, 1, 2});
+    CHECK(cc[1] == std::vector<std::uint32_t>{3});
+    CHECK(cc[2] == std::vector<std::uint32_t>{5, 6});
     // Linearity: disks on a line have aspect 0; a square has 1.
     CHECK(cluster_aspect({{0, 0}, {1, 0}, {2, 0}, {3, 0}}) == Approx(0).margin(1e-12));
     CHECK(cluster_aspect({{0, 0}, {1, 0}, {0, 1}, {1, 1}}) == Approx(1));
