@@ -2,7 +2,7 @@
 # Installs the Debian 12 packages impulse needs (only those missing), then configures and builds
 # into build/ (Release). Safe to run again: it does only what is left to do.
 #   tools/setup.sh            install + build
-#   BUILD_DIR=dir tools/setup.sh   build elsewhere
+#   BUILD_DIR=dir tools/setup.sh   build elsewhere (BUILD_TYPE, CMAKE_ARGS likewise)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -30,5 +30,6 @@ if [ ${#missing[@]} -gt 0 ]; then
 fi
 
 build="${BUILD_DIR:-build}"
-cmake -S . -B "$build" -DCMAKE_BUILD_TYPE="${BUILD_TYPE:-Release}" >/dev/null
+# CMAKE_ARGS: extra configure options, e.g. CMAKE_ARGS=-DIMPULSE_SANITIZE=ON (see .ci/run).
+cmake -S . -B "$build" -DCMAKE_BUILD_TYPE="${BUILD_TYPE:-Release}" ${CMAKE_ARGS:-} >/dev/null
 cmake --build "$build" -j "$(nproc)"

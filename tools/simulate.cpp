@@ -11,6 +11,7 @@
 #include "observe/measurements.h"
 #include "observe/virial.h"
 #include "output.h"
+#include "interrupt.h"
 #include "progress.h"
 #include "scene_keys.h"
 
@@ -165,15 +166,16 @@ int simulate(const SceneDef& scene, const SimulateOptions& opt) {
     std::string error;
     Progress progress(opt.progress, "[run]", scene.run.events);
     const auto t_sim = std::chrono::steady_clock::now();
+    install_interrupt_handlers();
     try {
         std::int64_t done = 0;
-        while (done < scene.run.discard) {
+        while (done < scene.run.discard && !interrupt_signal()) {
             const std::int64_t n = std::min(chunk, scene.run.discard - done);
             eng.run(n);
             done += n;
             progress.update(done, eng.time());
         }
-        while (done < scene.run.events) {
+        while (done < scene.run.events && !interrupt_signal()) {
             const std::int64_t n = std::min(chunk, scene.run.events - done);
             eng.run(n, observers);
             done += n;
@@ -182,6 +184,7 @@ int simulate(const SceneDef& scene, const SimulateOptions& opt) {
     } catch (const InvariantError& e) {  // StallError included
         error = e.what();
     }
+    const int signal = interrupt_signal();
     progress.finish();
     const double sim_seconds =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - t_sim).count();
@@ -189,9 +192,11 @@ int simulate(const SceneDef& scene, const SimulateOptions& opt) {
     const EventCounts& c = eng.counts();
     const std::int64_t collisions = c.collisions();
     Json s;
-    s.add("completed", error.empty());
+    s.add("completed", error.empty() && signal == 0);
     if (!error.empty()) s.add("error", error);
-    s.add("interrupted", false)
+    s.add("interrupted", signal != 0);
+    if (signal != 0) s.add("signal", signal);
+    s
         .add("events", collisions)
         .add("discarded_events", std::min<std::int64_t>(collisions, scene.run.discard))
         .add("sim_time", eng.time())
@@ -226,6 +231,11 @@ int simulate(const SceneDef& scene, const SimulateOptions& opt) {
     if (!error.empty()) {
         std::cerr << "impulse: " << error << " (partial results in " << opt.out.string() << ")\n";
         return 1;
+    }
+    if (signal != 0) {
+        std::cerr << "impulse: interrupted by signal " << signal << " after " << collisions
+                  << " events; results so far in " << opt.out.string() << "\n";
+        return 128 + signal;
     }
     return 0;
 }

@@ -231,3 +231,24 @@ TEST_CASE("model: the illustrative table, and bad input", "[cli]") {
     CHECK(r.code == 2);
     CHECK(lines(r.err) == 1);
 }
+
+TEST_CASE("SIGINT and SIGTERM: outputs complete and marked interrupted, exit 130 / 143", "[cli]") {
+    for (auto [sig, code] : {std::pair{"INT", 130}, std::pair{"TERM", 143}}) {
+        INFO(sig);
+        const fs::path out = scratch(std::string("signal-") + sig);
+        const fs::path base = scratch("signal-io");
+        fs::create_directories(base);
+        const std::string cmd = std::string("timeout --preserve-status -s ") + sig + " 1 " +
+                                IMPULSE_BIN + " run --events 1000000000 --set run.discard=1000 -q --out " +
+                                out.string() + " 2> " + (base / "err").string();
+        const int status = std::system(cmd.c_str());
+        CHECK(WEXITSTATUS(status) == code);
+        const std::string s = slurp(out / "summary.json");
+        CHECK(s.find("\"interrupted\": true") != std::string::npos);
+        CHECK(s.find("\"completed\": false") != std::string::npos);
+        CHECK(json_number(s, "events") > 1000);
+        CHECK(fs::exists(out / "impulse.csv"));
+        for (const auto& f : fs::directory_iterator(out)) CHECK(f.path().extension() != ".tmp");
+        CHECK(lines(slurp(base / "err")) == 1);
+    }
+}
