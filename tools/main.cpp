@@ -18,6 +18,7 @@ int main(int argc, char** argv) {
     int exit_code = 0;
     impulse::cli::add_run_command(app, exit_code);
     impulse::cli::add_bench_command(app, exit_code);
+    impulse::cli::add_sweep_command(app, exit_code);
     impulse::cli::add_model_command(app, exit_code);
     try {
         app.parse(argc, argv);

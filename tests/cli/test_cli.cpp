@@ -252,3 +252,34 @@ TEST_CASE("SIGINT and SIGTERM: outputs complete and marked interrupted, exit 130
         CHECK(lines(slurp(base / "err")) == 1);
     }
 }
+
+TEST_CASE("sweep runs each point once; shards and merge give the same sweep.csv", "[cli]") {
+    const std::string common = "--vary hopper.opening=5,7 --vary hopper.sieve_reflect=0.2,0.6 "
+                               "--set run.events=20000 --set run.discard=5000 -q";
+    const fs::path whole = scratch("sweep-whole"), parts = scratch("sweep-parts");
+    REQUIRE(impulse("sweep " + common + " --jobs 2 --out " + whole.string()).code == 0);
+    const std::string csv = slurp(whole / "sweep.csv");
+    CHECK(lines(csv) == 5);  // header + 4 points
+    CHECK(csv.rfind("hopper.opening,hopper.sieve_reflect,flow_velocity,", 0) == 0);
+    // Finished points are not run again: their summaries stay byte for byte (wall_seconds too).
+    const std::string before = slurp(whole / "hopper.opening=5,hopper.sieve_reflect=0.2" / "summary.json");
+    const Result again = impulse("sweep " + common + " --out " + whole.string());
+    CHECK(again.code == 0);
+    CHECK(slurp(whole / "hopper.opening=5,hopper.sieve_reflect=0.2" / "summary.json") == before);
+
+    // Two shards, then merge: the same table but for the wall-clock column.
+    REQUIRE(impulse("sweep " + common + " --shard 0/2 --out " + parts.string()).code == 0);
+    CHECK_FALSE(fs::exists(parts / "sweep.csv"));
+    REQUIRE(impulse("sweep " + common + " --shard 1/2 --out " + parts.string()).code == 0);
+    REQUIRE(impulse("merge " + parts.string()).code == 0);
+    auto strip = [](const std::string& t) {  // drop the last column, events_per_second
+        return std::regex_replace(t, std::regex(",[^,\n]*\n"), "\n");
+    };
+    CHECK(strip(slurp(parts / "sweep.csv")) == strip(csv));
+
+    const fs::path bad = scratch("bad-sweep");
+    CHECK(impulse("sweep --vary hopper.opening=5,40 --out " + bad.string()).code == 2);
+    CHECK(impulse("sweep --vary nope.key=1 --out " + bad.string()).code == 2);
+    CHECK(impulse("sweep --vary hopper.opening=5 --shard 2/2 --out " + bad.string()).code == 2);
+    CHECK_FALSE(fs::exists(bad));
+}
