@@ -336,6 +336,13 @@ private:
         }
     }
 
+    [[noreturn]] void non_finite(std::uint32_t i, std::uint32_t partner) {
+        std::ostringstream os;
+        os << "non-finite state at disk " << i << " (partner " << partner << "), t = " << e_.time()
+           << " (event " << e_.collisions_done_ << ")";
+        throw InvariantError(os.str());
+    }
+
     bool collide_pair(std::uint32_t i, std::uint32_t j) {
         advance(i);
         advance(j);
@@ -370,6 +377,7 @@ private:
             }
         }
         const double impulse = collide_disks(a.v, b.v, n, gn, e, e_.p_.mass);
+        if (!std::isfinite(impulse)) non_finite(i, j);
         ++a.count;
         ++b.count;
         ++e_.counts_.disk;
@@ -432,6 +440,7 @@ private:
             }
         }
         const double impulse = collide_wall(d.v, wall.normal, wall.tangent, e, beta, e_.p_.mass);
+        if (!std::isfinite(impulse)) non_finite(i, w);
         ++d.count;
         if (kind == CollisionKind::Wall) ++e_.counts_.wall;
         else ++e_.counts_.sieve_reflect;

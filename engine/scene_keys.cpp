@@ -230,7 +230,7 @@ std::vector<SceneKey> build_keys() {
                          "flow velocity window: upper edge above the funnel top", &S::analysis,
                          &AnalysisDef::flow_window_top));
 
-    k.push_back(make_key("output.snapshot_every", "events", "collisions between snapshots [reserved: renderer not yet built]",
+    k.push_back(make_key("output.snapshot_every", "events", "collisions between snapshots (trajectory now; frames once the renderer exists)",
                          &S::output, &OutputDef::snapshot_every));
     k.push_back(make_key("output.movie", "-", "write movie.mp4 [reserved]", &S::output, &OutputDef::movie));
     k.push_back(make_key("output.frames", "-", "write PNG frames [reserved]", &S::output, &OutputDef::frames));
@@ -238,7 +238,7 @@ std::vector<SceneKey> build_keys() {
     k.push_back(make_key("output.width", "px", "frame width [reserved]", &S::output, &OutputDef::width));
     k.push_back(make_key("output.height", "px", "frame height [reserved]", &S::output, &OutputDef::height));
     k.push_back(make_key("output.fps", "1/s", "movie frame rate [reserved]", &S::output, &OutputDef::fps));
-    k.push_back(make_key("output.trajectory", "-", "trajectory export: \"none\" or \"xyz\" [reserved]",
+    k.push_back(make_key("output.trajectory", "-", "trajectory export: \"none\" or \"xyz\" (extended XYZ for OVITO and ASE)",
                          &S::output, &OutputDef::trajectory));
     return k;
 }

@@ -1,7 +1,9 @@
 #include "simulate.h"
 
 #include <chrono>
+#include <cmath>
 #include <cstdio>
+#include <sstream>
 #include <iostream>
 #include <memory>
 
@@ -13,6 +15,8 @@
 #include "output.h"
 #include "interrupt.h"
 #include "progress.h"
+#include "trajectory.h"
+#include "observe/snapshots.h"
 #include "scene_keys.h"
 
 namespace impulse::cli {
@@ -160,6 +164,17 @@ int simulate(const SceneDef& scene, const SimulateOptions& opt) {
         measure = std::make_unique<Measurements>(measure_config(scene), eng.size());
         observers.push_back(measure.get());
     }
+    // Snapshots only when something consumes them (what a scene does not ask for costs nothing).
+    BoundedQueue<Snapshot> snapshots(16);
+    std::unique_ptr<SnapshotObserver> snapper;
+    std::unique_ptr<TrajectoryWriter> trajectory;
+    if (scene.output.trajectory == "xyz") {
+        trajectory = std::make_unique<TrajectoryWriter>(opt.out / "trajectory.xyz", eng.geometry(),
+                                                        snapshots);
+        snapper = std::make_unique<SnapshotObserver>(scene.output.snapshot_every, snapshots,
+                                                     measure.get());
+        observers.push_back(snapper.get());  // after the measurements: classes are fresh
+    }
 
     // Chunks of whole windows, so the split into progress chunks never changes a result.
     const std::int64_t chunk = scene.analysis.window * 100;
@@ -167,18 +182,40 @@ int simulate(const SceneDef& scene, const SimulateOptions& opt) {
     Progress progress(opt.progress, "[run]", scene.run.events);
     const auto t_sim = std::chrono::steady_clock::now();
     install_interrupt_handlers();
+    // Energy watchdog where energy can only fall (dissipative, nothing re-injected) or must stay
+    // (elastic): checked between chunks, with room for roundoff and the 1e-15 d wall projections.
+    const bool injects = scene.scene.kind == SceneKind::Hopper && scene.hopper.sieve_reflect < 1;
+    const bool lossy = dissipative(scene);
+    double energy = eng.kinetic_energy() + eng.potential_energy();
+    auto check_energy = [&] {
+        if (injects) return;
+        const double e = eng.kinetic_energy() + eng.potential_energy();
+        const double tol = 1e-9 * (std::fabs(energy) + eng.kinetic_energy() +
+                                   static_cast<double>(eng.size()) * scene.particles.diameter *
+                                       scene.physics.gravity);
+        if (e > energy + tol || (!lossy && e < energy - tol)) {
+            std::ostringstream os;
+            os.precision(12);
+            os << "energy " << (e > energy ? "grew" : "fell") << " from " << energy << " to " << e
+               << " by t = " << eng.time() << (lossy ? " in a dissipative scene" : " in an elastic scene");
+            throw InvariantError(os.str());
+        }
+        if (lossy) energy = e;
+    };
     try {
         std::int64_t done = 0;
         while (done < scene.run.discard && !interrupt_signal()) {
             const std::int64_t n = std::min(chunk, scene.run.discard - done);
             eng.run(n);
             done += n;
+            check_energy();
             progress.update(done, eng.time());
         }
         while (done < scene.run.events && !interrupt_signal()) {
             const std::int64_t n = std::min(chunk, scene.run.events - done);
             eng.run(n, observers);
             done += n;
+            check_energy();
             progress.update(done, eng.time());
         }
     } catch (const InvariantError& e) {  // StallError included
@@ -222,6 +259,12 @@ int simulate(const SceneDef& scene, const SimulateOptions& opt) {
             .add("virial_mean_impulse", virial->mean_impulse());
     }
     if (measure) write_measurements(measure->results(), scene, opt.out, s);
+    if (trajectory) {
+        if (auto err = trajectory->finish(); !err.empty() && error.empty()) error = err;
+        s.add("snapshots", snapper->taken())
+            .add("snapshot_waits", snapshots.waits())
+            .add("trajectory", "trajectory.xyz");
+    }
     s.add("max_overlap", std::max(eng.max_overlap(), eng.measure_overlap()))
         .add("kinetic_energy", eng.kinetic_energy())
         .add("temperature", eng.temperature())

@@ -283,3 +283,35 @@ TEST_CASE("sweep runs each point once; shards and merge give the same sweep.csv"
     CHECK(impulse("sweep --vary hopper.opening=5 --shard 2/2 --out " + bad.string()).code == 2);
     CHECK_FALSE(fs::exists(bad));
 }
+
+TEST_CASE("trajectory xyz: one extended-XYZ frame per snapshot", "[cli]") {
+    const fs::path out = scratch("xyz");
+    REQUIRE(impulse("run --events 60000 --set run.discard=10000 --set output.trajectory=xyz "
+                    "--set output.snapshot_every=2000 -q --out " + out.string()).code == 0);
+    const std::string t = slurp(out / "trajectory.xyz");
+    std::istringstream in(t);
+    int frames = 0, frequent = 0;
+    for (std::string line; std::getline(in, line);) {
+        REQUIRE(line == "500");
+        std::string head;
+        std::getline(in, head);
+        CHECK(head.find("Properties=species:S:1:pos:R:3:velo:R:3:radius:R:1:class:I:1") != std::string::npos);
+        CHECK(head.find("Event=" + std::to_string(10000 + 2000 * (frames + 1))) != std::string::npos);
+        for (int k = 0; k < 500; ++k) {
+            std::getline(in, line);
+            std::istringstream f(line);
+            std::string sp;
+            double x, y, z, vx, vy, vz, r;
+            int c;
+            REQUIRE(static_cast<bool>(f >> sp >> x >> y >> z >> vx >> vy >> vz >> r >> c));
+            CHECK(sp == "D");
+            CHECK(r == 0.5);
+            frequent += c == 1;
+        }
+        ++frames;
+    }
+    CHECK(frames == 25);  // (60000 - 10000) / 2000
+    CHECK(frequent > 0);
+    const std::string s = slurp(out / "summary.json");
+    CHECK(json_number(s, "snapshots") == 25);
+}
