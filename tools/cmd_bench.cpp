@@ -1,6 +1,6 @@
 // impulse bench events [--out DIR] [--repeats N] [--quick]
 // Collisions per second of the engine alone (nothing rendered), median of N runs:
-//   (a) the paper's hopper with the flow observer on (collision records written every event);
+//   (a) the paper's hopper with the impulse observer and the flow velocity on, nothing rendered;
 //   (b) elastic disks in a periodic box at packing fraction 0.5, N = 500 ... 1e6.
 // Each timed run starts from an equilibrated state (the warm-up is not timed). Figures go to
 // stdout as a markdown table and to DIR/bench_events.csv with the machine they came from.
@@ -32,15 +32,22 @@ struct Case {
 double time_case(const Case& c) {
     Engine eng(c.scene);
     std::unique_ptr<FlowObserver> flow;
+    std::unique_ptr<Measurements> impulses;
     std::vector<Observer*> obs;
-    if (c.observe) {
+    if (c.observe) {  // the impulse observer (frequent/rare split) and the flow velocity
         const double top = eng.geometry().funnel_top;
         flow = std::make_unique<FlowObserver>(top + 1, top + 6);
+        MeasureConfig mc;
+        mc.clusters = false;
+        mc.expected_collisions = c.timed;
+        impulses = std::make_unique<Measurements>(mc, eng.size());
         obs.push_back(flow.get());
+        obs.push_back(impulses.get());
     }
     eng.run(c.warmup);
     const auto t0 = std::chrono::steady_clock::now();
     eng.run(c.timed, obs);
+    if (impulses) (void)impulses->results();  // histograms and ratio: part of the cost
     const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     return static_cast<double>(c.timed) / s;
 }
@@ -49,7 +56,7 @@ int bench_events(const std::filesystem::path& out, int repeats, bool quick) {
     std::vector<Case> cases;
     {
         SceneDef s;  // the paper's hopper
-        cases.push_back({"hopper N=500 (paper), observers on", s, 150000, quick ? 200000 : 1000000,
+        cases.push_back({"hopper N=500 (paper), impulse observer on", s, 150000, quick ? 200000 : 1000000,
                          true, 3.0e6});
     }
     const std::vector<std::int64_t> sizes =

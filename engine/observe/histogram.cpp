@@ -28,81 +28,104 @@ double stderr_of(const std::vector<double>& v) {
 }
 }  // namespace
 
-Histogram histogram(const std::vector<double>& x, const Bins& bins, double norm, int batches) {
+HistogramBuilder::HistogramBuilder(const Bins& bins, std::int64_t expected, int batches)
+    : bins_(bins), expected_(std::max<std::int64_t>(expected, 1)), batches_(batches),
+      count_(bins.count, 0), per_batch_(static_cast<std::size_t>(bins.count) * batches, 0) {}
+
+void HistogramBuilder::add(double x) {
+    const std::int64_t b = std::min<std::int64_t>(batches_ - 1, seen_ * batches_ / expected_);
+    ++seen_;
+    const int k = bin_of(bins_, x);
+    if (k < 0) return;
+    count_[k] += 1;
+    per_batch_[static_cast<std::size_t>(k) * batches_ + b] += 1;
+}
+
+Histogram HistogramBuilder::finish(double norm) const {
     Histogram h;
-    h.bins = bins;
-    h.samples = static_cast<std::int64_t>(x.size());
-    const int n = bins.count;
+    h.bins = bins_;
+    h.samples = seen_;
+    const int n = bins_.count;
     h.centre.resize(n);
-    h.count.assign(n, 0);
+    h.count = count_;
     h.density.assign(n, 0);
     h.error.assign(n, 0);
     for (int k = 0; k < n; ++k)
-        h.centre[k] = bins.log ? std::sqrt(bins.edge(k) * bins.edge(k + 1))
-                               : 0.5 * (bins.edge(k) + bins.edge(k + 1));
-    std::vector<std::vector<double>> per_batch(n, std::vector<double>(batches, 0));
-    const std::size_t m = x.size();
-    for (std::size_t s = 0; s < m; ++s) {
-        const int k = bin_of(bins, x[s]);
-        if (k < 0) continue;
-        h.count[k] += 1;
-        per_batch[k][std::min<std::size_t>(batches - 1, s * batches / std::max<std::size_t>(m, 1))] += 1;
-    }
+        h.centre[k] = bins_.log ? std::sqrt(bins_.edge(k) * bins_.edge(k + 1))
+                                : 0.5 * (bins_.edge(k) + bins_.edge(k + 1));
     if (norm <= 0) return h;
+    std::vector<double> d(batches_);
     for (int k = 0; k < n; ++k) {
-        const double w = bins.edge(k + 1) - bins.edge(k);
-        h.density[k] = h.count[k] / (norm * w);
-        if (m >= static_cast<std::size_t>(2 * batches)) {
+        const double w = bins_.edge(k + 1) - bins_.edge(k);
+        h.density[k] = count_[k] / (norm * w);
+        if (seen_ >= 2 * batches_) {
             // Each batch's density, normalised by its share of `norm`.
-            std::vector<double> d(batches);
-            for (int b = 0; b < batches; ++b) d[b] = per_batch[k][b] * batches / (norm * w);
+            for (int b = 0; b < batches_; ++b)
+                d[b] = per_batch_[static_cast<std::size_t>(k) * batches_ + b] * batches_ / (norm * w);
             h.error[k] = stderr_of(d);
         }
     }
     return h;
 }
 
-Ratio ratio_peak_min(const std::vector<double>& i, double i_min) {
-    Ratio r;
-    const int batches = 20;
-    const double lo = i_min * 2.0 / 3.0, hi = i_min * 4.0 / 3.0;
-    const double width = 0.02;
-    const int nbins = 400;  // up to i = 8
-    auto ratio_of = [&](std::size_t a, std::size_t b, double& ip, double& pp, double& pm) {
-        std::vector<double> bins(nbins, 0);
-        double in_min = 0;
-        for (std::size_t s = a; s < b; ++s) {
-            const double v = i[s];
-            if (v >= lo && v < hi) in_min += 1;
-            const int k = static_cast<int>(v / width);
-            if (v >= 0 && k < nbins) bins[k] += 1;
-        }
-        const double n = static_cast<double>(b - a);
-        pm = in_min / (n * (hi - lo));
+Histogram histogram(const std::vector<double>& x, const Bins& bins, double norm, int batches) {
+    HistogramBuilder b(bins, static_cast<std::int64_t>(x.size()), batches);
+    for (double v : x) b.add(v);
+    return b.finish(norm);
+}
+
+RatioBuilder::RatioBuilder(double i_min, std::int64_t expected)
+    : i_min_(i_min), lo_(i_min * 2.0 / 3.0), hi_(i_min * 4.0 / 3.0),
+      expected_(std::max<std::int64_t>(expected, 1)),
+      bins_(static_cast<std::size_t>(kBatches + 1) * kBins, 0), in_min_(kBatches + 1, 0),
+      batch_n_(kBatches + 1, 0) {}
+
+void RatioBuilder::add(double v) {
+    const std::int64_t b = std::min<std::int64_t>(kBatches - 1, seen_ * kBatches / expected_);
+    ++seen_;
+    for (std::int64_t slot : {b, static_cast<std::int64_t>(kBatches)}) {
+        batch_n_[slot] += 1;
+        if (v >= lo_ && v < hi_) in_min_[slot] += 1;
+        const int k = static_cast<int>(v / kWidth);
+        if (v >= 0 && k < kBins) bins_[static_cast<std::size_t>(slot) * kBins + k] += 1;
+    }
+}
+
+Ratio RatioBuilder::finish() const {
+    auto ratio_of = [&](int slot, double& ip, double& pp, double& pm) {
+        const double n = batch_n_[slot];
+        pm = n > 0 ? in_min_[slot] / (n * (hi_ - lo_)) : 0;
         pp = 0;
         ip = 0;
-        for (int k = 0; k < nbins; ++k) {
-            if ((k + 1) * width <= i_min) continue;
-            const double p = bins[k] / (n * width);
+        for (int k = 0; k < kBins; ++k) {
+            if ((k + 1) * kWidth <= i_min_) continue;
+            const double p = n > 0 ? bins_[static_cast<std::size_t>(slot) * kBins + k] / (n * kWidth) : 0;
             if (p > pp) {
                 pp = p;
-                ip = (k + 0.5) * width;
+                ip = (k + 0.5) * kWidth;
             }
         }
         return pm > 0 ? pp / pm : 0.0;
     };
-    if (i.empty()) return r;
-    r.value = ratio_of(0, i.size(), r.i_peak, r.p_peak, r.p_min);
-    if (i.size() >= static_cast<std::size_t>(100 * batches)) {
+    Ratio r;
+    if (seen_ == 0) return r;
+    r.value = ratio_of(kBatches, r.i_peak, r.p_peak, r.p_min);
+    if (seen_ >= 100 * kBatches) {
         std::vector<double> v;
-        for (int b = 0; b < batches; ++b) {
+        for (int b = 0; b < kBatches; ++b) {
             double ip, pp, pm;
-            const double x = ratio_of(i.size() * b / batches, i.size() * (b + 1) / batches, ip, pp, pm);
+            const double x = ratio_of(b, ip, pp, pm);
             if (x > 0) v.push_back(x);
         }
         r.error = stderr_of(v);
     }
     return r;
+}
+
+Ratio ratio_peak_min(const std::vector<double>& i, double i_min) {
+    RatioBuilder b(i_min, static_cast<std::int64_t>(i.size()));
+    for (double v : i) b.add(v);
+    return b.finish();
 }
 
 }  // namespace impulse

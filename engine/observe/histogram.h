@@ -20,6 +20,22 @@ struct Histogram {
     std::int64_t samples = 0;                           // all samples, in range or not
 };
 
+// Builds a Histogram from samples streamed in recorded order (no copy of the samples is kept:
+// for a 2e6-event run, copying them into fresh vectors cost ~0.1 s of page faults, measured).
+// `expected` is the number of samples that will be added, to assign them to batches.
+class HistogramBuilder {
+public:
+    HistogramBuilder(const Bins& bins, std::int64_t expected, int batches = 20);
+    void add(double x);
+    Histogram finish(double norm) const;
+
+private:
+    Bins bins_;
+    std::int64_t expected_, seen_ = 0;
+    int batches_;
+    std::vector<double> count_, per_batch_;  // per_batch_: bin-major, batches_ per bin
+};
+
 // Density of `x` (already scaled, e.g. i = I/<I>) normalised by `norm` samples (the total that
 // the distribution is a fraction of: pass x.size() for a normalised P, or the total of a larger
 // set for a split such as frequent/rare, so the parts add up to the whole). Errors from
@@ -36,5 +52,21 @@ struct Ratio {
 // width; P(I_peak) the largest density of linear bins of width 0.02 above i_min. Error from 20
 // batch means. value = 0 when P(I_min) is 0.
 Ratio ratio_peak_min(const std::vector<double>& i, double i_min);
+
+// The same, streamed (see HistogramBuilder).
+class RatioBuilder {
+public:
+    RatioBuilder(double i_min, std::int64_t expected);
+    void add(double i);
+    Ratio finish() const;
+
+private:
+    static constexpr int kBatches = 20, kBins = 400;
+    static constexpr double kWidth = 0.02;
+    double i_min_, lo_, hi_;
+    std::int64_t expected_, seen_ = 0;
+    std::vector<double> bins_, in_min_;      // index batch * kBins + bin; batch kBatches = all
+    std::vector<double> batch_n_;
+};
 
 }  // namespace impulse

@@ -12,7 +12,7 @@ Measurements::Measurements(const MeasureConfig& c, std::size_t disks)
     : cfg_(c), disks_(disks), frequent_(disks, 0), cluster_count_(2, 0) {
     // Growing the sample vector while the run goes is what made this observer cost 27% of the
     // loop's speed (measured, bench effects); reserving brings it to ~8%. Capped at 1e7 samples
-    // (240 MB): longer runs grow from there.
+    // (120 MB): longer runs grow from there.
     if (cfg_.impulses && cfg_.expected_collisions > 0)
         disk_.reserve(static_cast<std::size_t>(std::min<std::int64_t>(cfg_.expected_collisions, 10000000)));
 }
@@ -34,7 +34,8 @@ void Measurements::on_window(const Window& w) {
     if (cfg_.impulses) {
         for (const auto& r : w.records) {
             if (r.kind == CollisionKind::Disk) {
-                disk_.push_back({r.impulse, r.normal_speed, attribute(r, frequent_)});
+                disk_.push_back({static_cast<float>(r.impulse), static_cast<float>(r.normal_speed),
+                                 attribute(r, frequent_)});
             } else if (r.kind == CollisionKind::Wall || r.kind == CollisionKind::SieveReflect) {
                 wall_impulse_.push_back(r.impulse);
             }
@@ -77,39 +78,61 @@ MeasureResults Measurements::results() const {
     r.frequent_fraction = windows_ > 0 ? frequent_sum_ / static_cast<double>(windows_) : 0;
 
     if (cfg_.impulses && !disk_.empty()) {
-        double sum = 0;
-        for (const auto& d : disk_) sum += d.impulse;
-        r.mean_impulse = sum / static_cast<double>(disk_.size());
-        std::vector<double> all, parts[3], speed, mixed;
-        all.reserve(disk_.size());
-        speed.reserve(disk_.size());
-        double vs = 0;
+        // Pass 1: means and the size of each part (for batch assignment); pass 2 streams every
+        // sample into its histograms and ratios, copying nothing.
+        double sum = 0, vs = 0;
+        std::int64_t part_n[3] = {0, 0, 0};
         for (const auto& d : disk_) {
-            speed.push_back(d.speed);
+            sum += d.impulse;
             vs += d.speed;
-            if (d.attribution == Attribution::Mixed) mixed.push_back(d.speed);
-            const double i = d.impulse / r.mean_impulse;
-            if (i < 1e-12) {
-                ++r.zero_impulses;
-                continue;
-            }
-            all.push_back(i);
-            parts[static_cast<int>(d.attribution)].push_back(i);
         }
         r.disk_collisions = static_cast<std::int64_t>(disk_.size());
-        const double n = static_cast<double>(all.size());
-        r.p_all = histogram(all, cfg_.bins, n);
-        r.p_rare = histogram(parts[0], cfg_.bins, n);
-        r.p_mixed = histogram(parts[1], cfg_.bins, n);
-        r.p_frequent = histogram(parts[2], cfg_.bins, n);
-        r.ratio = ratio_peak_min(all, cfg_.i_min);
-        r.ratio_rare = ratio_peak_min(parts[0], cfg_.i_min);
-        r.ratio_frequent = ratio_peak_min(parts[2], cfg_.i_min);
-        r.mean_speed = vs / static_cast<double>(speed.size());
-        Bins vb{false, 0, 8 * r.mean_speed, 200};
-        r.speed_all = histogram(speed, vb, static_cast<double>(speed.size()));
-        r.speed_rare_on_frequent = histogram(mixed, vb, static_cast<double>(mixed.size()));
-        r.fit_on_rare_on_frequent = mixed.size() >= 1000;
+        r.mean_impulse = sum / static_cast<double>(disk_.size());
+        r.mean_speed = vs / static_cast<double>(disk_.size());
+        std::int64_t nonzero = 0;
+        for (const auto& d : disk_)
+            if (d.impulse / r.mean_impulse >= 1e-12) {
+                ++nonzero;
+                ++part_n[static_cast<int>(d.attribution)];
+            }
+        r.zero_impulses = r.disk_collisions - nonzero;
+        HistogramBuilder all(cfg_.bins, nonzero);
+        std::vector<HistogramBuilder> parts;
+        std::vector<RatioBuilder> part_ratio;
+        for (int p = 0; p < 3; ++p) {
+            parts.emplace_back(cfg_.bins, part_n[p]);
+            part_ratio.emplace_back(cfg_.i_min, part_n[p]);
+        }
+        RatioBuilder ratio(cfg_.i_min, nonzero);
+        const Bins vb{false, 0, 8 * r.mean_speed, 200};
+        HistogramBuilder speed(vb, r.disk_collisions);
+        HistogramBuilder mixed(vb, part_n[static_cast<int>(Attribution::Mixed)]);
+        std::int64_t n_mixed = 0;
+        for (const auto& d : disk_) {
+            speed.add(d.speed);
+            const int p = static_cast<int>(d.attribution);
+            if (d.attribution == Attribution::Mixed) {
+                mixed.add(d.speed);
+                ++n_mixed;
+            }
+            const double i = d.impulse / r.mean_impulse;
+            if (i < 1e-12) continue;
+            all.add(i);
+            parts[p].add(i);
+            ratio.add(i);
+            part_ratio[p].add(i);
+        }
+        const double n = static_cast<double>(nonzero);
+        r.p_all = all.finish(n);
+        r.p_rare = parts[0].finish(n);
+        r.p_mixed = parts[1].finish(n);
+        r.p_frequent = parts[2].finish(n);
+        r.ratio = ratio.finish();
+        r.ratio_rare = part_ratio[0].finish();
+        r.ratio_frequent = part_ratio[2].finish();
+        r.speed_all = speed.finish(static_cast<double>(r.disk_collisions));
+        r.speed_rare_on_frequent = mixed.finish(static_cast<double>(n_mixed));
+        r.fit_on_rare_on_frequent = n_mixed >= 1000;
         const Histogram& h = r.fit_on_rare_on_frequent ? r.speed_rare_on_frequent : r.speed_all;
         const SpeedDistribution fit = fit_speed_distribution(h.centre, h.count);
         r.fit_v0 = fit.v0;

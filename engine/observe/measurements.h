@@ -66,8 +66,10 @@ private:
     std::int64_t collisions_ = 0, windows_ = 0;
     double frequent_sum_ = 0;
     std::vector<std::uint8_t> frequent_;
+    // 12 bytes a collision: float keeps 7 digits, plenty for histograms (sums are in double),
+    // and halves the memory a long run touches (page faults were a measurable cost here).
     struct Sample {
-        double impulse, speed;
+        float impulse, speed;
         Attribution attribution;
     };
     std::vector<Sample> disk_;  // disk-disk collisions in time order
