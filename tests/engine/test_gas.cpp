@@ -62,3 +62,24 @@ TEST_CASE("compressibility from the collision virial matches the virial series",
               Approx(virial.collision_rate() * virial.mean_impulse() / (4 * T)).epsilon(1e-9));
     }
 }
+
+TEST_CASE("homogeneous cooling follows Haff's law T = exp(-(1 - mu^2) C / 2)", "[gas]") {
+    // PHYSICS.md §4c: N = 200 (below the clustering instability), eta = 0.1, mu = 0.9, T0 = 1.
+    // After C collisions per disk: Haff 0.3862 at C = 10 and 0.1496 at C = 20; an independent
+    // event-driven check (8 runs) gave 0.3946 and 0.1546. Mean of 8 seeds within 5%.
+    double t10 = 0, t20 = 0;
+    const int seeds = 8;
+    for (int seed = 1; seed <= seeds; ++seed) {
+        SceneDef s = elastic_box(200, 0.1, static_cast<std::uint64_t>(seed));
+        s.physics.restitution = 0.9;
+        s.physics.regularise = Regularise::TC;
+        Engine eng(s);
+        eng.run(1000);  // C = 2 * collisions / N = 10
+        t10 += eng.temperature() / seeds;
+        eng.run(1000);
+        t20 += eng.temperature() / seeds;
+        CHECK(eng.momentum().norm() < 1e-10);
+    }
+    CHECK(t10 == Approx(std::exp(-(1 - 0.81) * 10 / 2)).epsilon(0.05));
+    CHECK(t20 == Approx(std::exp(-(1 - 0.81) * 20 / 2)).epsilon(0.05));
+}
