@@ -10,6 +10,8 @@ add_executable(engine_tests
     engine/test_measure.cpp engine/test_model.cpp)
 target_include_directories(engine_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(engine_tests PRIVATE test_main impulse_engine)
-catch_discover_tests(engine_tests TEST_PREFIX "engine: " PROPERTIES LABELS engine)
+# --warn NoTests: a test name that matches nothing fails instead of passing silently.
+catch_discover_tests(engine_tests TEST_PREFIX "engine: " EXTRA_ARGS --warn NoTests
+    PROPERTIES LABELS engine)
 
 add_subdirectory(cli)
