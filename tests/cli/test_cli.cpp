@@ -253,7 +253,7 @@ TEST_CASE("SIGINT and SIGTERM: outputs complete and marked interrupted, exit 130
     }
 }
 
-TEST_CASE("sweep runs each point once; shards and merge give the same sweep.csv", "[cli]") {
+TEST_CASE("sweep runs each point once, and shards plus merge give the same sweep.csv", "[cli]") {
     const std::string common = "--vary hopper.opening=5,7 --vary hopper.sieve_reflect=0.2,0.6 "
                                "--set run.events=20000 --set run.discard=5000 -q";
     const fs::path whole = scratch("sweep-whole"), parts = scratch("sweep-parts");
