@@ -1,6 +1,7 @@
 #include "scene_file.h"
 
 #include <CLI/CLI.hpp>
+#include <cstdio>
 #include <fstream>
 #include <sstream>
 
@@ -35,9 +36,35 @@ int line_of(const std::string& text, const std::string& fullname) {
     return 0;
 }
 
+// Error lines quote what the user wrote; a binary or mis-encoded file must not put raw bytes
+// (or a carriage return) on the terminal: anything outside printable ASCII becomes \xNN.
+std::string printable(const std::string& text) {
+    std::string out;
+    for (unsigned char c : text) {
+        if (c >= 0x20 && c < 0x7f) {
+            out += static_cast<char>(c);
+        } else {
+            char buf[5];
+            std::snprintf(buf, sizeof buf, "\\x%02x", c);
+            out += buf;
+        }
+    }
+    return out;
+}
+
+SceneResult load_scene_raw(const SceneSource& src);
+
 }  // namespace
 
 SceneResult load_scene(const SceneSource& src) {
+    SceneResult r = load_scene_raw(src);
+    r.error = printable(r.error);
+    return r;
+}
+
+namespace {
+
+SceneResult load_scene_raw(const SceneSource& src) {
     SceneResult res;
     std::string text;
     if (!src.file.empty()) {
@@ -96,5 +123,7 @@ SceneResult load_scene(const SceneSource& src) {
     }
     return res;
 }
+
+}  // namespace
 
 }  // namespace impulse::cli

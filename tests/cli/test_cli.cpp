@@ -3,6 +3,7 @@
 #include <sys/wait.h>
 
 #include <catch2/catch.hpp>
+#include <algorithm>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -314,4 +315,25 @@ TEST_CASE("trajectory xyz: one extended-XYZ frame per snapshot", "[cli]") {
     CHECK(frequent > 0);
     const std::string s = slurp(out / "summary.json");
     CHECK(json_number(s, "snapshots") == 25);
+}
+
+TEST_CASE("malformed scene corpus: each is exit 2 with one printable line naming the file", "[cli]") {
+    // tests/corpus/bad-scenes: hand-written and binary scene files, one kind of mistake each.
+    const fs::path corpus = fs::path(IMPULSE_SOURCE_DIR) / "tests" / "corpus" / "bad-scenes";
+    int n = 0;
+    for (const auto& f : fs::directory_iterator(corpus)) {
+        INFO(f.path().filename());
+        const fs::path out = scratch("corpus-out");
+        const Result r = impulse("run " + f.path().string() + " -q --out " + out.string());
+        CHECK(r.code == 2);
+        CHECK(lines(r.err) == 1);
+        CHECK(r.err.rfind("impulse: ", 0) == 0);
+        CHECK(r.err.find(f.path().filename().string()) != std::string::npos);
+        CHECK(std::all_of(r.err.begin(), r.err.end(), [](char c) {
+            return c == '\n' || (static_cast<unsigned char>(c) >= 0x20 && static_cast<unsigned char>(c) < 0x7f);
+        }));
+        CHECK_FALSE(fs::exists(out));
+        ++n;
+    }
+    CHECK(n >= 20);
 }
