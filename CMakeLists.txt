@@ -26,7 +26,16 @@ find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(Threads REQUIRED)
 
 add_subdirectory(engine)
-add_subdirectory(tools)
+if(NOT IMPULSE_FUZZ)
+    add_subdirectory(tools)
+endif()
+
+option(IMPULSE_FUZZ "Build only the libFuzzer targets (needs clang)" OFF)
+if(IMPULSE_FUZZ)
+    find_package(CLI11 REQUIRED)
+    add_subdirectory(tests/fuzz)
+    return()
+endif()
 
 include(CTest)
 if(BUILD_TESTING)

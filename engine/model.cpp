@@ -114,7 +114,7 @@ SpeedDistribution fit_speed_distribution(const std::vector<double>& centre,
 
 ImpulseModel::ImpulseModel(const SpeedDistribution& pv, double restitution, double s_max,
                            ModelVariant variant)
-    : pv_(pv), q_(0.5 * (1 + restitution)), s_max_(s_max), variant_(variant) {
+    : pv_(pv), q_(0.5 * (1 + restitution)), variant_(variant) {
     p_v_norm_ = raw_integral(pv_);
     // P(S) up to where exp(-S/S_max) < 1e-17.
     const int s_cap = std::max(2, static_cast<int>(std::ceil(40 * s_max)));

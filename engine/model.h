@@ -45,7 +45,7 @@ private:
     double density_I(double I) const;  // P(I), I in the speed's units
     double H(double u) const;          // variant C: int_{-inf}^u P_v(e^s) ds (unnormalised)
     SpeedDistribution pv_;
-    double q_, s_max_;
+    double q_;
     ModelVariant variant_;
     std::vector<double> p_s_;  // P(S), index S (0 unused)
     std::vector<double> w_;    // variants A, B: W_k, index k

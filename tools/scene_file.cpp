@@ -52,30 +52,40 @@ std::string printable(const std::string& text) {
     return out;
 }
 
-SceneResult load_scene_raw(const SceneSource& src);
+SceneResult load_text(const std::string& text, const std::string& file,
+                      const std::vector<std::string>& sets);
 
 }  // namespace
 
 SceneResult load_scene(const SceneSource& src) {
-    SceneResult r = load_scene_raw(src);
+    std::string text;
+    if (!src.file.empty()) {
+        std::ifstream in(src.file);
+        if (!in) return {SceneDef{}, printable(src.file + ": cannot read the scene file")};
+        std::stringstream buf;
+        buf << in.rdbuf();
+        text = buf.str();
+    }
+    SceneResult r = load_text(text, src.file, src.sets);
+    r.error = printable(r.error);
+    return r;
+}
+
+SceneResult load_scene_text(const std::string& text, const std::string& name,
+                            const std::vector<std::string>& sets) {
+    SceneResult r = load_text(text, name.empty() ? std::string("(scene)") : name, sets);
     r.error = printable(r.error);
     return r;
 }
 
 namespace {
 
-SceneResult load_scene_raw(const SceneSource& src) {
+// `file` empty: no scene file, defaults only.
+SceneResult load_text(const std::string& text, const std::string& file,
+                      const std::vector<std::string>& sets) {
     SceneResult res;
-    std::string text;
+    const SceneSource src{file, sets};
     if (!src.file.empty()) {
-        std::ifstream in(src.file);
-        if (!in) {
-            res.error = src.file + ": cannot read the scene file";
-            return res;
-        }
-        std::stringstream buf;
-        buf << in.rdbuf();
-        text = buf.str();
         std::vector<CLI::ConfigItem> items;
         try {
             std::istringstream is(text);

@@ -23,4 +23,9 @@ struct SceneResult {
 
 SceneResult load_scene(const SceneSource& source);
 
+// The same for scene text already in memory (`name` stands for the file in messages); the
+// fuzz target (tests/fuzz) drives this.
+SceneResult load_scene_text(const std::string& text, const std::string& name,
+                            const std::vector<std::string>& sets = {});
+
 }  // namespace impulse::cli
