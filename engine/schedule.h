@@ -43,7 +43,6 @@ public:
     }
 
     std::uint32_t top() const { return node_[1].i; }
-    double top_time() const { return node_[1].t; }
     double key(std::uint32_t i) const { return node_[leaves_ + i].t; }
 
     // Shift every time by -dt (clock rebase) and rebuild: rounding may create new ties.

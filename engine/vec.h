@@ -9,7 +9,4 @@ using Vec2 = Eigen::Vector2d;
 
 inline constexpr double kInf = std::numeric_limits<double>::infinity();
 
-// z-component of the 2D cross product a x b.
-inline double cross(const Vec2& a, const Vec2& b) { return a.x() * b.y() - a.y() * b.x(); }
-
 }  // namespace impulse

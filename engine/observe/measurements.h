@@ -54,9 +54,8 @@ public:
     Measurements(const MeasureConfig& config, std::size_t disks);
     void on_window(const Window& w) override;
     MeasureResults results() const;
-    // Frequent flags of the last window, and the same written into a snapshot's classes (parked
-    // disks stay parked) for the renderer.
-    const std::vector<std::uint8_t>& frequent() const { return frequent_; }
+    // The last window's frequent flags written into a snapshot's classes (parked disks stay
+    // parked), for the trajectory writer and the renderer.
     void classify(Snapshot& s) const;
 
 private:
