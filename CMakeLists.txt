@@ -27,6 +27,7 @@ find_package(Threads REQUIRED)
 
 add_subdirectory(engine)
 if(NOT IMPULSE_FUZZ)
+    add_subdirectory(render)
     add_subdirectory(tools)
 endif()
 

@@ -16,6 +16,7 @@ struct Snapshot {
     std::vector<Vec2> positions;
     std::vector<Vec2> velocities;
     std::vector<DiskClass> classes;  // filled by the frequent-collider observer when present
+    std::vector<float> last_impulse; // each disk's latest disk-disk impulse; only when asked for
 };
 
 }  // namespace impulse

@@ -1,0 +1,512 @@
+#include "video.h"
+
+#include <cstring>
+#include <mutex>
+#include <string>
+#include <system_error>
+#include <utility>
+#include <vector>
+
+extern "C" {
+#include <libavcodec/avcodec.h>
+#include <libavformat/avformat.h>
+#include <libavutil/dict.h>
+#include <libavutil/error.h>
+#include <libavutil/frame.h>
+#include <libavutil/log.h>
+#include <libavutil/opt.h>
+#include <libavutil/pixdesc.h>
+#include <libswscale/swscale.h>
+}
+
+namespace impulse::render {
+
+namespace {
+
+// av_err2str is a C99 compound literal, which C++ does not have.
+std::string av_error(int err) {
+    char buf[AV_ERROR_MAX_STRING_SIZE] = {};
+    if (av_strerror(err, buf, sizeof buf) < 0) return "libav error " + std::to_string(err);
+    return buf;
+}
+
+[[noreturn]] void fail(const std::filesystem::path& path, const std::string& what) {
+    throw RenderError("video " + path.string() + ": " + what);
+}
+[[noreturn]] void fail(const std::filesystem::path& path, const std::string& what, int err) {
+    fail(path, what + ": " + av_error(err));
+}
+
+struct CodecFree {
+    void operator()(AVCodecContext* c) const { avcodec_free_context(&c); }
+};
+struct FrameFree {
+    void operator()(AVFrame* f) const { av_frame_free(&f); }
+};
+struct PacketFree {
+    void operator()(AVPacket* p) const { av_packet_free(&p); }
+};
+struct SwsFree {
+    void operator()(SwsContext* s) const { sws_freeContext(s); }
+};
+struct InputFree {
+    void operator()(AVFormatContext* f) const { avformat_close_input(&f); }
+};
+// avformat_free_context leaves the AVIOContext open: the muxer never owns the file.
+struct OutputFree {
+    void operator()(AVFormatContext* f) const {
+        if (f->pb && !(f->oformat->flags & AVFMT_NOFILE)) avio_closep(&f->pb);
+        avformat_free_context(f);
+    }
+};
+// av_dict_set needs the address of the pointer, which unique_ptr does not expose.
+struct Dict {
+    AVDictionary* d = nullptr;
+    Dict() = default;
+    Dict(const Dict&) = delete;
+    Dict& operator=(const Dict&) = delete;
+    ~Dict() { av_dict_free(&d); }
+};
+
+using CodecPtr = std::unique_ptr<AVCodecContext, CodecFree>;
+using FramePtr = std::unique_ptr<AVFrame, FrameFree>;
+using PacketPtr = std::unique_ptr<AVPacket, PacketFree>;
+using SwsPtr = std::unique_ptr<SwsContext, SwsFree>;
+
+// BT.709 in limited ("TV") range for every movie: it is what browsers and players assume for
+// untagged HD-sized H.264, and the stream is tagged with it too, so none of them has to guess.
+// swscale's own default would be BT.601, which shifts reds and greens visibly when a player
+// decodes with 709. The decoder below uses the same matrix, so round trips stay close.
+constexpr int kSwsMatrix = SWS_CS_ITU709;
+constexpr AVColorSpace kColorSpace = AVCOL_SPC_BT709;
+constexpr AVColorPrimaries kPrimaries = AVCOL_PRI_BT709;
+constexpr AVColorTransferCharacteristic kTransfer = AVCOL_TRC_BT709;
+constexpr AVColorRange kRange = AVCOL_RANGE_MPEG;
+
+// swscale's 16.16 fixed-point defaults: no brightness change, unit contrast and saturation.
+constexpr int kBrightness = 0, kContrast = 1 << 16, kSaturation = 1 << 16;
+
+// The conversions run at equal size, so the filter only decides how chroma is subsampled
+// (encode) or upsampled (decode). Both filters average horizontal pairs, but SWS_POINT keeps only
+// one of each two chroma rows, which puts coloured fringes on the top or bottom edge of every
+// disk; bilinear averages the rows too. Measured at 720x1280 on the 2-core box: ~2-3 ms a frame
+// against ~1.3-2 ms for SWS_POINT, small beside libx264's own time.
+constexpr int kSwsFlags = SWS_BILINEAR;
+
+// swscale's x86 code works in blocks of pixels and strays past the end of a tightly packed RGBA
+// row: measured with a guard page on FFmpeg 5.1, RGBA -> yuv420p reads past the source for
+// widths below 8, and yuv420p -> RGBA writes past the destination (heap corruption) whenever
+// width % 16 >= 8. Rows padded to 64 bytes (16 pixels) keep both inside memory we own.
+constexpr int kRowAlign = 64;
+int padded_stride(int width) { return (4 * width + kRowAlign - 1) / kRowAlign * kRowAlign; }
+
+// libx264 and the mp4 muxer report a dozen AV_LOG_INFO lines per movie (CPU flags, option
+// string, statistics), which would bury the simulator's own stderr; failures reach the caller as
+// RenderError anyway. Only libav's untouched default is lowered, so a program that chose a level
+// keeps it.
+void quiet_libav_once() {
+    static std::once_flag once;
+    std::call_once(once, [] {
+        if (av_log_get_level() == AV_LOG_INFO) av_log_set_level(AV_LOG_WARNING);
+    });
+}
+
+}  // namespace
+
+struct VideoEncoder::Impl {
+    enum class State { Open, Finished, Failed };
+
+    std::filesystem::path path, tmp;
+    int width = 0, height = 0;
+    std::unique_ptr<AVFormatContext, OutputFree> fmt;
+    AVStream* stream = nullptr;  // owned by fmt
+    CodecPtr codec;
+    FramePtr frame;
+    PacketPtr packet;
+    SwsPtr sws;
+    std::vector<std::uint8_t> staging;  // padded copy of the input, for widths swscale overruns
+    int staging_stride = 0;
+    std::int64_t count = 0;
+    State state = State::Open;
+    bool tmp_created = false;
+
+    Impl() = default;
+    Impl(const Impl&) = delete;
+    Impl& operator=(const Impl&) = delete;
+
+    ~Impl() {
+        if (state == State::Finished) return;
+        // Closed before it is removed: not every platform removes an open file, and nothing may
+        // flush into it afterwards.
+        codec.reset();
+        fmt.reset();
+        if (tmp_created) {
+            std::error_code ec;
+            std::filesystem::remove(tmp, ec);
+        }
+    }
+
+    void open(const std::filesystem::path& final_path, int w, int h, const VideoOptions& o) {
+        path = final_path;
+        tmp = final_path;
+        tmp += ".tmp";
+        width = w;
+        height = h;
+        if (w <= 0 || h <= 0 || w % 2 != 0 || h % 2 != 0)
+            fail(path, "yuv420p needs a positive, even width and height, got " + std::to_string(w) +
+                           "x" + std::to_string(h));
+        if (o.fps <= 0) fail(path, "fps must be positive, got " + std::to_string(o.fps));
+        if (o.threads < 0) fail(path, "threads must be 0 (automatic) or more");
+        quiet_libav_once();
+
+        const AVCodec* encoder = avcodec_find_encoder_by_name("libx264");
+        if (!encoder) fail(path, "this FFmpeg has no libx264 encoder");
+
+        AVFormatContext* raw = nullptr;
+        // The muxer is named because "<path>.tmp" says nothing about the format.
+        int err = avformat_alloc_output_context2(&raw, nullptr, "mp4", tmp.string().c_str());
+        if (err < 0 || !raw)
+            fail(tmp, "cannot set up the mp4 muxer", err < 0 ? err : AVERROR(ENOMEM));
+        fmt.reset(raw);
+
+        stream = avformat_new_stream(fmt.get(), nullptr);
+        if (!stream) fail(tmp, "cannot add a video stream", AVERROR(ENOMEM));
+
+        codec.reset(avcodec_alloc_context3(encoder));
+        if (!codec) fail(path, "cannot allocate the libx264 context", AVERROR(ENOMEM));
+        codec->width = w;
+        codec->height = h;
+        codec->pix_fmt = AV_PIX_FMT_YUV420P;
+        codec->time_base = AVRational{1, o.fps};
+        codec->framerate = AVRational{o.fps, 1};
+        codec->sample_aspect_ratio = AVRational{1, 1};
+        // A keyframe every two seconds: seeking in a browser lands close enough, and flat frames
+        // make I-frames cheap.
+        codec->gop_size = 2 * o.fps;
+        codec->thread_count = o.threads;
+        codec->colorspace = kColorSpace;
+        codec->color_primaries = kPrimaries;
+        codec->color_trc = kTransfer;
+        codec->color_range = kRange;
+        // MP4 keeps SPS/PPS in the avcC box rather than in front of every keyframe.
+        if (fmt->oformat->flags & AVFMT_GLOBALHEADER) codec->flags |= AV_CODEC_FLAG_GLOBAL_HEADER;
+
+        if (o.preset && *o.preset) {
+            err = av_opt_set(codec->priv_data, "preset", o.preset, 0);
+            if (err < 0) fail(path, std::string("libx264 preset \"") + o.preset + "\"", err);
+        }
+        err = av_opt_set_double(codec->priv_data, "crf", o.crf, 0);
+        if (err < 0) fail(path, "libx264 crf " + std::to_string(o.crf), err);
+
+        // An unknown preset name only shows up here, so the message repeats the settings.
+        err = avcodec_open2(codec.get(), encoder, nullptr);
+        if (err < 0)
+            fail(path,
+                 std::string("cannot open libx264 (preset \"") + (o.preset ? o.preset : "") +
+                     "\", crf " + std::to_string(o.crf) + ")",
+                 err);
+
+        err = avcodec_parameters_from_context(stream->codecpar, codec.get());
+        if (err < 0) fail(path, "cannot copy the codec parameters to the stream", err);
+        // The muxer may pick a finer time base in avformat_write_header; packets are rescaled to
+        // whatever it chose.
+        stream->time_base = codec->time_base;
+        stream->avg_frame_rate = codec->framerate;
+        stream->sample_aspect_ratio = codec->sample_aspect_ratio;
+
+        frame.reset(av_frame_alloc());
+        packet.reset(av_packet_alloc());
+        if (!frame || !packet) fail(path, "cannot allocate a frame", AVERROR(ENOMEM));
+        frame->format = AV_PIX_FMT_YUV420P;
+        frame->width = w;
+        frame->height = h;
+        frame->colorspace = kColorSpace;
+        frame->color_primaries = kPrimaries;
+        frame->color_trc = kTransfer;
+        frame->color_range = kRange;
+        err = av_frame_get_buffer(frame.get(), 0);
+        if (err < 0) fail(path, "cannot allocate a frame", err);
+
+        sws.reset(sws_getContext(w, h, AV_PIX_FMT_RGBA, w, h, AV_PIX_FMT_YUV420P, kSwsFlags,
+                                 nullptr, nullptr, nullptr));
+        if (!sws) fail(path, "cannot set up the RGBA to yuv420p conversion");
+        const int* matrix = sws_getCoefficients(kSwsMatrix);
+        // Source range 1: RGBA is full range; destination range 0: limited, as tagged above.
+        if (sws_setColorspaceDetails(sws.get(), matrix, 1, matrix, 0, kBrightness, kContrast,
+                                     kSaturation) < 0)
+            fail(path, "swscale refused the BT.709 conversion");
+        // Widths that are a multiple of 16 (720, 1280, 1920) convert straight from the Image.
+        if (w % 16 != 0) {
+            staging_stride = padded_stride(w);
+            staging.resize(static_cast<std::size_t>(staging_stride) * h + kRowAlign);
+        }
+
+        err = avio_open(&fmt->pb, tmp.string().c_str(), AVIO_FLAG_WRITE);
+        if (err < 0) fail(tmp, "cannot open for writing", err);
+        tmp_created = true;
+
+        Dict opts;
+        // faststart moves the index (moov) in front of the data when the trailer is written, so a
+        // browser can start playing before it has the whole file.
+        av_dict_set(&opts.d, "movflags", "+faststart", 0);
+        err = avformat_write_header(fmt.get(), &opts.d);
+        if (err < 0) fail(tmp, "cannot write the mp4 header", err);
+        if (av_dict_count(opts.d) != 0)
+            fail(tmp, "the mp4 muxer did not accept movflags=+faststart");
+    }
+
+    void check_open(const char* what) const {
+        if (state == State::Finished) fail(path, std::string(what) + " after finish()");
+        if (state == State::Failed)
+            fail(path, std::string(what) + " after an earlier encoder error");
+    }
+
+    // Any libav failure leaves the encoder in an unknown state, so every later call refuses
+    // rather than writing a movie with holes in it.
+    template <class F>
+    void guarded(F&& f) {
+        try {
+            std::forward<F>(f)();
+        } catch (...) {
+            state = State::Failed;
+            throw;
+        }
+    }
+
+    void make_writable() {
+        // The encoder may still hold a reference to the previous frame's buffers.
+        const int err = av_frame_make_writable(frame.get());
+        if (err < 0) fail(path, "cannot make the frame writable", err);
+    }
+
+    // Sends one frame (nullptr: flush) and writes every packet the encoder has ready.
+    void encode(AVFrame* f) {
+        int err = avcodec_send_frame(codec.get(), f);
+        if (err < 0) fail(path, f ? "libx264 refused a frame" : "cannot flush libx264", err);
+        for (;;) {
+            err = avcodec_receive_packet(codec.get(), packet.get());
+            if (err == AVERROR(EAGAIN) || err == AVERROR_EOF) return;
+            if (err < 0) fail(path, "libx264 failed to encode", err);
+            // Constant frame rate: each frame lasts one tick, which also gives the last frame its
+            // length in the mp4 sample table.
+            if (packet->duration <= 0) packet->duration = 1;
+            av_packet_rescale_ts(packet.get(), codec->time_base, stream->time_base);
+            packet->stream_index = stream->index;
+            // Takes the packet's reference, leaving it blank for the next receive.
+            err = av_interleaved_write_frame(fmt.get(), packet.get());
+            if (err < 0) fail(tmp, "cannot write a packet", err);
+        }
+    }
+
+    void submit() {
+        frame->pts = count;
+        encode(frame.get());
+        ++count;
+    }
+
+    void add(const Image& image) {
+        check_open("add()");
+        if (image.width != width || image.height != height ||
+            image.rgba.size() != static_cast<std::size_t>(width) * height * 4)
+            fail(path, "frame is " + std::to_string(image.width) + "x" +
+                           std::to_string(image.height) + ", the movie is " +
+                           std::to_string(width) + "x" + std::to_string(height));
+        guarded([&] {
+            make_writable();
+            const std::uint8_t* src[4] = {image.rgba.data(), nullptr, nullptr, nullptr};
+            int src_stride[4] = {4 * width, 0, 0, 0};
+            if (!staging.empty()) {
+                for (int row = 0; row < height; ++row)
+                    std::memcpy(staging.data() + static_cast<std::ptrdiff_t>(row) * staging_stride,
+                                image.pixel(0, row), static_cast<std::size_t>(4 * width));
+                src[0] = staging.data();
+                src_stride[0] = staging_stride;
+            }
+            const int rows =
+                sws_scale(sws.get(), src, src_stride, 0, height, frame->data, frame->linesize);
+            if (rows != height)
+                fail(path, "RGBA to yuv420p conversion failed", rows < 0 ? rows : AVERROR_BUG);
+            submit();
+        });
+    }
+
+    void add_yuv(const std::uint8_t* y, const std::uint8_t* u, const std::uint8_t* v) {
+        check_open("add_yuv()");
+        if (!y || !u || !v) fail(path, "add_yuv() needs all three planes");
+        guarded([&] {
+            make_writable();
+            const std::uint8_t* planes[3] = {y, u, v};
+            for (int p = 0; p < 3; ++p) {
+                const int w = p == 0 ? width : width / 2;
+                const int h = p == 0 ? height : height / 2;
+                for (int row = 0; row < h; ++row)
+                    std::memcpy(
+                        frame->data[p] + static_cast<std::ptrdiff_t>(row) * frame->linesize[p],
+                        planes[p] + static_cast<std::ptrdiff_t>(row) * w,
+                        static_cast<std::size_t>(w));
+            }
+            submit();
+        });
+    }
+
+    void finish() {
+        if (state == State::Finished) return;
+        check_open("finish()");
+        guarded([&] {
+            encode(nullptr);
+            int err = av_write_trailer(fmt.get());
+            if (err < 0) fail(tmp, "cannot write the mp4 trailer", err);
+            // Closing flushes the last buffered bytes, so a full disk shows up here.
+            err = avio_closep(&fmt->pb);
+            if (err < 0) fail(tmp, "cannot close", err);
+            std::error_code ec;
+            std::filesystem::rename(tmp, path, ec);
+            if (ec) fail(path, "cannot rename " + tmp.string() + " into place: " + ec.message());
+        });
+        state = State::Finished;
+        sws.reset();
+        frame.reset();
+        packet.reset();
+        codec.reset();
+        fmt.reset();
+    }
+};
+
+VideoEncoder::VideoEncoder(const std::filesystem::path& path, int width, int height,
+                           const VideoOptions& options)
+    : impl_(std::make_unique<Impl>()) {
+    // If open() throws, impl_ is still destroyed, and ~Impl removes a half-made temporary file.
+    impl_->open(path, width, height, options);
+}
+
+VideoEncoder::~VideoEncoder() = default;
+
+void VideoEncoder::add(const Image& frame) { impl_->add(frame); }
+
+void VideoEncoder::add_yuv(const std::uint8_t* y, const std::uint8_t* u, const std::uint8_t* v) {
+    impl_->add_yuv(y, u, v);
+}
+
+void VideoEncoder::finish() { impl_->finish(); }
+
+std::int64_t VideoEncoder::frames() const { return impl_->count; }
+
+DecodedVideo decode_video(const std::filesystem::path& path, int max_frames) {
+    AVFormatContext* raw = nullptr;
+    // On failure avformat_open_input frees the context itself.
+    int err = avformat_open_input(&raw, path.string().c_str(), nullptr, nullptr);
+    if (err < 0) fail(path, "cannot open", err);
+    const std::unique_ptr<AVFormatContext, InputFree> fmt(raw);
+
+    err = avformat_find_stream_info(fmt.get(), nullptr);
+    if (err < 0) fail(path, "cannot read the stream information", err);
+
+    const AVCodec* decoder = nullptr;
+    const int index = av_find_best_stream(fmt.get(), AVMEDIA_TYPE_VIDEO, -1, -1, &decoder, 0);
+    if (index < 0) fail(path, "no decodable video stream", index);
+    AVStream* stream = fmt->streams[index];
+    for (unsigned k = 0; k < fmt->nb_streams; ++k)
+        if (static_cast<int>(k) != index) fmt->streams[k]->discard = AVDISCARD_ALL;
+
+    const CodecPtr codec(avcodec_alloc_context3(decoder));
+    if (!codec) fail(path, "cannot allocate a decoder", AVERROR(ENOMEM));
+    err = avcodec_parameters_to_context(codec.get(), stream->codecpar);
+    if (err < 0) fail(path, "cannot copy the stream parameters to the decoder", err);
+    // Lets the decoder work out best_effort_timestamp in the stream's units.
+    codec->pkt_timebase = stream->time_base;
+    err = avcodec_open2(codec.get(), decoder, nullptr);
+    if (err < 0) fail(path, std::string("cannot open the ") + decoder->name + " decoder", err);
+
+    DecodedVideo out;
+    out.width = stream->codecpar->width;
+    out.height = stream->codecpar->height;
+    const AVRational rate = stream->avg_frame_rate.num > 0 && stream->avg_frame_rate.den > 0
+                                ? stream->avg_frame_rate
+                                : stream->r_frame_rate;
+    out.fps = rate.num > 0 && rate.den > 0 ? av_q2d(rate) : 0.0;
+    out.codec = avcodec_get_name(stream->codecpar->codec_id);
+    const char* pix = av_get_pix_fmt_name(static_cast<AVPixelFormat>(stream->codecpar->format));
+    out.pixel_format = pix ? pix : "";
+    out.time_base = av_q2d(stream->time_base);
+    if (max_frames == 0) return out;
+
+    const PacketPtr packet(av_packet_alloc());
+    const FramePtr frame(av_frame_alloc());
+    // swscale writes into this padded frame (see kRowAlign), and rows are copied out of it.
+    const FramePtr rgba(av_frame_alloc());
+    if (!packet || !frame || !rgba) fail(path, "cannot allocate a frame", AVERROR(ENOMEM));
+    SwsPtr sws;  // reused across frames; rebuilt only if the frame format changes
+
+    const auto full = [&] {
+        return max_frames >= 0 && out.frames.size() >= static_cast<std::size_t>(max_frames);
+    };
+    // Converts every frame the decoder has ready; false once max_frames are in.
+    const auto drain = [&]() -> bool {
+        for (;;) {
+            if (full()) return false;
+            const int e = avcodec_receive_frame(codec.get(), frame.get());
+            if (e == AVERROR(EAGAIN) || e == AVERROR_EOF) return true;
+            if (e < 0) fail(path, "cannot decode a frame", e);
+
+            const auto src_fmt = static_cast<AVPixelFormat>(frame->format);
+            sws.reset(sws_getCachedContext(sws.release(), frame->width, frame->height, src_fmt,
+                                           frame->width, frame->height, AV_PIX_FMT_RGBA, kSwsFlags,
+                                           nullptr, nullptr, nullptr));
+            if (!sws) fail(path, "cannot set up the conversion to RGBA");
+            // The stream's own tags when it has them; otherwise the encoder's BT.709, so our
+            // own movies round-trip with the matrix they were made with.
+            const int matrix_id = frame->colorspace == AVCOL_SPC_UNSPECIFIED
+                                      ? kSwsMatrix
+                                      : static_cast<int>(frame->colorspace);
+            const int full_range = frame->color_range == AVCOL_RANGE_JPEG ? 1 : 0;
+            const int* matrix = sws_getCoefficients(matrix_id);
+            // Cheap when nothing changed: swscale only rebuilds its tables on a difference.
+            sws_setColorspaceDetails(sws.get(), matrix, full_range, matrix, 1, kBrightness,
+                                     kContrast, kSaturation);
+
+            if (rgba->width != frame->width || rgba->height != frame->height) {
+                av_frame_unref(rgba.get());
+                rgba->format = AV_PIX_FMT_RGBA;
+                rgba->width = frame->width;
+                rgba->height = frame->height;
+                const int e2 = av_frame_get_buffer(rgba.get(), kRowAlign);
+                if (e2 < 0) fail(path, "cannot allocate an RGBA frame", e2);
+            }
+            const int rows = sws_scale(sws.get(), frame->data, frame->linesize, 0, frame->height,
+                                       rgba->data, rgba->linesize);
+            if (rows != frame->height)
+                fail(path, "conversion to RGBA failed", rows < 0 ? rows : AVERROR_BUG);
+            Image image(frame->width, frame->height);
+            for (int row = 0; row < image.height; ++row)
+                std::memcpy(image.pixel(0, row),
+                            rgba->data[0] + static_cast<std::ptrdiff_t>(row) * rgba->linesize[0],
+                            static_cast<std::size_t>(4 * image.width));
+            out.frames.push_back(std::move(image));
+            out.pts.push_back(frame->best_effort_timestamp != AV_NOPTS_VALUE
+                                  ? frame->best_effort_timestamp
+                                  : frame->pts);
+            av_frame_unref(frame.get());
+        }
+    };
+
+    for (;;) {
+        err = av_read_frame(fmt.get(), packet.get());
+        if (err == AVERROR_EOF) break;
+        if (err < 0) fail(path, "cannot read a packet", err);
+        if (packet->stream_index != index) {
+            av_packet_unref(packet.get());
+            continue;
+        }
+        err = avcodec_send_packet(codec.get(), packet.get());
+        av_packet_unref(packet.get());
+        // EAGAIN cannot happen here: every frame is drained before the next packet goes in.
+        if (err < 0) fail(path, "cannot decode a packet", err);
+        if (!drain()) return out;
+    }
+    err = avcodec_send_packet(codec.get(), nullptr);
+    if (err < 0 && err != AVERROR_EOF) fail(path, "cannot flush the decoder", err);
+    drain();
+    return out;
+}
+
+}  // namespace impulse::render

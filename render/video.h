@@ -1,0 +1,57 @@
+// H.264 MP4 movies through libavcodec/libavformat/libswscale: yuv420p (what browsers play),
+// constant frame rate, one frame per snapshot, timestamps frame k -> k / fps.
+// Written to "<path>.tmp" (muxer chosen explicitly: "mp4") and renamed by finish(), so a final
+// name never holds a half-written movie; an encoder destroyed without finish() removes its
+// temporary file.
+#pragma once
+#include <cstdint>
+#include <filesystem>
+#include <memory>
+
+#include "image.h"
+
+namespace impulse::render {
+
+struct VideoOptions {
+    int fps = 30;
+    // libx264 settings: "ultrafast" keeps the encoder ahead of the engine on two cores; crf 23
+    // is x264's default quality.
+    const char* preset = "ultrafast";
+    int crf = 23;
+    int threads = 1;  // the engine and the renderer hold the other core
+};
+
+class VideoEncoder {
+public:
+    // Width and height must be even (yuv420p). Throws RenderError (no libx264, cannot open...).
+    VideoEncoder(const std::filesystem::path& path, int width, int height, const VideoOptions& = {});
+    ~VideoEncoder();
+    VideoEncoder(const VideoEncoder&) = delete;
+    VideoEncoder& operator=(const VideoEncoder&) = delete;
+
+    // One RGBA frame of the encoder's size (row 0 at the top).
+    void add(const Image& frame);
+    // One frame already in yuv420p: planes of width*height, and two of (width/2)*(height/2).
+    void add_yuv(const std::uint8_t* y, const std::uint8_t* u, const std::uint8_t* v);
+    // Flushes the encoder, writes the trailer, renames into place. Throws RenderError.
+    void finish();
+    std::int64_t frames() const;
+
+private:
+    struct Impl;
+    std::unique_ptr<Impl> impl_;
+};
+
+// Reads a movie back (for the tests and `impulse diff` on movies): every frame decoded as RGBA.
+struct DecodedVideo {
+    int width = 0, height = 0;
+    double fps = 0;
+    std::string codec, pixel_format;
+    std::vector<Image> frames;
+    std::vector<std::int64_t> pts;  // in stream time_base units
+    double time_base = 0;           // seconds per pts unit
+};
+// Throws RenderError. max_frames < 0: all.
+DecodedVideo decode_video(const std::filesystem::path& path, int max_frames = -1);
+
+}  // namespace impulse::render
