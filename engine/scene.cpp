@@ -66,8 +66,12 @@ std::optional<ValidationError> validate(const SceneDef& s) {
         return fail("analysis.flow_window_top", "must lie above analysis.flow_window_bottom");
 
     if (o.snapshot_every < 1) return fail("output.snapshot_every", "must be at least 1");
-    if (o.width < 16 || o.width > 16384) return fail("output.width", "must lie in [16, 16384]");
-    if (o.height < 16 || o.height > 16384) return fail("output.height", "must lie in [16, 16384]");
+    if (o.width != 0 && (o.width < 16 || o.width > 8192))
+        return fail("output.width", "must be 0 (from the aspect) or lie in [16, 8192]");
+    if (o.height < 16 || o.height > 8192) return fail("output.height", "must lie in [16, 8192]");
+    if (o.frame_every < 1) return fail("output.frame_every", "must be at least 1");
+    if (!(std::isfinite(o.colour_max) && o.colour_max >= 0))
+        return fail("output.colour_max", "must be 0 (automatic) or positive");
     if (o.fps < 1 || o.fps > 1000) return fail("output.fps", "must lie in [1, 1000]");
     if (o.trajectory != "none" && o.trajectory != "xyz")
         return fail("output.trajectory", "expected \"none\" or \"xyz\"");

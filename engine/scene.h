@@ -15,6 +15,8 @@ enum class Regularise { TC, Cutoff, None };
 enum class InjectVelocity { Exit, Rest };
 enum class BinScale { Linear, Log };
 enum class ClusterLink { Collision, Contact };
+enum class FrameColour { Class, Speed, Impulse };
+enum class FrameAntialias { None, Smooth, Msaa4 };
 
 struct SceneSection {
     SceneKind kind = SceneKind::Hopper;
@@ -81,9 +83,13 @@ struct OutputDef {
     bool movie = true;
     bool frames = false;
     bool plots = true;
-    std::int64_t width = 720;
+    std::int64_t frame_every = 1;    // a PNG for every n-th snapshot
+    std::int64_t width = 0;          // 0: from the height and the scene's aspect ratio
     std::int64_t height = 1280;
     std::int64_t fps = 30;
+    FrameColour colour_by = FrameColour::Class;
+    double colour_max = 0;           // top of the speed / impulse colour scale; 0: 4 sqrt(g d), 3 <I>
+    FrameAntialias antialias = FrameAntialias::Smooth;
     std::string trajectory = "none";
 };
 

@@ -230,14 +230,37 @@ std::vector<SceneKey> build_keys() {
                          "flow velocity window: upper edge above the funnel top", &S::analysis,
                          &AnalysisDef::flow_window_top));
 
-    k.push_back(make_key("output.snapshot_every", "events", "collisions between snapshots (trajectory now; frames once the renderer exists)",
+    k.push_back(make_key("output.snapshot_every", "events",
+                         "collisions between snapshots (movie frames, PNG frames, trajectory)",
                          &S::output, &OutputDef::snapshot_every));
-    k.push_back(make_key("output.movie", "-", "write movie.mp4 [reserved]", &S::output, &OutputDef::movie));
-    k.push_back(make_key("output.frames", "-", "write PNG frames [reserved]", &S::output, &OutputDef::frames));
-    k.push_back(make_key("output.plots", "-", "write plots [reserved]", &S::output, &OutputDef::plots));
-    k.push_back(make_key("output.width", "px", "frame width [reserved]", &S::output, &OutputDef::width));
-    k.push_back(make_key("output.height", "px", "frame height [reserved]", &S::output, &OutputDef::height));
-    k.push_back(make_key("output.fps", "1/s", "movie frame rate [reserved]", &S::output, &OutputDef::fps));
+    k.push_back(make_key("output.movie", "-", "write movie.mp4 (H.264, one frame per snapshot)",
+                         &S::output, &OutputDef::movie));
+    k.push_back(make_key("output.frames", "-", "write PNG frames into frames/", &S::output,
+                         &OutputDef::frames));
+    k.push_back(make_key("output.frame_every", "snapshots", "frames = true: a PNG for every n-th snapshot",
+                         &S::output, &OutputDef::frame_every));
+    k.push_back(make_key("output.plots", "-", "write impulse.png and clusters.png", &S::output,
+                         &OutputDef::plots));
+    k.push_back(make_key("output.width", "px", "frame width; 0 = from the height and the scene's aspect",
+                         &S::output, &OutputDef::width));
+    k.push_back(make_key("output.height", "px", "frame height", &S::output, &OutputDef::height));
+    k.push_back(make_key("output.fps", "1/s", "movie frame rate", &S::output, &OutputDef::fps));
+    k.push_back(make_enum_key("output.colour_by",
+                              "disk colours: frequent (red) / rare (grey) as in the paper, or a "
+                              "colour scale of speed or last impulse",
+                              &S::output, &OutputDef::colour_by,
+                              {{"class", FrameColour::Class},
+                               {"speed", FrameColour::Speed},
+                               {"impulse", FrameColour::Impulse}}));
+    k.push_back(make_key("output.colour_max", "sqrt(g d) or <I>",
+                         "top of the speed or impulse colour scale; 0 = 4 sqrt(g d) or 3 <I>",
+                         &S::output, &OutputDef::colour_max));
+    k.push_back(make_enum_key("output.antialias",
+                              "disk and wall edges: analytic smoothing, none, or 4x multisampling",
+                              &S::output, &OutputDef::antialias,
+                              {{"smooth", FrameAntialias::Smooth},
+                               {"none", FrameAntialias::None},
+                               {"msaa4", FrameAntialias::Msaa4}}));
     k.push_back(make_key("output.trajectory", "-", "trajectory export: \"none\" or \"xyz\" (extended XYZ for OVITO and ASE)",
                          &S::output, &OutputDef::trajectory));
     return k;

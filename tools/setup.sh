@@ -6,7 +6,11 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
-packages=(cmake make g++ pkg-config libeigen3-dev libcli11-dev catch2)
+# Renderer: OSMesa (CPU OpenGL), libpng, FFmpeg libraries (H.264 via libx264), FreeType with
+# the DejaVu font; ffmpeg for ffprobe, which the tests use as an independent reader of movies.
+packages=(cmake make g++ pkg-config libeigen3-dev libcli11-dev catch2
+          libosmesa6-dev libpng-dev libavcodec-dev libavformat-dev libswscale-dev libavutil-dev
+          libfreetype-dev fonts-dejavu-core ffmpeg)
 
 missing=()
 for p in "${packages[@]}"; do

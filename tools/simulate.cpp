@@ -16,6 +16,8 @@
 #include "interrupt.h"
 #include "progress.h"
 #include "trajectory.h"
+#include "figures.h"
+#include "frame_sink.h"
 #include "observe/snapshots.h"
 #include "scene_keys.h"
 
@@ -126,6 +128,46 @@ void write_measurements(const MeasureResults& m, const SceneDef& scene,
     }
 }
 
+render::FrameStyle frame_style(const OutputDef& o) {
+    render::FrameStyle st;
+    st.width = static_cast<int>(o.width);
+    st.height = static_cast<int>(o.height);
+    st.antialias = o.antialias == FrameAntialias::None    ? render::Antialias::None
+                   : o.antialias == FrameAntialias::Msaa4 ? render::Antialias::Msaa4
+                                                          : render::Antialias::Smooth;
+    st.colour_by = o.colour_by == FrameColour::Speed     ? render::ColourBy::Speed
+                   : o.colour_by == FrameColour::Impulse ? render::ColourBy::Impulse
+                                                         : render::ColourBy::Class;
+    st.colour_max = o.colour_max;
+    return st;
+}
+
+render::SceneView scene_view(const SceneDef& scene, const Geometry& g) {
+    render::SceneView v;
+    v.lo = g.lo;
+    v.hi = g.hi;
+    v.walls = g.walls;
+    v.periodic = g.periodic;
+    v.diameter = scene.particles.diameter;
+    // Speeds in units of sqrt(g d); a box without gravity uses its thermal speed sqrt(T/m).
+    v.speed_scale = scene.physics.gravity > 0
+                        ? std::sqrt(scene.physics.gravity * scene.particles.diameter)
+                        : std::sqrt(scene.particles.temperature / scene.particles.mass);
+    return v;
+}
+
+std::string plot_title(const SceneDef& scene) {
+    char buf[160];
+    if (scene.scene.kind == SceneKind::Hopper)
+        std::snprintf(buf, sizeof buf, "hopper opening %.4g d, μ = %.3g, p = %.3g", scene.hopper.opening,
+                      scene.physics.restitution, scene.hopper.sieve_reflect);
+    else
+        std::snprintf(buf, sizeof buf, "box N = %lld, η = %.3g, μ = %.3g",
+                      static_cast<long long>(scene.particles.count), scene.particles.packing_fraction,
+                      scene.physics.restitution);
+    return buf;
+}
+
 }  // namespace
 
 int simulate(const SceneDef& scene, const SimulateOptions& opt) {
@@ -164,15 +206,38 @@ int simulate(const SceneDef& scene, const SimulateOptions& opt) {
         measure = std::make_unique<Measurements>(measure_config(scene), eng.size());
         observers.push_back(measure.get());
     }
-    // Snapshots only when something consumes them (what a scene does not ask for costs nothing).
-    BoundedQueue<Snapshot> snapshots(16);
-    std::unique_ptr<SnapshotObserver> snapper;
+    // Snapshots only when something consumes them (what a scene does not ask for costs nothing):
+    // the renderer (movie, frames) and the trajectory writer, each through its own bounded queue.
+    BoundedQueue<Snapshot> frame_queue(16), trajectory_queue(16);
+    std::vector<BoundedQueue<Snapshot>*> queues;
+    std::unique_ptr<render::FrameSink> sink;
+    if (scene.output.movie || scene.output.frames) {
+        render::SinkOptions so;
+        so.style = frame_style(scene.output);
+        if (scene.output.movie) so.movie = opt.out / "movie.mp4";
+        if (scene.output.frames) so.frames_dir = opt.out / "frames";
+        so.frame_every = static_cast<int>(scene.output.frame_every);
+        so.video.fps = static_cast<int>(scene.output.fps);
+        try {
+            sink = std::make_unique<render::FrameSink>(scene_view(scene, eng.geometry()), so, frame_queue);
+        } catch (const std::exception& e) {
+            std::cerr << "impulse: cannot render frames: " << e.what()
+                      << " (set output.movie = false and output.frames = false to run without)\n";
+            return 1;
+        }
+        queues.push_back(&frame_queue);
+    }
     std::unique_ptr<TrajectoryWriter> trajectory;
     if (scene.output.trajectory == "xyz") {
         trajectory = std::make_unique<TrajectoryWriter>(opt.out / "trajectory.xyz", eng.geometry(),
-                                                        snapshots);
-        snapper = std::make_unique<SnapshotObserver>(scene.output.snapshot_every, snapshots,
-                                                     measure.get());
+                                                        trajectory_queue);
+        queues.push_back(&trajectory_queue);
+    }
+    std::unique_ptr<SnapshotObserver> snapper;
+    if (!queues.empty()) {
+        snapper = std::make_unique<SnapshotObserver>(
+            scene.output.snapshot_every, queues, measure.get(),
+            scene.output.colour_by == FrameColour::Impulse);
         observers.push_back(snapper.get());  // after the measurements: classes are fresh
     }
 
@@ -259,11 +324,37 @@ int simulate(const SceneDef& scene, const SimulateOptions& opt) {
             .add("virial_mean_impulse", virial->mean_impulse());
     }
     if (measure) write_measurements(measure->results(), scene, opt.out, s);
+    if (snapper) s.add("snapshots", snapper->taken());
+    if (sink) {
+        if (auto err = sink->finish(); !err.empty() && error.empty()) error = "rendering: " + err;
+        s.add("frames", sink->frames())
+            .add("frame_width", sink->width())
+            .add("frame_height", sink->height())
+            .add("snapshot_waits", frame_queue.waits())
+            .add("render_seconds", sink->render_seconds());
+        if (scene.output.movie) s.add("movie", "movie.mp4");
+        if (scene.output.frames) s.add("png_frames", sink->png_frames());
+    } else {
+        s.add("frames", std::int64_t{0});
+    }
     if (trajectory) {
         if (auto err = trajectory->finish(); !err.empty() && error.empty()) error = err;
-        s.add("snapshots", snapper->taken())
-            .add("snapshot_waits", snapshots.waits())
-            .add("trajectory", "trajectory.xyz");
+        s.add("trajectory_waits", trajectory_queue.waits()).add("trajectory", "trajectory.xyz");
+    }
+    if (measure && scene.output.plots) {
+        const MeasureResults m = measure->results();
+        std::vector<std::pair<render::PlotSpec, std::filesystem::path>> plots;
+        try {
+            if (scene.analysis.impulses && !m.p_all.centre.empty() && m.disk_collisions > 0)
+                plots.emplace_back(impulse_plot(m, scene.analysis.i_min, "P(I), " + plot_title(scene)),
+                                   opt.out / "impulse.png");
+            if (scene.analysis.clusters && m.s_max > 0)
+                plots.emplace_back(cluster_plot(m, "clusters of frequent colliders, " + plot_title(scene)),
+                                   opt.out / "clusters.png");
+            write_plots(plots);
+        } catch (const std::exception& e) {
+            if (error.empty()) error = std::string("plots: ") + e.what();
+        }
     }
     s.add("max_overlap", std::max(eng.max_overlap(), eng.measure_overlap()))
         .add("kinetic_energy", eng.kinetic_energy())

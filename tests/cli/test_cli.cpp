@@ -127,7 +127,7 @@ TEST_CASE("run writes summary.json with the contract keys and a valid resolved s
                     again.string()).code == 0);
     const std::string t = slurp(again / "summary.json");
     auto strip = [](std::string x) {
-        return std::regex_replace(x, std::regex("\"(wall_seconds|events_per_second)\": [^\n]*\n"), "");
+        return std::regex_replace(x, std::regex("\"(wall_seconds|events_per_second|render_seconds|snapshot_waits|trajectory_waits)\": [^\n]*\n"), "");
     };
     CHECK(strip(s) == strip(t));
 }

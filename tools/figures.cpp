@@ -1,0 +1,187 @@
+#include "figures.h"
+
+#include <cmath>
+#include <cstdio>
+#include <algorithm>
+
+#include "gl_context.h"
+
+namespace impulse::cli {
+
+using render::PlotSpec;
+using render::Series;
+using render::Corner;
+
+namespace {
+std::string fmt(const char* f, double a, double b = 0) {
+    char buf[128];
+    std::snprintf(buf, sizeof buf, f, a, b);
+    return buf;
+}
+Series histogram_series(const Histogram& h, const std::string& label, int colour) {
+    Series s;
+    s.label = label;
+    s.colour = render::series_colour(colour);
+    for (std::size_t k = 0; k < h.centre.size() && k < h.density.size(); ++k) {
+        // Empty bins break the curve (NaN) rather than being bridged by a line.
+        s.x.push_back(h.centre[k]);
+        s.y.push_back(h.density[k] > 0 ? h.density[k] : std::nan(""));
+    }
+    return s;
+}
+}  // namespace
+
+PlotSpec impulse_plot(const MeasureResults& m, double i_min, const std::string& title) {
+    PlotSpec p;
+    p.title = title;
+    p.x.title = "I / ⟨I⟩";
+    p.y.title = "P(I)";
+    p.y.log = true;
+    p.x.lo = 0;
+    p.x.hi = 6;
+    p.series.push_back(histogram_series(m.p_all, "all", 0));
+    p.series.push_back(histogram_series(m.p_frequent, "frequent", 1));
+    p.series.push_back(histogram_series(m.p_rare, "rare", 7));
+    p.series[2].dashed = true;
+    p.notes.push_back(fmt("⟨I⟩ = %.4g", m.mean_impulse));
+    p.notes.push_back(fmt("P(I_peak)/P(I_min) = %.3g ± %.2g", m.ratio.value, m.ratio.error));
+    p.notes.push_back(fmt("I_min = %.4g ⟨I⟩", i_min));
+    return p;
+}
+
+PlotSpec cluster_plot(const MeasureResults& m, const std::string& title) {
+    PlotSpec p;
+    p.title = title;
+    p.x.title = "cluster size S";
+    p.y.title = "S · P(S)";
+    p.y.log = true;
+    p.x.lo = 0;
+    Series s;
+    s.label = "measured";
+    s.line = false;
+    s.markers = true;
+    double n = 0;
+    for (std::size_t k = 1; k < m.cluster_count.size(); ++k) n += static_cast<double>(m.cluster_count[k]);
+    // Single sizes up to 10, then bins widening with S (2 to 20, 5 to 50, 10 beyond): large
+    // clusters are rare, and single-count sizes would scatter the tail.
+    double x_top = 0;
+    const auto last = static_cast<std::int64_t>(m.cluster_count.size()) - 1;
+    for (std::int64_t a = 1; a <= last && n > 0;) {
+        const std::int64_t w = a < 10 ? 1 : a < 20 ? 2 : a < 50 ? 5 : 10;
+        double count = 0, s_sum = 0;
+        for (std::int64_t k = a; k < a + w && k <= last; ++k) {
+            count += static_cast<double>(m.cluster_count[k]);
+            s_sum += static_cast<double>(k * m.cluster_count[k]);
+        }
+        if (count > 0) {
+            const double centre = s_sum / count;
+            const double sp = centre * count / (n * static_cast<double>(w));
+            s.x.push_back(centre);
+            s.y.push_back(sp);
+            s.y_error.push_back(sp / std::sqrt(count));  // Poisson error of the count
+            x_top = centre;
+        }
+        a += w;
+    }
+    p.series.push_back(s);
+    if (m.s_max > 0 && !s.x.empty()) {
+        // exp(-S/S_max) normalised like the data: sum over S >= 1 of S P(S) = <S>.
+        Series fit;
+        fit.label = fmt("exp(−S/S_max), S_max = %.3g ± %.2g", m.s_max, m.s_max_error);
+        fit.colour = render::series_colour(1);
+        double z = 0;
+        for (int k = 1; k <= 4000; ++k) z += std::exp(-k / m.s_max) / k;
+        for (double x = 1; x <= x_top; x += 0.25) {
+            fit.x.push_back(x);
+            fit.y.push_back(std::exp(-x / m.s_max) / z);
+        }
+        p.series.push_back(fit);
+    }
+    p.notes.push_back(fmt("⟨S⟩ = %.3g, frequent fraction %.3g", m.mean_cluster, m.frequent_fraction));
+    return p;
+}
+
+RatioFit fit_ratio(const std::vector<RatioPoint>& pts) {
+    // Weighted least squares, weights 1/sigma^2 (sigma floored at 1% of the ratio so a point
+    // with a vanishing batch error does not take over the fit).
+    double sw = 0, sx = 0, sy = 0, sxx = 0, sxy = 0;
+    int n = 0;
+    for (const auto& p : pts) {
+        if (!std::isfinite(p.v_f) || !std::isfinite(p.ratio)) continue;
+        const double sigma = std::max(p.ratio_error, 0.01 * std::fabs(p.ratio));
+        if (!(sigma > 0)) continue;
+        const double w = 1 / (sigma * sigma);
+        sw += w;
+        sx += w * p.v_f;
+        sy += w * p.ratio;
+        sxx += w * p.v_f * p.v_f;
+        sxy += w * p.v_f * p.ratio;
+        ++n;
+    }
+    RatioFit f;
+    const double det = sw * sxx - sx * sx;
+    if (n < 2 || !(det > 0)) return f;
+    f.slope = (sw * sxy - sx * sy) / det;
+    f.intercept = (sxx * sy - sx * sxy) / det;
+    f.ok = true;
+    if (f.slope != 0) {
+        f.v_at_one = (1 - f.intercept) / f.slope;
+        // Var(a), Var(b), Cov(a, b) of intercept a and slope b; v = (1 - a)/b.
+        const double va = sxx / det, vb = sw / det, cab = -sx / det;
+        const double dv_da = -1 / f.slope, dv_db = -(1 - f.intercept) / (f.slope * f.slope);
+        f.v_at_one_error = std::sqrt(std::max(0.0, dv_da * dv_da * va + dv_db * dv_db * vb + 2 * dv_da * dv_db * cab));
+    } else {
+        f.v_at_one = std::nan("");
+    }
+    return f;
+}
+
+PlotSpec ratio_plot(const std::vector<RatioPoint>& pts, const std::string& title) {
+    PlotSpec p;
+    p.title = title;
+    p.x.title = "flow velocity v_f / √(gd)";
+    p.y.title = "P(I_peak) / P(I_min)";
+    p.legend = Corner::TopLeft;
+    Series s;
+    s.label = "simulation";
+    s.line = false;
+    s.markers = true;
+    for (const auto& q : pts) {
+        s.x.push_back(q.v_f);
+        s.y.push_back(q.ratio);
+        s.y_error.push_back(q.ratio_error);
+    }
+    p.series.push_back(s);
+    const RatioFit f = fit_ratio(pts);
+    if (f.ok) {
+        Series line;
+        line.dashed = true;
+        line.colour = render::series_colour(1);
+        double lo = *std::min_element(s.x.begin(), s.x.end()), hi = *std::max_element(s.x.begin(), s.x.end());
+        if (std::isfinite(f.v_at_one) && f.v_at_one < lo && f.v_at_one > 0) lo = f.v_at_one;
+        line.x = {std::max(0.0, lo), hi};
+        line.y = {f.intercept + f.slope * line.x[0], f.intercept + f.slope * line.x[1]};
+        line.label = !std::isfinite(f.v_at_one) ? std::string("weighted linear fit")
+                     : f.v_at_one > 0
+                         ? fmt("weighted linear fit: ratio 1 at v_f = %.2f ± %.2f", f.v_at_one, f.v_at_one_error)
+                         : fmt("weighted linear fit: ratio 1 only at v_f = %.2f ± %.2f (< 0)", f.v_at_one,
+                               f.v_at_one_error);
+        p.series.push_back(line);
+        p.x.lo = 0;
+        p.y.lo = 0;
+    }
+    return p;
+}
+
+void write_plots(const std::vector<std::pair<PlotSpec, std::filesystem::path>>& plots) {
+    if (plots.empty()) return;
+    render::GlContext gl;
+    render::Canvas canvas;
+    render::Image img;
+    for (const auto& [spec, path] : plots) {
+        render::render_plot(canvas, spec, img);
+        render::write_png(path, img);
+    }
+}
+
+}  // namespace impulse::cli

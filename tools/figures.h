@@ -1,0 +1,38 @@
+// The plots impulse writes, built from results into PlotSpecs for render/plot: P(I) of a run
+// (impulse.png), S P(S) with the fitted S_max (clusters.png), and the sweep's ratio against
+// flow velocity. `paper` composes its figures from the same builders.
+#pragma once
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "observe/measurements.h"
+#include "plot.h"
+
+namespace impulse::cli {
+
+// P(I) against I/<I>, semi-log: all, frequent and rare collisions (parts normalised by the count
+// of all, so all = frequent + rare + mixed), with I_min marked.
+render::PlotSpec impulse_plot(const MeasureResults& m, double i_min, const std::string& title);
+// S P(S) against S, semi-log, with exp(-S/S_max) through the data (P(S) ~ exp(-S/S_max)/S).
+render::PlotSpec cluster_plot(const MeasureResults& m, const std::string& title);
+
+// The ratio P(I_peak)/P(I_min) against flow velocity with error bars, and a weighted straight
+// line through the points extended down to ratio 1 (the paper: "extrapolating to small flow
+// velocities indicates that this ratio becomes one at a non-zero flow rate").
+struct RatioPoint {
+    double v_f = 0, v_error = 0, ratio = 0, ratio_error = 0;
+};
+struct RatioFit {
+    double slope = 0, intercept = 0;  // ratio = intercept + slope v_f
+    double v_at_one = 0;              // where the line reaches ratio 1 (NaN when it never does)
+    double v_at_one_error = 0;        // from the fit's covariance
+    bool ok = false;                  // at least two points with errors
+};
+RatioFit fit_ratio(const std::vector<RatioPoint>& points);
+render::PlotSpec ratio_plot(const std::vector<RatioPoint>& points, const std::string& title);
+
+// Renders specs into PNG files in a fresh GL context on the calling thread. Throws RenderError.
+void write_plots(const std::vector<std::pair<render::PlotSpec, std::filesystem::path>>& plots);
+
+}  // namespace impulse::cli
