@@ -15,3 +15,4 @@ catch_discover_tests(engine_tests TEST_PREFIX "engine: " EXTRA_ARGS --warn NoTes
     PROPERTIES LABELS engine)
 
 add_subdirectory(cli)
+add_subdirectory(render)

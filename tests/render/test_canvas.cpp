@@ -1,0 +1,141 @@
+// The canvas against closed forms: a disk's summed coverage is its area, a rectangle's its
+// width x height, whatever the antialiasing; shader errors carry the GLSL log; ticks are nice.
+#include <catch2/catch.hpp>
+
+#include <cmath>
+#include <numbers>
+
+#include "canvas.h"
+#include "disk_renderer.h"
+#include "gl.h"
+#include "gl_context.h"
+#include "plot.h"
+#include "shader.h"
+
+using namespace impulse::render;
+
+namespace {
+Canvas& canvas() {
+    static GlContext gl;
+    static Canvas c;
+    return c;
+}
+// Coverage summed over the frame: black on white, so darkness = coverage.
+double covered(const Image& img) {
+    double sum = 0;
+    for (std::size_t k = 0; k < img.rgba.size(); k += 4) sum += (255.0 - img.rgba[k]) / 255.0;
+    return sum;
+}
+}  // namespace
+
+TEST_CASE("a context is OpenGL 3.3 core or newer on llvmpipe") {
+    canvas();
+    GLint major = 0, minor = 0;
+    glGetIntegerv(GL_MAJOR_VERSION, &major);
+    glGetIntegerv(GL_MINOR_VERSION, &minor);
+    CHECK(major * 10 + minor >= 33);
+}
+
+TEST_CASE("a disk's coverage sums to its area for each antialiasing mode") {
+    const Rgba black{0, 0, 0, 255};
+    for (Antialias aa : {Antialias::Smooth, Antialias::None, Antialias::Msaa4}) {
+        for (float r : {3.3f, 10.0f, 40.7f}) {
+            Canvas& c = canvas();
+            c.begin(128, 128, Rgba{255, 255, 255, 255}, aa);
+            c.disk({64.2f, 63.7f}, r, black);
+            const double area = std::numbers::pi * r * r;
+            // Smooth: the 1-pixel ramp is exact for straight edges, second order in 1/r for curved;
+            // hard edges: pixel-centre sampling, error ~ perimeter x O(1/sqrt(samples)) / r.
+            const double tol = aa == Antialias::Smooth ? 0.01 : aa == Antialias::Msaa4 ? 0.03 : 0.06;
+            INFO("aa " << static_cast<int>(aa) << " r " << r);
+            CHECK(covered(c.end()) == Approx(area).epsilon(tol));
+        }
+    }
+}
+
+TEST_CASE("a rectangle covers width x height, edges at fractional pixels included") {
+    Canvas& c = canvas();
+    c.begin(64, 64, Rgba{255, 255, 255, 255}, Antialias::Smooth);
+    c.rect(10.25f, 5.5f, 40.75f, 20.0f, Rgba{0, 0, 0, 255});
+    CHECK(covered(c.end()) == Approx(30.5 * 14.5).epsilon(0.002));
+}
+
+TEST_CASE("a disk outline takes the edge colour, the inside the fill") {
+    Canvas& c = canvas();
+    c.begin(64, 64, Rgba{255, 255, 255, 255}, Antialias::Smooth);
+    c.disk({32, 32}, 20, Rgba{0, 0, 255, 255}, Rgba{255, 0, 0, 255}, 4);
+    const Image img = c.end();
+    const auto* centre = img.pixel(32, 32);
+    CHECK((centre[0] == 0 && centre[2] == 255));
+    const auto* ring = img.pixel(32 + 18, 32);  // 18 from the centre: inside the 4-pixel outline
+    CHECK((ring[0] == 255 && ring[2] == 0));
+    const auto* outside = img.pixel(32 + 23, 32);
+    CHECK((outside[0] == 255 && outside[1] == 255 && outside[2] == 255));
+}
+
+TEST_CASE("the image's top row is the top of the drawing") {
+    Canvas& c = canvas();
+    c.begin(16, 16, Rgba{255, 255, 255, 255}, Antialias::None);
+    c.rect(0, 0, 16, 4, Rgba{0, 0, 0, 255});  // y down: the top four rows
+    const Image img = c.end();
+    CHECK(img.pixel(8, 1)[0] == 0);
+    CHECK(img.pixel(8, 14)[0] == 255);
+}
+
+TEST_CASE("text is drawn and measured") {
+    Canvas& c = canvas();
+    const float w = c.text_width("P(I) / ⟨I⟩", 20);
+    CHECK(w > 60);
+    CHECK(w < 140);
+    c.begin(200, 50, Rgba{255, 255, 255, 255});
+    c.text("P(I) / ⟨I⟩", {10, 10}, 20, Rgba{0, 0, 0, 255});
+    CHECK(covered(c.end()) > 50);  // some ink
+}
+
+TEST_CASE("a shader that does not compile throws with its name and the GLSL log") {
+    canvas();
+    CHECK_THROWS_WITH(compile_shader(GL_FRAGMENT_SHADER, "broken.frag", "#version 330 core\nvoid main() { nope; }\n"),
+                      Catch::Contains("broken.frag") && Catch::Contains("nope"));
+    CHECK_THROWS_WITH(shader_source("missing.vert"), Catch::Contains("missing.vert"));
+    CHECK_NOTHROW(shader_source("disk.vert"));
+}
+
+TEST_CASE("frame size follows the scene's aspect and stays even") {
+    SceneView v;
+    v.lo = {0, 0};
+    v.hi = {10, 20};
+    FrameStyle st;
+    st.height = 101;
+    int w = 0, h = 0;
+    frame_size(v, st, w, h);
+    CHECK(h == 102);
+    CHECK(w % 2 == 0);
+    CHECK(w == Approx(102.0 * 11.2 / 21.2).margin(2));
+    st.width = 333;
+    frame_size(v, st, w, h);
+    CHECK(w == 334);
+}
+
+TEST_CASE("ticks are 1-2-5 steps and decades") {
+    CHECK(linear_ticks(0, 1, 5) == std::vector<double>{0, 0.2, 0.4, 0.6000000000000001, 0.8, 1});
+    const auto t = linear_ticks(0.83, 2.4);
+    REQUIRE(t.size() >= 3);
+    CHECK(t[1] - t[0] == Approx(0.5));  // range 1.57 / 6 = 0.26: the next nice step is 0.5
+    CHECK(log_ticks(1e-4, 1) == std::vector<double>{1e-4, 1e-3, 1e-2, 1e-1, 1});
+    CHECK(tick_label(1e-5, 0, true) == "10⁻⁵");
+    CHECK(tick_label(0.01, 0, true) == "0.01");
+    CHECK(tick_label(2.5, 0.5, false) == "2.5");
+}
+
+TEST_CASE("a plot with no finite data throws instead of drawing an empty frame") {
+    PlotSpec p;
+    p.series.push_back(Series{});
+    Image img;
+    CHECK_THROWS_AS(render_plot(canvas(), p, img), RenderError);
+}
+
+TEST_CASE("viridis runs dark to bright") {
+    const Rgba a = viridis(0), b = viridis(1);
+    CHECK(a.r + a.g + a.b < b.r + b.g + b.b);
+    CHECK(viridis(std::nan("")).r == a.r);
+}

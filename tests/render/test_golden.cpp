@@ -1,0 +1,180 @@
+// Golden-image tests: deterministic scenes and plots drawn by the renderer, compared with
+// media/golden/ (see media/golden/README.md for how each was made). Thresholds per case, with
+// the reason: llvmpipe is deterministic for the same Mesa build and CPU features, so on the
+// machine that made the goldens the difference is 0; the allowance covers another CPU's SIMD
+// width changing rasterisation order at edges (1-2 levels on antialiased edge pixels).
+#include <catch2/catch.hpp>
+
+#include <cmath>
+
+#include "canvas.h"
+#include "disk_renderer.h"
+#include "engine.h"
+#include "figures.h"
+#include "gl_context.h"
+#include "golden.h"
+#include "hopper.h"
+#include "observe/measurements.h"
+
+using namespace impulse;
+using namespace impulse::render;
+using impulse::test::check_golden;
+
+namespace {
+
+// One context and canvas for the whole test binary (contexts are per thread; Catch runs tests on
+// one thread).
+Canvas& canvas() {
+    static GlContext gl;
+    static Canvas c;
+    return c;
+}
+
+SceneView view_of(const Geometry& g) {
+    SceneView v;
+    v.lo = g.lo;
+    v.hi = g.hi;
+    v.walls = g.walls;
+    v.periodic = g.periodic;
+    return v;
+}
+
+Image draw(const SceneView& v, const Snapshot& s, FrameStyle st) {
+    DiskRenderer r(v, st);
+    Image img;
+    r.draw(canvas(), s, img);
+    return img;
+}
+
+Snapshot hopper_snapshot(std::int64_t events, std::uint64_t seed) {
+    SceneDef scene;
+    scene.run.seed = seed;
+    Engine e(scene);
+    MeasureConfig mc;
+    mc.impulses = false;
+    mc.clusters = false;
+    Measurements m(mc, e.size());
+    std::vector<Observer*> obs{&m};
+    e.run(events, obs);
+    Snapshot s = e.snapshot(events);
+    m.classify(s);
+    return s;
+}
+
+Geometry hopper_geometry() { return build_hopper(SceneDef{}); }
+
+// A synthetic run's results: P(I) of the paper's shape (rise, exponential tail) split into
+// frequent and rare parts, and P(S) ~ exp(-S/S_max)/S with S_max = 12, all closed forms.
+MeasureResults synthetic_results() {
+    MeasureResults m;
+    for (double x = 0.025; x < 8; x += 0.05) {
+        const double all = 1.6 * (x + 0.08) * std::exp(-1.3 * x);
+        const double freq = 0.3 * std::exp(-2.2 * x) * (x + 0.02) / (x + 0.05);
+        for (Histogram* h : {&m.p_all, &m.p_frequent, &m.p_rare}) h->centre.push_back(x);
+        m.p_all.density.push_back(all);
+        m.p_frequent.density.push_back(freq);
+        m.p_rare.density.push_back(all - freq);
+    }
+    m.mean_impulse = 0.4;
+    m.ratio = {12.5, 1.1, 0.3};
+    m.cluster_count.assign(80, 0);
+    for (int s = 1; s < 80; ++s) m.cluster_count[s] = static_cast<std::int64_t>(std::lround(5000 * std::exp(-s / 12.0) / s));
+    m.s_max = 12;
+    m.s_max_error = 0.8;
+    m.mean_cluster = 4.1;
+    m.frequent_fraction = 0.05;
+    return m;
+}
+
+constexpr impulse::test::GoldenThreshold kFrame{8, 0.05};
+constexpr impulse::test::GoldenThreshold kPlot{16, 0.1};  // text edges: FreeType coverage at glyph seams
+
+}  // namespace
+
+TEST_CASE("golden: hand-placed disks of both classes, smooth edges") {
+    Snapshot s;
+    s.radius = 0.5;
+    for (int k = 0; k < 6; ++k) {  // a linear cluster of frequent disks, touching
+        s.positions.emplace_back(1.5 + k * 1.0, 3.0);
+        s.classes.push_back(DiskClass::Frequent);
+    }
+    for (int k = 0; k < 6; ++k) {  // rare disks scattered
+        s.positions.emplace_back(1.0 + k * 1.6, k % 2 ? 1.0 : 4.8);
+        s.classes.push_back(DiskClass::Rare);
+    }
+    s.positions.emplace_back(9.0, 3.0);
+    s.classes.push_back(DiskClass::Parked);  // below the sieve: must not be drawn
+    s.velocities.assign(s.positions.size(), Vec2(0, 0));
+    SceneView v;
+    v.lo = Vec2(0, 0);
+    v.hi = Vec2(10, 6);
+    v.walls = {make_wall({0, 0}, {10, 0}, 1, 1), make_wall({10, 0}, {10, 6}, 1, 1),
+               make_wall({10, 6}, {0, 6}, 1, 1), make_wall({0, 6}, {0, 0}, 1, 1)};
+    FrameStyle st;
+    st.height = 240;
+    st.show_time = false;
+    const Image img = draw(v, s, st);
+    CHECK(img.height == 240);
+    CHECK(img.width == 374);  // (10 + 1.2) / (6 + 1.2) * 240 = 373.3, rounded up to even
+    check_golden("disks_two_classes", img, kFrame);
+}
+
+TEST_CASE("golden: hopper walls and the dashed sieve alone") {
+    Snapshot empty;
+    FrameStyle st;
+    st.height = 400;
+    st.show_time = false;
+    check_golden("walls_and_sieve", draw(view_of(hopper_geometry()), empty, st), kFrame);
+}
+
+TEST_CASE("golden: fixed-seed hopper at event 20000, frequent colliders coloured") {
+    FrameStyle st;
+    st.height = 640;
+    check_golden("hopper_seed1_event20000", draw(view_of(hopper_geometry()), hopper_snapshot(20000, 1), st), kFrame);
+}
+
+TEST_CASE("golden: hopper coloured by speed with a colour bar, 4x multisampled") {
+    FrameStyle st;
+    st.height = 480;
+    st.colour_by = ColourBy::Speed;
+    st.antialias = Antialias::Msaa4;
+    check_golden("hopper_speed_msaa", draw(view_of(hopper_geometry()), hopper_snapshot(20000, 1), st), kFrame);
+}
+
+TEST_CASE("golden: a very small frame") {
+    FrameStyle st;
+    st.height = 32;
+    st.show_time = false;
+    const Image img = draw(view_of(hopper_geometry()), hopper_snapshot(5000, 2), st);
+    CHECK(img.height == 32);
+    check_golden("frame_tiny", img, {24, 0.5});  // a disk is 1 pixel: edge shifts move whole pixels
+}
+
+TEST_CASE("golden: a large frame") {
+    FrameStyle st;
+    st.height = 2048;
+    const Image img = draw(view_of(hopper_geometry()), hopper_snapshot(5000, 2), st);
+    CHECK(img.height == 2048);
+    check_golden("frame_large", img, kFrame);
+}
+
+TEST_CASE("golden: P(I) plot from a fixed histogram") {
+    Image img;
+    render_plot(canvas(), cli::impulse_plot(synthetic_results(), 0.0075, "P(I), synthetic"), img);
+    check_golden("plot_impulse", img, kPlot);
+}
+
+TEST_CASE("golden: S P(S) plot from fixed cluster counts") {
+    Image img;
+    render_plot(canvas(), cli::cluster_plot(synthetic_results(), "clusters, synthetic"), img);
+    check_golden("plot_clusters", img, kPlot);
+}
+
+TEST_CASE("golden: ratio against flow velocity with its extrapolation") {
+    const std::vector<cli::RatioPoint> pts = {
+        {0.83, 0.02, 26.0, 2.5}, {1.19, 0.02, 27.8, 2.6}, {1.56, 0.03, 28.7, 2.8},
+        {1.95, 0.03, 33.1, 3.0}, {2.40, 0.04, 34.1, 3.5}};
+    Image img;
+    render_plot(canvas(), cli::ratio_plot(pts, "ratio, fixed points"), img);
+    check_golden("plot_ratio", img, kPlot);
+}

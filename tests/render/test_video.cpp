@@ -1,0 +1,304 @@
+// H.264 MP4 movies: encode small synthetic frames, decode them back through libavformat, and
+// check what a browser relies on (codec, pixel format, frame rate, timestamps) plus the
+// temporary-file discipline of VideoEncoder.
+#include <catch2/catch.hpp>
+#include <chrono>
+#include <cmath>
+#include <cstdint>
+#include <cstdlib>
+#include <filesystem>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "video.h"
+
+namespace fs = std::filesystem;
+namespace render = impulse::render;
+
+namespace {
+
+// A fresh folder per test, so parallel ctest runs never share a movie.
+struct TempDir {
+    fs::path path;
+    TempDir() {
+        std::random_device rd;
+        const auto now = std::chrono::steady_clock::now().time_since_epoch().count();
+        path = fs::temp_directory_path() /
+               ("impulse_video_" + std::to_string(now) + "_" + std::to_string(rd()));
+        fs::create_directories(path);
+    }
+    TempDir(const TempDir&) = delete;
+    TempDir& operator=(const TempDir&) = delete;
+    ~TempDir() {
+        std::error_code ec;
+        fs::remove_all(path, ec);
+    }
+};
+
+fs::path tmp_of(const fs::path& p) {
+    fs::path t = p;
+    t += ".tmp";
+    return t;
+}
+
+// Frame k: a flat background whose colour changes with k, and a white 16x16 square moving right
+// by 4 pixels a frame. Edges fall on even pixels, so 2x2 chroma blocks never straddle them.
+render::Image test_frame(int k, int w = 64, int h = 48) {
+    render::Image img(w, h);
+    const auto r = static_cast<std::uint8_t>(40 + 20 * k);
+    const auto g = static_cast<std::uint8_t>(200 - 15 * k);
+    const auto b = static_cast<std::uint8_t>(90 + 10 * (k % 5));
+    for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x) {
+            std::uint8_t* p = img.pixel(x, y);
+            const bool in_square = x >= 4 * k && x < 4 * k + 16 && y >= 16 && y < 32;
+            p[0] = in_square ? 255 : r;
+            p[1] = in_square ? 255 : g;
+            p[2] = in_square ? 255 : b;
+            p[3] = 255;
+        }
+    return img;
+}
+
+// Mean absolute difference over R, G, B (the decoder's alpha is always opaque).
+double mean_rgb_difference(const render::Image& a, const render::Image& b) {
+    REQUIRE(a.width == b.width);
+    REQUIRE(a.height == b.height);
+    double sum = 0;
+    for (std::size_t i = 0; i < a.rgba.size(); i += 4)
+        for (std::size_t c = 0; c < 3; ++c)
+            sum += std::abs(int(a.rgba[i + c]) - int(b.rgba[i + c]));
+    return sum / (3.0 * a.width * a.height);
+}
+
+void encode_frames(const fs::path& movie, int n, const render::VideoOptions& options = {}) {
+    render::VideoEncoder enc(movie, 64, 48, options);
+    for (int k = 0; k < n; ++k) enc.add(test_frame(k));
+    CHECK(enc.frames() == n);
+    enc.finish();
+}
+
+}  // namespace
+
+TEST_CASE("ten frames round-trip through an H.264 MP4", "[video]") {
+    TempDir dir;
+    const fs::path movie = dir.path / "movie.mp4";
+    render::VideoOptions options;
+    options.fps = 25;
+    encode_frames(movie, 10, options);
+
+    const render::DecodedVideo v = render::decode_video(movie);
+    CHECK(v.width == 64);
+    CHECK(v.height == 48);
+    CHECK(v.codec == "h264");
+    CHECK(v.pixel_format == "yuv420p");
+    CHECK(v.fps == Approx(25.0).margin(1e-9));
+    REQUIRE(v.frames.size() == 10);
+    REQUIRE(v.pts.size() == 10);
+    CHECK(v.time_base > 0);
+    for (std::size_t k = 0; k < v.frames.size(); ++k) {
+        INFO("frame " << k);
+        if (k > 0) CHECK(v.pts[k] > v.pts[k - 1]);
+        CHECK(std::abs(static_cast<double>(v.pts[k]) * v.time_base -
+                       static_cast<double>(k) / 25.0) < 1e-6);
+        CHECK(v.frames[k].width == 64);
+        CHECK(v.frames[k].height == 48);
+        // Each decoded frame matches its own input, which also shows they come back in order.
+        CHECK(mean_rgb_difference(v.frames[k], test_frame(static_cast<int>(k))) < 3.0);
+    }
+}
+
+TEST_CASE("a movie keeps saturated colours through the BT.709 round trip", "[video]") {
+    // Saturated primaries are where a BT.601/BT.709 mix-up shows (tens of levels off).
+    TempDir dir;
+    const fs::path movie = dir.path / "primaries.mp4";
+    const std::uint8_t colours[4][3] = {{255, 0, 0}, {0, 255, 0}, {0, 0, 255}, {200, 120, 40}};
+    {
+        render::VideoEncoder enc(movie, 32, 32);
+        for (const auto& c : colours) {
+            render::Image img(32, 32);
+            for (std::size_t i = 0; i < img.rgba.size(); i += 4) {
+                img.rgba[i] = c[0];
+                img.rgba[i + 1] = c[1];
+                img.rgba[i + 2] = c[2];
+                img.rgba[i + 3] = 255;
+            }
+            enc.add(img);
+        }
+        enc.finish();
+    }
+    const render::DecodedVideo v = render::decode_video(movie);
+    REQUIRE(v.frames.size() == 4);
+    for (std::size_t k = 0; k < 4; ++k) {
+        const std::uint8_t* p = v.frames[k].pixel(16, 16);
+        INFO("colour " << k << " decoded as " << int(p[0]) << " " << int(p[1]) << " " << int(p[2]));
+        for (int c = 0; c < 3; ++c) CHECK(std::abs(int(p[c]) - int(colours[k][c])) <= 6);
+        CHECK(p[3] == 255);
+    }
+}
+
+TEST_CASE("add_yuv honours the frame's line stride", "[video]") {
+    // 40 pixels wide: chroma rows of 20 bytes, never a multiple of libav's plane alignment, so
+    // a copy that ignored linesize would shear the picture.
+    TempDir dir;
+    const fs::path movie = dir.path / "yuv.mp4";
+    const int w = 40, h = 24;
+    std::vector<std::uint8_t> y(static_cast<std::size_t>(w) * h);
+    std::vector<std::uint8_t> u(static_cast<std::size_t>(w / 2) * (h / 2), 128);
+    std::vector<std::uint8_t> v(u.size(), 128);
+    for (int row = 0; row < h; ++row)
+        for (int x = 0; x < w; ++x)
+            y[static_cast<std::size_t>(row) * w + x] = static_cast<std::uint8_t>(40 + 4 * x);
+    {
+        render::VideoEncoder enc(movie, w, h);
+        enc.add_yuv(y.data(), u.data(), v.data());
+        enc.add_yuv(y.data(), u.data(), v.data());
+        CHECK(enc.frames() == 2);
+        enc.finish();
+    }
+    const render::DecodedVideo d = render::decode_video(movie);
+    REQUIRE(d.frames.size() == 2);
+    // Neutral chroma: grey levels, limited range Y expanded to 0..255.
+    double sum = 0;
+    for (int row = 0; row < h; ++row)
+        for (int x = 0; x < w; ++x) {
+            const double expected = (40.0 + 4 * x - 16.0) * 255.0 / 219.0;
+            const std::uint8_t* p = d.frames[0].pixel(x, row);
+            for (int c = 0; c < 3; ++c) sum += std::abs(p[c] - expected);
+        }
+    CHECK(sum / (3.0 * w * h) < 3.0);
+}
+
+TEST_CASE("movies of narrow widths convert without overrunning rows", "[video]") {
+    // swscale's SIMD strays past packed RGBA rows for some widths (below 8 on input, width % 16
+    // >= 8 on output); this used to corrupt the heap in decode_video at width 40.
+    TempDir dir;
+    for (int w : {2, 6, 8, 10, 24, 40, 58, 72, 718}) {
+        INFO("width " << w);
+        const fs::path movie = dir.path / ("w" + std::to_string(w) + ".mp4");
+        const render::Image img = test_frame(0, w, 18);
+        {
+            render::VideoEncoder enc(movie, w, 18);
+            enc.add(img);
+            enc.add(img);
+            enc.finish();
+        }
+        const render::DecodedVideo v = render::decode_video(movie);
+        REQUIRE(v.frames.size() == 2);
+        CHECK(v.frames[1].width == w);
+        CHECK(v.frames[1].height == 18);
+    }
+}
+
+TEST_CASE("finish renames the temporary movie into place and is idempotent", "[video]") {
+    TempDir dir;
+    const fs::path movie = dir.path / "final.mp4";
+    render::VideoEncoder enc(movie, 64, 48);
+    enc.add(test_frame(0));
+    enc.add(test_frame(1));
+    CHECK(fs::exists(tmp_of(movie)));
+    CHECK_FALSE(fs::exists(movie));
+    enc.finish();
+    CHECK_FALSE(fs::exists(tmp_of(movie)));
+    REQUIRE(fs::exists(movie));
+    CHECK(fs::file_size(movie) > 0);
+    CHECK_NOTHROW(enc.finish());
+    CHECK(fs::exists(movie));
+    CHECK_THROWS_AS(enc.add(test_frame(2)), render::RenderError);
+    CHECK(render::decode_video(movie).frames.size() == 2);
+}
+
+TEST_CASE("an encoder destroyed without finish leaves no file behind", "[video]") {
+    TempDir dir;
+    const fs::path movie = dir.path / "abandoned.mp4";
+    {
+        render::VideoEncoder enc(movie, 64, 48);
+        for (int k = 0; k < 3; ++k) enc.add(test_frame(k));
+        CHECK(fs::exists(tmp_of(movie)));
+    }
+    CHECK_FALSE(fs::exists(tmp_of(movie)));
+    CHECK_FALSE(fs::exists(movie));
+    CHECK(fs::is_empty(dir.path));
+}
+
+TEST_CASE("odd movie sizes are refused", "[video]") {
+    TempDir dir;
+    const fs::path movie = dir.path / "odd.mp4";
+    CHECK_THROWS_AS(render::VideoEncoder(movie, 63, 48), render::RenderError);
+    CHECK_THROWS_AS(render::VideoEncoder(movie, 64, 47), render::RenderError);
+    CHECK_THROWS_AS(render::VideoEncoder(movie, 0, 48), render::RenderError);
+    CHECK_THROWS_WITH(render::VideoEncoder(movie, 63, 47), Catch::Contains("63x47"));
+    CHECK(fs::is_empty(dir.path));
+}
+
+TEST_CASE("a frame of the wrong size is refused and the movie goes on", "[video]") {
+    TempDir dir;
+    const fs::path movie = dir.path / "sizes.mp4";
+    render::VideoEncoder enc(movie, 64, 48);
+    enc.add(test_frame(0));
+    CHECK_THROWS_AS(enc.add(render::Image(32, 24)), render::RenderError);
+    CHECK_THROWS_AS(enc.add(render::Image(48, 64)), render::RenderError);
+    CHECK_THROWS_WITH(enc.add(render::Image(32, 24)),
+                      Catch::Contains("32x24") && Catch::Contains("64x48"));
+    CHECK(enc.frames() == 1);
+    // A caller's mistake does not poison the encoder.
+    enc.add(test_frame(1));
+    enc.finish();
+    CHECK(render::decode_video(movie).frames.size() == 2);
+}
+
+TEST_CASE("movie timestamps stay k over fps with B-frames", "[video]") {
+    // "medium" reorders frames; the edit list the muxer writes must still start the movie at 0.
+    TempDir dir;
+    const fs::path movie = dir.path / "bframes.mp4";
+    render::VideoOptions options;
+    options.fps = 30;
+    options.preset = "medium";
+    encode_frames(movie, 12, options);
+    const render::DecodedVideo v = render::decode_video(movie);
+    REQUIRE(v.frames.size() == 12);
+    CHECK(v.fps == Approx(30.0).margin(1e-9));
+    for (std::size_t k = 0; k < v.pts.size(); ++k) {
+        INFO("frame " << k);
+        CHECK(std::abs(static_cast<double>(v.pts[k]) * v.time_base -
+                       static_cast<double>(k) / 30.0) < 1e-6);
+        CHECK(mean_rgb_difference(v.frames[k], test_frame(static_cast<int>(k))) < 3.0);
+    }
+}
+
+TEST_CASE("decode_video stops at max_frames and names a missing file", "[video]") {
+    TempDir dir;
+    const fs::path movie = dir.path / "short.mp4";
+    encode_frames(movie, 6);
+    const render::DecodedVideo three = render::decode_video(movie, 3);
+    CHECK(three.frames.size() == 3);
+    CHECK(three.pts.size() == 3);
+    const render::DecodedVideo none = render::decode_video(movie, 0);
+    CHECK(none.frames.empty());
+    CHECK(none.width == 64);
+    CHECK(none.codec == "h264");
+
+    const fs::path missing = dir.path / "missing.mp4";
+    CHECK_THROWS_AS(render::decode_video(missing), render::RenderError);
+    CHECK_THROWS_WITH(render::decode_video(missing), Catch::Contains("missing.mp4"));
+}
+
+TEST_CASE("a movie in a folder that does not exist is reported with its path", "[video]") {
+    TempDir dir;
+    const fs::path movie = dir.path / "no" / "such" / "movie.mp4";
+    CHECK_THROWS_AS(render::VideoEncoder(movie, 64, 48), render::RenderError);
+    CHECK_THROWS_WITH(render::VideoEncoder(movie, 64, 48),
+                      Catch::Contains("movie.mp4.tmp") && Catch::Contains("No such file"));
+    CHECK(fs::is_empty(dir.path));
+}
+
+TEST_CASE("an unknown x264 preset is reported and leaves no file", "[video]") {
+    TempDir dir;
+    const fs::path movie = dir.path / "preset.mp4";
+    render::VideoOptions options;
+    options.preset = "no-such-preset";
+    CHECK_THROWS_WITH(render::VideoEncoder(movie, 64, 48, options),
+                      Catch::Contains("no-such-preset"));
+    CHECK(fs::is_empty(dir.path));
+}
