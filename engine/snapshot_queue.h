@@ -40,6 +40,26 @@ public:
         return item;
     }
 
+    // Never blocks: false (and the item dropped) when full or closed; for recycling buffers,
+    // where dropping one only costs a later allocation.
+    bool try_push(T item) {
+        std::lock_guard<std::mutex> lock(m_);
+        if (closed_ || items_.size() >= capacity_) return false;
+        items_.push_back(std::move(item));
+        not_empty_.notify_one();
+        return true;
+    }
+
+    // Never blocks: nullopt when empty (for recycling buffers).
+    std::optional<T> try_pop() {
+        std::lock_guard<std::mutex> lock(m_);
+        if (items_.empty()) return std::nullopt;
+        T item = std::move(items_.front());
+        items_.pop_front();
+        not_full_.notify_one();
+        return item;
+    }
+
     void close() {
         std::lock_guard<std::mutex> lock(m_);
         closed_ = true;

@@ -103,6 +103,11 @@ void DiskRenderer::colour_bar(Canvas& canvas) const {
 }
 
 void DiskRenderer::draw(Canvas& canvas, const Snapshot& s, Image& out) {
+    draw_only(canvas, s);
+    canvas.end(out);
+}
+
+void DiskRenderer::draw_only(Canvas& canvas, const Snapshot& s) {
     canvas.begin(width_, height_, kBackground, style_.antialias);
     const float r = static_cast<float>(scale_ * s.radius);
     const float edge = std::clamp(r * 0.12f, 0.0f, 2.0f);
@@ -142,7 +147,6 @@ void DiskRenderer::draw(Canvas& canvas, const Snapshot& s, Image& out) {
         canvas.layer();
         canvas.text(label, {2 * pad, pad}, font, kWall);
     }
-    canvas.end(out);
 }
 
 }  // namespace impulse::render

@@ -43,6 +43,9 @@ class DiskRenderer {
 public:
     DiskRenderer(SceneView view, FrameStyle style);
     void draw(Canvas& canvas, const Snapshot& snapshot, Image& out);
+    // Queues the frame's primitives on the canvas without ending it (the caller ends it, e.g.
+    // with Canvas::end_frame for a yuv read-back).
+    void draw_only(Canvas& canvas, const Snapshot& snapshot);
     int width() const { return width_; }
     int height() const { return height_; }
 

@@ -10,37 +10,47 @@ namespace impulse::render {
 FrameSink::FrameSink(SceneView view, SinkOptions options, BoundedQueue<Snapshot>& queue)
     : view_(std::move(view)), opt_(std::move(options)), queue_(queue) {
     frame_size(view_, opt_.style, width_, height_);
+    if (!opt_.movie.empty()) video_ = std::make_unique<VideoEncoder>(opt_.movie, width_, height_, opt_.video);
+    if (!opt_.frames_dir.empty()) std::filesystem::create_directories(opt_.frames_dir);
     std::promise<void> ready;
     auto started = ready.get_future();
-    thread_ = std::thread([this, p = std::move(ready)]() mutable { loop(std::move(p)); });
+    render_thread_ = std::thread([this, p = std::move(ready)]() mutable { render_loop(std::move(p)); });
     try {
         started.get();
     } catch (...) {
         queue_.close();
-        thread_.join();
+        render_thread_.join();
         finished_ = true;
         throw;
     }
+    if (video_) encode_thread_ = std::thread([this] { encode_loop(); });
+    if (!opt_.frames_dir.empty() || !opt_.latest.empty()) png_thread_ = std::thread([this] { png_loop(); });
 }
 
 FrameSink::~FrameSink() {
     if (!finished_) {
         queue_.close();
-        if (thread_.joinable()) thread_.join();
+        if (render_thread_.joinable()) render_thread_.join();
+        if (encode_thread_.joinable()) encode_thread_.join();
+        if (png_thread_.joinable()) png_thread_.join();
+        // video_'s destructor removes its unfinished temporary file.
     }
 }
 
-void FrameSink::loop(std::promise<void> ready) {
+void FrameSink::fail(const std::string& message) {
+    std::lock_guard<std::mutex> lock(error_mutex_);
+    if (error_.empty()) error_ = message;
+    failed_ = true;
+}
+
+void FrameSink::render_loop(std::promise<void> ready) {
     std::unique_ptr<GlContext> gl;
     std::unique_ptr<Canvas> canvas;
-    std::unique_ptr<VideoEncoder> video;
     std::unique_ptr<DiskRenderer> renderer;
     try {
         gl = std::make_unique<GlContext>();
         canvas = std::make_unique<Canvas>();
         renderer = std::make_unique<DiskRenderer>(view_, opt_.style);
-        if (!opt_.movie.empty()) video = std::make_unique<VideoEncoder>(opt_.movie, width_, height_, opt_.video);
-        if (!opt_.frames_dir.empty()) std::filesystem::create_directories(opt_.frames_dir);
     } catch (...) {
         ready.set_exception(std::current_exception());
         return;
@@ -48,34 +58,57 @@ void FrameSink::loop(std::promise<void> ready) {
     ready.set_value();
     Image frame;
     std::int64_t index = 0;
-    // After an error the thread keeps draining the queue so the engine never blocks on it.
-    bool failed = false;
+    // After an error every thread keeps draining its queue, so the engine never blocks on it.
     while (auto s = queue_.pop()) {
-        if (failed) continue;
+        if (failed_) continue;
         try {
+            const bool png = (!opt_.frames_dir.empty() && index % opt_.frame_every == 0) || !opt_.latest.empty();
+            std::vector<std::uint8_t> yuv;
+            if (video_)
+                if (auto recycled = free_yuv_.try_pop()) yuv = std::move(*recycled);
             const auto t0 = std::chrono::steady_clock::now();
-            renderer->draw(*canvas, *s, frame);
+            renderer->draw_only(*canvas, *s);
+            canvas->end_frame(png ? &frame : nullptr, video_ ? &yuv : nullptr);
             render_s_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-            if (video) video->add(frame);
-            if (!opt_.frames_dir.empty() && index % opt_.frame_every == 0) {
-                char name[32];
-                std::snprintf(name, sizeof name, "frame_%06lld.png", static_cast<long long>(index));
-                write_png(opt_.frames_dir / name, frame);
-                ++pngs_;
-            }
-            if (!opt_.latest.empty()) write_png(opt_.latest, frame);
+            if (video_) to_encoder_.push(std::move(yuv));
+            if (png) to_png_.push(Picture{index, frame});
             ++index;
             ++frames_;
         } catch (const std::exception& e) {
-            error_ = e.what();
-            failed = true;
+            fail(e.what());
         }
     }
-    if (video && !failed) {
+    to_encoder_.close();
+    to_png_.close();
+}
+
+void FrameSink::encode_loop() {
+    const std::size_t plane = static_cast<std::size_t>(width_) * height_;
+    while (auto yuv = to_encoder_.pop()) {
+        if (failed_) continue;
         try {
-            video->finish();
+            const std::uint8_t* y = yuv->data();
+            video_->add_yuv(y, y + plane, y + plane + width_ / 2, width_, width_);
         } catch (const std::exception& e) {
-            error_ = e.what();
+            fail(e.what());
+        }
+        free_yuv_.try_push(std::move(*yuv));
+    }
+}
+
+void FrameSink::png_loop() {
+    while (auto p = to_png_.pop()) {
+        if (failed_) continue;
+        try {
+            if (!opt_.frames_dir.empty() && p->index % opt_.frame_every == 0) {
+                char name[32];
+                std::snprintf(name, sizeof name, "frame_%06lld.png", static_cast<long long>(p->index));
+                write_png(opt_.frames_dir / name, p->image);
+                ++pngs_;
+            }
+            if (!opt_.latest.empty()) write_png(opt_.latest, p->image);
+        } catch (const std::exception& e) {
+            fail(e.what());
         }
     }
 }
@@ -83,8 +116,17 @@ void FrameSink::loop(std::promise<void> ready) {
 std::string FrameSink::finish() {
     if (finished_) return error_;
     queue_.close();
-    if (thread_.joinable()) thread_.join();
+    if (render_thread_.joinable()) render_thread_.join();
+    if (encode_thread_.joinable()) encode_thread_.join();
+    if (png_thread_.joinable()) png_thread_.join();
     finished_ = true;
+    if (video_ && !failed_) {
+        try {
+            video_->finish();
+        } catch (const std::exception& e) {
+            fail(e.what());
+        }
+    }
     return error_;
 }
 

@@ -1,13 +1,14 @@
-// The render thread: takes snapshots from the bounded queue the engine fills, draws each one
-// (DiskRenderer), and writes the movie (every snapshot) and PNG frames (every n-th). The engine
-// never waits on the encoder or the disk unless the queue is full (the waits are counted by the
-// queue). The GL context lives on this thread.
+// The render pipeline of a run: the engine pushes snapshots into a bounded queue; a render
+// thread draws each (DiskRenderer) and converts it to yuv420p on the GL side; an encoder thread
+// turns those into movie.mp4, and a PNG thread writes frames/ (every n-th snapshot). Each hand-off
+// is a bounded queue too, so drawing, encoding and compressing overlap on the two cores while
+// nothing is ever dropped; the engine waits only when the first queue is full (counted by it).
+// The GL context lives on the render thread.
 #pragma once
 #include <atomic>
 #include <filesystem>
 #include <future>
 #include <memory>
-#include <mutex>
 #include <string>
 #include <thread>
 
@@ -28,29 +29,43 @@ struct SinkOptions {
 
 class FrameSink {
 public:
-    // Starts the thread and waits until it has a GL context, its programs and an open movie:
-    // throws RenderError from here if any of that fails, before the engine spends time.
+    // Starts the threads and waits until the render thread has a GL context and its programs and
+    // the movie is open: throws RenderError from here if any of that fails, before the engine
+    // spends time.
     FrameSink(SceneView view, SinkOptions options, BoundedQueue<Snapshot>& queue);
     ~FrameSink();  // without finish(): stops, and leaves no half-written movie
     FrameSink(const FrameSink&) = delete;
     FrameSink& operator=(const FrameSink&) = delete;
 
-    // Closes the queue, renders what is left, finishes the movie. Returns an error message,
-    // empty on success.
+    // Closes the queue, renders and encodes what is left, finishes the movie. Returns an error
+    // message, empty on success.
     std::string finish();
     std::int64_t frames() const { return frames_.load(); }  // snapshots rendered
     std::int64_t png_frames() const { return pngs_.load(); }
     int width() const { return width_; }
     int height() const { return height_; }
-    double render_seconds() const { return render_s_; }  // thread time spent drawing + reading back
+    double render_seconds() const { return render_s_; }  // render-thread time drawing + reading back
 
 private:
-    void loop(std::promise<void> ready);
+    struct Picture {
+        std::int64_t index = 0;
+        Image image;
+    };
+    void render_loop(std::promise<void> ready);
+    void encode_loop();
+    void png_loop();
+    void fail(const std::string& message);
+
     SceneView view_;
     SinkOptions opt_;
     BoundedQueue<Snapshot>& queue_;
-    std::thread thread_;
+    BoundedQueue<std::vector<std::uint8_t>> to_encoder_{4}, free_yuv_{8};
+    BoundedQueue<Picture> to_png_{4};
+    std::unique_ptr<VideoEncoder> video_;
+    std::thread render_thread_, encode_thread_, png_thread_;
     std::atomic<std::int64_t> frames_{0}, pngs_{0};
+    std::atomic<bool> failed_{false};
+    std::mutex error_mutex_;
     std::string error_;
     int width_ = 0, height_ = 0;
     double render_s_ = 0;

@@ -330,7 +330,8 @@ struct VideoEncoder::Impl {
         });
     }
 
-    void add_yuv(const std::uint8_t* y, const std::uint8_t* u, const std::uint8_t* v) {
+    void add_yuv(const std::uint8_t* y, const std::uint8_t* u, const std::uint8_t* v, int y_stride,
+                 int uv_stride) {
         check_open("add_yuv()");
         if (!y || !u || !v) fail(path, "add_yuv() needs all three planes");
         guarded([&] {
@@ -339,10 +340,11 @@ struct VideoEncoder::Impl {
             for (int p = 0; p < 3; ++p) {
                 const int w = p == 0 ? width : width / 2;
                 const int h = p == 0 ? height : height / 2;
+                const int stride = p == 0 ? (y_stride > 0 ? y_stride : w) : (uv_stride > 0 ? uv_stride : w);
                 for (int row = 0; row < h; ++row)
                     std::memcpy(
                         frame->data[p] + static_cast<std::ptrdiff_t>(row) * frame->linesize[p],
-                        planes[p] + static_cast<std::ptrdiff_t>(row) * w,
+                        planes[p] + static_cast<std::ptrdiff_t>(row) * stride,
                         static_cast<std::size_t>(w));
             }
             submit();
@@ -383,8 +385,9 @@ VideoEncoder::~VideoEncoder() = default;
 
 void VideoEncoder::add(const Image& frame) { impl_->add(frame); }
 
-void VideoEncoder::add_yuv(const std::uint8_t* y, const std::uint8_t* u, const std::uint8_t* v) {
-    impl_->add_yuv(y, u, v);
+void VideoEncoder::add_yuv(const std::uint8_t* y, const std::uint8_t* u, const std::uint8_t* v, int y_stride,
+                           int uv_stride) {
+    impl_->add_yuv(y, u, v, y_stride, uv_stride);
 }
 
 void VideoEncoder::finish() { impl_->finish(); }

@@ -31,8 +31,10 @@ public:
 
     // One RGBA frame of the encoder's size (row 0 at the top).
     void add(const Image& frame);
-    // One frame already in yuv420p: planes of width*height, and two of (width/2)*(height/2).
-    void add_yuv(const std::uint8_t* y, const std::uint8_t* u, const std::uint8_t* v);
+    // One frame already in yuv420p: a Y plane of width x height, U and V of (width/2) x
+    // (height/2); strides in bytes (0: tight rows).
+    void add_yuv(const std::uint8_t* y, const std::uint8_t* u, const std::uint8_t* v, int y_stride = 0,
+                 int uv_stride = 0);
     // Flushes the encoder, writes the trailer, renames into place. Throws RenderError.
     void finish();
     std::int64_t frames() const;

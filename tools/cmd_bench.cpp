@@ -1,4 +1,4 @@
-// impulse bench events [--out DIR] [--repeats N] [--quick]
+// impulse bench events|effects|render [--out DIR] [--repeats N] [--quick] (render: cmd_bench_render.cpp)
 // Collisions per second of the engine alone (nothing rendered), median of N runs:
 //   (a) the paper's hopper with the impulse observer and the flow velocity on, nothing rendered;
 //   (b) elastic disks in a periodic box at packing fraction 0.5, N = 500 ... 1e6.
@@ -175,16 +175,18 @@ void add_bench_command(CLI::App& app, int& exit_code) {
     auto args = std::make_shared<Args>();
     CLI::App* bench = app.add_subcommand("bench", "Benchmarks that print measured figures");
     bench->add_option("which", args->which,
-                      "events: engine collisions per second; effects: the cost of each observer")
+                      "events: engine collisions per second; effects: the cost of each observer; "
+                      "render: frames per second of the renderer, PNG and MP4")
         ->required()
-        ->check(CLI::IsMember({"events", "effects"}));
+        ->check(CLI::IsMember({"events", "effects", "render"}));
     bench->add_option("--out", args->out, "folder for the CSV results (default bench)");
     bench->add_option("--repeats", args->repeats, "timed runs per case; the median is reported (default 5)")
         ->check(CLI::Range(1, 1000));
     bench->add_flag("--quick", args->quick, "short runs and small sizes only (a smoke test, not a figure)");
     bench->callback([args, &exit_code] {
-        exit_code = args->which == "events" ? bench_events(args->out, args->repeats, args->quick)
-                                            : bench_effects(args->out, args->repeats, args->quick);
+        exit_code = args->which == "events"   ? bench_events(args->out, args->repeats, args->quick)
+                    : args->which == "render" ? bench_render(args->out, args->repeats, args->quick)
+                                              : bench_effects(args->out, args->repeats, args->quick);
     });
 }
 

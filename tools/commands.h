@@ -2,6 +2,7 @@
 // sets `exit_code` when it runs.
 #pragma once
 #include <CLI/CLI.hpp>
+#include <filesystem>
 
 namespace impulse::cli {
 
@@ -10,6 +11,9 @@ void add_bench_command(CLI::App& app, int& exit_code);
 void add_model_command(CLI::App& app, int& exit_code);
 void add_sweep_command(CLI::App& app, int& exit_code);
 void add_diff_command(CLI::App& app, int& exit_code);
+
+// impulse bench render (cmd_bench_render.cpp), dispatched by `bench`.
+int bench_render(const std::filesystem::path& out, int repeats, bool quick);
 
 // The scene keys with unit, default and help, for --help footers and README.
 std::string scene_keys_help();

@@ -337,3 +337,66 @@ TEST_CASE("malformed scene corpus: each is exit 2 with one printable line naming
     }
     CHECK(n >= 20);
 }
+
+namespace {
+// Runs a shell command and returns its stdout (for ffprobe).
+std::string capture(const std::string& cmd) {
+    std::string out;
+    if (FILE* p = popen(cmd.c_str(), "r")) {
+        char buf[4096];
+        while (std::size_t n = std::fread(buf, 1, sizeof buf, p)) out.append(buf, n);
+        pclose(p);
+    }
+    return out;
+}
+bool is_png(const fs::path& p) {
+    const std::string s = slurp(p);
+    return s.size() > 8 && s.compare(0, 8, "\x89PNG\r\n\x1a\n") == 0;
+}
+}  // namespace
+
+TEST_CASE("run renders movie.mp4 (ffprobe reads one frame per snapshot), frames and plots, the same each time", "[cli]") {
+    const std::string args = "--events 30000 --set run.discard=5000 --set output.frames=true "
+                             "--set output.frame_every=5 --set output.height=256 -q --out ";
+    const fs::path out = scratch("render"), again = scratch("render-again");
+    REQUIRE(impulse("run " + args + out.string()).code == 0);
+    const std::string s = slurp(out / "summary.json");
+    CHECK(json_number(s, "frames") == 25);  // a snapshot every 1000 measured collisions
+    CHECK(json_number(s, "png_frames") == 5);
+    CHECK(json_number(s, "frame_height") == 256);
+    // ffprobe, an independent reader: codec, pixel format, size and the frame count.
+    const std::string probe = capture("ffprobe -v error -count_frames -select_streams v:0 -show_entries "
+                                      "stream=codec_name,pix_fmt,height,nb_read_frames -of csv=p=0 " +
+                                      (out / "movie.mp4").string());
+    INFO(probe);
+    CHECK(probe.find("h264") != std::string::npos);
+    CHECK(probe.find("yuv420p") != std::string::npos);
+    CHECK(probe.find(",256,") != std::string::npos);
+    CHECK(probe.find(",25") != std::string::npos);
+    for (const char* f : {"impulse.png", "clusters.png", "frames/frame_000000.png", "frames/frame_000020.png"}) {
+        INFO(f);
+        CHECK(is_png(out / f));
+    }
+    for (const auto& f : fs::recursive_directory_iterator(out)) CHECK(f.path().extension() != ".tmp");
+    // Same binary, scene and seed: the same frames, byte for byte.
+    REQUIRE(impulse("run " + args + again.string()).code == 0);
+    CHECK(slurp(out / "frames/frame_000020.png") == slurp(again / "frames/frame_000020.png"));
+    CHECK(slurp(out / "impulse.png") == slurp(again / "impulse.png"));
+}
+
+TEST_CASE("diff: exit 0 for equal images, 1 beyond the thresholds, 2 for a missing file", "[cli]") {
+    const fs::path out = scratch("diff-run");
+    REQUIRE(impulse("run --events 20000 --set run.discard=5000 --set output.movie=false -q --out " + out.string()).code == 0);
+    const std::string a = (out / "impulse.png").string(), b = (out / "clusters.png").string();
+    Result r = impulse("diff " + a + " " + a);
+    CHECK(r.code == 0);
+    CHECK(r.out.find("max 0 mean 0.0000 differing 0") != std::string::npos);
+    r = impulse("diff " + a + " " + b + " --max 255 --mean 255");
+    CHECK(r.code == 0);  // same size (1000x700), within the widest thresholds
+    r = impulse("diff " + a + " " + b + " --out " + (out / "d.png").string());
+    CHECK(r.code == 1);
+    CHECK(is_png(out / "d.png"));
+    r = impulse("diff " + a + " " + (out / "missing.png").string());
+    CHECK(r.code == 2);
+    CHECK(lines(r.err) == 1);
+}
