@@ -48,7 +48,7 @@ void write_png(const std::filesystem::path& path, const Image& image, const PngO
         try {
             png_init_io(png, f.get());
             png_set_compression_level(png, opt.compression);
-            if (opt.fast_filter) png_set_filter(png, PNG_FILTER_TYPE_BASE, PNG_FILTER_UP);
+            if (opt.no_filter) png_set_filter(png, PNG_FILTER_TYPE_BASE, PNG_FILTER_NONE);
             png_set_IHDR(png, info, static_cast<png_uint_32>(image.width),
                          static_cast<png_uint_32>(image.height), 8, PNG_COLOR_TYPE_RGBA,
                          PNG_INTERLACE_NONE, PNG_COMPRESSION_TYPE_BASE, PNG_FILTER_TYPE_BASE);

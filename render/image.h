@@ -27,11 +27,13 @@ struct Image {
     }
 };
 
-// zlib level 1 with the "up" filter: measured ~8 ms for a 720x1280 frame against ~40 ms for
-// libpng's defaults, and the files are only ~15% larger (frames are mostly flat colour).
+// zlib level 1 and no row filter: for a 720x1280 frame measured 10.9 ms and 223 kB, against
+// 49 ms and 328 kB for libpng's defaults (level 6, adaptive filters) and 14 ms for level 1 with
+// the "up" filter; frames are flat colour, where filters only add entropy. (Measured with the
+// other core busy; the Z_RLE strategy was slower and larger.)
 struct PngOptions {
     int compression = 1;
-    bool fast_filter = true;
+    bool no_filter = true;  // false: libpng's adaptive filter choice
 };
 
 // Writes to "<path>.tmp" and renames into place. Throws RenderError naming the path.

@@ -1,6 +1,10 @@
 find_package(Catch2 2 REQUIRED)
 include(Catch)
 
+# Every test (and the impulse processes the CLI tests start) reads the LeakSanitizer
+# suppressions: Mesa's OSMesa holds a few allocations until exit (see lsan.supp).
+set(IMPULSE_TEST_ENV "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan.supp:print_suppressions=0")
+
 add_library(test_main OBJECT test_main.cpp)
 target_link_libraries(test_main PUBLIC Catch2::Catch2)
 
@@ -12,7 +16,7 @@ target_include_directories(engine_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(engine_tests PRIVATE test_main impulse_engine)
 # --warn NoTests: a test name that matches nothing fails instead of passing silently.
 catch_discover_tests(engine_tests TEST_PREFIX "engine: " EXTRA_ARGS --warn NoTests
-    PROPERTIES LABELS engine)
+    PROPERTIES LABELS engine ENVIRONMENT "${IMPULSE_TEST_ENV}")
 
 add_subdirectory(cli)
 add_subdirectory(render)

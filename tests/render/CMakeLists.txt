@@ -4,4 +4,4 @@ target_link_libraries(render_tests PRIVATE test_main impulse_render impulse_figu
 target_compile_definitions(render_tests PRIVATE
     IMPULSE_SOURCE_DIR="${PROJECT_SOURCE_DIR}" IMPULSE_BINARY_DIR="${PROJECT_BINARY_DIR}")
 catch_discover_tests(render_tests TEST_PREFIX "render: " EXTRA_ARGS --warn NoTests
-    PROPERTIES LABELS render)
+    PROPERTIES LABELS render ENVIRONMENT "${IMPULSE_TEST_ENV}")
