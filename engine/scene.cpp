@@ -70,6 +70,15 @@ std::optional<ValidationError> validate(const SceneDef& s) {
         return fail("output.width", "must be 0 (from the aspect) or lie in [16, 8192]");
     if (o.height < 16 || o.height > 8192) return fail("output.height", "must lie in [16, 8192]");
     if (o.frame_every < 1) return fail("output.frame_every", "must be at least 1");
+    {
+        static const char* presets[] = {"ultrafast", "superfast", "veryfast", "faster", "fast", "medium"};
+        bool known = false;
+        for (const char* name : presets) known |= o.video_preset == name;
+        if (!known)
+            return fail("output.video_preset",
+                        "expected ultrafast, superfast, veryfast, faster, fast or medium");
+    }
+    if (o.video_crf < 0 || o.video_crf > 51) return fail("output.video_crf", "must lie in [0, 51]");
     if (!(std::isfinite(o.colour_max) && o.colour_max >= 0))
         return fail("output.colour_max", "must be 0 (automatic) or positive");
     if (o.fps < 1 || o.fps > 1000) return fail("output.fps", "must lie in [1, 1000]");

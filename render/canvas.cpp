@@ -18,10 +18,8 @@ struct Canvas::Gl {
     Program segment_smooth{"segment.vert", "segment.frag"};
     Program segment_hard{"segment.vert", "segment.frag", "#define NO_SMOOTH 1"};
     Program text{"text.vert", "text.frag"};
-    Program yuv{"fullscreen.vert", "yuv420.frag"};
     GLuint vao[3] = {}, vbo[3] = {};
-    GLuint fbo = 0, colour = 0;             // single-sample target (a texture: the yuv pass reads it)
-    GLuint fbo_yuv = 0, yuv_target = 0;     // R8, width x (height + height/2)
+    GLuint fbo = 0, colour = 0;             // single-sample target, read back
     GLuint fbo_ms = 0, colour_ms = 0;       // 4x multisampled target, resolved into fbo
     int fb_width = 0, fb_height = 0;
     bool fb_ms = false;
@@ -80,9 +78,7 @@ struct Canvas::Gl {
         if (colour) glDeleteRenderbuffers(1, &colour);
         if (fbo_ms) glDeleteFramebuffers(1, &fbo_ms);
         if (colour_ms) glDeleteRenderbuffers(1, &colour_ms);
-        if (fbo_yuv) glDeleteFramebuffers(1, &fbo_yuv);
-        if (yuv_target) glDeleteRenderbuffers(1, &yuv_target);
-        fbo = colour = fbo_ms = colour_ms = fbo_yuv = yuv_target = 0;
+        fbo = colour = fbo_ms = colour_ms = 0;
         fb_width = fb_height = 0;
     }
     void size_framebuffers(int w, int h, bool ms) {
@@ -93,33 +89,20 @@ struct Canvas::Gl {
         if (w > max || h > max)
             throw RenderError("frame " + std::to_string(w) + "x" + std::to_string(h) +
                               " is larger than this OpenGL allows (" + std::to_string(max) + ")");
-        make_texture_target(fbo, colour, w, h);
-        if (ms) make_target(fbo_ms, colour_ms, w, h, 4, GL_RGBA8);
-        if (w % 2 == 0 && h % 2 == 0) make_target(fbo_yuv, yuv_target, w, h + h / 2, 0, GL_R8);
+        make_target(fbo, colour, w, h, 0);
+        if (ms) make_target(fbo_ms, colour_ms, w, h, 4);
         fb_width = w;
         fb_height = h;
         fb_ms = ms;
     }
-    static void make_texture_target(GLuint& fb, GLuint& tex, int w, int h) {
-        glGenFramebuffers(1, &fb);
-        glGenTextures(1, &tex);
-        glBindTexture(GL_TEXTURE_2D, tex);
-        glTexImage2D(GL_TEXTURE_2D, 0, GL_RGBA8, w, h, 0, GL_RGBA, GL_UNSIGNED_BYTE, nullptr);
-        glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_NEAREST);
-        glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
-        glBindFramebuffer(GL_FRAMEBUFFER, fb);
-        glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_TEXTURE_2D, tex, 0);
-        if (glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE)
-            throw RenderError("cannot make a " + std::to_string(w) + "x" + std::to_string(h) + " framebuffer");
-    }
-    static void make_target(GLuint& fb, GLuint& rb, int w, int h, int samples, GLenum format) {
+    static void make_target(GLuint& fb, GLuint& rb, int w, int h, int samples) {
         glGenFramebuffers(1, &fb);
         glGenRenderbuffers(1, &rb);
         glBindRenderbuffer(GL_RENDERBUFFER, rb);
         if (samples > 0)
-            glRenderbufferStorageMultisample(GL_RENDERBUFFER, samples, format, w, h);
+            glRenderbufferStorageMultisample(GL_RENDERBUFFER, samples, GL_RGBA8, w, h);
         else
-            glRenderbufferStorage(GL_RENDERBUFFER, format, w, h);
+            glRenderbufferStorage(GL_RENDERBUFFER, GL_RGBA8, w, h);
         glBindFramebuffer(GL_FRAMEBUFFER, fb);
         glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER, rb);
         if (glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE)
@@ -237,7 +220,7 @@ float Canvas::text(const std::string& utf8, P2 anchor, float size_px, Rgba colou
     return width;
 }
 
-void Canvas::end_frame(Image* rgba, std::vector<std::uint8_t>* yuv) {
+void Canvas::end(Image& out) {
     Gl& gl = *gl_;
     const bool ms = aa_ == Antialias::Msaa4;
     gl.size_framebuffers(width_, height_, ms);
@@ -293,33 +276,14 @@ void Canvas::end_frame(Image* rgba, std::vector<std::uint8_t>* yuv) {
         glBindFramebuffer(GL_DRAW_FRAMEBUFFER, gl.fbo);
         glBlitFramebuffer(0, 0, width_, height_, 0, 0, width_, height_, GL_COLOR_BUFFER_BIT, GL_NEAREST);
     }
+    glBindFramebuffer(GL_READ_FRAMEBUFFER, gl.fbo);
+    if (out.width != width_ || out.height != height_ ||
+        out.rgba.size() != static_cast<std::size_t>(width_) * height_ * 4)  // a moved-from Image too
+        out = Image(width_, height_);
     glPixelStorei(GL_PACK_ALIGNMENT, 1);
-    if (rgba) {
-        glBindFramebuffer(GL_READ_FRAMEBUFFER, gl.fbo);
-        if (rgba->width != width_ || rgba->height != height_) *rgba = Image(width_, height_);
-        // Row 0 of the framebuffer is the image's top row (the shaders do not flip y), so the
-        // read-back is already in Image order.
-        glReadPixels(0, 0, width_, height_, GL_RGBA, GL_UNSIGNED_BYTE, rgba->rgba.data());
-    }
-    if (yuv) {
-        if (!gl.fbo_yuv)
-            throw RenderError("yuv420p needs an even frame size, not " + std::to_string(width_) + "x" +
-                              std::to_string(height_));
-        const int rows = height_ + height_ / 2;
-        glBindFramebuffer(GL_FRAMEBUFFER, gl.fbo_yuv);
-        glViewport(0, 0, width_, rows);
-        glDisable(GL_BLEND);
-        gl.yuv.use();
-        glUniform1i(gl.yuv.uniform("u_frame"), 0);
-        glUniform2i(gl.yuv.uniform("u_size"), width_, height_);
-        glActiveTexture(GL_TEXTURE0);
-        glBindTexture(GL_TEXTURE_2D, gl.colour);
-        glBindVertexArray(gl.vao[0]);  // any VAO: the triangle comes from gl_VertexID
-        glDrawArrays(GL_TRIANGLES, 0, 3);
-        glBindVertexArray(0);
-        yuv->resize(static_cast<std::size_t>(width_) * rows);
-        glReadPixels(0, 0, width_, rows, GL_RED, GL_UNSIGNED_BYTE, yuv->data());
-    }
+    // Row 0 of the framebuffer is the image's top row (the shaders do not flip y), so the
+    // read-back is already in Image order.
+    glReadPixels(0, 0, width_, height_, GL_RGBA, GL_UNSIGNED_BYTE, out.rgba.data());
     check_gl("drawing a frame");
 }
 

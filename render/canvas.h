@@ -55,11 +55,7 @@ public:
     // curves); `layer()` closes a layer so later primitives draw over earlier ones.
     void layer();
     // Renders and reads back into `out` (resized as needed).
-    void end(Image& out) { end_frame(&out, nullptr); }
-    // Renders, then reads back the RGBA frame (if `rgba`) and/or the frame converted on the GL
-    // side to yuv420p (if `yuv`): width*height Y bytes, then height/2 rows of width bytes each
-    // holding U (first half) and V (second half). Width and height must be even for yuv.
-    void end_frame(Image* rgba, std::vector<std::uint8_t>* yuv);
+    void end(Image& out);
     Image end() {
         Image i;
         end(i);

@@ -122,6 +122,14 @@ void DiskRenderer::draw_only(Canvas& canvas, const Snapshot& s) {
     }
     canvas.layer();
     const float stroke = std::max(1.5f, static_cast<float>(scale_ * 0.12));
+    if (view_.periodic) {  // a box: its periodic boundary as a thin grey outline
+        const P2 a = to_pixels(view_.lo), b = to_pixels(view_.hi);
+        const Rgba grey{150, 150, 150, 255};
+        canvas.segment({a.x, a.y}, {b.x, a.y}, 1, grey, false);
+        canvas.segment({b.x, a.y}, {b.x, b.y}, 1, grey, false);
+        canvas.segment({b.x, b.y}, {a.x, b.y}, 1, grey, false);
+        canvas.segment({a.x, b.y}, {a.x, a.y}, 1, grey, false);
+    }
     for (const Wall& w : view_.walls) {
         const bool sieve = w.kind == WallKind::Sieve;
         if (!sieve) {

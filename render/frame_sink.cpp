@@ -24,7 +24,10 @@ FrameSink::FrameSink(SceneView view, SinkOptions options, BoundedQueue<Snapshot>
         throw;
     }
     if (video_) encode_thread_ = std::thread([this] { encode_loop(); });
-    if (!opt_.frames_dir.empty() || !opt_.latest.empty()) png_thread_ = std::thread([this] { png_loop(); });
+    // Frames are named by index, so two writers may finish out of order; the live image must be
+    // rewritten in order, so with one it gets a single writer.
+    const int png_writers = opt_.frames_dir.empty() && opt_.latest.empty() ? 0 : opt_.latest.empty() ? 2 : 1;
+    for (int k = 0; k < png_writers; ++k) png_threads_.emplace_back([this] { png_loop(); });
 }
 
 FrameSink::~FrameSink() {
@@ -32,7 +35,7 @@ FrameSink::~FrameSink() {
         queue_.close();
         if (render_thread_.joinable()) render_thread_.join();
         if (encode_thread_.joinable()) encode_thread_.join();
-        if (png_thread_.joinable()) png_thread_.join();
+        for (auto& t : png_threads_) t.join();
         // video_'s destructor removes its unfinished temporary file.
     }
 }
@@ -63,15 +66,13 @@ void FrameSink::render_loop(std::promise<void> ready) {
         if (failed_) continue;
         try {
             const bool png = (!opt_.frames_dir.empty() && index % opt_.frame_every == 0) || !opt_.latest.empty();
-            std::vector<std::uint8_t> yuv;
             if (video_)
-                if (auto recycled = free_yuv_.try_pop()) yuv = std::move(*recycled);
+                if (auto recycled = free_frames_.try_pop()) frame = std::move(*recycled);
             const auto t0 = std::chrono::steady_clock::now();
-            renderer->draw_only(*canvas, *s);
-            canvas->end_frame(png ? &frame : nullptr, video_ ? &yuv : nullptr);
+            renderer->draw(*canvas, *s, frame);
             render_s_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-            if (video_) to_encoder_.push(std::move(yuv));
-            if (png) to_png_.push(Picture{index, frame});
+            if (png) to_png_.push(Picture{index, video_ ? frame : std::move(frame)});
+            if (video_) to_encoder_.push(std::move(frame));
             ++index;
             ++frames_;
         } catch (const std::exception& e) {
@@ -83,16 +84,14 @@ void FrameSink::render_loop(std::promise<void> ready) {
 }
 
 void FrameSink::encode_loop() {
-    const std::size_t plane = static_cast<std::size_t>(width_) * height_;
-    while (auto yuv = to_encoder_.pop()) {
+    while (auto frame = to_encoder_.pop()) {
         if (failed_) continue;
         try {
-            const std::uint8_t* y = yuv->data();
-            video_->add_yuv(y, y + plane, y + plane + width_ / 2, width_, width_);
+            video_->add(*frame);
         } catch (const std::exception& e) {
             fail(e.what());
         }
-        free_yuv_.try_push(std::move(*yuv));
+        free_frames_.try_push(std::move(*frame));
     }
 }
 
@@ -118,7 +117,7 @@ std::string FrameSink::finish() {
     queue_.close();
     if (render_thread_.joinable()) render_thread_.join();
     if (encode_thread_.joinable()) encode_thread_.join();
-    if (png_thread_.joinable()) png_thread_.join();
+    for (auto& t : png_threads_) t.join();
     finished_ = true;
     if (video_ && !failed_) {
         try {

@@ -1,9 +1,14 @@
 // The render pipeline of a run: the engine pushes snapshots into a bounded queue; a render
-// thread draws each (DiskRenderer) and converts it to yuv420p on the GL side; an encoder thread
-// turns those into movie.mp4, and a PNG thread writes frames/ (every n-th snapshot). Each hand-off
+// thread draws each (DiskRenderer) and reads it back; an encoder thread converts (swscale) and
+// encodes them into movie.mp4, and two PNG threads write frames/ (every n-th snapshot; zlib is
+// the slowest stage, ~11 ms a 720x1280 frame). Each hand-off
 // is a bounded queue too, so drawing, encoding and compressing overlap on the two cores while
 // nothing is ever dropped; the engine waits only when the first queue is full (counted by it).
 // The GL context lives on the render thread.
+//
+// Converting to yuv420p on the GL side instead (a fragment pass writing the three planes, 1.5
+// bytes a pixel to read back) was tried and measured slower on llvmpipe: 5 ms a 720x1280 frame
+// on two threads (12 ms on one) against ~2.5 ms for swscale on the encoder thread.
 #pragma once
 #include <atomic>
 #include <filesystem>
@@ -59,10 +64,11 @@ private:
     SceneView view_;
     SinkOptions opt_;
     BoundedQueue<Snapshot>& queue_;
-    BoundedQueue<std::vector<std::uint8_t>> to_encoder_{4}, free_yuv_{8};
+    BoundedQueue<Image> to_encoder_{4}, free_frames_{8};
     BoundedQueue<Picture> to_png_{4};
     std::unique_ptr<VideoEncoder> video_;
-    std::thread render_thread_, encode_thread_, png_thread_;
+    std::thread render_thread_, encode_thread_;
+    std::vector<std::thread> png_threads_;
     std::atomic<std::int64_t> frames_{0}, pngs_{0};
     std::atomic<bool> failed_{false};
     std::mutex error_mutex_;

@@ -18,7 +18,9 @@ struct VideoOptions {
     // is x264's default quality.
     const char* preset = "ultrafast";
     int crf = 23;
-    int threads = 1;  // the engine and the renderer hold the other core
+    // Two: measured 152 frames/s for the whole 720x1280 pipeline against 126 with one (bench
+    // render); the engine mostly waits on the snapshot queue meanwhile, so the cores are free.
+    int threads = 2;
 };
 
 class VideoEncoder {

@@ -23,100 +23,13 @@
 #include "scene_file.h"
 #include "scene_keys.h"
 #include "simulate.h"
+#include "sweep.h"
 
 namespace impulse::cli {
 
 namespace {
 
 namespace fs = std::filesystem;
-
-struct Vary {
-    std::string key;
-    std::vector<std::string> values;
-};
-
-struct Point {
-    std::string name;               // folder name: key=value[,key=value]
-    std::vector<std::string> sets;  // key=value overrides
-};
-
-std::vector<Point> points_of(const std::vector<Vary>& vary) {
-    std::vector<Point> pts{{"", {}}};
-    for (const auto& v : vary) {
-        std::vector<Point> next;
-        for (const auto& p : pts)
-            for (const auto& value : v.values) {
-                Point q = p;
-                q.name += (q.name.empty() ? "" : ",") + v.key + "=" + value;
-                q.sets.push_back(v.key + "=" + value);
-                next.push_back(q);
-            }
-        pts = next;
-    }
-    return pts;
-}
-
-std::string slurp(const fs::path& p) {
-    std::ifstream in(p);
-    std::stringstream s;
-    s << in.rdbuf();
-    return s.str();
-}
-
-// A top-level scalar of summary.json as text ("" if absent).
-std::string summary_field(const std::string& json, const std::string& key) {
-    std::smatch m;
-    if (std::regex_search(json, m, std::regex("\n  \"" + key + "\": ([^,\n]*)"))) return m[1];
-    return "";
-}
-
-bool completed(const fs::path& dir) {
-    return summary_field(slurp(dir / "summary.json"), "completed") == "true";
-}
-
-const std::vector<std::string> kColumns = {
-    "flow_velocity", "flow_velocity_error", "discharge_rate", "mean_impulse", "ratio_peak_min",
-    "ratio_error",   "s_max",               "s_max_error",    "frequent_fraction",
-    "cluster_aspect", "regularised_fraction", "events",        "events_per_second"};
-
-// sweep.csv from the plan and whatever points have finished. Returns the number missing.
-int merge(const fs::path& dir, bool quiet) {
-    const std::string plan = slurp(dir / "sweep.json");
-    if (plan.empty()) {
-        std::cerr << "impulse: " << (dir / "sweep.json").string() << ": no sweep plan here\n";
-        return -1;
-    }
-    std::vector<Vary> vary;
-    const std::regex vre("\\{\"key\": \"([^\"]+)\", \"values\": \\[([^\\]]*)\\]\\}");
-    for (std::sregex_iterator it(plan.begin(), plan.end(), vre), end; it != end; ++it) {
-        Vary v{(*it)[1], {}};
-        const std::string list = (*it)[2];
-        const std::regex sre("\"([^\"]*)\"");
-        for (std::sregex_iterator s(list.begin(), list.end(), sre); s != end; ++s) v.values.push_back((*s)[1]);
-        vary.push_back(v);
-    }
-    std::string csv;
-    for (const auto& v : vary) csv += v.key + ",";
-    for (std::size_t k = 0; k < kColumns.size(); ++k) csv += kColumns[k] + (k + 1 < kColumns.size() ? "," : "\n");
-    int missing = 0;
-    for (const auto& p : points_of(vary)) {
-        const fs::path d = dir / p.name;
-        if (!completed(d)) {
-            ++missing;
-            continue;
-        }
-        const std::string s = slurp(d / "summary.json");
-        for (const auto& set : p.sets) csv += set.substr(set.find('=') + 1) + ",";
-        for (std::size_t k = 0; k < kColumns.size(); ++k)
-            csv += summary_field(s, kColumns[k]) + (k + 1 < kColumns.size() ? "," : "\n");
-    }
-    write_file_atomic(dir / "sweep.csv", csv);
-    if (!quiet)
-        std::cout << "impulse: wrote " << (dir / "sweep.csv").string()
-                  << (missing ? " (" + std::to_string(missing) + " points not finished yet)" : "")
-                  << "\n";
-    return missing;
-}
 
 struct SweepArgs {
     SceneSource src;
@@ -176,22 +89,7 @@ int sweep_command(const SweepArgs& a) {
         std::cerr << "impulse: " << err << "\n";
         return 2;
     }
-    Json plan;
-    {
-        std::string v = "[";
-        for (std::size_t k = 0; k < vary.size(); ++k) {
-            v += (k ? ", " : "") + std::string("{\"key\": ") + json_quote(vary[k].key) + ", \"values\": [";
-            for (std::size_t i = 0; i < vary[k].values.size(); ++i)
-                v += (i ? ", " : "") + json_quote(vary[k].values[i]);
-            v += "]}";
-        }
-        v += "]";
-        std::string base = a.src.file.empty() ? "(embedded default)" : a.src.file;
-        std::string text = "{\n  \"scene\": " + json_quote(base) + ",\n  \"set\": [";
-        for (std::size_t k = 0; k < a.src.sets.size(); ++k) text += (k ? ", " : "") + json_quote(a.src.sets[k]);
-        text += "],\n  \"vary\": " + v + ",\n  \"points\": " + std::to_string(points.size()) + "\n}\n";
-        write_file_atomic(out / "sweep.json", text);
-    }
+    write_sweep_plan(out, a.src.file, a.src.sets, vary);
 
     std::vector<std::size_t> todo;
     int skipped = 0;

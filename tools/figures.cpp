@@ -50,54 +50,88 @@ PlotSpec impulse_plot(const MeasureResults& m, double i_min, const std::string& 
 }
 
 PlotSpec cluster_plot(const MeasureResults& m, const std::string& title) {
+    PlotSpec p = cluster_family_plot({{"measured", m.cluster_count, m.s_max, m.s_max_error}}, title);
+    p.notes.push_back(fmt("⟨S⟩ = %.3g, frequent fraction %.3g", m.mean_cluster, m.frequent_fraction));
+    return p;
+}
+
+PlotSpec cluster_family_plot(const std::vector<ClusterCurve>& curves, const std::string& title) {
     PlotSpec p;
     p.title = title;
     p.x.title = "cluster size S";
     p.y.title = "S · P(S)";
     p.y.log = true;
     p.x.lo = 0;
-    Series s;
-    s.label = "measured";
-    s.line = false;
-    s.markers = true;
-    double n = 0;
-    for (std::size_t k = 1; k < m.cluster_count.size(); ++k) n += static_cast<double>(m.cluster_count[k]);
-    // Single sizes up to 10, then bins widening with S (2 to 20, 5 to 50, 10 beyond): large
-    // clusters are rare, and single-count sizes would scatter the tail.
-    double x_top = 0;
-    const auto last = static_cast<std::int64_t>(m.cluster_count.size()) - 1;
-    for (std::int64_t a = 1; a <= last && n > 0;) {
-        const std::int64_t w = a < 10 ? 1 : a < 20 ? 2 : a < 50 ? 5 : 10;
-        double count = 0, s_sum = 0;
-        for (std::int64_t k = a; k < a + w && k <= last; ++k) {
-            count += static_cast<double>(m.cluster_count[k]);
-            s_sum += static_cast<double>(k * m.cluster_count[k]);
+    for (std::size_t c = 0; c < curves.size(); ++c) {
+        const ClusterCurve& cc = curves[c];
+        const int colour = curves.size() == 1 ? 0 : static_cast<int>(c == 1 ? 2 : c == 2 ? 3 : c);
+        Series s;
+        s.label = cc.label;
+        s.line = false;
+        s.markers = true;
+        s.colour = render::series_colour(colour);
+        double n = 0;
+        for (std::size_t k = 1; k < cc.count.size(); ++k) n += static_cast<double>(cc.count[k]);
+        // Single sizes up to 10, then bins widening with S (2 to 20, 5 to 50, 10 beyond): large
+        // clusters are rare, and single-count sizes would scatter the tail.
+        double x_top = 0;
+        const auto last = static_cast<std::int64_t>(cc.count.size()) - 1;
+        for (std::int64_t a0 = 1; a0 <= last && n > 0;) {
+            const std::int64_t w = a0 < 10 ? 1 : a0 < 20 ? 2 : a0 < 50 ? 5 : 10;
+            double count = 0, s_sum = 0;
+            for (std::int64_t k = a0; k < a0 + w && k <= last; ++k) {
+                count += static_cast<double>(cc.count[k]);
+                s_sum += static_cast<double>(k * cc.count[k]);
+            }
+            if (count > 0) {
+                const double centre = s_sum / count;
+                const double sp = centre * count / (n * static_cast<double>(w));
+                s.x.push_back(centre);
+                s.y.push_back(sp);
+                s.y_error.push_back(sp / std::sqrt(count));  // Poisson error of the count
+                x_top = centre;
+            }
+            a0 += w;
         }
-        if (count > 0) {
-            const double centre = s_sum / count;
-            const double sp = centre * count / (n * static_cast<double>(w));
-            s.x.push_back(centre);
-            s.y.push_back(sp);
-            s.y_error.push_back(sp / std::sqrt(count));  // Poisson error of the count
-            x_top = centre;
+        const bool have = !s.x.empty();
+        p.series.push_back(s);
+        if (cc.s_max > 0 && have) {
+            // exp(-S/S_max) normalised like the data: sum over S >= 1 of S P(S) = <S>.
+            Series fit;
+            fit.label = fmt("exp(−S/S_max), S_max = %.3g ± %.2g", cc.s_max, cc.s_max_error);
+            fit.colour = render::series_colour(curves.size() == 1 ? 1 : colour);
+            fit.dashed = curves.size() > 1;
+            double z = 0;
+            for (int k = 1; k <= 4000; ++k) z += std::exp(-k / cc.s_max) / k;
+            for (double x = 1; x <= x_top; x += 0.25) {
+                fit.x.push_back(x);
+                fit.y.push_back(std::exp(-x / cc.s_max) / z);
+            }
+            p.series.push_back(fit);
         }
-        a += w;
     }
-    p.series.push_back(s);
-    if (m.s_max > 0 && !s.x.empty()) {
-        // exp(-S/S_max) normalised like the data: sum over S >= 1 of S P(S) = <S>.
-        Series fit;
-        fit.label = fmt("exp(−S/S_max), S_max = %.3g ± %.2g", m.s_max, m.s_max_error);
-        fit.colour = render::series_colour(1);
-        double z = 0;
-        for (int k = 1; k <= 4000; ++k) z += std::exp(-k / m.s_max) / k;
-        for (double x = 1; x <= x_top; x += 0.25) {
-            fit.x.push_back(x);
-            fit.y.push_back(std::exp(-x / m.s_max) / z);
+    return p;
+}
+
+PlotSpec impulse_family_plot(const std::vector<ImpulseCurve>& curves, const std::string& title) {
+    PlotSpec p;
+    p.title = title;
+    p.x.title = "I / ⟨I⟩";
+    p.y.title = "P(I)";
+    p.y.log = true;
+    p.x.lo = 0;
+    p.x.hi = 6;
+    for (std::size_t c = 0; c < curves.size(); ++c) {
+        Series s;
+        s.label = curves[c].label;
+        s.colour = render::series_colour(static_cast<int>(c));
+        s.width = 2.0f;
+        for (std::size_t k = 0; k < curves[c].i.size() && k < curves[c].p.size(); ++k) {
+            s.x.push_back(curves[c].i[k]);
+            s.y.push_back(curves[c].p[k] > 0 ? curves[c].p[k] : std::nan(""));
         }
-        p.series.push_back(fit);
+        p.series.push_back(s);
     }
-    p.notes.push_back(fmt("⟨S⟩ = %.3g, frequent fraction %.3g", m.mean_cluster, m.frequent_fraction));
     return p;
 }
 

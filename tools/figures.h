@@ -2,6 +2,7 @@
 // (impulse.png), S P(S) with the fitted S_max (clusters.png), and the sweep's ratio against
 // flow velocity. `paper` composes its figures from the same builders.
 #pragma once
+#include <cstdint>
 #include <filesystem>
 #include <string>
 #include <vector>
@@ -31,6 +32,21 @@ struct RatioFit {
 };
 RatioFit fit_ratio(const std::vector<RatioPoint>& points);
 render::PlotSpec ratio_plot(const std::vector<RatioPoint>& points, const std::string& title);
+
+// Several P(I) curves (e.g. one per flow velocity) on one semi-log plot.
+struct ImpulseCurve {
+    std::string label;
+    std::vector<double> i, p;  // bin centres in units of <I>, density
+};
+render::PlotSpec impulse_family_plot(const std::vector<ImpulseCurve>& curves, const std::string& title);
+
+// S P(S) of several runs, each with its fitted exp(-S/S_max).
+struct ClusterCurve {
+    std::string label;
+    std::vector<std::int64_t> count;  // index S (0 unused)
+    double s_max = 0, s_max_error = 0;
+};
+render::PlotSpec cluster_family_plot(const std::vector<ClusterCurve>& curves, const std::string& title);
 
 // Renders specs into PNG files in a fresh GL context on the calling thread. Throws RenderError.
 void write_plots(const std::vector<std::pair<render::PlotSpec, std::filesystem::path>>& plots);

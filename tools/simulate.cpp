@@ -218,6 +218,8 @@ int simulate(const SceneDef& scene, const SimulateOptions& opt) {
         if (scene.output.frames) so.frames_dir = opt.out / "frames";
         so.frame_every = static_cast<int>(scene.output.frame_every);
         so.video.fps = static_cast<int>(scene.output.fps);
+        so.video.preset = scene.output.video_preset.c_str();  // scene outlives the sink
+        so.video.crf = static_cast<int>(scene.output.video_crf);
         try {
             sink = std::make_unique<render::FrameSink>(scene_view(scene, eng.geometry()), so, frame_queue);
         } catch (const std::exception& e) {

@@ -400,3 +400,45 @@ TEST_CASE("diff: exit 0 for equal images, 1 beyond the thresholds, 2 for a missi
     CHECK(r.code == 2);
     CHECK(lines(r.err) == 1);
 }
+
+TEST_CASE("paper --quick writes every figure as a PNG, report.md names them and its table matches sweep.csv", "[cli]") {
+    const fs::path out = scratch("paper");
+    const Result r = impulse("paper --quick -q --out " + out.string());
+    REQUIRE(r.code == 0);
+    const std::string report = slurp(out / "report.md");
+    for (const char* f : {"fig1_impulse.png", "fig1_ratio.png", "fig2a_snapshot.png", "fig2b_snapshot.png",
+                          "fig2c_impulse.png", "fig2d_impulse.png", "fig3a_clusters.png", "fig3b_model.png"}) {
+        INFO(f);
+        CHECK(is_png(out / f));
+        CHECK(report.find(std::string("(") + f + ")") != std::string::npos);
+    }
+    CHECK(fs::exists(out / "hopper.opening=9.0/movie.mp4"));
+    // Every row of sweep.csv appears in the report's table with the same numbers (as rounded there).
+    std::ifstream csv(out / "sweep.csv");
+    std::string header, line;
+    std::getline(csv, header);
+    CHECK(header.rfind("hopper.opening,flow_velocity,flow_velocity_error,discharge_rate,mean_impulse,ratio_peak_min,ratio_error,s_max", 0) == 0);
+    int rows = 0;
+    while (std::getline(csv, line)) {
+        std::vector<double> v;
+        std::stringstream ss(line);
+        for (std::string cell; std::getline(ss, cell, ',');) v.push_back(std::stod(cell));
+        REQUIRE(v.size() >= 8);
+        char row[256];
+        std::snprintf(row, sizeof row, "| %.1f | %.4f | %.4f | %.5f | %.3f | %.3f | %.3f |", v[0], v[1], v[2], v[4],
+                      v[5], v[6], v[7]);
+        INFO(row);
+        CHECK(report.find(row) != std::string::npos);
+        ++rows;
+    }
+    CHECK(rows == 3);
+    // The comparison says something definite about each statement.
+    for (const char* s : {"tail collapses", "fills up at small I", "linear clusters", "model predicts"}) {
+        INFO(s);
+        CHECK(report.find(s) != std::string::npos);
+    }
+    // Run again: every point is complete, nothing is re-run, and the report is rebuilt the same.
+    const Result again = impulse("paper --quick --out " + out.string());
+    REQUIRE(again.code == 0);
+    CHECK(again.out.find("0 to run") != std::string::npos);
+}

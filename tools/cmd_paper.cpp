@@ -1,0 +1,515 @@
+// impulse paper [--out DIR] [--quick] [--jobs J] [--quiet]
+// Every figure of the paper from one command: a flow-velocity sweep over hopper openings
+// (2e6 events each, 1.5e5 discarded, as in the paper; --quick: 2e5 and 3e4, fewer points, for
+// CI), then Fig. 1 (P(I) for every flow velocity, ratio against v_f with its extrapolation),
+// Fig. 2a/b (snapshots with frequent disks coloured at the two velocities nearest the paper's
+// 2.03 and 0.96, and their movies), Fig. 2c/d (P(I) of all, frequent and rare collisions there),
+// Fig. 3a (S P(S) for three flow rates with the fitted S_max), Fig. 3b (the model's P(I) for
+// increasing S_max, inset ratio against 1/S_max with the simulated points), and report.md with
+// the numbers behind each figure and a comparison with the paper's statements.
+// The point folders are ordinary `run` folders and the sweep is resumable like `sweep`'s.
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+#include <mutex>
+#include <thread>
+
+#include "commands.h"
+#include "figures.h"
+#include "interrupt.h"
+#include "model.h"
+#include "output.h"
+#include "results_io.h"
+#include "scene_file.h"
+#include "scene_keys.h"
+#include "simulate.h"
+#include "sweep.h"
+
+namespace impulse::cli {
+
+namespace {
+
+namespace fs = std::filesystem;
+
+std::string fmt(const char* f, double a) {
+    char b[64];
+    std::snprintf(b, sizeof b, f, a);
+    return b;
+}
+
+struct PaperPlan {
+    std::vector<double> openings;
+    double fast = 0, slow = 0;     // Fig. 2a (v_f near 2.03) and 2b (near 0.96)
+    std::vector<double> clusters;  // Fig. 3a: three flow rates
+    std::int64_t events = 0, discard = 0;
+};
+
+// Openings from `impulse sweep --vary hopper.opening=8,10,12,14,16` (README): v_f = 0.83, 1.19,
+// 1.56, 1.95, 2.40; 9 gives 1.00 and 14.5 gives 2.08 (the shipped slow- and fast-flow scenes).
+PaperPlan plan_for(bool quick) {
+    PaperPlan p;
+    if (quick) {
+        p.openings = {9, 11.5, 14.5};
+        p.events = 200000;
+        p.discard = 30000;
+    } else {
+        p.openings = {8.5, 9, 10, 11, 12, 13, 14, 14.5, 15};
+        p.events = 2000000;
+        p.discard = 150000;
+    }
+    p.fast = 14.5;
+    p.slow = 9;
+    p.clusters = quick ? std::vector<double>{9, 11.5, 14.5} : std::vector<double>{9, 12, 14.5};
+    return p;
+}
+
+std::string point_name(double opening) { return "hopper.opening=" + format_double(opening); }
+
+struct PointResult {
+    double opening = 0;
+    fs::path dir;
+    std::string summary;
+    double v_f = 0, v_err = 0, mean_i = 0, ratio = 0, ratio_err = 0, s_max = 0, s_max_err = 0, freq = 0,
+           aspect = 0, eps = 0, wall = 0, ratio_freq = 0, ratio_rare = 0;
+    Columns impulse;
+};
+
+PointResult read_point(const fs::path& out, double opening) {
+    PointResult r;
+    r.opening = opening;
+    r.dir = out / point_name(opening);
+    r.summary = slurp(r.dir / "summary.json");
+    const std::string& s = r.summary;
+    r.v_f = summary_number(s, "flow_velocity");
+    r.v_err = summary_number(s, "flow_velocity_error");
+    r.mean_i = summary_number(s, "mean_impulse");
+    r.ratio = summary_number(s, "ratio_peak_min");
+    r.ratio_err = summary_number(s, "ratio_error");
+    r.s_max = summary_number(s, "s_max");
+    r.s_max_err = summary_number(s, "s_max_error");
+    r.freq = summary_number(s, "frequent_fraction");
+    r.aspect = summary_number(s, "cluster_aspect");
+    r.eps = summary_number(s, "events_per_second");
+    r.wall = summary_number(s, "wall_seconds");
+    r.ratio_freq = summary_number(s, "ratio_peak_min_frequent");
+    r.ratio_rare = summary_number(s, "ratio_peak_min_rare");
+    r.impulse = read_csv(r.dir / "impulse.csv");
+    return r;
+}
+
+// The newest PNG frame a point wrote (frames are kept every `frame_every` snapshots).
+fs::path last_frame(const fs::path& dir) {
+    fs::path best;
+    std::error_code ec;
+    for (const auto& f : fs::directory_iterator(dir / "frames", ec))
+        if (f.path().extension() == ".png" && f.path().filename() > best.filename()) best = f.path();
+    return best;
+}
+
+// log10 P spread (max - min over curves, mean over bins where every curve is positive) for
+// I/<I> in [lo, hi]: how far apart the scaled distributions lie there.
+double spread(const std::vector<PointResult>& pts, double lo, double hi, int* bins_used) {
+    if (pts.empty()) return std::nan("");
+    const auto& i0 = pts[0].impulse.at("i");
+    double sum = 0;
+    int n = 0;
+    for (std::size_t k = 0; k < i0.size(); ++k) {
+        if (i0[k] < lo || i0[k] > hi) continue;
+        double a = INFINITY, b = -INFINITY;
+        bool ok = true;
+        for (const auto& p : pts) {
+            const auto& pa = p.impulse.at("p_all");
+            if (k >= pa.size() || !(pa[k] > 0)) {
+                ok = false;
+                break;
+            }
+            a = std::min(a, std::log10(pa[k]));
+            b = std::max(b, std::log10(pa[k]));
+        }
+        if (!ok) continue;
+        sum += b - a;
+        ++n;
+    }
+    if (bins_used) *bins_used = n;
+    return n > 0 ? sum / n : std::nan("");
+}
+
+render::PlotSpec impulse_point_plot(const PointResult& p, double i_min, const std::string& title) {
+    MeasureResults m;
+    auto fill = [&](Histogram& h, const char* col) {
+        h.centre = p.impulse.at("i");
+        h.density = p.impulse.at(col);
+    };
+    fill(m.p_all, "p_all");
+    fill(m.p_frequent, "p_frequent");
+    fill(m.p_rare, "p_rare");
+    m.mean_impulse = p.mean_i;
+    m.ratio.value = p.ratio;
+    m.ratio.error = p.ratio_err;
+    return impulse_plot(m, i_min, title);
+}
+
+std::vector<std::int64_t> cluster_counts(const fs::path& dir) {
+    const Columns c = read_csv(dir / "clusters.csv");
+    std::vector<std::int64_t> count;
+    if (!c.count("s")) return count;
+    const auto& s = c.at("s");
+    const auto& n = c.at("count");
+    std::int64_t top = 0;
+    for (double v : s) top = std::max(top, static_cast<std::int64_t>(v));
+    count.assign(static_cast<std::size_t>(top + 1), 0);
+    for (std::size_t k = 0; k < s.size(); ++k) count[static_cast<std::size_t>(s[k])] = static_cast<std::int64_t>(n[k]);
+    return count;
+}
+
+int paper_command(const fs::path& out, bool quick, int jobs, bool quiet) {
+    const auto t_start = std::chrono::steady_clock::now();
+    const PaperPlan plan = plan_for(quick);
+    const std::vector<std::string> sets = {"run.events=" + std::to_string(plan.events),
+                                           "run.discard=" + std::to_string(plan.discard),
+                                           "output.movie=false"};
+    Vary vary{"hopper.opening", {}};
+    for (double o : plan.openings) vary.values.push_back(format_double(o));
+    std::vector<SceneDef> scenes;
+    for (double o : plan.openings) {
+        SceneSource src;
+        src.sets = sets;
+        src.sets.push_back("hopper.opening=" + format_double(o));
+        if (o == plan.fast || o == plan.slow) {
+            // The two Fig. 2 points keep their movie and a PNG every 500 snapshots (the last one
+            // is the figure).
+            src.sets.push_back("output.movie=true");
+            // superfast: movies 2.5x smaller than ultrafast's (bench render) for a few seconds more.
+            src.sets.push_back("output.video_preset=superfast");
+            src.sets.push_back("output.frames=true");
+            src.sets.push_back("output.frame_every=" + std::string(quick ? "50" : "500"));
+        }
+        SceneResult r = load_scene(src);
+        if (!r.error.empty()) {
+            std::cerr << "impulse: paper point " << o << ": " << r.error << "\n";
+            return 1;
+        }
+        scenes.push_back(r.scene);
+    }
+    if (auto err = make_output_dir(out); !err.empty()) {
+        std::cerr << "impulse: " << err << "\n";
+        return 2;
+    }
+    write_sweep_plan(out, "", sets, {vary});
+
+    // Run what is not done yet, the two movie points first (they take longest).
+    std::vector<std::size_t> todo;
+    for (std::size_t k = 0; k < scenes.size(); ++k)
+        if (!completed(out / point_name(plan.openings[k]))) todo.push_back(k);
+    std::stable_sort(todo.begin(), todo.end(), [&](std::size_t a, std::size_t b) {
+        return scenes[a].output.movie > scenes[b].output.movie;
+    });
+    if (!quiet)
+        std::cout << "impulse paper: " << scenes.size() << " flow velocities, " << plan.events << " events each ("
+                  << plan.discard << " discarded); " << todo.size() << " to run\n";
+    install_interrupt_handlers();
+    std::atomic<std::size_t> next{0};
+    std::atomic<int> failed{0};
+    std::mutex print;
+    auto worker = [&] {
+        for (std::size_t n; (n = next++) < todo.size() && !interrupt_signal();) {
+            const std::size_t k = todo[n];
+            SimulateOptions opt;
+            opt.out = out / point_name(plan.openings[k]);
+            const int rc = simulate(scenes[k], opt);
+            std::lock_guard<std::mutex> lock(print);
+            if (rc != 0) ++failed;
+            if (!quiet) std::cout << "  opening " << plan.openings[k] << (rc == 0 ? ": done" : ": failed") << std::endl;
+        }
+    };
+    const int j = jobs > 0 ? jobs : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+    std::vector<std::thread> pool;
+    for (int k = 0; k < std::min<int>(j, static_cast<int>(todo.size())); ++k) pool.emplace_back(worker);
+    for (auto& t : pool) t.join();
+    if (int sig = interrupt_signal()) return 128 + sig;
+    if (failed) {
+        std::cerr << "impulse: " << failed << " paper points failed; see their summary.json\n";
+        return 1;
+    }
+    merge(out, true);
+    const double sim_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
+
+    // ---- Figures.
+    std::vector<PointResult> pts;
+    for (double o : plan.openings) pts.push_back(read_point(out, o));
+    std::sort(pts.begin(), pts.end(), [](const PointResult& a, const PointResult& b) { return a.v_f < b.v_f; });
+    auto find = [&](double opening) -> const PointResult& {
+        for (const auto& p : pts)
+            if (p.opening == opening) return p;
+        return pts.front();
+    };
+    const double i_min = scenes.front().analysis.i_min;
+    std::vector<RatioPoint> rp;
+    std::vector<ImpulseCurve> curves;
+    for (const auto& p : pts) {
+        rp.push_back({p.v_f, p.v_err, p.ratio, p.ratio_err});
+        curves.push_back({"v_f = " + fmt("%.2f", p.v_f), p.impulse.at("i"), p.impulse.at("p_all")});
+    }
+    const RatioFit fit = fit_ratio(rp);
+    std::vector<std::pair<render::PlotSpec, fs::path>> plots;
+    {
+        render::PlotSpec f1 = impulse_family_plot(curves, "Fig. 1: P(I) scaled by ⟨I⟩, flow velocities in √(gd)");
+        auto inset = std::make_shared<render::PlotSpec>(ratio_plot(rp, ""));
+        for (auto& s : inset->series) s.label.clear();
+        inset->x.title = "v_f";
+        inset->y.title = "ratio";
+        f1.inset = inset;
+        // Below the curves, where P(I) < 0.01 holds no data at small I; the legend top right.
+        f1.legend = render::Corner::TopRight;
+        f1.inset_x0 = 0.03f;
+        f1.inset_y0 = 0.5f;
+        f1.inset_x1 = 0.52f;
+        f1.inset_y1 = 0.97f;
+        plots.emplace_back(f1, out / "fig1_impulse.png");
+        plots.emplace_back(ratio_plot(rp, "Fig. 1 inset: P(I_peak)/P(I_min) against flow velocity"),
+                           out / "fig1_ratio.png");
+    }
+    const PointResult& fast = find(plan.fast);
+    const PointResult& slow = find(plan.slow);
+    plots.emplace_back(impulse_point_plot(fast, i_min, "Fig. 2c: P(I), v_f = " + fmt("%.2f", fast.v_f) +
+                                                           " (frequent + rare + mixed = all)"),
+                       out / "fig2c_impulse.png");
+    plots.emplace_back(impulse_point_plot(slow, i_min, "Fig. 2d: P(I), v_f = " + fmt("%.2f", slow.v_f) +
+                                                           " (frequent + rare + mixed = all)"),
+                       out / "fig2d_impulse.png");
+    std::vector<ClusterCurve> cc;
+    for (double o : plan.clusters) {
+        const PointResult& p = find(o);
+        cc.push_back({"v_f = " + fmt("%.2f", p.v_f), cluster_counts(p.dir), p.s_max, p.s_max_err});
+    }
+    plots.emplace_back(cluster_family_plot(cc, "Fig. 3a: clusters of frequent colliders"), out / "fig3a_clusters.png");
+
+    // Fig. 3b: the model (variant B, the paper's normalisation) with P(v) fitted to the middle
+    // point's approach speeds, for increasing S_max; inset: its ratio against 1/S_max, with the
+    // simulated points at their measured S_max.
+    const PointResult& mid = pts[pts.size() / 2];
+    SpeedDistribution pv;
+    pv.v0 = summary_nested(mid.summary, "speed_fit", "v0");
+    pv.s = summary_nested(mid.summary, "speed_fit", "s");
+    pv.v_star = summary_nested(mid.summary, "speed_fit", "v_star");
+    const bool pv_ok = pv.s > 0 && pv.v_star > pv.v0 && pv.v0 >= 0;
+    if (!pv_ok) pv = SpeedDistribution{};
+    const double mu = scenes.front().physics.restitution;
+    const std::vector<double> model_smax = {2, 5, 10, 20, 50, 100};
+    std::string model_csv = "s_max,inv_s_max,model_ratio\n";
+    std::vector<double> model_ratio;
+    {
+        std::vector<ImpulseCurve> mc;
+        render::Series inset_model, inset_sim;
+        inset_model.label = "model";
+        inset_model.markers = true;
+        inset_sim.label = "simulation";
+        inset_sim.line = false;
+        inset_sim.markers = true;
+        inset_sim.colour = render::series_colour(1);
+        for (double s : model_smax) {
+            const ImpulseModel m(pv, mu, s, ModelVariant::B);
+            ImpulseCurve c{"S_max = " + format_double(s).substr(0, format_double(s).find('.')), {}, {}};
+            for (int k = 0; k <= 240; ++k) {
+                const double i = 0.005 + 6.0 * k / 240.0;
+                c.i.push_back(i);
+                c.p.push_back(m.density(i));
+            }
+            mc.push_back(c);
+            const auto r = m.ratio(i_min, true);
+            model_ratio.push_back(r ? *r : std::nan(""));
+            model_csv += format_double(s) + "," + format_double(1 / s) + "," + (r ? format_double(*r) : "") + "\n";
+            if (r) {
+                inset_model.x.push_back(1 / s);
+                inset_model.y.push_back(*r);
+            }
+        }
+        for (const auto& p : pts)
+            if (p.s_max > 0 && std::isfinite(p.ratio)) {
+                inset_sim.x.push_back(1 / p.s_max);
+                inset_sim.y.push_back(p.ratio);
+                inset_sim.y_error.push_back(p.ratio_err);
+            }
+        render::PlotSpec f3b = impulse_family_plot(mc, "Fig. 3b: the model's P(I) for increasing S_max");
+        auto inset = std::make_shared<render::PlotSpec>();
+        inset->x.title = "1 / S_max";
+        inset->y.title = "ratio";
+        inset->y.log = true;
+        inset->series = {inset_model, inset_sim};
+        inset->legend = render::Corner::TopRight;
+        f3b.inset = inset;
+        f3b.legend = render::Corner::TopRight;
+        f3b.inset_x0 = 0.03f;
+        f3b.inset_y0 = 0.5f;
+        f3b.inset_x1 = 0.52f;
+        f3b.inset_y1 = 0.97f;
+        plots.emplace_back(f3b, out / "fig3b_model.png");
+    }
+    write_file_atomic(out / "model_ratio.csv", model_csv);
+    try {
+        write_plots(plots);
+    } catch (const std::exception& e) {
+        std::cerr << "impulse: figures: " << e.what() << "\n";
+        return 1;
+    }
+    // Fig. 2a/b: the last kept frame of each movie point.
+    auto copy_frame = [&](const PointResult& p, const char* name) {
+        const fs::path f = last_frame(p.dir);
+        if (f.empty()) return std::string("(no frame)");
+        fs::copy_file(f, out / name, fs::copy_options::overwrite_existing);
+        return (fs::path(point_name(p.opening)) / "frames" / f.filename()).string();
+    };
+    const std::string fast_frame = copy_frame(fast, "fig2a_snapshot.png");
+    const std::string slow_frame = copy_frame(slow, "fig2b_snapshot.png");
+
+    // Model against simulation at each point's S_max.
+    std::string cmp_csv = "hopper.opening,flow_velocity,s_max,ratio_simulated,ratio_error,ratio_model\n";
+    std::vector<double> model_at;
+    for (const auto& p : pts) {
+        double r = std::nan("");
+        if (p.s_max > 0) {
+            SpeedDistribution own;
+            own.v0 = summary_nested(p.summary, "speed_fit", "v0");
+            own.s = summary_nested(p.summary, "speed_fit", "s");
+            own.v_star = summary_nested(p.summary, "speed_fit", "v_star");
+            if (!(own.s > 0 && own.v_star > own.v0 && own.v0 >= 0)) own = pv;
+            if (auto x = ImpulseModel(own, mu, p.s_max, ModelVariant::B).ratio(i_min, true)) r = *x;
+        }
+        model_at.push_back(r);
+        cmp_csv += format_double(p.opening) + "," + format_double(p.v_f) + "," + format_double(p.s_max) + "," +
+                   format_double(p.ratio) + "," + format_double(p.ratio_err) + "," +
+                   (std::isfinite(r) ? format_double(r) : "") + "\n";
+    }
+    write_file_atomic(out / "model_vs_simulation.csv", cmp_csv);
+
+    // ---- report.md
+    int tail_bins = 0, small_bins = 0;
+    const double tail = spread(pts, 1.5, 4.0, &tail_bins);
+    const double small = spread(pts, 0.0, 0.1, &small_bins);
+    std::string r;
+    r += "# impulse paper: the figures of Ferguson, Fisher & Chakraborty (EPL 66, 277, 2004)\n\n";
+    r += "Made by `impulse paper" + std::string(quick ? " --quick" : "") + "`: " + std::to_string(pts.size()) +
+         " hopper openings, " + std::to_string(plan.events) + " events each (" + std::to_string(plan.discard) +
+         " discarded), mu = " + fmt("%.3g", mu) + ", sieve p = " + fmt("%.3g", scenes.front().hopper.sieve_reflect) +
+         ", seed " + std::to_string(scenes.front().run.seed) + ". Simulation and rendering took " +
+         fmt("%.1f", sim_seconds) + " s of wall time (" + std::to_string(j) + " points at a time).";
+    if (quick) r += " **Quick run: short runs, for CI; the numbers are noisy and the comparison below is not a result.**";
+    r += "\n\nEvery point is an ordinary run folder (`" + point_name(plan.openings[0]) +
+         "/` ...: summary.json, impulse.csv, clusters.csv, plots); `sweep.csv` has one row per point.\n\n";
+    r += "## The points (sweep.csv)\n\n";
+    r += "| hopper.opening | flow_velocity | flow_velocity_error | mean_impulse | ratio_peak_min | ratio_error | s_max | "
+         "s_max_error | frequent_fraction | cluster_aspect | events_per_second |\n|---|---|---|---|---|---|---|---|---|---|---|\n";
+    for (const auto& p : pts)
+        r += "| " + format_double(p.opening) + " | " + fmt("%.4f", p.v_f) + " | " + fmt("%.4f", p.v_err) + " | " +
+             fmt("%.5f", p.mean_i) + " | " + fmt("%.3f", p.ratio) + " | " + fmt("%.3f", p.ratio_err) + " | " +
+             fmt("%.3f", p.s_max) + " | " + fmt("%.3f", p.s_max_err) + " | " + fmt("%.4f", p.freq) + " | " +
+             fmt("%.3f", p.aspect) + " | " + fmt("%.0f", p.eps) + " |\n";
+    r += "\nFlow velocity v_f in sqrt(g d) (d = 1: the paper's units; its 2.03 and 0.96 are 35.6 and 16.9 cm/s), "
+         "impulses in m sqrt(g d), errors from 20 batch means.\n\n";
+    r += "## Fig. 1: P(I) collapses at large I and fills up at small I\n\n";
+    r += "![Fig. 1](fig1_impulse.png)\n\n![Fig. 1 inset](fig1_ratio.png)\n\n";
+    r += "Spread of log10 P(I) between the flow velocities (max - min, mean over bins): " + fmt("%.3f", tail) +
+         " for I/<I> in [1.5, 4] (" + std::to_string(tail_bins) + " bins), " + fmt("%.3f", small) +
+         " for I/<I> in [0, 0.1] (" + std::to_string(small_bins) + " bins).\n\n";
+    r += "Weighted linear fit of the ratio against v_f: ratio = " + fmt("%.2f", fit.intercept) + " + " +
+         fmt("%.2f", fit.slope) + " v_f; it reaches 1 at v_f = " + fmt("%.2f", fit.v_at_one) + " +- " +
+         fmt("%.2f", fit.v_at_one_error) + ".\n\n";
+    r += "## Fig. 2: frequently colliding disks at two flow velocities\n\n";
+    r += "| | v_f | opening | snapshot | movie | ratio all | ratio frequent | ratio rare | frequent fraction |\n"
+         "|---|---|---|---|---|---|---|---|---|\n";
+    auto ratio_or_dash = [&](double x) { return x > 0 ? fmt("%.2f", x) : std::string("- (no peak)"); };
+    auto fig2row = [&](const char* tag, const PointResult& p, const std::string& frame) {
+        return std::string("| ") + tag + " | " + fmt("%.2f", p.v_f) + " | " + format_double(p.opening) + " | `" +
+               frame + "` | `" + point_name(p.opening) + "/movie.mp4` | " + fmt("%.2f", p.ratio) + " | " +
+               ratio_or_dash(p.ratio_freq) + " | " + ratio_or_dash(p.ratio_rare) + " | " + fmt("%.4f", p.freq) + " |\n";
+    };
+    r += fig2row("2a (fast)", fast, fast_frame) + fig2row("2b (slow)", slow, slow_frame);
+    r += "\n![Fig. 2a](fig2a_snapshot.png) ![Fig. 2b](fig2b_snapshot.png)\n\n";
+    r += "![Fig. 2c](fig2c_impulse.png)\n\n![Fig. 2d](fig2d_impulse.png)\n\n";
+    r += "## Fig. 3: cluster sizes, and the model\n\n![Fig. 3a](fig3a_clusters.png)\n\n![Fig. 3b](fig3b_model.png)\n\n";
+    r += "Model (variant B, PHYSICS.md §5) with P(v) fitted to the approach speeds of the point at v_f = " +
+         fmt("%.2f", mid.v_f) + (pv_ok ? "" : " (fit unavailable: PHYSICS.md's default P(v) used)") + ": v0 = " +
+         fmt("%.3f", pv.v0) + ", s = " + fmt("%.3f", pv.s) + ", v* = " + fmt("%.3f", pv.v_star) + " (model_ratio.csv):\n\n";
+    r += "| S_max | 1/S_max | model ratio |\n|---|---|---|\n";
+    for (std::size_t k = 0; k < model_smax.size(); ++k)
+        r += "| " + fmt("%g", model_smax[k]) + " | " + fmt("%.4f", 1 / model_smax[k]) + " | " + fmt("%.2f", model_ratio[k]) + " |\n";
+    r += "\nModel at each point's own S_max and fitted P(v), against the simulation (model_vs_simulation.csv):\n\n";
+    r += "| v_f | S_max | simulated ratio | model ratio |\n|---|---|---|---|\n";
+    for (std::size_t k = 0; k < pts.size(); ++k)
+        r += "| " + fmt("%.2f", pts[k].v_f) + " | " + fmt("%.2f", pts[k].s_max) + " | " + fmt("%.2f", pts[k].ratio) +
+             " +- " + fmt("%.2f", pts[k].ratio_err) + " | " + fmt("%.2f", model_at[k]) + " |\n";
+
+    // The comparison, each statement decided by the numbers above.
+    r += "\n## Against the paper's statements\n\n";
+    const bool collapse = tail < small;
+    r += std::string("- *The tail collapses when scaled by <I>.* ") + (collapse ? "**Yes**" : "**No**") +
+         ": the curves lie " + fmt("%.3f", tail) + " decades apart in the tail against " + fmt("%.3f", small) +
+         " at small I.\n";
+    const bool rising = fit.ok && fit.slope > 0;
+    r += std::string("- *P(I) fills up at small I as the flow slows (the ratio falls as v_f falls).* ") +
+         (rising ? "**Yes**" : "**No**") + ": slope " + fmt("%.2f", fit.slope) + " per unit v_f.";
+    if (fit.ok && std::isfinite(fit.v_at_one))
+        r += fit.v_at_one > 0 ? " Extrapolated, the ratio reaches 1 at v_f = " + fmt("%.2f", fit.v_at_one) +
+                                    " > 0, as the paper says."
+                              : " But the straight line reaches ratio 1 only at v_f = " + fmt("%.2f", fit.v_at_one) +
+                                    " < 0: **unlike the paper**, these points do not extrapolate to ratio 1 at a "
+                                    "non-zero flow rate (the ratios here are larger than the paper's and change "
+                                    "slowly with v_f).";
+    r += "\n";
+    bool growing = true;
+    for (std::size_t k = 1; k < pts.size(); ++k)
+        if (!(pts[k].s_max <= pts[k - 1].s_max + 2 * std::max(pts[k].s_max_err, pts[k - 1].s_max_err))) growing = false;
+    double aspect = 0;
+    for (const auto& p : pts) aspect += p.aspect / static_cast<double>(pts.size());
+    r += std::string("- *Frequent colliders form linear clusters that grow as the flow slows.* Linear: ") +
+         (aspect < 0.5 ? "**yes**" : "**no**") + ", mean aspect ratio " + fmt("%.2f", aspect) +
+         " (0 = a line, 1 = round). Growing: " + (growing ? "**yes**" : "**not monotone**") + ", S_max from " +
+         fmt("%.1f", pts.back().s_max) + " at v_f = " + fmt("%.2f", pts.back().v_f) + " to " +
+         fmt("%.1f", pts.front().s_max) + " at v_f = " + fmt("%.2f", pts.front().v_f) + ".\n";
+    int matched = 0, compared = 0;
+    for (std::size_t k = 0; k < pts.size(); ++k)
+        if (std::isfinite(model_at[k]) && std::isfinite(pts[k].ratio)) {
+            ++compared;
+            if (std::fabs(model_at[k] - pts[k].ratio) <= 3 * std::max(pts[k].ratio_err, 0.05 * pts[k].ratio)) ++matched;
+        }
+    r += "- *The model predicts the ratio from S_max.* " +
+         std::string(compared > 0 && matched == compared ? "**Yes**" : matched > 0 ? "**Partly**" : "**No**") + ": " +
+         std::to_string(matched) + " of " + std::to_string(compared) +
+         " points within 3 sigma (or 5%). The model's trend (ratio falling as S_max grows) is the paper's; its "
+         "level depends on P(v) and on I_min's bin, see the tables.\n";
+    r += "- *Frequent colliders make the small-I excess (Fig. 2c/d).* At v_f = " + fmt("%.2f", slow.v_f) +
+         " the ratio of frequent-collider P(I) is " + fmt("%.2f", slow.ratio_freq) + " against " +
+         fmt("%.2f", slow.ratio_rare) + " for rare ones" +
+         (slow.ratio_freq < slow.ratio_rare ? ": **yes**, the frequent part is flatter at small I." : ": **no**.") + "\n";
+    r += "\nFiles: " ;
+    for (const auto& [spec, path] : plots) r += "`" + path.filename().string() + "`, ";
+    r += "`fig2a_snapshot.png`, `fig2b_snapshot.png`, `sweep.csv`, `model_ratio.csv`, `model_vs_simulation.csv`.\n";
+    write_file_atomic(out / "report.md", r);
+    if (!quiet)
+        std::cout << "impulse: wrote " << (out / "report.md").string() << " and " << plots.size() + 2
+                  << " figures in " << fmt("%.1f", sim_seconds) << " s\n";
+    return 0;
+}
+
+}  // namespace
+
+void add_paper_command(CLI::App& app, int& exit_code) {
+    struct Args {
+        std::string out = "paper";
+        bool quick = false, quiet = false;
+        int jobs = 0;
+    };
+    auto a = std::make_shared<Args>();
+    CLI::App* p = app.add_subcommand("paper", "Regenerate every figure of the paper, with report.md");
+    p->add_option("--out", a->out, "output folder (default paper)");
+    p->add_flag("--quick", a->quick, "short runs and 3 flow velocities (for CI; not a result)");
+    p->add_option("--jobs,-j", a->jobs, "points run at once (default: the number of cores)")->check(CLI::Range(1, 1024));
+    p->add_flag("--quiet,-q", a->quiet, "print nothing but errors");
+    p->callback([a, &exit_code] { exit_code = paper_command(a->out, a->quick, a->jobs, a->quiet); });
+}
+
+}  // namespace impulse::cli

@@ -1,0 +1,114 @@
+#include "sweep.h"
+
+#include <fstream>
+#include <iostream>
+#include <regex>
+#include <sstream>
+
+#include <cmath>
+
+#include "figures.h"
+#include "output.h"
+#include "results_io.h"
+
+namespace impulse::cli {
+
+namespace fs = std::filesystem;
+
+std::vector<Point> points_of(const std::vector<Vary>& vary) {
+    std::vector<Point> pts{{"", {}}};
+    for (const auto& v : vary) {
+        std::vector<Point> next;
+        for (const auto& p : pts)
+            for (const auto& value : v.values) {
+                Point q = p;
+                q.name += (q.name.empty() ? "" : ",") + v.key + "=" + value;
+                q.sets.push_back(v.key + "=" + value);
+                next.push_back(q);
+            }
+        pts = next;
+    }
+    return pts;
+}
+
+bool completed(const fs::path& dir) {
+    return summary_field(slurp(dir / "summary.json"), "completed") == "true";
+}
+
+const std::vector<std::string> kSweepColumns = {
+    "flow_velocity", "flow_velocity_error", "discharge_rate", "mean_impulse", "ratio_peak_min",
+    "ratio_error",   "s_max",               "s_max_error",    "frequent_fraction",
+    "cluster_aspect", "regularised_fraction", "events",        "events_per_second"};
+
+// sweep.csv from the plan and whatever points have finished. Returns the number missing.
+int merge(const fs::path& dir, bool quiet) {
+    const std::string plan = slurp(dir / "sweep.json");
+    if (plan.empty()) {
+        std::cerr << "impulse: " << (dir / "sweep.json").string() << ": no sweep plan here\n";
+        return -1;
+    }
+    std::vector<Vary> vary;
+    const std::regex vre("\\{\"key\": \"([^\"]+)\", \"values\": \\[([^\\]]*)\\]\\}");
+    for (std::sregex_iterator it(plan.begin(), plan.end(), vre), end; it != end; ++it) {
+        Vary v{(*it)[1], {}};
+        const std::string list = (*it)[2];
+        const std::regex sre("\"([^\"]*)\"");
+        for (std::sregex_iterator s(list.begin(), list.end(), sre); s != end; ++s) v.values.push_back((*s)[1]);
+        vary.push_back(v);
+    }
+    std::string csv;
+    for (const auto& v : vary) csv += v.key + ",";
+    for (std::size_t k = 0; k < kSweepColumns.size(); ++k) csv += kSweepColumns[k] + (k + 1 < kSweepColumns.size() ? "," : "\n");
+    int missing = 0;
+    for (const auto& p : points_of(vary)) {
+        const fs::path d = dir / p.name;
+        if (!completed(d)) {
+            ++missing;
+            continue;
+        }
+        const std::string s = slurp(d / "summary.json");
+        for (const auto& set : p.sets) csv += set.substr(set.find('=') + 1) + ",";
+        for (std::size_t k = 0; k < kSweepColumns.size(); ++k)
+            csv += summary_field(s, kSweepColumns[k]) + (k + 1 < kSweepColumns.size() ? "," : "\n");
+    }
+    write_file_atomic(dir / "sweep.csv", csv);
+    // The sweep's plot: the ratio against flow velocity, when the points measured both.
+    std::vector<RatioPoint> pts;
+    const Columns c = read_csv(dir / "sweep.csv");
+    if (c.count("flow_velocity") && c.count("ratio_peak_min"))
+        for (std::size_t k = 0; k < c.at("flow_velocity").size(); ++k)
+            if (std::isfinite(c.at("flow_velocity")[k]) && std::isfinite(c.at("ratio_peak_min")[k]))
+                pts.push_back({c.at("flow_velocity")[k], c.at("flow_velocity_error")[k], c.at("ratio_peak_min")[k],
+                               c.at("ratio_error")[k]});
+    if (!pts.empty()) {
+        try {
+            write_plots({{ratio_plot(pts, "P(I_peak)/P(I_min) against flow velocity"), dir / "ratio.png"}});
+        } catch (const std::exception& e) {
+            std::cerr << "impulse: ratio.png not written: " << e.what() << "\n";
+        }
+    }
+    if (!quiet)
+        std::cout << "impulse: wrote " << (dir / "sweep.csv").string()
+                  << (missing ? " (" + std::to_string(missing) + " points not finished yet)" : "")
+                  << "\n";
+    return missing;
+}
+
+void write_sweep_plan(const fs::path& out, const std::string& scene_file, const std::vector<std::string>& sets,
+                      const std::vector<Vary>& vary) {
+    std::string v = "[";
+    for (std::size_t k = 0; k < vary.size(); ++k) {
+        v += (k ? ", " : "") + std::string("{\"key\": ") + json_quote(vary[k].key) + ", \"values\": [";
+        for (std::size_t i = 0; i < vary[k].values.size(); ++i)
+            v += (i ? ", " : "") + json_quote(vary[k].values[i]);
+        v += "]}";
+    }
+    v += "]";
+    std::string base = scene_file.empty() ? "(embedded default)" : scene_file;
+    std::string text = "{\n  \"scene\": " + json_quote(base) + ",\n  \"set\": [";
+    for (std::size_t k = 0; k < sets.size(); ++k) text += (k ? ", " : "") + json_quote(sets[k]);
+    text += "],\n  \"vary\": " + v + ",\n  \"points\": " + std::to_string(points_of(vary).size()) + "\n}\n";
+    write_file_atomic(out / "sweep.json", text);
+}
+
+}  // namespace impulse::cli

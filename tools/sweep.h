@@ -1,0 +1,37 @@
+// Sweeps: the grid of points of --vary lists, the plan file every shard writes (sweep.json), and
+// the merge of finished points into sweep.csv. Used by `sweep`, `merge` and `paper`.
+#pragma once
+#include <filesystem>
+#include <string>
+#include <vector>
+
+namespace impulse::cli {
+
+struct Vary {
+    std::string key;
+    std::vector<std::string> values;
+};
+
+struct Point {
+    std::string name;               // folder name: key=value[,key=value]
+    std::vector<std::string> sets;  // key=value overrides
+};
+
+// The cartesian product of the --vary lists, in order.
+std::vector<Point> points_of(const std::vector<Vary>& vary);
+
+// Writes DIR/sweep.json: the base scene, the --set overrides and the grid.
+void write_sweep_plan(const std::filesystem::path& dir, const std::string& scene_file,
+                      const std::vector<std::string>& sets, const std::vector<Vary>& vary);
+
+// Has the run in `dir` finished (summary.json says "completed": true)?
+bool completed(const std::filesystem::path& dir);
+
+// sweep.csv from the plan and whatever points have finished. Returns the number missing, -1 when
+// DIR holds no plan.
+int merge(const std::filesystem::path& dir, bool quiet);
+
+// The columns of sweep.csv after the varied keys (summary.json fields of each point).
+extern const std::vector<std::string> kSweepColumns;
+
+}  // namespace impulse::cli
