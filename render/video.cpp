@@ -1,5 +1,6 @@
 #include "video.h"
 
+#include <algorithm>
 #include <cstring>
 #include <mutex>
 #include <string>
@@ -109,6 +110,16 @@ void quiet_libav_once() {
     std::call_once(once, [] {
         if (av_log_get_level() == AV_LOG_INFO) av_log_set_level(AV_LOG_WARNING);
     });
+}
+
+// What a movie says its frame rate is: the mp4 demuxer derives avg_frame_rate from the sample
+// table; r_frame_rate (guessed by avformat_find_stream_info) stands in when that is missing.
+// {0, 1} when neither is known.
+AVRational stream_frame_rate(const AVStream* stream) {
+    if (stream->avg_frame_rate.num > 0 && stream->avg_frame_rate.den > 0)
+        return stream->avg_frame_rate;
+    if (stream->r_frame_rate.num > 0 && stream->r_frame_rate.den > 0) return stream->r_frame_rate;
+    return AVRational{0, 1};
 }
 
 }  // namespace
@@ -394,6 +405,259 @@ void VideoEncoder::finish() { impl_->finish(); }
 
 std::int64_t VideoEncoder::frames() const { return impl_->count; }
 
+namespace {
+
+// One part of a movie being joined: its demuxer, the video stream that gets copied, and that
+// stream's first packet, read while the part is checked.
+struct ConcatPart {
+    std::filesystem::path path;
+    std::unique_ptr<AVFormatContext, InputFree> fmt;
+    AVStream* stream = nullptr;  // owned by fmt; nullptr: a movie without frames
+    PacketPtr first;             // nullptr: the stream has no packets
+};
+
+// The part's next packet of its video stream; false at the end.
+bool read_video_packet(ConcatPart& part, AVPacket* packet) {
+    for (;;) {
+        const int err = av_read_frame(part.fmt.get(), packet);
+        if (err == AVERROR_EOF) return false;
+        if (err < 0) fail(part.path, "cannot read a packet", err);
+        if (packet->stream_index == part.stream->index) {
+            if (packet->pts == AV_NOPTS_VALUE || packet->dts == AV_NOPTS_VALUE)
+                fail(part.path, "cannot join: a packet has no timestamp");
+            return true;
+        }
+        av_packet_unref(packet);
+    }
+}
+
+ConcatPart open_part(const std::filesystem::path& path) {
+    ConcatPart part;
+    part.path = path;
+    AVFormatContext* raw = nullptr;
+    // On failure avformat_open_input frees the context itself.
+    int err = avformat_open_input(&raw, path.string().c_str(), nullptr, nullptr);
+    if (err < 0) fail(path, "cannot open", err);
+    part.fmt.reset(raw);
+    // Not strictly needed for mp4 (the header has size, codec and avcC), but it fills in what
+    // only the bitstream says (pixel format, profile, reorder delay), so the joined movie's
+    // parameters are as complete as a remux by the ffmpeg tool. Probed packets stay buffered
+    // and come back from av_read_frame.
+    err = avformat_find_stream_info(part.fmt.get(), nullptr);
+    if (err < 0) fail(path, "cannot read the stream information", err);
+    // A VideoEncoder finished without a single frame leaves an mp4 whose track has no samples,
+    // and the demuxer drops such a track: a resumed run stopped before its first snapshot. It
+    // adds nothing to the movie, so it is skipped rather than refused.
+    if (part.fmt->nb_streams == 0) return part;
+    const int index = av_find_best_stream(part.fmt.get(), AVMEDIA_TYPE_VIDEO, -1, -1, nullptr, 0);
+    if (index < 0) fail(path, "no video stream", index);
+    part.stream = part.fmt->streams[index];
+    // VideoEncoder writes nothing else; anything else a part might have is dropped unread.
+    for (unsigned k = 0; k < part.fmt->nb_streams; ++k)
+        if (static_cast<int>(k) != index) part.fmt->streams[k]->discard = AVDISCARD_ALL;
+
+    part.first.reset(av_packet_alloc());
+    if (!part.first) fail(path, "cannot allocate a packet", AVERROR(ENOMEM));
+    if (!read_video_packet(part, part.first.get())) {
+        part.first.reset();
+        return part;
+    }
+    // A part that began mid-GOP would show its first frames decoded against the previous
+    // part's pictures.
+    if (!(part.first->flags & AV_PKT_FLAG_KEY))
+        fail(path, "cannot join: the part does not start with a key frame");
+    return part;
+}
+
+std::string size_text(const AVCodecParameters* par) {
+    return std::to_string(par->width) + "x" + std::to_string(par->height);
+}
+std::string rate_text(AVRational rate) {
+    return rate.den == 1 ? std::to_string(rate.num)
+                         : std::to_string(rate.num) + "/" + std::to_string(rate.den);
+}
+
+// Refuses a part that cannot be stream-copied after the first one: the joined movie has a
+// single track with the first part's parameters, and a player applies them to every packet.
+void check_joinable(const ConcatPart& first, const ConcatPart& part) {
+    const AVCodecParameters* a = first.stream->codecpar;
+    const AVCodecParameters* b = part.stream->codecpar;
+    const std::string against = " (the first part, " + first.path.string() + ", has ";
+    if (b->codec_id != a->codec_id)
+        fail(part.path, std::string("cannot join: codec ") + avcodec_get_name(b->codec_id) +
+                            against + avcodec_get_name(a->codec_id) + ")");
+    if (b->width != a->width || b->height != a->height)
+        fail(part.path, "cannot join: size " + size_text(b) + against + size_text(a) + ")");
+    const AVRational rate_a = stream_frame_rate(first.stream);
+    const AVRational rate_b = stream_frame_rate(part.stream);
+    if (av_cmp_q(rate_a, rate_b) != 0)
+        fail(part.path,
+             "cannot join: " + rate_text(rate_b) + " frames/s" + against + rate_text(rate_a) + ")");
+    // MP4 keeps H.264's SPS/PPS once per track (avcC), not in the packets, and every part's
+    // encoder wrote its own. Parts from identical encoder settings have byte-identical avcC, so
+    // the first part's serves them all; a difference means different settings (preset, profile,
+    // size in macroblocks...), and this part's packets would be decoded with parameter sets
+    // they were not encoded for: garbage or a decoder error rather than a clean failure here.
+    if (b->extradata_size != a->extradata_size ||
+        (a->extradata_size > 0 &&
+         std::memcmp(a->extradata, b->extradata, static_cast<std::size_t>(a->extradata_size)) != 0))
+        fail(part.path,
+             "cannot join: its codec headers (H.264 SPS/PPS) differ from those of the "
+             "first part, " +
+                 first.path.string() + " (made with other encoder settings?)");
+}
+
+// Removes the temporary movie unless it was renamed into place. Declared before the muxer that
+// writes it, so the muxer is closed first: not every platform removes an open file.
+struct TmpFile {
+    std::filesystem::path path;
+    bool keep = false;
+    explicit TmpFile(std::filesystem::path p) : path(std::move(p)) {}
+    TmpFile(const TmpFile&) = delete;
+    TmpFile& operator=(const TmpFile&) = delete;
+    ~TmpFile() {
+        if (keep) return;
+        std::error_code ec;
+        std::filesystem::remove(path, ec);
+    }
+};
+
+}  // namespace
+
+void concat_movies(const std::vector<std::filesystem::path>& parts,
+                   const std::filesystem::path& out) {
+    if (parts.empty()) fail(out, "no parts to join");
+    quiet_libav_once();
+
+    // Every part is opened and checked, up to its first packet, before the output exists, so a
+    // part that does not fit costs nothing and leaves nothing behind.
+    std::vector<ConcatPart> inputs;
+    inputs.reserve(parts.size());
+    for (const auto& p : parts) {
+        ConcatPart part = open_part(p);
+        if (part.stream) inputs.push_back(std::move(part));
+    }
+    if (inputs.empty())
+        fail(out, "none of the " + std::to_string(parts.size()) + " parts has any frames");
+    const ConcatPart& first = inputs.front();
+    const AVRational rate = stream_frame_rate(first.stream);
+    if (rate.num <= 0) fail(first.path, "cannot join: the frame rate is unknown");
+    for (std::size_t k = 1; k < inputs.size(); ++k) check_joinable(first, inputs[k]);
+
+    std::filesystem::path tmp = out;
+    tmp += ".tmp";
+    TmpFile tmp_file(tmp);
+    std::unique_ptr<AVFormatContext, OutputFree> fmt;
+    {
+        AVFormatContext* raw = nullptr;
+        // The muxer is named because "<out>.tmp" says nothing about the format.
+        const int err = avformat_alloc_output_context2(&raw, nullptr, "mp4", tmp.string().c_str());
+        if (err < 0 || !raw)
+            fail(tmp, "cannot set up the mp4 muxer", err < 0 ? err : AVERROR(ENOMEM));
+        fmt.reset(raw);
+    }
+    AVStream* stream = avformat_new_stream(fmt.get(), nullptr);  // owned by fmt
+    if (!stream) fail(tmp, "cannot add a video stream", AVERROR(ENOMEM));
+    int err = avcodec_parameters_copy(stream->codecpar, first.stream->codecpar);
+    if (err < 0) fail(tmp, "cannot copy the codec parameters", err);
+    // The input's tag is the mp4 demuxer's ("avc1"); 0 lets the muxer choose its own.
+    stream->codecpar->codec_tag = 0;
+    // The muxer may pick a finer time base in avformat_write_header; packets are rescaled to
+    // whatever it chose.
+    stream->time_base = first.stream->time_base;
+    stream->avg_frame_rate = rate;
+    stream->sample_aspect_ratio = first.stream->sample_aspect_ratio;
+
+    err = avio_open(&fmt->pb, tmp.string().c_str(), AVIO_FLAG_WRITE);
+    if (err < 0) fail(tmp, "cannot open for writing", err);
+    {
+        Dict opts;
+        // As in VideoEncoder: the index in front of the data, so a browser can start playing
+        // before it has the whole file.
+        av_dict_set(&opts.d, "movflags", "+faststart", 0);
+        err = avformat_write_header(fmt.get(), &opts.d);
+        if (err < 0) fail(tmp, "cannot write the mp4 header", err);
+        if (av_dict_count(opts.d) != 0)
+            fail(tmp, "the mp4 muxer did not accept movflags=+faststart");
+    }
+    const AVRational out_tb = stream->time_base;
+
+    // How far dts runs behind pts at the start of each part (its B-frame reorder delay; the
+    // first packet is the key frame, shown first). x264 only delays dts once it has seen as many
+    // frames as its B-frame delay, so with "medium" a part of a single frame has dts == pts
+    // while longer parts run two frames behind. Moving dts by the same amount as pts would then
+    // leave a hole in the decode timeline after such a part (mp4 stores durations as dts
+    // differences: the frame before it would last three frames, and the frame rate read back
+    // would be off), or, before a longer part, make dts go backwards, which the muxer refuses.
+    // So every part's dts are moved to the largest delay: dts only ever move earlier, never past
+    // their pts, and the decode timeline runs on without gaps.
+    std::vector<std::int64_t> delays;
+    std::int64_t max_delay = 0;
+    for (const ConcatPart& part : inputs) {
+        const std::int64_t delay = part.first ? av_rescale_q(part.first->pts - part.first->dts,
+                                                             part.stream->time_base, out_tb)
+                                              : 0;
+        delays.push_back(delay);
+        max_delay = std::max(max_delay, delay);
+    }
+
+    const PacketPtr packet(av_packet_alloc());
+    if (!packet) fail(tmp, "cannot allocate a packet", AVERROR(ENOMEM));
+    // In the output time base: where the next part begins (the end of everything written so far)
+    // and the last decode timestamp, which the muxer needs strictly increasing.
+    std::int64_t next_start = 0;
+    std::int64_t last_dts = AV_NOPTS_VALUE;
+    for (std::size_t p = 0; p < inputs.size(); ++p) {
+        ConcatPart& part = inputs[p];
+        if (!part.first) continue;
+        const AVRational in_tb = part.stream->time_base;
+        // One frame in the part's time base, for a packet that comes without a duration.
+        const std::int64_t frame_ticks =
+            std::max<std::int64_t>(av_rescale_q(1, av_inv_q(rate), in_tb), 1);
+        // The key frame is presented first (x264 starts every movie with a closed GOP), so its
+        // pts is where the part begins.
+        const std::int64_t start = part.first->pts;
+        const std::int64_t dts_lead = max_delay - delays[p];
+        std::int64_t end = next_start;
+        av_packet_move_ref(packet.get(), part.first.get());
+        do {
+            if (packet->duration <= 0) packet->duration = frame_ticks;
+            packet->pts -= start;
+            packet->dts -= start;
+            av_packet_rescale_ts(packet.get(), in_tb, out_tb);
+            packet->pts += next_start;
+            packet->dts += next_start - dts_lead;
+            // Cannot happen with VideoEncoder's parts (see the delays above); the muxer's own
+            // message would not say which part it was.
+            if (last_dts != AV_NOPTS_VALUE && packet->dts <= last_dts)
+                fail(part.path,
+                     "cannot join: its decode timestamps would overlap the previous part's");
+            last_dts = packet->dts;
+            // With B-frames the last packet read is not the last one shown, hence the maximum.
+            end = std::max(end, packet->pts + packet->duration);
+            packet->stream_index = stream->index;
+            packet->pos = -1;
+            // Takes the packet's reference, leaving it blank for the next read.
+            err = av_interleaved_write_frame(fmt.get(), packet.get());
+            if (err < 0) fail(tmp, "cannot write a packet", err);
+        } while (read_video_packet(part, packet.get()));
+        next_start = end;
+    }
+
+    err = av_write_trailer(fmt.get());
+    if (err < 0) fail(tmp, "cannot write the mp4 trailer", err);
+    // Closing flushes the last buffered bytes, so a full disk shows up here.
+    err = avio_closep(&fmt->pb);
+    if (err < 0) fail(tmp, "cannot close", err);
+    // Closed before the rename, so `out` may also be one of the parts (and Windows, which does
+    // not replace open files, would manage too).
+    inputs.clear();
+    std::error_code ec;
+    std::filesystem::rename(tmp, out, ec);
+    if (ec) fail(out, "cannot rename " + tmp.string() + " into place: " + ec.message());
+    tmp_file.keep = true;
+}
+
 DecodedVideo decode_video(const std::filesystem::path& path, int max_frames) {
     AVFormatContext* raw = nullptr;
     // On failure avformat_open_input frees the context itself.
@@ -423,10 +687,8 @@ DecodedVideo decode_video(const std::filesystem::path& path, int max_frames) {
     DecodedVideo out;
     out.width = stream->codecpar->width;
     out.height = stream->codecpar->height;
-    const AVRational rate = stream->avg_frame_rate.num > 0 && stream->avg_frame_rate.den > 0
-                                ? stream->avg_frame_rate
-                                : stream->r_frame_rate;
-    out.fps = rate.num > 0 && rate.den > 0 ? av_q2d(rate) : 0.0;
+    const AVRational rate = stream_frame_rate(stream);
+    out.fps = rate.num > 0 ? av_q2d(rate) : 0.0;
     out.codec = avcodec_get_name(stream->codecpar->codec_id);
     const char* pix = av_get_pix_fmt_name(static_cast<AVPixelFormat>(stream->codecpar->format));
     out.pixel_format = pix ? pix : "";

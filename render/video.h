@@ -7,6 +7,8 @@
 #include <cstdint>
 #include <filesystem>
 #include <memory>
+#include <string>
+#include <vector>
 
 #include "image.h"
 
@@ -45,6 +47,12 @@ private:
     struct Impl;
     std::unique_ptr<Impl> impl_;
 };
+
+// Joins MP4 movies made by VideoEncoder with the same size and frame rate into one, without
+// re-encoding (stream copy; each part starts with a key frame), timestamps continuing from one
+// part to the next. Written to "<out>.tmp" and renamed. Throws RenderError naming the part that
+// does not fit. Used when a run resumed from a checkpoint has its movie in several parts.
+void concat_movies(const std::vector<std::filesystem::path>& parts, const std::filesystem::path& out);
 
 // Reads a movie back (for the tests and `impulse diff` on movies): every frame decoded as RGBA.
 struct DecodedVideo {

@@ -5,6 +5,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <random>
@@ -301,4 +302,237 @@ TEST_CASE("an unknown x264 preset is reported and leaves no file", "[video]") {
     CHECK_THROWS_WITH(render::VideoEncoder(movie, 64, 48, options),
                       Catch::Contains("no-such-preset"));
     CHECK(fs::is_empty(dir.path));
+}
+
+namespace {
+
+// Part p of a joined movie: `n` flat frames, frame k of the whole movie in colour `first + k`,
+// so every decoded frame says which input frame it came from.
+render::Image flat_frame(int index, int w = 64, int h = 48) {
+    render::Image img(w, h);
+    const auto r = static_cast<std::uint8_t>(30 + 17 * index);
+    const auto g = static_cast<std::uint8_t>(220 - 13 * index);
+    const auto b = static_cast<std::uint8_t>(60 + 29 * (index % 7));
+    for (std::size_t i = 0; i < img.rgba.size(); i += 4) {
+        img.rgba[i] = r;
+        img.rgba[i + 1] = g;
+        img.rgba[i + 2] = b;
+        img.rgba[i + 3] = 255;
+    }
+    return img;
+}
+
+void encode_part(const fs::path& movie, int first, int n, const render::VideoOptions& options,
+                 int w = 64, int h = 48) {
+    render::VideoEncoder enc(movie, w, h, options);
+    for (int k = 0; k < n; ++k) enc.add(flat_frame(first + k, w, h));
+    enc.finish();
+}
+
+// Consecutive parts of counts[p] frames, numbered on from one part to the next.
+std::vector<fs::path> encode_parts(const fs::path& dir, const render::VideoOptions& options,
+                                   const std::vector<int>& counts = {4, 5, 3}) {
+    std::vector<fs::path> parts;
+    int first = 0;
+    for (std::size_t p = 0; p < counts.size(); ++p) {
+        parts.push_back(dir / ("part" + std::to_string(p) + ".mp4"));
+        encode_part(parts.back(), first, counts[p], options);
+        first += counts[p];
+    }
+    return parts;
+}
+
+// Frame count as ffprobe reads it: a second, independent demuxer and decoder. A missing ffprobe
+// fails the test (empty output) rather than skipping it.
+std::string ffprobe_frames(const fs::path& movie) {
+    const std::string cmd =
+        "ffprobe -v error -count_frames -show_entries stream=nb_read_frames "
+        "-of csv=p=0 '" +
+        movie.string() + "' 2>&1";
+    FILE* pipe = popen(cmd.c_str(), "r");
+    REQUIRE(pipe != nullptr);
+    std::string text;
+    char buf[256];
+    while (std::fgets(buf, sizeof buf, pipe)) text += buf;
+    const int status = pclose(pipe);
+    INFO("ffprobe said: " << text);
+    CHECK(status == 0);
+    while (!text.empty() && (text.back() == '\n' || text.back() == '\r' || text.back() == ' '))
+        text.pop_back();
+    return text;
+}
+
+void check_joined(const render::DecodedVideo& v, std::size_t frames, int fps) {
+    CHECK(v.width == 64);
+    CHECK(v.height == 48);
+    CHECK(v.codec == "h264");
+    CHECK(v.fps == Approx(fps).margin(1e-9));
+    REQUIRE(v.frames.size() == frames);
+    REQUIRE(v.pts.size() == frames);
+    for (std::size_t k = 0; k < frames; ++k) {
+        INFO("frame " << k);
+        if (k > 0) CHECK(v.pts[k] > v.pts[k - 1]);
+        CHECK(std::abs(static_cast<double>(v.pts[k]) * v.time_base - static_cast<double>(k) / fps) <
+              1e-6);
+        CHECK(mean_rgb_difference(v.frames[k], flat_frame(static_cast<int>(k))) < 3.0);
+    }
+}
+
+}  // namespace
+
+TEST_CASE("concat_movies joins parts with continuing timestamps", "[video][concat]") {
+    TempDir dir;
+    render::VideoOptions options;
+    options.fps = 25;
+    const std::vector<fs::path> parts = encode_parts(dir.path, options);
+    const fs::path movie = dir.path / "joined.mp4";
+    render::concat_movies(parts, movie);
+    CHECK_FALSE(fs::exists(tmp_of(movie)));
+    REQUIRE(fs::exists(movie));
+    check_joined(render::decode_video(movie), 12, 25);
+    CHECK(ffprobe_frames(movie) == "12");
+    // The parts are read, not consumed.
+    for (const auto& p : parts) CHECK(fs::exists(p));
+}
+
+TEST_CASE("concat_movies keeps timestamps k over fps for parts with B-frames", "[video][concat]") {
+    // "medium" reorders frames: dts runs behind pts, and the first part's starts negative.
+    TempDir dir;
+    render::VideoOptions options;
+    options.fps = 25;
+    options.preset = "medium";
+    const std::vector<fs::path> parts = encode_parts(dir.path, options);
+    const fs::path movie = dir.path / "joined.mp4";
+    render::concat_movies(parts, movie);
+    CHECK_FALSE(fs::exists(tmp_of(movie)));
+    check_joined(render::decode_video(movie), 12, 25);
+    CHECK(ffprobe_frames(movie) == "12");
+}
+
+TEST_CASE("concat_movies joins B-frame parts shorter than the reorder delay", "[video][concat]") {
+    // x264 puts dts behind pts only once it has seen two frames, so a one-frame "medium" part
+    // has dts == pts while its neighbours run two frames behind. Copied naively, dts would go
+    // backwards into the next part (the muxer refuses) or leave a hole after it (the frame rate
+    // read back from the mp4 sample table comes out wrong).
+    const std::vector<std::vector<int>> cases = {{4, 1, 3}, {1, 4}, {3, 1}, {1, 1, 2}};
+    for (const std::vector<int>& counts : cases) {
+        TempDir dir;
+        std::string name;
+        std::size_t total = 0;
+        for (int n : counts) {
+            name += std::to_string(n) + " ";
+            total += static_cast<std::size_t>(n);
+        }
+        INFO("parts of " << name << "frames");
+        render::VideoOptions options;
+        options.fps = 25;
+        options.preset = "medium";
+        const std::vector<fs::path> parts = encode_parts(dir.path, options, counts);
+        const fs::path movie = dir.path / "joined.mp4";
+        REQUIRE_NOTHROW(render::concat_movies(parts, movie));
+        check_joined(render::decode_video(movie), total, 25);
+        CHECK(ffprobe_frames(movie) == std::to_string(total));
+    }
+}
+
+TEST_CASE("concat_movies skips a part without frames", "[video][concat]") {
+    // A resumed run stopped before its first snapshot: the mp4 demuxer sees no track at all.
+    TempDir dir;
+    render::VideoOptions options;
+    options.fps = 25;
+    const std::vector<fs::path> parts = encode_parts(dir.path, options, {3, 0, 4, 0});
+    const fs::path movie = dir.path / "joined.mp4";
+    render::concat_movies(parts, movie);
+    check_joined(render::decode_video(movie), 7, 25);
+    CHECK(ffprobe_frames(movie) == "7");
+
+    const fs::path none = dir.path / "none.mp4";
+    CHECK_THROWS_WITH(render::concat_movies({parts[1], parts[3]}, none),
+                      Catch::Contains("none.mp4") && Catch::Contains("frames"));
+    CHECK_FALSE(fs::exists(none));
+    CHECK_FALSE(fs::exists(tmp_of(none)));
+}
+
+TEST_CASE("concat_movies of one part is a remux of it", "[video][concat]") {
+    TempDir dir;
+    render::VideoOptions options;
+    options.fps = 25;
+    const fs::path part = dir.path / "only.mp4";
+    encode_part(part, 0, 6, options);
+    const fs::path movie = dir.path / "joined.mp4";
+    render::concat_movies({part}, movie);
+    const render::DecodedVideo a = render::decode_video(part);
+    const render::DecodedVideo b = render::decode_video(movie);
+    check_joined(b, 6, 25);
+    CHECK(b.pts == a.pts);
+    CHECK(b.time_base == a.time_base);
+    for (std::size_t k = 0; k < a.frames.size(); ++k) CHECK(b.frames[k].rgba == a.frames[k].rgba);
+    CHECK(ffprobe_frames(movie) == "6");
+}
+
+TEST_CASE("concat_movies refuses parts that do not fit and leaves no file", "[video][concat]") {
+    TempDir dir;
+    render::VideoOptions options;
+    options.fps = 25;
+    const fs::path a = dir.path / "a.mp4";
+    const fs::path b = dir.path / "b.mp4";
+    encode_part(a, 0, 3, options);
+    encode_part(b, 3, 3, options);
+    const fs::path movie = dir.path / "joined.mp4";
+    const auto nothing_written = [&] {
+        CHECK_FALSE(fs::exists(movie));
+        CHECK_FALSE(fs::exists(tmp_of(movie)));
+    };
+
+    SECTION("a part of another size") {
+        const fs::path small = dir.path / "small.mp4";
+        encode_part(small, 3, 2, options, 32, 24);
+        CHECK_THROWS_AS(render::concat_movies({a, small, b}, movie), render::RenderError);
+        CHECK_THROWS_WITH(
+            render::concat_movies({a, small, b}, movie),
+            Catch::Contains("small.mp4") && Catch::Contains("32x24") && Catch::Contains("64x48"));
+        nothing_written();
+    }
+    SECTION("a part of another frame rate") {
+        const fs::path fast = dir.path / "fast.mp4";
+        render::VideoOptions fast_options = options;
+        fast_options.fps = 30;
+        encode_part(fast, 3, 2, fast_options);
+        CHECK_THROWS_WITH(render::concat_movies({a, b, fast}, movie),
+                          Catch::Contains("fast.mp4") && Catch::Contains("30 frames/s") &&
+                              Catch::Contains("has 25"));
+        nothing_written();
+    }
+    SECTION("a part from other encoder settings") {
+        // Same size, codec and rate, but another preset: other SPS/PPS in its avcC.
+        const fs::path medium = dir.path / "medium.mp4";
+        render::VideoOptions medium_options = options;
+        medium_options.preset = "medium";
+        encode_part(medium, 3, 2, medium_options);
+        CHECK_THROWS_WITH(render::concat_movies({a, medium}, movie),
+                          Catch::Contains("medium.mp4") && Catch::Contains("SPS/PPS"));
+        nothing_written();
+    }
+    SECTION("a part that is not a movie") {
+        const fs::path junk = dir.path / "junk.mp4";
+        {
+            FILE* f = std::fopen(junk.string().c_str(), "wb");
+            REQUIRE(f != nullptr);
+            std::fputs("not a movie", f);
+            std::fclose(f);
+        }
+        CHECK_THROWS_WITH(render::concat_movies({a, junk}, movie), Catch::Contains("junk.mp4"));
+        nothing_written();
+    }
+    SECTION("a missing part") {
+        CHECK_THROWS_WITH(render::concat_movies({a, dir.path / "gone.mp4"}, movie),
+                          Catch::Contains("gone.mp4"));
+        nothing_written();
+    }
+    SECTION("no parts at all") {
+        CHECK_THROWS_AS(render::concat_movies({}, movie), render::RenderError);
+        nothing_written();
+    }
+    // The good parts are untouched by a refused join.
+    CHECK(render::decode_video(a).frames.size() == 3);
 }
