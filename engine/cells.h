@@ -41,6 +41,21 @@ public:
     int head(int cell) const { return head_[cell]; }
     int next(int particle) const { return next_[particle]; }
 
+    // The linked lists, for checkpoints: their order is the neighbour scan order, which fixes
+    // tie-breaking, so a resumed run must get them back exactly.
+    template <class Io>
+    void serialize_lists(Io& io) {
+        io.vec(head_);
+        io.vec(next_);
+        io.vec(prev_);
+    }
+    template <class Io>
+    void serialize_lists(Io& io) const {
+        io.vec(head_);
+        io.vec(next_);
+        io.vec(prev_);
+    }
+
     // Walls reachable from a cell.
     void assign_walls(const std::vector<Wall>& walls, double radius);
     const std::uint16_t* walls_begin(int cell) const { return wall_idx_.data() + wall_off_[cell]; }

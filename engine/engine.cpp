@@ -311,3 +311,77 @@ Snapshot Engine::snapshot(std::int64_t event) const {
 }
 
 }  // namespace impulse
+
+namespace impulse {
+
+// Version 1 layout: counts, clocks, stall detector, then per-disk state, TC clocks, pending
+// events, queue leaves, cell lists, random state. The scene itself travels beside it (the caller
+// stores scene_to_toml), and geometry, parameters and wall lists are rebuilt from it.
+void Engine::save(CheckpointWriter& out) const {
+    out.section("engine.v1");
+    out.pod(static_cast<std::uint64_t>(disk_.size()));
+    out.pod(counts_);
+    out.pod(now_);
+    out.pod(t_offset_);
+    out.pod(max_overlap_);
+    out.pod(collisions_done_);
+    out.pod(stall_run_events_);
+    out.pod(p_.stall_span);
+    out.pod(static_cast<std::int32_t>(p_.regularise));
+    out.vec(stall_ring_);
+    for (const DiskState& d : disk_) {
+        const double x[5] = {d.r.x(), d.r.y(), d.v.x(), d.v.y(), d.t};
+        out.pod(x);
+        out.pod(d.count);
+        out.pod(d.cell);
+    }
+    out.vec(t_last_);
+    out.vec(pending_);
+    out.vec(queue_.leaf_times());
+    cells_.serialize_lists(out);
+    std::uint64_t rng[4];
+    rng_.get_state(rng);
+    out.pod(rng);
+    if (!records_.empty()) throw CheckpointError("checkpoint in the middle of a window");
+}
+
+void Engine::load(CheckpointReader& in) {
+    in.section("engine.v1");
+    std::uint64_t n = 0;
+    in.pod(n);
+    if (n != disk_.size())
+        throw CheckpointError("checkpoint holds " + std::to_string(n) + " disks, the scene " +
+                              std::to_string(disk_.size()));
+    in.pod(counts_);
+    in.pod(now_);
+    in.pod(t_offset_);
+    in.pod(max_overlap_);
+    in.pod(collisions_done_);
+    in.pod(stall_run_events_);
+    in.pod(p_.stall_span);
+    std::int32_t reg = 0;
+    in.pod(reg);
+    if (reg != static_cast<std::int32_t>(p_.regularise)) throw CheckpointError("checkpoint: regularisation differs");
+    in.vec(stall_ring_);
+    for (DiskState& d : disk_) {
+        double x[5];
+        in.pod(x);
+        d.r = Vec2(x[0], x[1]);
+        d.v = Vec2(x[2], x[3]);
+        d.t = x[4];
+        in.pod(d.count);
+        in.pod(d.cell);
+    }
+    in.vec(t_last_);
+    in.vec(pending_);
+    std::vector<double> leaves;
+    in.vec(leaves);
+    queue_.set_leaf_times(leaves);
+    cells_.serialize_lists(in);
+    std::uint64_t rng[4];
+    in.pod(rng);
+    rng_.set_state(rng);
+    records_.clear();
+}
+
+}  // namespace impulse

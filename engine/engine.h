@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "cells.h"
+#include "checkpoint.h"
 #include "hopper.h"
 #include "observe/observer.h"
 #include "particles.h"
@@ -90,6 +91,12 @@ public:
     std::uint64_t state_hash() const;
     Snapshot snapshot(std::int64_t event) const;
     std::vector<std::string> effects() const { return effects_; }
+
+    // Checkpoints (engine/checkpoint.h): every piece of mutable state, so that load() on an
+    // Engine built from the same scene continues exactly where save() was called. Call between
+    // run()s (no window is half-filled then).
+    void save(CheckpointWriter& out) const;
+    void load(CheckpointReader& in);
 
     // Mutable access for the loop (engine_loop.h).
     template <class Config>

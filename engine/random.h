@@ -37,6 +37,14 @@ public:
         return std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * M_PI * u2);
     }
 
+    // Checkpoints.
+    void get_state(std::uint64_t out[4]) const {
+        for (int k = 0; k < 4; ++k) out[k] = s_[k];
+    }
+    void set_state(const std::uint64_t in[4]) {
+        for (int k = 0; k < 4; ++k) s_[k] = in[k];
+    }
+
 private:
     static std::uint64_t rotl(std::uint64_t x, int k) { return (x << k) | (x >> (64 - k)); }
     static std::uint64_t splitmix64(std::uint64_t& x) {

@@ -51,6 +51,18 @@ public:
         rebuild();
     }
 
+    // Checkpoints: the leaves' times decide every inner node (each is the winner of its children,
+    // updates included), so saving the leaves and rebuilding restores the tree exactly.
+    std::vector<double> leaf_times() const {
+        std::vector<double> t(leaves_);
+        for (std::size_t i = 0; i < leaves_; ++i) t[i] = node_[leaves_ + i].t;
+        return t;
+    }
+    void set_leaf_times(const std::vector<double>& t) {
+        for (std::size_t i = 0; i < leaves_ && i < t.size(); ++i) node_[leaves_ + i].t = t[i];
+        rebuild();
+    }
+
 private:
     struct Node {
         double t;

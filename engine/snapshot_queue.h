@@ -67,6 +67,15 @@ public:
         not_full_.notify_all();
     }
 
+    // Opens a closed queue again for a new consumer (a render pipeline restarted after a
+    // checkpoint); counts start afresh.
+    void reopen() {
+        std::lock_guard<std::mutex> lock(m_);
+        closed_ = false;
+        items_.clear();
+        waits_ = 0;
+    }
+
     std::int64_t waits() const {
         std::lock_guard<std::mutex> lock(m_);
         return waits_;

@@ -60,7 +60,7 @@ void FrameSink::render_loop(std::promise<void> ready) {
     }
     ready.set_value();
     Image frame;
-    std::int64_t index = 0;
+    std::int64_t index = opt_.first_index;
     // After an error every thread keeps draining its queue, so the engine never blocks on it.
     while (auto s = queue_.pop()) {
         if (failed_) continue;

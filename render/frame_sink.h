@@ -30,6 +30,7 @@ struct SinkOptions {
     int frame_every = 1;              // PNG for every n-th snapshot
     VideoOptions video;
     std::filesystem::path latest;     // empty, or a PNG rewritten (atomically) with each frame
+    std::int64_t first_index = 0;     // index of the first snapshot (a run resumed from a checkpoint)
 };
 
 class FrameSink {

@@ -11,12 +11,16 @@ target_link_libraries(test_main PUBLIC Catch2::Catch2)
 add_executable(engine_tests
     engine/test_predict.cpp engine/test_collide.cpp engine/test_walls.cpp
     engine/test_collapse.cpp engine/test_gas.cpp engine/test_hopper.cpp engine/test_scene.cpp
-    engine/test_measure.cpp engine/test_model.cpp)
+    engine/test_measure.cpp engine/test_model.cpp engine/test_checkpoint.cpp engine/test_stress.cpp)
 target_include_directories(engine_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(engine_tests PRIVATE test_main impulse_engine)
 # --warn NoTests: a test name that matches nothing fails instead of passing silently.
-catch_discover_tests(engine_tests TEST_PREFIX "engine: " EXTRA_ARGS --warn NoTests
+catch_discover_tests(engine_tests TEST_PREFIX "engine: " TEST_SPEC "~[stress-long]" EXTRA_ARGS --warn NoTests
     PROPERTIES LABELS engine ENVIRONMENT "${IMPULSE_TEST_ENV}")
+# The long stress form (1e7 collisions per hard case): its own label, so CI runs it in the release
+# build and leaves it out under the sanitizers (ctest -LE stress-long).
+catch_discover_tests(engine_tests TEST_PREFIX "stress-long: " TEST_SPEC "[stress-long]" EXTRA_ARGS --warn NoTests
+    PROPERTIES LABELS stress-long ENVIRONMENT "${IMPULSE_TEST_ENV}")
 
 add_subdirectory(cli)
 add_subdirectory(render)

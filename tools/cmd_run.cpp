@@ -31,6 +31,8 @@ void add_run_command(CLI::App& app, int& exit_code) {
         std::uint64_t seed = 0;
         std::string out = "out";
         bool quiet = false;
+        std::int64_t checkpoint_every = 0;
+        std::string resume;
     };
     auto args = std::make_shared<Args>();
     CLI::App* run = app.add_subcommand(
@@ -45,8 +47,45 @@ void add_run_command(CLI::App& app, int& exit_code) {
     CLI::Option* seed = run->add_option("--seed", args->seed, "random seed (run.seed; default 1)");
     run->add_option("--out", args->out, "output folder (created; default out)");
     run->add_flag("--quiet,-q", args->quiet, "no progress line on stderr");
+    run->add_option("--checkpoint-every", args->checkpoint_every,
+                    "write OUT/checkpoint.bin every N collisions (rounded up to 1e5-collision chunks); "
+                    "an interrupted run resumes from the last one (default 0: never)")
+        ->check(CLI::Range(std::int64_t{1}, std::int64_t{1} << 60));
+    run->add_option("--resume", args->resume,
+                    "continue the run in DIR from DIR/checkpoint.bin, bit for bit as if it had never "
+                    "stopped (its scene, seed and checkpoint interval come from the checkpoint)")
+        ->type_name("DIR");
     run->footer(scene_keys_help());
     run->callback([args, events, seed, &exit_code] {
+        if (!args->resume.empty()) {
+            if (!args->src.file.empty() || !args->src.sets.empty() || events->count() || seed->count()) {
+                std::cerr << "impulse: --resume takes the scene from the checkpoint: no scene, --set, "
+                             "--events or --seed with it\n";
+                exit_code = 2;
+                return;
+            }
+            std::string toml, bytes;
+            if (auto err = read_checkpoint(args->resume, toml, bytes); !err.empty()) {
+                std::cerr << "impulse: " << err << "\n";
+                exit_code = 2;
+                return;
+            }
+            SceneResult res = load_scene_text(toml, (std::filesystem::path(args->resume) / "checkpoint.bin").string());
+            if (!res.error.empty()) {
+                std::cerr << "impulse: " << res.error << "\n";
+                exit_code = 2;
+                return;
+            }
+            SimulateOptions opt;
+            opt.out = args->resume;
+            opt.progress = !args->quiet && isatty(STDERR_FILENO);
+            opt.resume = std::move(bytes);
+            // The interval comes from the checkpoint: it is part of the run (it splits the movie).
+            exit_code = simulate(res.scene, opt);
+            if (exit_code == 0 && !args->quiet)
+                std::cout << "impulse: wrote " << (opt.out / "summary.json").string() << "\n";
+            return;
+        }
         SceneSource src = args->src;
         if (events->count()) src.sets.push_back("run.events=" + std::to_string(args->events));
         if (seed->count()) src.sets.push_back("run.seed=" + std::to_string(args->seed));
@@ -59,6 +98,7 @@ void add_run_command(CLI::App& app, int& exit_code) {
         SimulateOptions opt;
         opt.out = args->out;
         opt.progress = !args->quiet && isatty(STDERR_FILENO);
+        opt.checkpoint_every = args->checkpoint_every;
         exit_code = simulate(res.scene, opt);
         if (exit_code == 0 && !args->quiet)
             std::cout << "impulse: wrote " << (opt.out / "summary.json").string() << "\n";

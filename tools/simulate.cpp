@@ -6,6 +6,7 @@
 #include <sstream>
 #include <iostream>
 #include <memory>
+#include <fstream>
 
 #include "check.h"
 #include "engine.h"
@@ -18,6 +19,8 @@
 #include "trajectory.h"
 #include "figures.h"
 #include "frame_sink.h"
+#include "video.h"
+#include "checkpoint.h"
 #include "observe/snapshots.h"
 #include "scene_keys.h"
 
@@ -183,6 +186,11 @@ int simulate(const SceneDef& scene, const SimulateOptions& opt) {
         std::cerr << "impulse: " << err << "\n";
         return 2;
     }
+    if ((opt.checkpoint_every > 0 || !opt.resume.empty()) && scene.output.trajectory != "none") {
+        std::cerr << "impulse: output.trajectory cannot be combined with checkpoints yet (the "
+                     "trajectory file is not resumable)\n";
+        return 2;
+    }
     write_file_atomic(opt.out / "scene.resolved.toml",
                       "# impulse: every parameter of this run as used; `impulse run` on this file "
                       "reproduces it.\n" + scene_to_toml(scene));
@@ -211,17 +219,77 @@ int simulate(const SceneDef& scene, const SimulateOptions& opt) {
     BoundedQueue<Snapshot> frame_queue(16), trajectory_queue(16);
     std::vector<BoundedQueue<Snapshot>*> queues;
     std::unique_ptr<render::FrameSink> sink;
-    if (scene.output.movie || scene.output.frames) {
+    const bool renders = scene.output.movie || scene.output.frames;
+    // With checkpoints the movie is made in parts, one per checkpoint interval, joined at the end:
+    // a resumed run then rebuilds exactly the parts an uninterrupted one makes.
+    std::int64_t checkpoint_every = opt.checkpoint_every;
+    if (!opt.resume.empty()) {  // the interval is part of the run (it splits the movie): keep it
+        CheckpointReader peek(opt.resume);
+        try {
+            peek.str();
+            peek.str();
+            peek.section("simulate.v1");
+            peek.pod(checkpoint_every);
+        } catch (const CheckpointError& e) {
+            std::cerr << "impulse: " << (opt.out / "checkpoint.bin").string() << ": " << e.what() << "\n";
+            return 2;
+        }
+    }
+    const bool movie_parts = scene.output.movie && checkpoint_every > 0;
+    std::int64_t frames_before = 0, pngs_before = 0, snapshot_waits = 0;
+    std::int32_t movie_part = 0;
+    auto part_name = [](std::int32_t k) {
+        char b[32];
+        std::snprintf(b, sizeof b, "movie.part%03d.mp4", static_cast<int>(k));
+        return std::string(b);
+    };
+    auto start_sink = [&] {
         render::SinkOptions so;
         so.style = frame_style(scene.output);
-        if (scene.output.movie) so.movie = opt.out / "movie.mp4";
+        if (scene.output.movie) so.movie = opt.out / (movie_parts ? part_name(movie_part) : "movie.mp4");
         if (scene.output.frames) so.frames_dir = opt.out / "frames";
         so.frame_every = static_cast<int>(scene.output.frame_every);
+        so.first_index = frames_before;
         so.video.fps = static_cast<int>(scene.output.fps);
         so.video.preset = scene.output.video_preset.c_str();  // scene outlives the sink
         so.video.crf = static_cast<int>(scene.output.video_crf);
+        frame_queue.reopen();
+        sink = std::make_unique<render::FrameSink>(scene_view(scene, eng.geometry()), so, frame_queue);
+    };
+    // Finishes the sink's part (all frames written, the movie part closed). Returns an error.
+    auto finish_sink = [&]() -> std::string {
+        if (!sink) return {};
+        std::string err = sink->finish();
+        frames_before += sink->frames();
+        pngs_before += sink->png_frames();
+        snapshot_waits += frame_queue.waits();
+        return err;
+    };
+
+    // Resuming: the state saved by a checkpoint of this scene, after the engine was built.
+    CheckpointReader resume(opt.resume);
+    std::int64_t done = 0;
+    double energy = eng.kinetic_energy() + eng.potential_energy();
+    if (!opt.resume.empty()) {
         try {
-            sink = std::make_unique<render::FrameSink>(scene_view(scene, eng.geometry()), so, frame_queue);
+            resume.str();  // magic, already checked by read_checkpoint
+            resume.str();  // the scene, already parsed by the caller
+            resume.section("simulate.v1");
+            resume.pod(checkpoint_every);
+            resume.pod(done);
+            resume.pod(energy);
+            resume.pod(frames_before);
+            resume.pod(pngs_before);
+            resume.pod(movie_part);
+            eng.load(resume);
+        } catch (const CheckpointError& e) {
+            std::cerr << "impulse: " << (opt.out / "checkpoint.bin").string() << ": " << e.what() << "\n";
+            return 2;
+        }
+    }
+    if (renders) {
+        try {
+            start_sink();
         } catch (const std::exception& e) {
             std::cerr << "impulse: cannot render frames: " << e.what()
                       << " (set output.movie = false and output.frames = false to run without)\n";
@@ -242,6 +310,37 @@ int simulate(const SceneDef& scene, const SimulateOptions& opt) {
             scene.output.colour_by == FrameColour::Impulse);
         observers.push_back(snapper.get());  // after the measurements: classes are fresh
     }
+    if (!opt.resume.empty()) {
+        try {
+            for (Observer* o : observers) o->load(resume);
+            resume.section("end");
+        } catch (const CheckpointError& e) {
+            std::cerr << "impulse: " << (opt.out / "checkpoint.bin").string() << ": " << e.what() << "\n";
+            return 2;
+        }
+    }
+    // Writes checkpoint.bin at a chunk boundary: the render pipeline is drained first (frames
+    // written, the movie part closed) and a new part started after.
+    auto write_checkpoint = [&] {
+        if (auto err = finish_sink(); !err.empty()) throw InvariantError("rendering: " + err);
+        if (sink) ++movie_part;
+        CheckpointWriter w;
+        w.str(kCheckpointMagic);
+        w.str(scene_to_toml(scene));
+        w.section("simulate.v1");
+        w.pod(checkpoint_every);
+        w.pod(done);
+        w.pod(energy);
+        w.pod(frames_before);
+        w.pod(pngs_before);
+        w.pod(movie_part);
+        eng.save(w);
+        for (const Observer* o : observers) o->save(w);
+        w.section("end");
+        write_file_atomic(opt.out / "checkpoint.bin", w.bytes());
+        if (renders) start_sink();
+    };
+    std::int64_t next_checkpoint = checkpoint_every > 0 ? (done / checkpoint_every + 1) * checkpoint_every : -1;
 
     // Chunks of whole windows, so the split into progress chunks never changes a result.
     const std::int64_t chunk = scene.analysis.window * 100;
@@ -253,7 +352,6 @@ int simulate(const SceneDef& scene, const SimulateOptions& opt) {
     // (elastic): checked between chunks, with room for roundoff and the 1e-15 d wall projections.
     const bool injects = scene.scene.kind == SceneKind::Hopper && scene.hopper.sieve_reflect < 1;
     const bool lossy = dissipative(scene);
-    double energy = eng.kinetic_energy() + eng.potential_energy();
     auto check_energy = [&] {
         if (injects) return;
         const double e = eng.kinetic_energy() + eng.potential_energy();
@@ -270,20 +368,25 @@ int simulate(const SceneDef& scene, const SimulateOptions& opt) {
         if (lossy) energy = e;
     };
     try {
-        std::int64_t done = 0;
+        auto after_chunk = [&] {
+            check_energy();
+            progress.update(done, eng.time());
+            if (next_checkpoint > 0 && done >= next_checkpoint && done < scene.run.events && !interrupt_signal()) {
+                write_checkpoint();
+                while (next_checkpoint <= done) next_checkpoint += checkpoint_every;
+            }
+        };
         while (done < scene.run.discard && !interrupt_signal()) {
             const std::int64_t n = std::min(chunk, scene.run.discard - done);
             eng.run(n);
             done += n;
-            check_energy();
-            progress.update(done, eng.time());
+            after_chunk();
         }
         while (done < scene.run.events && !interrupt_signal()) {
             const std::int64_t n = std::min(chunk, scene.run.events - done);
             eng.run(n, observers);
             done += n;
-            check_energy();
-            progress.update(done, eng.time());
+            after_chunk();
         }
     } catch (const InvariantError& e) {  // StallError included
         error = e.what();
@@ -328,14 +431,25 @@ int simulate(const SceneDef& scene, const SimulateOptions& opt) {
     if (measure) write_measurements(measure->results(), scene, opt.out, s);
     if (snapper) s.add("snapshots", snapper->taken());
     if (sink) {
-        if (auto err = sink->finish(); !err.empty() && error.empty()) error = "rendering: " + err;
-        s.add("frames", sink->frames())
+        if (auto err = finish_sink(); !err.empty() && error.empty()) error = "rendering: " + err;
+        if (movie_parts && error.empty()) {
+            std::vector<std::filesystem::path> parts;
+            for (std::int32_t k = 0; k <= movie_part; ++k) parts.push_back(opt.out / part_name(k));
+            try {
+                render::concat_movies(parts, opt.out / "movie.mp4");
+                if (signal == 0)
+                    for (const auto& part : parts) std::filesystem::remove(part);
+            } catch (const std::exception& e) {
+                error = std::string("joining the movie parts: ") + e.what();
+            }
+        }
+        s.add("frames", frames_before)
             .add("frame_width", sink->width())
             .add("frame_height", sink->height())
-            .add("snapshot_waits", frame_queue.waits())
+            .add("snapshot_waits", snapshot_waits)
             .add("render_seconds", sink->render_seconds());
         if (scene.output.movie) s.add("movie", "movie.mp4");
-        if (scene.output.frames) s.add("png_frames", sink->png_frames());
+        if (scene.output.frames) s.add("png_frames", pngs_before);
     } else {
         s.add("frames", std::int64_t{0});
     }
@@ -363,6 +477,8 @@ int simulate(const SceneDef& scene, const SimulateOptions& opt) {
         .add("temperature", eng.temperature())
         .add("state_hash", hex64(eng.state_hash()));
     write_file_atomic(opt.out / "summary.json", s.str() + "\n");
+    // A finished run needs its checkpoint no more; an interrupted one resumes from it.
+    if (error.empty() && signal == 0 && checkpoint_every > 0) std::filesystem::remove(opt.out / "checkpoint.bin");
 
     if (!error.empty()) {
         std::cerr << "impulse: " << error << " (partial results in " << opt.out.string() << ")\n";
@@ -374,6 +490,23 @@ int simulate(const SceneDef& scene, const SimulateOptions& opt) {
         return 128 + signal;
     }
     return 0;
+}
+
+std::string read_checkpoint(const std::filesystem::path& dir, std::string& scene_toml, std::string& bytes) {
+    const std::filesystem::path f = dir / "checkpoint.bin";
+    std::ifstream in(f, std::ios::binary);
+    if (!in) return f.string() + ": no checkpoint here (run with --checkpoint-every N to make one)";
+    std::stringstream ss;
+    ss << in.rdbuf();
+    bytes = ss.str();
+    try {
+        CheckpointReader r(bytes);
+        if (r.str() != kCheckpointMagic) return f.string() + ": not an impulse checkpoint (or another version)";
+        scene_toml = r.str();
+    } catch (const CheckpointError& e) {
+        return f.string() + ": " + e.what();
+    }
+    return {};
 }
 
 }  // namespace impulse::cli

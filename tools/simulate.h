@@ -12,7 +12,20 @@ namespace impulse::cli {
 struct SimulateOptions {
     std::filesystem::path out = "out";
     bool progress = false;  // live progress line on stderr
+    // Write out/checkpoint.bin every this many collisions (rounded up to whole chunks of 100
+    // windows); 0: never. With it the movie is written in parts (movie.partNNN.mp4, one per
+    // checkpoint interval) and joined into movie.mp4 at the end.
+    std::int64_t checkpoint_every = 0;
+    // Continue from this checkpoint's bytes (out/checkpoint.bin of a run of the same scene).
+    std::string resume;
 };
+
+// The magic line that starts every checkpoint file.
+inline constexpr const char* kCheckpointMagic = "IMPULSE-CHECKPOINT-1\n";
+
+// Reads DIR/checkpoint.bin: the scene it embeds (as TOML) and the whole file. Returns an error
+// message, empty on success.
+std::string read_checkpoint(const std::filesystem::path& dir, std::string& scene_toml, std::string& bytes);
 
 // Exit code: 0 success, 1 runtime failure (summary.json still written, with "error"), 2 a scene
 // the geometry cannot hold (nothing written).

@@ -61,3 +61,23 @@ void FlowObserver::on_window(const Window& w) {
 }
 
 }  // namespace impulse
+
+namespace impulse {
+
+void FlowObserver::save(CheckpointWriter& out) const {
+    out.section("flow.v1");
+    out.vec(v_);
+    out.vec(dt_);
+    out.pod(time_);
+    out.pod(exits_);
+}
+
+void FlowObserver::load(CheckpointReader& in) {
+    in.section("flow.v1");
+    in.vec(v_);
+    in.vec(dt_);
+    in.pod(time_);
+    in.pod(exits_);
+}
+
+}  // namespace impulse

@@ -22,6 +22,8 @@ class FlowObserver final : public Observer {
 public:
     FlowObserver(double y_lo, double y_hi) : y_lo_(y_lo), y_hi_(y_hi) {}
     void on_window(const Window& w) override;
+    void save(CheckpointWriter& out) const override;
+    void load(CheckpointReader& in) override;
 
     BatchMean flow_velocity() const { return batch_mean(v_, dt_); }
     double discharge_rate() const { return time_ > 0 ? static_cast<double>(exits_) / time_ : 0; }

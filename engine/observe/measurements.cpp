@@ -192,3 +192,43 @@ void Measurements::classify(Snapshot& s) const {
             s.classes[i] = frequent_[i] ? DiskClass::Frequent : DiskClass::Rare;
 }
 }  // namespace impulse
+
+namespace impulse {
+
+void Measurements::save(CheckpointWriter& out) const {
+    out.section("measurements.v1");
+    out.pod(static_cast<std::uint64_t>(disks_));
+    out.pod(time_);
+    out.pod(collisions_);
+    out.pod(windows_);
+    out.pod(frequent_sum_);
+    out.vec(frequent_);
+    out.vec(disk_);
+    out.vec(wall_impulse_);
+    out.vec(cluster_count_);
+    out.vec(window_mean_s_);
+    out.vec(window_s_weight_);
+    out.pod(aspect_sum_);
+    out.pod(aspect_n_);
+}
+
+void Measurements::load(CheckpointReader& in) {
+    in.section("measurements.v1");
+    std::uint64_t n = 0;
+    in.pod(n);
+    if (n != disks_) throw CheckpointError("checkpoint: measurements for another number of disks");
+    in.pod(time_);
+    in.pod(collisions_);
+    in.pod(windows_);
+    in.pod(frequent_sum_);
+    in.vec(frequent_);
+    in.vec(disk_);
+    in.vec(wall_impulse_);
+    in.vec(cluster_count_);
+    in.vec(window_mean_s_);
+    in.vec(window_s_weight_);
+    in.pod(aspect_sum_);
+    in.pod(aspect_n_);
+}
+
+}  // namespace impulse

@@ -53,6 +53,8 @@ class Measurements final : public Observer {
 public:
     Measurements(const MeasureConfig& config, std::size_t disks);
     void on_window(const Window& w) override;
+    void save(CheckpointWriter& out) const override;
+    void load(CheckpointReader& in) override;
     MeasureResults results() const;
     // The last window's frequent flags written into a snapshot's classes (parked disks stay
     // parked), for the trajectory writer and the renderer.

@@ -7,6 +7,8 @@
 #include <cstdint>
 #include <span>
 
+#include "checkpoint.h"
+
 namespace impulse {
 
 class Engine;
@@ -34,6 +36,10 @@ class Observer {
 public:
     virtual ~Observer() = default;
     virtual void on_window(const Window& window) = 0;
+    // Checkpoints: everything the observer has accumulated (once per checkpoint, never in the
+    // loop). An observer without state keeps the defaults.
+    virtual void save(CheckpointWriter&) const {}
+    virtual void load(CheckpointReader&) {}
 };
 
 }  // namespace impulse

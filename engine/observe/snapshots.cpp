@@ -32,3 +32,25 @@ void SnapshotObserver::on_window(const Window& w) {
 }
 
 }  // namespace impulse
+
+namespace impulse {
+
+void SnapshotObserver::save(CheckpointWriter& out) const {
+    out.section("snapshots.v1");
+    out.vec(last_impulse_);
+    out.pod(impulse_sum_);
+    out.pod(impulse_n_);
+    out.pod(next_);
+    out.pod(taken_);
+}
+
+void SnapshotObserver::load(CheckpointReader& in) {
+    in.section("snapshots.v1");
+    in.vec(last_impulse_);
+    in.pod(impulse_sum_);
+    in.pod(impulse_n_);
+    in.pod(next_);
+    in.pod(taken_);
+}
+
+}  // namespace impulse

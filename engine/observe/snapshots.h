@@ -19,6 +19,8 @@ public:
                      const Measurements* classes = nullptr, bool last_impulses = false)
         : every_(every), queues_(std::move(queues)), classes_(classes), track_impulses_(last_impulses) {}
     void on_window(const Window& w) override;
+    void save(CheckpointWriter& out) const override;
+    void load(CheckpointReader& in) override;
     std::int64_t taken() const { return taken_; }
 
 private:

@@ -38,3 +38,31 @@ double VirialObserver::collision_rate() const {
 }
 
 }  // namespace impulse
+
+namespace impulse {
+
+void VirialObserver::save(CheckpointWriter& out) const {
+    out.section("virial.v1");
+    out.pod(sigma_);
+    out.pod(n_disks_);
+    out.pod(sum_i_);
+    out.pod(time_);
+    out.pod(sum_tdt_);
+    out.pod(n_);
+    out.vec(z_);
+    out.vec(dt_);
+}
+
+void VirialObserver::load(CheckpointReader& in) {
+    in.section("virial.v1");
+    in.pod(sigma_);
+    in.pod(n_disks_);
+    in.pod(sum_i_);
+    in.pod(time_);
+    in.pod(sum_tdt_);
+    in.pod(n_);
+    in.vec(z_);
+    in.vec(dt_);
+}
+
+}  // namespace impulse

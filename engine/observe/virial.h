@@ -14,6 +14,8 @@ namespace impulse {
 class VirialObserver final : public Observer {
 public:
     void on_window(const Window& w) override;
+    void save(CheckpointWriter& out) const override;
+    void load(CheckpointReader& in) override;
 
     BatchMean compressibility() const;
     double collision_rate() const;

@@ -442,3 +442,66 @@ TEST_CASE("paper --quick writes every figure as a PNG, report.md names them and 
     REQUIRE(again.code == 0);
     CHECK(again.out.find("0 to run") != std::string::npos);
 }
+
+TEST_CASE("checkpoint: a run interrupted and resumed gives the same summary, histograms, frames and movie, bit for bit", "[cli]") {
+    const std::string args = "--events 600000 --set run.discard=50000 --set output.frames=true "
+                             "--set output.frame_every=50 --set output.height=256 --checkpoint-every 100000 -q";
+    const fs::path whole = scratch("ckpt-whole"), cut = scratch("ckpt-cut");
+    REQUIRE(impulse("run " + args + " --out " + whole.string()).code == 0);
+    CHECK_FALSE(fs::exists(whole / "checkpoint.bin"));  // a finished run leaves none behind
+    CHECK_FALSE(fs::exists(whole / "movie.part000.mp4"));
+    // Interrupt once the first checkpoint exists (wherever the run then is, it resumes from the
+    // last checkpoint, so the outcome does not depend on timing).
+    const fs::path base = scratch("ckpt-io");
+    fs::create_directories(base);
+    const std::string start = std::string(IMPULSE_BIN) + " run " + args + " --out " + cut.string() + " 2> " +
+                              (base / "err").string() + " & pid=$!; while [ ! -f " + (cut / "checkpoint.bin").string() +
+                              " ]; do sleep 0.02; done; kill -INT $pid; wait $pid";
+    const int status = std::system(("bash -c '" + start + "'").c_str());
+    CHECK(WEXITSTATUS(status) == 130);
+    REQUIRE(fs::exists(cut / "checkpoint.bin"));
+    CHECK(slurp(cut / "summary.json").find("\"interrupted\": true") != std::string::npos);
+    const Result r = impulse("run --resume " + cut.string() + " -q");
+    REQUIRE(r.code == 0);
+    auto strip = [](std::string x) {
+        return std::regex_replace(x, std::regex("\"(wall_seconds|events_per_second|render_seconds|snapshot_waits)\": [^\n]*\n"), "");
+    };
+    CHECK(strip(slurp(whole / "summary.json")) == strip(slurp(cut / "summary.json")));
+    for (const char* f : {"impulse.csv", "clusters.csv", "velocity.csv", "movie.mp4", "frames/frame_000000.png",
+                          "frames/frame_000500.png"}) {
+        INFO(f);
+        REQUIRE(fs::exists(whole / f));
+        CHECK(slurp(whole / f) == slurp(cut / f));
+    }
+    CHECK_FALSE(fs::exists(cut / "checkpoint.bin"));
+}
+
+TEST_CASE("checkpoint: a damaged checkpoint or a scene beside --resume is refused with one line, exit 2", "[cli]") {
+    const fs::path dir = scratch("ckpt-bad");
+    fs::create_directories(dir);
+    Result r = impulse("run --resume " + dir.string());
+    CHECK(r.code == 2);
+    CHECK(lines(r.err) == 1);
+    CHECK(r.err.find("no checkpoint") != std::string::npos);
+    std::ofstream(dir / "checkpoint.bin") << "IMPULSE-CHECKPOINT-0\n garbage";
+    r = impulse("run --resume " + dir.string());
+    CHECK(r.code == 2);
+    CHECK(lines(r.err) == 1);
+    r = impulse("run --resume " + dir.string() + " --set hopper.opening=5");
+    CHECK(r.code == 2);
+    CHECK(lines(r.err) == 1);
+    // A real checkpoint cut short.
+    const fs::path run = scratch("ckpt-trunc");
+    const std::string start = std::string(IMPULSE_BIN) + " run --events 100000000 --set run.discard=1000 " +
+                              "--set output.movie=false --checkpoint-every 100000 -q --out " + run.string() +
+                              " 2>/dev/null & pid=$!; while [ ! -f " + (run / "checkpoint.bin").string() +
+                              " ]; do sleep 0.02; done; kill -INT $pid; wait $pid";
+    std::system(("bash -c '" + start + "'").c_str());
+    const std::string bytes = slurp(run / "checkpoint.bin");
+    REQUIRE(bytes.size() > 1000);
+    std::ofstream(run / "checkpoint.bin", std::ios::binary | std::ios::trunc) << bytes.substr(0, bytes.size() / 2);
+    r = impulse("run --resume " + run.string());
+    CHECK(r.code == 2);
+    CHECK(lines(r.err) == 1);
+    CHECK(r.err.find("truncated") != std::string::npos);
+}
