@@ -385,3 +385,67 @@ void Engine::load(CheckpointReader& in) {
 }
 
 }  // namespace impulse
+
+namespace impulse {
+
+std::string Engine::steer(const std::string& key, double value) {
+    SceneDef s = scene_;
+    const bool hopper = s.scene.kind == SceneKind::Hopper;
+    if (key == "hopper.opening" && hopper) {
+        // Keep the ceiling (and so the injection line and the cell grid) in place.
+        const double top = geometry_.hi.y();
+        s.hopper.opening = value;
+        s.hopper.height = top - 0.5 * (s.hopper.width - value) * std::tan(s.hopper.funnel_angle * M_PI / 180.0);
+    } else if (key == "hopper.sieve_reflect" && hopper) {
+        s.hopper.sieve_reflect = value;
+    } else if (key == "physics.restitution") {
+        s.physics.restitution = value;
+    } else if (key == "physics.gravity") {
+        s.physics.gravity = value;
+    } else if (key == "physics.wall_tangential" && hopper) {
+        s.physics.wall_tangential = value;
+    } else {
+        return key + ": cannot be changed while running (hopper.opening, hopper.sieve_reflect, "
+                     "physics.restitution, physics.gravity, physics.wall_tangential can)";
+    }
+    s.run.discard = 0;  // a running system has no discard left to check against run.events
+    if (auto err = validate(s)) return err->message();
+    Geometry g = geometry_;
+    if (hopper && (key == "hopper.opening" || key == "physics.wall_tangential")) {
+        g = build_hopper(s);
+        if (g.hi.y() > geometry_.hi.y() + 1e-9 || g.lo.x() < geometry_.lo.x() - 1e-9)
+            return key + ": the hopper would outgrow its cell grid";
+        int outside = 0;
+        for (std::size_t i = 0; i < disk_.size(); ++i)
+            if (disk_[i].cell >= 0 && !g.contains(position(i), p_.radius)) ++outside;
+        if (outside > 0)
+            return key + " = " + std::to_string(value) + ": " + std::to_string(outside) +
+                   " disks would be outside the new walls; narrow it in smaller steps or let them drain";
+    }
+    // Every disk to the current time: flights are re-predicted under the new parameters.
+    for (std::size_t i = 0; i < disk_.size(); ++i) {
+        DiskState& d = disk_[i];
+        if (d.cell < 0) continue;
+        d.r = position(i);
+        d.v = velocity(i);
+        d.t = now_;
+        ++d.count;  // events predicted with the old parameters are stale
+    }
+    scene_.hopper = s.hopper;
+    scene_.physics = s.physics;
+    p_.restitution = s.physics.restitution;
+    p_.sieve_reflect = s.hopper.sieve_reflect;
+    p_.gravity = gravity_vector(s.physics.gravity, s.physics.gravity_direction);
+    geometry_ = g;
+    cells_.assign_walls(geometry_.walls, p_.radius);
+    // Regularisation follows whether anything dissipates now.
+    bool lossy = p_.restitution < 1;
+    for (const auto& w : geometry_.walls) lossy = lossy || w.restitution < 1 || w.tangential < 1;
+    p_.regularise = lossy ? s.physics.regularise : Regularise::None;
+    if (p_.regularise == Regularise::TC && t_last_.size() != disk_.size()) t_last_.assign(disk_.size(), -kInf);
+    effects_ = impulse::effects(scene_);
+    with_loop(false, [](auto& loop) { loop.predict_all(); });
+    return {};
+}
+
+}  // namespace impulse

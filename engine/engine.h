@@ -92,6 +92,16 @@ public:
     Snapshot snapshot(std::int64_t event) const;
     std::vector<std::string> effects() const { return effects_; }
 
+    // Live steering (`impulse live`), between run()s: sets one parameter of the running system —
+    // hopper.opening (the ceiling stays where it is: the straight section grows or shrinks),
+    // hopper.sieve_reflect, physics.restitution, physics.gravity, physics.wall_tangential — then
+    // brings every disk to the current time and predicts every event afresh. Returns an error
+    // (and changes nothing) for an unknown key, a value the scene validation refuses, or an
+    // opening that would put disks outside the walls. scene() then holds the changed scene, so a
+    // checkpoint saved afterwards rebuilds the changed world.
+    std::string steer(const std::string& key, double value);
+    const SceneDef& scene() const { return scene_; }
+
     // Checkpoints (engine/checkpoint.h): every piece of mutable state, so that load() on an
     // Engine built from the same scene continues exactly where save() was called. Call between
     // run()s (no window is half-filled then).

@@ -12,6 +12,7 @@ void add_model_command(CLI::App& app, int& exit_code);
 void add_sweep_command(CLI::App& app, int& exit_code);
 void add_diff_command(CLI::App& app, int& exit_code);
 void add_paper_command(CLI::App& app, int& exit_code);
+void add_live_command(CLI::App& app, int& exit_code);
 
 // impulse bench render (cmd_bench_render.cpp), dispatched by `bench`.
 int bench_render(const std::filesystem::path& out, int repeats, bool quick);

@@ -22,6 +22,7 @@ int main(int argc, char** argv) {
     impulse::cli::add_model_command(app, exit_code);
     impulse::cli::add_diff_command(app, exit_code);
     impulse::cli::add_paper_command(app, exit_code);
+    impulse::cli::add_live_command(app, exit_code);
     try {
         app.parse(argc, argv);
     } catch (const CLI::CallForHelp& e) {

@@ -33,11 +33,11 @@ fs::path scratch(const std::string& name) {
     return d;
 }
 
-Result impulse(const std::string& args) {
+Result impulse(const std::string& args, const std::string& input = "/dev/null") {
     const fs::path base = scratch("io");
     fs::create_directories(base);
     const std::string cmd = std::string(IMPULSE_BIN) + " " + args + " > " + (base / "out").string() +
-                            " 2> " + (base / "err").string() + " < /dev/null";
+                            " 2> " + (base / "err").string() + " < " + input;
     const int status = std::system(cmd.c_str());
     return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, slurp(base / "out"), slurp(base / "err")};
 }
@@ -504,4 +504,60 @@ TEST_CASE("checkpoint: a damaged checkpoint or a scene beside --resume is refuse
     CHECK(r.code == 2);
     CHECK(lines(r.err) == 1);
     CHECK(r.err.find("truncated") != std::string::npos);
+}
+
+TEST_CASE("live driven from a pipe: run, steer, stats, frame, plot, save and load, with live.png kept", "[cli]") {
+    const fs::path out = scratch("live");
+    fs::create_directories(out);
+    const fs::path script = out / "script.txt";
+    std::ofstream(script) << "# a session\n"
+                             "run 20000\n"
+                             "set hopper.opening 9\n"
+                             "run 20000\n"
+                             "stats\n"
+                             "frame " << (out / "frame.png").string() << "\n"
+                             "plot " << (out / "plot.png").string() << "\n"
+                             "save " << (out / "ck").string() << "\n"
+                             "run 10000\n"
+                             "stats\n"
+                             "load " << (out / "ck").string() << "\n"
+                             "run 10000\n"
+                             "stats\n"
+                             "quit\n";
+    const Result r = impulse("live -q --out " + out.string(), script.string());
+    INFO(r.out << r.err);
+    CHECK(r.code == 0);
+    CHECK(r.err.empty());
+    CHECK(r.out.find("ok: hopper.opening = 9.0") != std::string::npos);
+    CHECK(r.out.find("parameters: opening 9,") != std::string::npos);
+    CHECK(r.out.find("saved ") != std::string::npos);
+    CHECK(r.out.find("loaded ") != std::string::npos);
+    for (const char* f : {"live.png", "frame.png", "plot.png"}) {
+        INFO(f);
+        CHECK(is_png(out / f));
+    }
+    // After load, the same 10000 collisions give the same state as they did the first time.
+    std::smatch m;
+    const std::regex ke("kinetic_energy ([0-9.e+]+)");
+    std::vector<std::string> kes;
+    for (std::sregex_iterator it(r.out.begin(), r.out.end(), ke), end; it != end; ++it) kes.push_back((*it)[1]);
+    REQUIRE(kes.size() == 3);
+    CHECK(kes[1] == kes[2]);
+    CHECK(kes[0] != kes[1]);
+}
+
+TEST_CASE("live: bad commands get one line each naming the line, the rest still runs, exit 2", "[cli]") {
+    const fs::path out = scratch("live-bad");
+    fs::create_directories(out);
+    const fs::path script = out / "script.txt";
+    std::ofstream(script) << "jump\nrun many\nset physics.restitution 1.5\nset hopper.opening 2\n"
+                             "set nothing.here 1\nrun 5000\nstats\n";
+    const Result r = impulse("live -q --out " + out.string(), script.string());
+    CHECK(r.code == 2);
+    CHECK(lines(r.err) == 5);
+    CHECK(r.err.find("line 1: unknown command 'jump'") != std::string::npos);
+    CHECK(r.err.find("line 3: physics.restitution") != std::string::npos);
+    CHECK(r.err.find("line 4: ") != std::string::npos);  // would put disks outside the walls
+    CHECK(r.out.find("ran 5000 collisions") != std::string::npos);
+    CHECK(r.out.find("opening 6,") != std::string::npos);  // nothing was changed
 }
