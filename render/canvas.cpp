@@ -225,6 +225,12 @@ void Canvas::end(Image& out) {
     const bool ms = aa_ == Antialias::Msaa4;
     gl.size_framebuffers(width_, height_, ms);
     glBindFramebuffer(GL_FRAMEBUFFER, ms ? gl.fbo_ms : gl.fbo);
+    // The edges are computed in the fragment shaders, not by the rasteriser, so multisampling only
+    // helps if the shaders run once per sample (GL 4.0 sample shading; llvmpipe has it).
+    if (ms) {
+        glEnable(GL_SAMPLE_SHADING);
+        glMinSampleShading(1.0f);
+    }
     glViewport(0, 0, width_, height_);
     glClearColor(background_.r / 255.0f, background_.g / 255.0f, background_.b / 255.0f,
                  background_.a / 255.0f);
@@ -272,6 +278,7 @@ void Canvas::end(Image& out) {
     }
     glBindVertexArray(0);
     if (ms) {
+        glDisable(GL_SAMPLE_SHADING);
         glBindFramebuffer(GL_READ_FRAMEBUFFER, gl.fbo_ms);
         glBindFramebuffer(GL_DRAW_FRAMEBUFFER, gl.fbo);
         glBlitFramebuffer(0, 0, width_, height_, 0, 0, width_, height_, GL_COLOR_BUFFER_BIT, GL_NEAREST);

@@ -1,4 +1,5 @@
-// impulse bench events|effects|render [--out DIR] [--repeats N] [--quick] (render: cmd_bench_render.cpp)
+// impulse bench events|effects|render|accuracy [--out DIR] [--repeats N] [--quick]
+// (render: cmd_bench_render.cpp, accuracy: cmd_bench_accuracy.cpp)
 // Collisions per second of the engine alone (nothing rendered), median of N runs:
 //   (a) the paper's hopper with the impulse observer and the flow velocity on, nothing rendered;
 //   (b) elastic disks in a periodic box at packing fraction 0.5, N = 500 ... 1e6.
@@ -176,9 +177,9 @@ void add_bench_command(CLI::App& app, int& exit_code) {
     CLI::App* bench = app.add_subcommand("bench", "Benchmarks that print measured figures");
     bench->add_option("which", args->which,
                       "events: engine collisions per second; effects: the cost of each observer; "
-                      "render: frames per second of the renderer, PNG and MP4")
+                      "render: frames per second of the renderer, PNG and MP4; accuracy: what accuracy costs in time")
         ->required()
-        ->check(CLI::IsMember({"events", "effects", "render"}));
+        ->check(CLI::IsMember({"events", "effects", "render", "accuracy"}));
     bench->add_option("--out", args->out, "folder for the CSV results (default bench)");
     bench->add_option("--repeats", args->repeats, "timed runs per case; the median is reported (default 5)")
         ->check(CLI::Range(1, 1000));
@@ -186,6 +187,7 @@ void add_bench_command(CLI::App& app, int& exit_code) {
     bench->callback([args, &exit_code] {
         exit_code = args->which == "events"   ? bench_events(args->out, args->repeats, args->quick)
                     : args->which == "render" ? bench_render(args->out, args->repeats, args->quick)
+                    : args->which == "accuracy" ? bench_accuracy(args->out, args->repeats, args->quick)
                                               : bench_effects(args->out, args->repeats, args->quick);
     });
 }

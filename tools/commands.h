@@ -16,6 +16,7 @@ void add_live_command(CLI::App& app, int& exit_code);
 
 // impulse bench render (cmd_bench_render.cpp), dispatched by `bench`.
 int bench_render(const std::filesystem::path& out, int repeats, bool quick);
+int bench_accuracy(const std::filesystem::path& out, int repeats, bool quick);  // cmd_bench_accuracy.cpp
 
 // The scene keys with unit, default and help, for --help footers and README.
 std::string scene_keys_help();
