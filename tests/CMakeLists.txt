@@ -24,3 +24,10 @@ catch_discover_tests(engine_tests TEST_PREFIX "stress-long: " TEST_SPEC "[stress
 
 add_subdirectory(cli)
 add_subdirectory(render)
+
+# A real scheduler: a single-node Slurm started by the test (root; it installs slurm-wlm and munge
+# if missing and stops every daemon it started). Label slurm; CI runs it in the release build.
+add_test(NAME "slurm: README's job-array script runs a sweep whose merge equals the local sweep"
+    COMMAND bash ${PROJECT_SOURCE_DIR}/tests/slurm/test_slurm.sh $<TARGET_FILE:impulse>)
+set_tests_properties("slurm: README's job-array script runs a sweep whose merge equals the local sweep"
+    PROPERTIES LABELS slurm TIMEOUT 600 RUN_SERIAL TRUE)

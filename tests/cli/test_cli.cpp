@@ -561,3 +561,16 @@ TEST_CASE("live: bad commands get one line each naming the line, the rest still 
     CHECK(r.out.find("ran 5000 collisions") != std::string::npos);
     CHECK(r.out.find("opening 6,") != std::string::npos);  // nothing was changed
 }
+
+TEST_CASE("README shows tools/slurm/sweep-array.sh as it is (the file the Slurm test submits)", "[cli]") {
+    const std::string readme = slurp(fs::path(IMPULSE_SOURCE_DIR) / "README.md");
+    std::ifstream script(fs::path(IMPULSE_SOURCE_DIR) / "tools/slurm/sweep-array.sh");
+    int n = 0;
+    for (std::string line; std::getline(script, line);) {
+        if (line.empty()) continue;
+        INFO(line);
+        CHECK(readme.find("  " + line + "\n") != std::string::npos);
+        ++n;
+    }
+    CHECK(n > 10);
+}
