@@ -75,6 +75,35 @@ void write_png(const std::filesystem::path& path, const Image& image, const PngO
     }
 }
 
+std::string encode_png(const Image& image) {
+    if (image.width <= 0 || image.height <= 0) throw RenderError("cannot encode an empty image");
+    std::string out;
+    const std::string where = "in memory";
+    png_structp png = png_create_write_struct(PNG_LIBPNG_VER_STRING, const_cast<std::string*>(&where), png_throw,
+                                              png_quiet);
+    png_infop info = png ? png_create_info_struct(png) : nullptr;
+    struct Guard {
+        png_structp& p;
+        png_infop& i;
+        ~Guard() { png_destroy_write_struct(&p, &i); }
+    } guard{png, info};
+    if (!info) throw RenderError("out of memory encoding a PNG");
+    png_set_write_fn(
+        png, &out,
+        [](png_structp p, png_bytep data, png_size_t n) {
+            static_cast<std::string*>(png_get_io_ptr(p))->append(reinterpret_cast<const char*>(data), n);
+        },
+        [](png_structp) {});
+    png_set_compression_level(png, 1);
+    png_set_filter(png, PNG_FILTER_TYPE_BASE, PNG_FILTER_NONE);
+    png_set_IHDR(png, info, static_cast<png_uint_32>(image.width), static_cast<png_uint_32>(image.height), 8,
+                 PNG_COLOR_TYPE_RGBA, PNG_INTERLACE_NONE, PNG_COMPRESSION_TYPE_BASE, PNG_FILTER_TYPE_BASE);
+    png_write_info(png, info);
+    for (int y = 0; y < image.height; ++y) png_write_row(png, image.pixel(0, y));
+    png_write_end(png, nullptr);
+    return out;
+}
+
 Image read_png(const std::filesystem::path& path) {
     const std::string where = path.string();
     File f(std::fopen(path.c_str(), "rb"));

@@ -38,6 +38,8 @@ struct PngOptions {
 
 // Writes to "<path>.tmp" and renames into place. Throws RenderError naming the path.
 void write_png(const std::filesystem::path& path, const Image& image, const PngOptions& = {});
+// The same PNG as bytes in memory (for the browser view), level 1, no filter.
+std::string encode_png(const Image& image);
 // Reads any 8-bit PNG (grey, RGB, palette, with or without alpha) as RGBA. Throws RenderError.
 Image read_png(const std::filesystem::path& path);
 

@@ -31,3 +31,15 @@ add_test(NAME "slurm: README's job-array script runs a sweep whose merge equals 
     COMMAND bash ${PROJECT_SOURCE_DIR}/tests/slurm/test_slurm.sh $<TARGET_FILE:impulse>)
 set_tests_properties("slurm: README's job-array script runs a sweep whose merge equals the local sweep"
     PROPERTIES LABELS slurm TIMEOUT 600 RUN_SERIAL TRUE)
+
+# The browser view: its JSON API over loopback (curl), and headless Chromium driving the page
+# (Debian's chromium; the test installs it when missing). Label browser; CI runs it in the
+# release build.
+add_test(NAME "cli: live --serve API: every command, every bad request a 4xx, two clients, quit and SIGINT"
+    COMMAND bash ${PROJECT_SOURCE_DIR}/tests/browser/test_api.sh $<TARGET_FILE:impulse>)
+set_tests_properties("cli: live --serve API: every command, every bad request a 4xx, two clients, quit and SIGINT"
+    PROPERTIES LABELS cli TIMEOUT 300 ENVIRONMENT "${IMPULSE_TEST_ENV}")
+add_test(NAME "browser: headless Chromium changes the opening through the page, the API and the frame agree"
+    COMMAND bash ${PROJECT_SOURCE_DIR}/tests/browser/test_browser.sh $<TARGET_FILE:impulse>)
+set_tests_properties("browser: headless Chromium changes the opening through the page, the API and the frame agree"
+    PROPERTIES LABELS browser TIMEOUT 600 RUN_SERIAL TRUE)

@@ -15,6 +15,8 @@
 #include <memory>
 #include <sstream>
 
+#include "live_session.h"
+#include "live_server.h"
 #include "canvas.h"
 #include "check.h"
 #include "checkpoint.h"
@@ -33,237 +35,15 @@
 
 namespace impulse::cli {
 
-namespace {
 
-namespace fs = std::filesystem;
-
-constexpr const char* kLiveMagic = "IMPULSE-LIVE-CHECKPOINT-1\n";
-
-const char* kHelp =
-    "commands (one per line; # starts a comment):\n"
-    "  run [N]              simulate N collisions (default 10000); live.png follows\n"
-    "  set KEY VALUE        change the running system: hopper.opening, hopper.sieve_reflect,\n"
-    "                       physics.restitution, physics.gravity, physics.wall_tangential\n"
-    "  stats                statistics since the last change: flow velocity, <I>, ratio, S_max ...\n"
-    "  frame FILE.png       write the current state as a picture\n"
-    "  plot FILE.png        write P(I) of the collisions since the last change\n"
-    "  save FILE            write a checkpoint of the running system\n"
-    "  load FILE            continue from a checkpoint written by save\n"
-    "  reset                restart the statistics\n"
-    "  help                 this text\n"
-    "  quit                 end the session (end of input does too)\n";
-
-class LiveSession {
-public:
-    LiveSession(const SceneDef& scene, fs::path out) : out_(std::move(out)) { rebuild(scene); }
-
-    // Returns false to end the session; throws std::runtime_error with a one-line message for a
-    // bad command (nothing changed).
-    bool execute(const std::string& line) {
-        std::istringstream in(line);
-        std::string cmd;
-        if (!(in >> cmd) || cmd[0] == '#') return true;
-        std::vector<std::string> args;
-        for (std::string a; in >> a;) args.push_back(a);
-        auto need = [&](std::size_t n, const char* usage) {
-            if (args.size() != n) throw std::runtime_error(std::string("usage: ") + usage);
-        };
-        if (cmd == "quit" || cmd == "exit") return false;
-        if (cmd == "help") {
-            std::cout << kHelp;
-        } else if (cmd == "run") {
-            if (args.size() > 1) throw std::runtime_error("usage: run [N]");
-            std::int64_t n = 10000;
-            if (!args.empty()) n = parse_count(args[0]);
-            run(n);
-        } else if (cmd == "set") {
-            need(2, "set KEY VALUE");
-            double v = 0;
-            std::istringstream vs(args[1]);
-            if (!(vs >> v) || !vs.eof() || !std::isfinite(v))
-                throw std::runtime_error("set " + args[0] + ": expected a number, got '" + args[1] + "'");
-            if (auto err = engine_->steer(args[0], v); !err.empty()) throw std::runtime_error(err);
-            reset_statistics();
-            std::cout << "ok: " << args[0] << " = " << format_double(v) << "\n";
-            write_live_image();
-        } else if (cmd == "stats") {
-            need(0, "stats");
-            print_stats();
-        } else if (cmd == "frame") {
-            need(1, "frame FILE.png");
-            render::Image img;
-            draw(img);
-            render::write_png(args[0], img);
-            std::cout << "wrote " << args[0] << "\n";
-        } else if (cmd == "plot") {
-            need(1, "plot FILE.png");
-            const MeasureResults m = measure_->results();
-            if (m.disk_collisions == 0) throw std::runtime_error("plot: no collisions measured yet (run first)");
-            render::Image img;
-            render::render_plot(*canvas_, impulse_plot(m, engine_->scene().analysis.i_min, "P(I), live"), img);
-            render::write_png(args[0], img);
-            std::cout << "wrote " << args[0] << "\n";
-        } else if (cmd == "save") {
-            need(1, "save FILE");
-            CheckpointWriter w;
-            w.str(kLiveMagic);
-            w.str(scene_to_toml(engine_->scene()));
-            engine_->save(w);
-            w.section("end");
-            write_file_atomic(args[0], w.bytes());
-            std::cout << "saved " << args[0] << " at event " << engine_->counts().collisions() << "\n";
-        } else if (cmd == "load") {
-            need(1, "load FILE");
-            load(args[0]);
-        } else if (cmd == "reset") {
-            need(0, "reset");
-            reset_statistics();
-            std::cout << "statistics reset\n";
-        } else {
-            throw std::runtime_error("unknown command '" + cmd + "' (try help)");
-        }
-        return true;
-    }
-
-private:
-    static std::int64_t parse_count(const std::string& s) {
-        char* end = nullptr;
-        const double v = std::strtod(s.c_str(), &end);
-        if (end == s.c_str() || *end || !(v >= 1) || v > 1e12 || v != std::floor(v))
-            throw std::runtime_error("run: N must be a whole number of collisions in [1, 1e12], not '" + s + "'");
-        return static_cast<std::int64_t>(v);
-    }
-
-    void rebuild(const SceneDef& scene) {
-        engine_ = std::make_unique<Engine>(scene);
-        if (!gl_) {
-            gl_ = std::make_unique<render::GlContext>();
-            canvas_ = std::make_unique<render::Canvas>();
-        }
-        reset_statistics();
-    }
-
-    void reset_statistics() {
-        const SceneDef& s = engine_->scene();
-        MeasureConfig mc;
-        mc.frequent_factor = s.analysis.frequent_factor;
-        mc.i_min = s.analysis.i_min;
-        const bool log = s.analysis.bins == BinScale::Log;
-        mc.bins = Bins{log, log ? 1e-4 : 0.0, s.analysis.i_max, static_cast<int>(s.analysis.bin_count)};
-        measure_ = std::make_unique<Measurements>(mc, engine_->size());
-        const double top = engine_->geometry().funnel_top;
-        flow_ = std::make_unique<FlowObserver>(top + s.analysis.flow_window_bottom, top + s.analysis.flow_window_top);
-        since_ = engine_->counts().collisions();
-        renderer_.reset();  // the walls may have moved
-    }
-
-    void run(std::int64_t n) {
-        const auto t0 = std::chrono::steady_clock::now();
-        auto last_image = t0;
-        const std::int64_t window = engine_->scene().analysis.window;
-        std::vector<Observer*> obs{measure_.get()};
-        if (engine_->scene().scene.kind == SceneKind::Hopper) obs.push_back(flow_.get());
-        std::int64_t done = 0;
-        while (done < n && !interrupt_signal()) {
-            const std::int64_t k = std::min(window, n - done);
-            engine_->run(k, obs);
-            done += k;
-            const auto now = std::chrono::steady_clock::now();
-            if (now - last_image > std::chrono::milliseconds(100)) {
-                write_live_image();
-                last_image = now;
-            }
-        }
-        write_live_image();
-        const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-        std::printf("ran %lld collisions: event %lld, t = %.3f (%.3g collisions/s)%s\n", static_cast<long long>(done),
-                    static_cast<long long>(engine_->counts().collisions()), engine_->time(),
-                    s > 0 ? static_cast<double>(done) / s : 0.0, interrupt_signal() ? ", interrupted" : "");
-        std::fflush(stdout);
-    }
-
-    void draw(render::Image& img) {
-        if (!renderer_) {
-            render::SceneView v;
-            v.lo = engine_->geometry().lo;
-            v.hi = engine_->geometry().hi;
-            v.walls = engine_->geometry().walls;
-            v.periodic = engine_->geometry().periodic;
-            v.diameter = engine_->scene().particles.diameter;
-            render::FrameStyle st;
-            st.height = static_cast<int>(engine_->scene().output.height);
-            st.width = static_cast<int>(engine_->scene().output.width);
-            renderer_ = std::make_unique<render::DiskRenderer>(v, st);
-        }
-        Snapshot snap = engine_->snapshot(engine_->counts().collisions());
-        measure_->classify(snap);
-        renderer_->draw(*canvas_, snap, img);
-    }
-
-    void write_live_image() {
-        render::Image img;
-        draw(img);
-        render::write_png(out_ / "live.png", img);
-    }
-
-    void print_stats() {
-        const Engine& e = *engine_;
-        const SceneDef& s = e.scene();
-        const MeasureResults m = measure_->results();
-        std::printf("event %lld, t = %.4f, %lld collisions since the last change\n",
-                    static_cast<long long>(e.counts().collisions()), e.time(),
-                    static_cast<long long>(e.counts().collisions() - since_));
-        if (s.scene.kind == SceneKind::Hopper) {
-            const BatchMean v = flow_->flow_velocity();
-            std::printf("parameters: opening %g, sieve_reflect %g, restitution %g, gravity %g, wall_tangential %g\n",
-                        s.hopper.opening, s.hopper.sieve_reflect, s.physics.restitution, s.physics.gravity,
-                        s.physics.wall_tangential);
-            std::printf("flow_velocity %.4f +- %.4f\ndischarge_rate %.4f\n", v.mean, v.error, flow_->discharge_rate());
-        }
-        std::printf("mean_impulse %.5g\nratio_peak_min %.4g +- %.3g\ns_max %.4g +- %.3g\nfrequent_fraction %.4f\n"
-                    "kinetic_energy %.6g\nmax_overlap %.3g\n",
-                    m.mean_impulse, m.ratio.value, m.ratio.error, m.s_max, m.s_max_error, m.frequent_fraction,
-                    e.kinetic_energy(), e.max_overlap());
-        std::fflush(stdout);
-    }
-
-    void load(const std::string& file) {
-        const std::string bytes = slurp(file);
-        if (bytes.empty()) throw std::runtime_error("load: cannot read " + file);
-        try {
-            CheckpointReader r(bytes);
-            if (r.str() != kLiveMagic) throw std::runtime_error("load: " + file + " is not a live checkpoint");
-            const SceneResult sr = load_scene_text(r.str(), file);
-            if (!sr.error.empty()) throw std::runtime_error("load: " + sr.error);
-            auto e = std::make_unique<Engine>(sr.scene);
-            e->load(r);
-            r.section("end");
-            engine_ = std::move(e);
-            reset_statistics();
-        } catch (const CheckpointError& err) {
-            throw std::runtime_error("load: " + file + ": " + err.what());
-        }
-        std::cout << "loaded " << file << " at event " << engine_->counts().collisions() << "\n";
-        write_live_image();
-    }
-
-    fs::path out_;
-    std::unique_ptr<Engine> engine_;
-    std::unique_ptr<Measurements> measure_;
-    std::unique_ptr<FlowObserver> flow_;
-    std::unique_ptr<render::GlContext> gl_;
-    std::unique_ptr<render::Canvas> canvas_;
-    std::unique_ptr<render::DiskRenderer> renderer_;
-    std::int64_t since_ = 0;
-};
-
-}  // namespace
 
 void add_live_command(CLI::App& app, int& exit_code) {
     struct Args {
         SceneSource src;
         std::string out = "live";
         bool quiet = false;
+        std::string serve;
+        bool serving = false;
     };
     auto a = std::make_shared<Args>();
     CLI::App* live = app.add_subcommand(
@@ -272,8 +52,13 @@ void add_live_command(CLI::App& app, int& exit_code) {
     live->add_option("--set", a->src.sets, "override a scene key (repeatable)")->type_name("KEY=VALUE");
     live->add_option("--out", a->out, "folder for live.png (default live)");
     live->add_flag("--quiet,-q", a->quiet, "no prompt or banner");
+    CLI::Option* serve = live->add_option("--serve", a->serve,
+                    "serve the browser view on HOST:PORT instead of reading commands (default 127.0.0.1:8765; "
+                    "a public address only if you name one)")
+        ->expected(0, 1)
+        ->type_name("[HOST:PORT]");
     live->footer(kHelp);
-    live->callback([a, &exit_code] {
+    live->callback([a, serve, &exit_code] {
         SceneResult res = load_scene(a->src);
         if (!res.error.empty()) {
             std::cerr << "impulse: " << res.error << "\n";
@@ -298,6 +83,11 @@ void add_live_command(CLI::App& app, int& exit_code) {
             exit_code = 1;
             return;
         }
+        if (serve->count()) {
+            install_interrupt_handlers();
+            exit_code = serve_live(*session, a->serve, a->out, a->quiet);
+            return;
+        }
         const bool tty = isatty(STDIN_FILENO);
         if (tty && !a->quiet)
             std::cout << "impulse live: " << (fs::path(a->out) / "live.png").string()
@@ -310,7 +100,10 @@ void add_live_command(CLI::App& app, int& exit_code) {
             if (!std::getline(std::cin, line)) break;
             ++line_no;
             try {
-                if (!session->execute(line)) break;
+                std::string reply;
+                const bool go_on = session->execute(line, reply);
+                std::cout << reply;
+                if (!go_on) break;
             } catch (const InvariantError& e) {  // StallError included: the system itself failed
                 std::cerr << "impulse: " << e.what() << "\n";
                 exit_code = 1;

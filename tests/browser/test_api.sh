@@ -1,0 +1,90 @@
+#!/usr/bin/env bash
+# The JSON API of `impulse live --serve` over loopback: every command, every class of bad request
+# (each a 4xx with a message, changing nothing), two clients at once, and a clean stop on quit
+# and on SIGINT. Usage: tests/browser/test_api.sh path/to/impulse
+set -euo pipefail
+impulse=$(readlink -f "$1")
+work=$(mktemp -d /tmp/impulse-api.XXXXXX)
+port=$((20000 + RANDOM % 20000))
+server=""
+cleanup() {
+    [ -n "$server" ] && kill "$server" 2>/dev/null || true
+    rm -rf "$work"
+}
+trap cleanup EXIT
+fail() { echo "test_api: $*" >&2; exit 1; }
+start() {
+    "$impulse" live --serve "127.0.0.1:$port" --out "$work/live" -q --set output.height=300 &
+    server=$!
+    for _ in $(seq 50); do curl -sf "http://127.0.0.1:$port/api/stats" >/dev/null 2>&1 && return; sleep 0.1; done
+    fail "the server did not come up"
+}
+# post BODY EXPECTED_STATUS: prints the reply.
+post() {
+    local out status
+    out=$(curl -s -w '\n%{http_code}' -X POST --data-binary "$1" "http://127.0.0.1:$port/api/command")
+    status=${out##*$'\n'}
+    [ "$status" = "$2" ] || fail "POST $1: status $status, expected $2 (${out%$'\n'*})"
+    echo "${out%$'\n'*}"
+}
+stat() { curl -sf "http://127.0.0.1:$port/api/stats" | grep -o "\"$1\": [^,]*" | head -1 | sed 's/.*: //'; }
+
+start
+# Every command.
+post '{"command":"pause"}' 200 | grep -q paused || fail "pause"
+[ "$(stat running)" = "false" ] || fail "pause did not stop the run"
+e1=$(stat event); sleep 0.3; [ "$(stat event)" = "$e1" ] || fail "events went on while paused"
+post '{"command":"run"}' 200 | grep -q running || fail "run"
+sleep 0.3; [ "$(stat event)" != "$e1" ] || fail "run did not go on"
+post '{"command":"rate","value":20000}' 200 >/dev/null; [ "$(stat rate_cap)" = "20000.0" ] || fail "rate"
+e1=$(stat event); sleep 1; e2=$(stat event)
+[ $((e2 - e1)) -le 40000 ] || fail "the rate cap of 20000/s let $((e2 - e1)) collisions through in 1 s"
+post '{"command":"rate","value":0}' 200 >/dev/null
+for kv in "hopper.opening 8" "hopper.sieve_reflect 0.5" "physics.restitution 0.85" "physics.gravity 1.2" "physics.wall_tangential 0.95"; do
+    set -- $kv
+    post "{\"command\":\"set\",\"key\":\"$1\",\"value\":$2}" 200 | grep -q "ok: $1" || fail "set $1"
+done
+[ "$(stat opening)" = "8.0" ] && [ "$(stat sieve_reflect)" = "0.5" ] && [ "$(stat restitution)" = "0.85" ] &&
+    [ "$(stat gravity)" = "1.2" ] || fail "the parameters set are not what stats reports"
+post '{"command":"reset"}' 200 | grep -q reset || fail "reset"
+post '{"command":"save","file":"mine.live"}' 200 | grep -q saved || fail "save"
+[ -s "$work/live/mine.live" ] || fail "save wrote nothing"
+post '{"command":"frame"}' 200 | grep -q wrote || fail "frame"
+ls "$work"/live/frame-*.png >/dev/null || fail "frame wrote nothing"
+curl -sf -o "$work/f.png" "http://127.0.0.1:$port/frame.png"
+[ "$(head -c 8 "$work/f.png" | od -An -tx1 | tr -d ' \n')" = 89504e470d0a1a0a ] || fail "/frame.png is not a PNG"
+curl -sf -o "$work/page.html" "http://127.0.0.1:$port/"
+grep -q "<title>impulse live</title>" "$work/page.html" || fail "the page"
+if grep -qE '<script src=|<link [^>]*href=|@import|url\(http' "$work/page.html"; then fail "the page loads external resources"; fi
+
+# Bad requests: 4xx, a message, and nothing changed.
+before=$(stat opening)
+post '{"command":"fly"}' 400 | grep -q "unknown command" || fail "unknown command"
+post '{"command":"set","key":"hopper.opening","value":"wide"}' 400 | grep -q "must be a number" || fail "non-number"
+post '{"command":"set","key":"physics.restitution","value":3}' 400 | grep -q "restitution" || fail "out of range"
+post '{"command":"set","key":"hopper.opening","value":2}' 400 >/dev/null || fail "impossible opening"
+post '{"command":"set","key":"particles.count","value":3}' 400 | grep -q "cannot be changed" || fail "fixed key"
+post '{"command":"set","value":3' 400 | grep -q "malformed JSON" || fail "malformed JSON"
+post 'not json' 400 | grep -q "malformed JSON" || fail "not JSON"
+post '{"command":"run","speed":2}' 400 | grep -q "unknown field" || fail "unknown field"
+post '{"command":"save","file":"../escape"}' 400 | grep -q "plain file name" || fail "path in file"
+post "{\"command\":\"run\",\"key\":\"$(head -c 6000 /dev/zero | tr '\0' a)\"}" 413 | grep -q "too large" || fail "oversized body"
+[ "$(curl -s -o /dev/null -w '%{http_code}' "http://127.0.0.1:$port/nothing")" = 404 ] || fail "404"
+[ "$(stat opening)" = "$before" ] || fail "a bad request changed the opening"
+if [ -e "$work/escape" ]; then fail "a bad file name was written"; fi
+
+# Two clients at once, each fetching frames and statistics while the other does.
+client() { for _ in $(seq 15); do curl -sf -o /dev/null "http://127.0.0.1:$port/frame.png" && curl -sf -o /dev/null "http://127.0.0.1:$port/api/stats" || return 1; done; }
+client & c1=$!; client & c2=$!
+wait $c1 || fail "client 1 failed"; wait $c2 || fail "client 2 failed"
+
+# quit stops it cleanly (exit 0); SIGINT too (exit 130).
+post '{"command":"quit"}' 200 >/dev/null
+wait "$server" || fail "the server did not exit 0 after quit"
+server=""
+start
+kill -INT "$server"
+set +e; wait "$server"; code=$?; set -e
+server=""
+[ "$code" = 130 ] || fail "SIGINT: exit $code, expected 130"
+echo "test_api: every command, every bad request 4xx, two clients, quit and SIGINT"
