@@ -175,6 +175,9 @@ std::string plot_title(const SceneDef& scene) {
 
 int simulate(const SceneDef& scene, const SimulateOptions& opt) {
     const auto t_start = std::chrono::steady_clock::now();
+    // First of all: a signal during set-up (the GL context and the encoder take a while,
+    // under the sanitizers most of a second) must still end in a summary marked interrupted.
+    install_interrupt_handlers();
     std::unique_ptr<Engine> engine;
     try {
         engine = std::make_unique<Engine>(scene);
@@ -347,7 +350,6 @@ int simulate(const SceneDef& scene, const SimulateOptions& opt) {
     std::string error;
     Progress progress(opt.progress, "[run]", scene.run.events);
     const auto t_sim = std::chrono::steady_clock::now();
-    install_interrupt_handlers();
     // Energy watchdog where energy can only fall (dissipative, nothing re-injected) or must stay
     // (elastic): checked between chunks, with room for roundoff and the 1e-15 d wall projections.
     const bool injects = scene.scene.kind == SceneKind::Hopper && scene.hopper.sieve_reflect < 1;
