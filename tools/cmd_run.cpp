@@ -33,6 +33,7 @@ void add_run_command(CLI::App& app, int& exit_code) {
         bool quiet = false;
         std::int64_t checkpoint_every = 0;
         std::string resume;
+        std::string trajectory;
     };
     auto args = std::make_shared<Args>();
     CLI::App* run = app.add_subcommand(
@@ -47,6 +48,10 @@ void add_run_command(CLI::App& app, int& exit_code) {
     CLI::Option* seed = run->add_option("--seed", args->seed, "random seed (run.seed; default 1)");
     run->add_option("--out", args->out, "output folder (created; default out)");
     run->add_flag("--quiet,-q", args->quiet, "no progress line on stderr");
+    CLI::Option* trajectory = run->add_option("--trajectory", args->trajectory,
+                    "write snapshots as a trajectory: xyz = extended XYZ for OVITO and ASE "
+                    "(output.trajectory; default none)")
+        ->check(CLI::IsMember({"none", "xyz"}));
     run->add_option("--checkpoint-every", args->checkpoint_every,
                     "write OUT/checkpoint.bin every N collisions (rounded up to 1e5-collision chunks); "
                     "an interrupted run resumes from the last one (default 0: never)")
@@ -56,9 +61,10 @@ void add_run_command(CLI::App& app, int& exit_code) {
                     "stopped (its scene, seed and checkpoint interval come from the checkpoint)")
         ->type_name("DIR");
     run->footer(scene_keys_help());
-    run->callback([args, events, seed, &exit_code] {
+    run->callback([args, events, seed, trajectory, &exit_code] {
         if (!args->resume.empty()) {
-            if (!args->src.file.empty() || !args->src.sets.empty() || events->count() || seed->count()) {
+            if (!args->src.file.empty() || !args->src.sets.empty() || events->count() || seed->count() ||
+                trajectory->count()) {
                 std::cerr << "impulse: --resume takes the scene from the checkpoint: no scene, --set, "
                              "--events or --seed with it\n";
                 exit_code = 2;
@@ -89,6 +95,7 @@ void add_run_command(CLI::App& app, int& exit_code) {
         SceneSource src = args->src;
         if (events->count()) src.sets.push_back("run.events=" + std::to_string(args->events));
         if (seed->count()) src.sets.push_back("run.seed=" + std::to_string(args->seed));
+        if (trajectory->count()) src.sets.push_back("output.trajectory=" + args->trajectory);
         SceneResult res = load_scene(src);
         if (!res.error.empty()) {
             std::cerr << "impulse: " << res.error << "\n";

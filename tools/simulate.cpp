@@ -10,6 +10,7 @@
 
 #include "check.h"
 #include "engine.h"
+#include "observe/energy_watchdog.h"
 #include "observe/flow.h"
 #include "observe/measurements.h"
 #include "observe/virial.h"
@@ -350,24 +351,16 @@ int simulate(const SceneDef& scene, const SimulateOptions& opt) {
     std::string error;
     Progress progress(opt.progress, "[run]", scene.run.events);
     const auto t_sim = std::chrono::steady_clock::now();
-    // Energy watchdog where energy can only fall (dissipative, nothing re-injected) or must stay
-    // (elastic): checked between chunks, with room for roundoff and the 1e-15 d wall projections.
+    // The energy watchdog, where nothing is re-injected (engine/observe/energy_watchdog.h).
     const bool injects = scene.scene.kind == SceneKind::Hopper && scene.hopper.sieve_reflect < 1;
-    const bool lossy = dissipative(scene);
+    EnergyWatchdog watchdog(energy, dissipative(scene),
+                            static_cast<double>(eng.size()) * scene.particles.mass * scene.particles.diameter *
+                                scene.physics.gravity);
     auto check_energy = [&] {
         if (injects) return;
-        const double e = eng.kinetic_energy() + eng.potential_energy();
-        const double tol = 1e-9 * (std::fabs(energy) + eng.kinetic_energy() +
-                                   static_cast<double>(eng.size()) * scene.particles.diameter *
-                                       scene.physics.gravity);
-        if (e > energy + tol || (!lossy && e < energy - tol)) {
-            std::ostringstream os;
-            os.precision(12);
-            os << "energy " << (e > energy ? "grew" : "fell") << " from " << energy << " to " << e
-               << " by t = " << eng.time() << (lossy ? " in a dissipative scene" : " in an elastic scene");
-            throw InvariantError(os.str());
-        }
-        if (lossy) energy = e;
+        watchdog.check(eng.kinetic_energy() + eng.potential_energy(), eng.kinetic_energy(), eng.time(),
+                       eng.counts().collisions());
+        energy = watchdog.energy();
     };
     try {
         auto after_chunk = [&] {

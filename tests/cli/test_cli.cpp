@@ -287,7 +287,7 @@ TEST_CASE("sweep runs each point once, and shards plus merge give the same sweep
 
 TEST_CASE("trajectory xyz: one extended-XYZ frame per snapshot", "[cli]") {
     const fs::path out = scratch("xyz");
-    REQUIRE(impulse("run --events 60000 --set run.discard=10000 --set output.trajectory=xyz "
+    REQUIRE(impulse("run --events 60000 --set run.discard=10000 --trajectory xyz "
                     "--set output.snapshot_every=2000 -q --out " + out.string()).code == 0);
     const std::string t = slurp(out / "trajectory.xyz");
     std::istringstream in(t);

@@ -4,6 +4,7 @@
 #include <catch2/catch.hpp>
 #include <cmath>
 
+#include "observe/energy_watchdog.h"
 #include "worlds.h"
 
 using namespace impulse;
@@ -78,4 +79,18 @@ TEST_CASE("above r_c the three disks separate after a finite number of collision
     Recorder more;
     eng.run(1, {&more});
     CHECK(more.records.at(0).kind == CollisionKind::Wall);
+}
+
+TEST_CASE("energy watchdog: energy that grows in a dissipative scene, or moves in an elastic one, stops the run") {
+    EnergyWatchdog lossy(100.0, true, 500.0);
+    lossy.check(99.0, 10.0, 1.0, 1000);  // falling: fine, and the new level is kept
+    CHECK(lossy.energy() == 99.0);
+    lossy.check(99.0 + 1e-8, 10.0, 2.0, 2000);  // within 1e-9 (|E| + KE + N m g d): roundoff
+    CHECK_THROWS_WITH(lossy.check(99.1, 10.0, 3.0, 3000),
+                      Catch::Contains("energy grew") && Catch::Contains("event 3000") &&
+                          Catch::Contains("dissipative"));
+    EnergyWatchdog elastic(50.0, false, 0.0);
+    elastic.check(50.0 + 1e-9, 50.0, 1.0, 10);
+    CHECK_THROWS_WITH(elastic.check(49.0, 49.0, 2.0, 20), Catch::Contains("energy fell") && Catch::Contains("elastic"));
+    CHECK_THROWS_WITH(elastic.check(51.0, 51.0, 2.0, 20), Catch::Contains("energy grew"));
 }
