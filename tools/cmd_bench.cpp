@@ -16,6 +16,9 @@
 #include "engine.h"
 #include "observe/flow.h"
 #include "observe/measurements.h"
+#include "observe/snapshots.h"
+#include "frame_sink.h"
+#include <thread>
 #include "output.h"
 
 namespace impulse::cli {
@@ -111,12 +114,15 @@ int bench_effects(const std::filesystem::path& out, int repeats, bool quick) {
     struct Obs {
         std::string name;
         bool flow, impulses, clusters;
+        int snapshots = 0;  // 0 none, 1 to a consumer that drops them, 2 rendered into a movie
     };
     const std::vector<Obs> cases = {{"none", false, false, false},
                                     {"flow velocity", true, false, false},
                                     {"impulses (frequent/rare split)", false, true, false},
                                     {"clusters (with classification)", false, false, true},
-                                    {"all observers", true, true, true}};
+                                    {"all observers", true, true, true},
+                                    {"snapshots every 1000 (a consumer thread that drops them)", false, false, false, 1},
+                                    {"snapshots rendered into movie.mp4 (720x1280 pipeline)", false, false, false, 2}};
     const std::int64_t timed = quick ? 200000 : 1000000;
     std::vector<std::vector<double>> rates(cases.size());
     for (int r = 0; r < repeats; ++r)
@@ -134,8 +140,31 @@ int bench_effects(const std::filesystem::path& out, int repeats, bool quick) {
             Measurements meas(mc, eng.size());
             if (cases[c].flow) obs.push_back(&flow);
             if (cases[c].impulses || cases[c].clusters) obs.push_back(&meas);
+            BoundedQueue<Snapshot> queue(16);
+            SnapshotObserver snapper(1000, {&queue});
+            std::thread drop;
+            std::unique_ptr<render::FrameSink> sink;
+            if (cases[c].snapshots == 1) drop = std::thread([&] { while (queue.pop()) {} });
+            if (cases[c].snapshots == 2) {
+                render::SceneView view;
+                view.lo = eng.geometry().lo;
+                view.hi = eng.geometry().hi;
+                view.walls = eng.geometry().walls;
+                render::SinkOptions so;
+                so.style.width = 720;
+                so.movie = out / "bench-effects-movie.mp4";
+                make_output_dir(out);
+                sink = std::make_unique<render::FrameSink>(view, so, queue);
+            }
+            if (cases[c].snapshots) obs.push_back(&snapper);
             const auto t0 = std::chrono::steady_clock::now();
             eng.run(timed, obs);
+            queue.close();
+            if (drop.joinable()) drop.join();
+            if (sink) {
+                sink->finish();
+                std::filesystem::remove(out / "bench-effects-movie.mp4");
+            }
             if (cases[c].impulses || cases[c].clusters) (void)meas.results();  // the end-of-run work
             const double sec = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
             rates[c].push_back(static_cast<double>(timed) / sec);
@@ -157,6 +186,63 @@ int bench_effects(const std::filesystem::path& out, int repeats, bool quick) {
         std::cout << line << std::flush;
         std::snprintf(line, sizeof line, "\"%s\",%.6g,%.4f,%d,%lld,\"%s\"\n", cases[c].name.c_str(), m,
                       m / base, repeats, static_cast<long long>(timed), machine.c_str());
+        csv += line;
+    }
+
+    // Scene effects: each switched off and on (the rest as the paper's hopper), interleaved
+    // rounds. Gravity, the periodic box and the collapse remedy are template parameters of the
+    // loop (an effect that is off is not compiled into it); wall friction and the sieve are
+    // run-time values of the wall rule.
+    struct Variant {
+        std::string effect, off_name, on_name;
+        SceneDef off, on;
+    };
+    std::vector<Variant> variants;
+    {
+        SceneDef on, off;
+        off.physics.wall_tangential = 1.0;
+        variants.push_back({"tangential wall friction", "beta_w = 1", "beta_w = 0.9", off, on});
+        off = SceneDef{};
+        off.hopper.sieve_reflect = 1.0;
+        variants.push_back({"sieve exits and re-injection", "p = 1 (nothing leaves)", "p = 0.4", off, on});
+        off = SceneDef{};
+        off.physics.regularise = Regularise::Cutoff;
+        variants.push_back({"collapse remedy TC (against the cutoff)", "cutoff 1e-4", "TC 1e-4", off, on});
+        SceneDef box;
+        box.scene.kind = SceneKind::Box;
+        box.physics.gravity = 0;
+        box.physics.restitution = 1;
+        // g = 1e-9: the gravity loop (parabolic flights, quadratic event times) with practically
+        // the same motion, so the ratio is the cost of the effect's code, not of other physics.
+        SceneDef box_g = box;
+        box_g.physics.gravity = 1e-9;
+        variants.push_back({"gravity loop (elastic box N=500)", "g = 0", "g = 1e-9", box, box_g});
+    }
+    std::vector<std::vector<double>> off_rate(variants.size()), on_rate(variants.size());
+    auto rate_of = [&](const SceneDef& sc) {
+        Engine eng(sc);
+        eng.run(sc.scene.kind == SceneKind::Box ? 100000 : sc.run.discard);
+        const auto t0 = std::chrono::steady_clock::now();
+        eng.run(timed);
+        return static_cast<double>(timed) /
+               std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    };
+    for (int r = 0; r < repeats; ++r)
+        for (std::size_t v = 0; v < variants.size(); ++v) {
+            off_rate[v].push_back(rate_of(variants[v].off));
+            on_rate[v].push_back(rate_of(variants[v].on));
+        }
+    std::cout << "\nScene effects, nothing observed (median of " << repeats << " interleaved rounds):\n\n"
+              << "| effect | off | collisions/s off | on | collisions/s on | on / off |\n|---|---|---|---|---|---|\n";
+    for (std::size_t v = 0; v < variants.size(); ++v) {
+        const double a = median(off_rate[v]), b = median(on_rate[v]);
+        char line[512];
+        std::snprintf(line, sizeof line, "| %s | %s | %.3g | %s | %.3g | %.2f |\n", variants[v].effect.c_str(),
+                      variants[v].off_name.c_str(), a, variants[v].on_name.c_str(), b, b / a);
+        std::cout << line << std::flush;
+        std::snprintf(line, sizeof line, "\"effect: %s (%s -> %s)\",%.6g,%.4f,%d,%lld,\"%s\"\n",
+                      variants[v].effect.c_str(), variants[v].off_name.c_str(), variants[v].on_name.c_str(), b, b / a,
+                      repeats, static_cast<long long>(timed), machine.c_str());
         csv += line;
     }
     write_file_atomic(out / "bench_effects.csv", csv);
