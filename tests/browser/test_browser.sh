@@ -8,7 +8,8 @@
 set -euo pipefail
 impulse=$(readlink -f "$1")
 if ! command -v chromium >/dev/null; then
-    if [ "$(id -u)" -ne 0 ]; then echo "test_browser: chromium missing and not root to install it" >&2; exit 1; fi
+    # 77 is ctest's "skipped" (SKIP_RETURN_CODE); CI runs as root and installs it.
+    if [ "$(id -u)" -ne 0 ]; then echo "test_browser: skipped: chromium missing and not root to install it" >&2; exit 77; fi
     export DEBIAN_FRONTEND=noninteractive
     apt-get update -qq && apt-get install -y -qq --no-install-recommends chromium >/dev/null
 fi

@@ -7,7 +7,8 @@
 set -euo pipefail
 impulse=$(readlink -f "$1")
 src=$(cd "$(dirname "$0")/../.." && pwd)
-if [ "$(id -u)" -ne 0 ]; then echo "test_slurm: needs root (slurmctld and slurmd run as root here)" >&2; exit 1; fi
+# Not root: nothing can start the daemons here; 77 is ctest's "skipped" (SKIP_RETURN_CODE). CI runs as root.
+if [ "$(id -u)" -ne 0 ]; then echo "test_slurm: skipped: needs root (slurmctld and slurmd run as root here)" >&2; exit 77; fi
 if ! command -v slurmctld >/dev/null || ! command -v munged >/dev/null; then
     export DEBIAN_FRONTEND=noninteractive
     apt-get update -qq && apt-get install -y -qq --no-install-recommends slurm-wlm munge >/dev/null
