@@ -56,6 +56,11 @@ public:
         io.vec(prev_);
     }
 
+    bool lists_fit(std::size_t particles) const {
+        return head_.size() == static_cast<std::size_t>(nx_) * ny_ && next_.size() == particles &&
+               prev_.size() == particles;
+    }
+
     // Walls reachable from a cell.
     void assign_walls(const std::vector<Wall>& walls, double radius);
     const std::uint16_t* walls_begin(int cell) const { return wall_idx_.data() + wall_off_[cell]; }

@@ -135,6 +135,8 @@ void Engine::init(const std::vector<Vec2>& pos, const std::vector<Vec2>& vel) {
         lo -= Vec2(p_.sigma, p_.sigma);
         hi += Vec2(p_.sigma, p_.sigma);
     }
+    grid_lo_ = lo;
+    grid_hi_ = hi;
     cells_ = CellGrid(lo, hi, p_.sigma, geometry_.periodic, n);
     cells_.assign_walls(geometry_.walls, p_.radius);
     for (std::size_t i = 0; i < n; ++i) {
@@ -338,6 +340,10 @@ void Engine::save(CheckpointWriter& out) const {
     out.vec(t_last_);
     out.vec(pending_);
     out.vec(queue_.leaf_times());
+    // The grid's extent: a hopper steered to another opening keeps its grid, while the same scene
+    // rebuilt from its TOML may round the new extent differently (one ulp moves the cell sides).
+    const double grid[4] = {grid_lo_.x(), grid_lo_.y(), grid_hi_.x(), grid_hi_.y()};
+    out.pod(grid);
     cells_.serialize_lists(out);
     std::uint64_t rng[4];
     rng_.get_state(rng);
@@ -376,8 +382,23 @@ void Engine::load(CheckpointReader& in) {
     in.vec(pending_);
     std::vector<double> leaves;
     in.vec(leaves);
+    if (pending_.size() != disk_.size() || (!t_last_.empty() && t_last_.size() != disk_.size()) ||
+        stall_ring_.size() != static_cast<std::size_t>(p_.stall_block) || leaves.size() < disk_.size())
+        throw CheckpointError("checkpoint: state arrays of the wrong size");
     queue_.set_leaf_times(leaves);
+    double grid[4];
+    in.pod(grid);
+    const Vec2 glo(grid[0], grid[1]), ghi(grid[2], grid[3]);
+    if (glo != grid_lo_ || ghi != grid_hi_) {
+        grid_lo_ = glo;
+        grid_hi_ = ghi;
+        cells_ = CellGrid(glo, ghi, p_.sigma, geometry_.periodic, disk_.size());
+        cells_.assign_walls(geometry_.walls, p_.radius);
+    }
     cells_.serialize_lists(in);
+    if (!cells_.lists_fit(disk_.size())) throw CheckpointError("checkpoint: cell lists do not fit the grid");
+    for (const DiskState& d : disk_)
+        if (d.cell >= cells_.nx() * cells_.ny()) throw CheckpointError("checkpoint: a disk in a cell outside the grid");
     std::uint64_t rng[4];
     in.pod(rng);
     rng_.set_state(rng);

@@ -126,6 +126,7 @@ private:
     std::vector<PendingEvent> pending_;
     Tournament queue_;
     CellGrid cells_;
+    Vec2 grid_lo_{0, 0}, grid_hi_{0, 0};  // what cells_ was built over (kept when steering)
     Random rng_;
     EventCounts counts_;
     double now_ = 0, t_offset_ = 0;

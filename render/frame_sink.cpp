@@ -23,11 +23,22 @@ FrameSink::FrameSink(SceneView view, SinkOptions options, BoundedQueue<Snapshot>
         finished_ = true;
         throw;
     }
-    if (video_) encode_thread_ = std::thread([this] { encode_loop(); });
-    // Frames are named by index, so two writers may finish out of order; the live image must be
-    // rewritten in order, so with one it gets a single writer.
-    const int png_writers = opt_.frames_dir.empty() && opt_.latest.empty() ? 0 : opt_.latest.empty() ? 2 : 1;
-    for (int k = 0; k < png_writers; ++k) png_threads_.emplace_back([this] { png_loop(); });
+    try {
+        if (video_) encode_thread_ = std::thread([this] { encode_loop(); });
+        // Frames are named by index, so two writers may finish out of order; the live image must
+        // be rewritten in order, so with one it gets a single writer.
+        const int png_writers = opt_.frames_dir.empty() && opt_.latest.empty() ? 0 : opt_.latest.empty() ? 2 : 1;
+        for (int k = 0; k < png_writers; ++k) png_threads_.emplace_back([this] { png_loop(); });
+    } catch (...) {  // no thread to be had: stop the ones running, then report
+        queue_.close();
+        render_thread_.join();
+        to_encoder_.close();
+        to_png_.close();
+        if (encode_thread_.joinable()) encode_thread_.join();
+        for (auto& t : png_threads_) t.join();
+        finished_ = true;
+        throw;
+    }
 }
 
 FrameSink::~FrameSink() {
@@ -77,6 +88,8 @@ void FrameSink::render_loop(std::promise<void> ready) {
             ++frames_;
         } catch (const std::exception& e) {
             fail(e.what());
+        } catch (...) {
+            fail("unknown error while drawing");
         }
     }
     to_encoder_.close();

@@ -111,6 +111,8 @@ std::string json_reply(bool ok, const std::string& text) {
 // chunks of collisions.
 class JobQueue {
 public:
+    // Jobs must capture by value what they use from their handler: a handler that gave up
+    // waiting has returned by the time its job runs.
     template <class F>
     auto submit(F&& f) {
         using R = decltype(f());
@@ -118,10 +120,20 @@ public:
         auto fut = task->get_future();
         {
             std::lock_guard<std::mutex> lock(m_);
-            jobs_.push_back([task] { (*task)(); });
+            // Closed: the task is dropped unrun, so its future reports broken_promise at once.
+            if (!closed_) jobs_.push_back([task] { (*task)(); });
         }
         cv_.notify_one();
         return fut;
+    }
+    // No more jobs run: queued ones are dropped (their waiters get broken_promise, answered 503).
+    void close() {
+        std::deque<std::function<void()>> dropped;
+        {
+            std::lock_guard<std::mutex> lock(m_);
+            closed_ = true;
+            dropped.swap(jobs_);
+        }
     }
     // Runs every queued job; waits up to `wait` for one when there is none.
     void drain(std::chrono::milliseconds wait) {
@@ -138,6 +150,7 @@ private:
     std::mutex m_;
     std::condition_variable cv_;
     std::deque<std::function<void()>> jobs_;
+    bool closed_ = false;
 };
 
 }  // namespace
@@ -171,12 +184,16 @@ int serve_live(LiveSession& session, const std::string& address, const fs::path&
     auto wait = [](auto fut) {
         if (fut.wait_for(std::chrono::seconds(20)) != std::future_status::ready)
             throw HttpError(503, "the simulation did not answer in time");
-        return fut.get();
+        try {
+            return fut.get();
+        } catch (const std::future_error&) {
+            throw HttpError(503, "the simulation is stopping");
+        }
     };
     svr.Get("/", [](const httplib::Request&, httplib::Response& res) { res.set_content(kLivePage, "text/html; charset=utf-8"); });
     svr.Get("/frame.png", [&](const httplib::Request&, httplib::Response& res) {
         try {
-            const std::string png = wait(jobs.submit([&] { return session.frame_png(); }));
+            const std::string png = wait(jobs.submit([&session] { return session.frame_png(); }));
             res.set_header("Cache-Control", "no-store");
             res.set_content(png, "image/png");
         } catch (const HttpError& e) {
@@ -189,7 +206,7 @@ int serve_live(LiveSession& session, const std::string& address, const fs::path&
     });
     svr.Get("/api/stats", [&](const httplib::Request&, httplib::Response& res) {
         try {
-            std::string j = wait(jobs.submit([&] {
+            std::string j = wait(jobs.submit([&session, &running, &rate_cap, &flow_history] {
                 std::string s = session.stats_json();
                 s.pop_back();  // the closing brace: the server's own fields follow
                 s += ", \"running\": " + std::string(running ? "true" : "false") +
@@ -203,6 +220,9 @@ int serve_live(LiveSession& session, const std::string& address, const fs::path&
             res.set_content(j, "application/json");
         } catch (const HttpError& e) {
             res.status = e.status;
+            res.set_content(json_reply(false, e.what()), "application/json");
+        } catch (const std::exception& e) {
+            res.status = 500;
             res.set_content(json_reply(false, e.what()), "application/json");
         }
     });
@@ -237,7 +257,7 @@ int serve_live(LiveSession& session, const std::string& address, const fs::path&
                 if (!k || k->kind != JsonValue::Kind::String) throw HttpError(400, "set: \"key\" must be a string");
                 const double v = number("value");
                 const std::string line = "set " + k->text + " " + format_double(v);
-                message = wait(jobs.submit([&]() -> std::string {
+                message = wait(jobs.submit([&session, &flow_history, line]() -> std::string {
                     std::string reply;
                     try {
                         session.execute(line, reply);
@@ -251,11 +271,11 @@ int serve_live(LiveSession& session, const std::string& address, const fs::path&
             } else if (cmd == "rate") {
                 const double v = number("value");
                 if (!(v >= 0 && v <= 1e9)) throw HttpError(400, "rate: collisions per second in [0, 1e9] (0: no cap)");
-                wait(jobs.submit([&] { rate_cap = v; }));
+                wait(jobs.submit([&rate_cap, v] { rate_cap = v; }));
                 message = "rate cap " + format_double(v) + " collisions/s";
             } else if (cmd == "run" || cmd == "pause") {
                 const bool r = cmd == "run";
-                wait(jobs.submit([&] { running = r; }));
+                wait(jobs.submit([&running, r] { running = r; }));
                 message = r ? "running" : "paused";
             } else if (cmd == "reset" || cmd == "save" || cmd == "frame") {
                 std::string file;
@@ -265,7 +285,7 @@ int serve_live(LiveSession& session, const std::string& address, const fs::path&
                         throw HttpError(400, cmd + ": \"file\" must be a plain file name (it is written in the live folder)");
                     file = f->text;
                 }
-                message = wait(jobs.submit([&]() -> std::string {
+                message = wait(jobs.submit([&session, out, cmd, file]() -> std::string {
                     const std::string stamp = std::to_string(session.event());
                     std::string line = cmd;
                     if (cmd == "save") line += " " + (out / (file.empty() ? "checkpoint-" + stamp + ".live" : file)).string();
@@ -280,7 +300,7 @@ int serve_live(LiveSession& session, const std::string& address, const fs::path&
                 }));
                 if (!message.empty() && message[0] == '!') throw HttpError(400, message.substr(1));
             } else if (cmd == "quit") {
-                wait(jobs.submit([&] { quit = true; }));
+                wait(jobs.submit([&quit] { quit = true; }));
                 message = "stopping";
             } else {
                 throw HttpError(400, "unknown command '" + cmd + "' (run, pause, set, rate, reset, save, frame, quit)");
@@ -305,6 +325,9 @@ int serve_live(LiveSession& session, const std::string& address, const fs::path&
         return 1;
     }
     std::thread server([&] { svr.listen_after_bind(); });
+    // stop() does nothing until the server has started listening: wait for that first, so an
+    // early quit or signal cannot leave join() waiting for ever.
+    for (int k = 0; k < 5000 && !svr.is_running(); ++k) std::this_thread::sleep_for(std::chrono::milliseconds(1));
     if (!quiet) std::cout << "impulse live: serving http://" << host << ":" << port << "/ (quit from the page, or Ctrl-C)" << std::endl;
 
     const auto t0 = std::chrono::steady_clock::now();
@@ -337,9 +360,9 @@ int serve_live(LiveSession& session, const std::string& address, const fs::path&
                 jobs.drain(std::chrono::milliseconds(5));
         }
     }
+    jobs.close();  // handlers still waiting get 503 at once; nothing queued runs any more
     svr.stop();
     server.join();
-    jobs.drain(std::chrono::milliseconds(0));  // answer whatever arrived meanwhile (nothing waits on it)
     if (!failure.empty()) {
         std::cerr << "impulse: " << failure << "\n";
         return 1;

@@ -261,12 +261,19 @@ int simulate(const SceneDef& scene, const SimulateOptions& opt) {
         sink = std::make_unique<render::FrameSink>(scene_view(scene, eng.geometry()), so, frame_queue);
     };
     // Finishes the sink's part (all frames written, the movie part closed). Returns an error.
+    int frame_width = 0, frame_height = 0;
+    double render_seconds = 0;
+    // Finishes the current sink and counts what it did, once (the sink is gone afterwards).
     auto finish_sink = [&]() -> std::string {
         if (!sink) return {};
         std::string err = sink->finish();
         frames_before += sink->frames();
         pngs_before += sink->png_frames();
         snapshot_waits += frame_queue.waits();
+        render_seconds += sink->render_seconds();
+        frame_width = sink->width();
+        frame_height = sink->height();
+        sink.reset();
         return err;
     };
 
@@ -326,8 +333,9 @@ int simulate(const SceneDef& scene, const SimulateOptions& opt) {
     // Writes checkpoint.bin at a chunk boundary: the render pipeline is drained first (frames
     // written, the movie part closed) and a new part started after.
     auto write_checkpoint = [&] {
+        const bool had_sink = sink != nullptr;
         if (auto err = finish_sink(); !err.empty()) throw InvariantError("rendering: " + err);
-        if (sink) ++movie_part;
+        if (had_sink) ++movie_part;
         CheckpointWriter w;
         w.str(kCheckpointMagic);
         w.str(scene_to_toml(scene));
@@ -385,6 +393,8 @@ int simulate(const SceneDef& scene, const SimulateOptions& opt) {
         }
     } catch (const InvariantError& e) {  // StallError included
         error = e.what();
+    } catch (const std::exception& e) {  // a checkpoint or movie part that cannot be written
+        error = e.what();
     }
     const int signal = interrupt_signal();
     progress.finish();
@@ -425,7 +435,7 @@ int simulate(const SceneDef& scene, const SimulateOptions& opt) {
     }
     if (measure) write_measurements(measure->results(), scene, opt.out, s);
     if (snapper) s.add("snapshots", snapper->taken());
-    if (sink) {
+    if (renders) {
         if (auto err = finish_sink(); !err.empty() && error.empty()) error = "rendering: " + err;
         if (movie_parts && error.empty()) {
             std::vector<std::filesystem::path> parts;
@@ -439,10 +449,10 @@ int simulate(const SceneDef& scene, const SimulateOptions& opt) {
             }
         }
         s.add("frames", frames_before)
-            .add("frame_width", sink->width())
-            .add("frame_height", sink->height())
+            .add("frame_width", frame_width)
+            .add("frame_height", frame_height)
             .add("snapshot_waits", snapshot_waits)
-            .add("render_seconds", sink->render_seconds());
+            .add("render_seconds", render_seconds);
         if (scene.output.movie) s.add("movie", "movie.mp4");
         if (scene.output.frames) s.add("png_frames", pngs_before);
     } else {

@@ -239,7 +239,10 @@ TEST_CASE("SIGINT and SIGTERM: outputs complete and marked interrupted, exit 130
         const fs::path out = scratch(std::string("signal-") + sig);
         const fs::path base = scratch("signal-io");
         fs::create_directories(base);
-        const std::string cmd = std::string("timeout --preserve-status -s ") + sig + " 1 " +
+        // 3 s: enough for the sanitizer build to get through set-up (GL context, encoder: ~1 s
+        // there) and into the measured collisions; a signal during set-up is covered too (the
+        // summary is still written, marked interrupted), but then there is nothing to measure.
+        const std::string cmd = std::string("timeout --preserve-status -s ") + sig + " 3 " +
                                 IMPULSE_BIN + " run --events 1000000000 --set run.discard=1000 -q --out " +
                                 out.string() + " 2> " + (base / "err").string();
         const int status = std::system(cmd.c_str());
