@@ -9,13 +9,11 @@
 // the numbers behind each figure and a comparison with the paper's statements.
 // The point folders are ordinary `run` folders and the sweep is resumable like `sweep`'s.
 #include <algorithm>
-#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
-#include <mutex>
 #include <thread>
 
 #include "commands.h"
@@ -211,25 +209,14 @@ int paper_command(const fs::path& out, bool quick, int jobs, bool quiet) {
     if (!quiet)
         std::cout << "impulse paper: " << scenes.size() << " flow velocities, " << plan.events << " events each ("
                   << plan.discard << " discarded); " << todo.size() << " to run\n";
-    install_interrupt_handlers();
-    std::atomic<std::size_t> next{0};
-    std::atomic<int> failed{0};
-    std::mutex print;
-    auto worker = [&] {
-        for (std::size_t n; (n = next++) < todo.size() && !interrupt_signal();) {
-            const std::size_t k = todo[n];
-            SimulateOptions opt;
-            opt.out = out / point_name(plan.openings[k]);
-            const int rc = simulate(scenes[k], opt);
-            std::lock_guard<std::mutex> lock(print);
-            if (rc != 0) ++failed;
-            if (!quiet) std::cout << "  opening " << plan.openings[k] << (rc == 0 ? ": done" : ": failed") << std::endl;
-        }
-    };
+    std::vector<fs::path> dirs;
+    std::vector<std::string> labels;
+    for (double o : plan.openings) {
+        dirs.push_back(out / point_name(o));
+        labels.push_back("opening " + format_double(o));
+    }
+    const int failed = run_points(scenes, dirs, labels, todo, jobs, quiet);
     const int j = jobs > 0 ? jobs : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-    std::vector<std::thread> pool;
-    for (int k = 0; k < std::min<int>(j, static_cast<int>(todo.size())); ++k) pool.emplace_back(worker);
-    for (auto& t : pool) t.join();
     if (int sig = interrupt_signal()) return 128 + sig;
     if (failed) {
         std::cerr << "impulse: " << failed << " paper points failed; see their summary.json\n";

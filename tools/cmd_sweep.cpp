@@ -8,14 +8,11 @@
 // scheduler's job array (Slurm, GNU parallel) can spread one sweep over many machines; every
 // shard writes the same plan (sweep.json) and `impulse merge DIR` combines the finished points
 // into sweep.csv. An unsharded sweep merges by itself at the end.
-#include <atomic>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
-#include <mutex>
 #include <regex>
 #include <sstream>
-#include <thread>
 
 #include "commands.h"
 #include "interrupt.h"
@@ -105,25 +102,13 @@ int sweep_command(const SweepArgs& a) {
         std::cout << "impulse: sweep of " << points.size() << " points"
                   << (shards > 1 ? " (shard " + a.shard + ")" : "") << ": " << todo.size()
                   << " to run, " << skipped << " already done\n";
-    install_interrupt_handlers();
-    const int jobs = a.jobs > 0 ? a.jobs : std::max(1u, std::thread::hardware_concurrency());
-    std::atomic<std::size_t> next{0};
-    std::atomic<int> failed{0};
-    std::mutex print;
-    auto worker = [&] {
-        for (std::size_t n; (n = next++) < todo.size() && !interrupt_signal();) {
-            const std::size_t k = todo[n];
-            SimulateOptions opt;
-            opt.out = out / points[k].name;
-            const int rc = simulate(scenes[k], opt);
-            std::lock_guard<std::mutex> lock(print);
-            if (rc != 0) ++failed;
-            if (!a.quiet) std::cout << "  " << points[k].name << (rc == 0 ? ": done" : ": failed") << std::endl;
-        }
-    };
-    std::vector<std::thread> pool;
-    for (int j = 0; j < std::min<int>(jobs, static_cast<int>(todo.size())); ++j) pool.emplace_back(worker);
-    for (auto& t : pool) t.join();
+    std::vector<fs::path> dirs;
+    std::vector<std::string> labels;
+    for (const auto& p : points) {
+        dirs.push_back(out / p.name);
+        labels.push_back(p.name);
+    }
+    const int failed = run_points(scenes, dirs, labels, todo, a.jobs, a.quiet);
     if (int sig = interrupt_signal()) return 128 + sig;
     if (shards == 1) merge(out, a.quiet);
     return failed ? 1 : 0;

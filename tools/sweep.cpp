@@ -7,7 +7,13 @@
 
 #include <cmath>
 
+#include <atomic>
+#include <mutex>
+#include <thread>
+
 #include "figures.h"
+#include "interrupt.h"
+#include "simulate.h"
 #include "output.h"
 #include "results_io.h"
 
@@ -109,6 +115,30 @@ void write_sweep_plan(const fs::path& out, const std::string& scene_file, const 
     for (std::size_t k = 0; k < sets.size(); ++k) text += (k ? ", " : "") + json_quote(sets[k]);
     text += "],\n  \"vary\": " + v + ",\n  \"points\": " + std::to_string(points_of(vary).size()) + "\n}\n";
     write_file_atomic(out / "sweep.json", text);
+}
+
+int run_points(const std::vector<SceneDef>& scenes, const std::vector<fs::path>& dirs,
+               const std::vector<std::string>& labels, const std::vector<std::size_t>& todo, int jobs, bool quiet) {
+    install_interrupt_handlers();
+    std::atomic<std::size_t> next{0};
+    std::atomic<int> failed{0};
+    std::mutex print;
+    auto worker = [&] {
+        for (std::size_t n; (n = next++) < todo.size() && !interrupt_signal();) {
+            const std::size_t k = todo[n];
+            SimulateOptions opt;
+            opt.out = dirs[k];
+            const int rc = simulate(scenes[k], opt);
+            std::lock_guard<std::mutex> lock(print);
+            if (rc != 0) ++failed;
+            if (!quiet) std::cout << "  " << labels[k] << (rc == 0 ? ": done" : ": failed") << std::endl;
+        }
+    };
+    const int j = jobs > 0 ? jobs : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+    std::vector<std::thread> pool;
+    for (int k = 0; k < std::min<int>(j, static_cast<int>(todo.size())); ++k) pool.emplace_back(worker);
+    for (auto& t : pool) t.join();
+    return failed;
 }
 
 }  // namespace impulse::cli

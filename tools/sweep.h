@@ -5,6 +5,10 @@
 #include <string>
 #include <vector>
 
+namespace impulse {
+struct SceneDef;
+}
+
 namespace impulse::cli {
 
 struct Vary {
@@ -30,6 +34,12 @@ bool completed(const std::filesystem::path& dir);
 // sweep.csv from the plan and whatever points have finished. Returns the number missing, -1 when
 // DIR holds no plan.
 int merge(const std::filesystem::path& dir, bool quiet);
+
+// Runs scenes[k] into dirs[k] for every k in `todo`, `jobs` points at a time (threads; each an
+// independent simulate()), printing "  LABEL: done" or ": failed" unless quiet. No new point starts
+// after SIGINT/SIGTERM. Returns the number of points that failed. Used by `sweep` and `paper`.
+int run_points(const std::vector<SceneDef>& scenes, const std::vector<std::filesystem::path>& dirs,
+               const std::vector<std::string>& labels, const std::vector<std::size_t>& todo, int jobs, bool quiet);
 
 // The columns of sweep.csv after the varied keys (summary.json fields of each point).
 extern const std::vector<std::string> kSweepColumns;
