@@ -30,7 +30,7 @@ add_subdirectory(render)
 add_test(NAME "slurm: README's job-array script runs a sweep whose merge equals the local sweep"
     COMMAND bash ${PROJECT_SOURCE_DIR}/tests/slurm/test_slurm.sh $<TARGET_FILE:impulse>)
 set_tests_properties("slurm: README's job-array script runs a sweep whose merge equals the local sweep"
-    PROPERTIES LABELS slurm TIMEOUT 600 RUN_SERIAL TRUE SKIP_RETURN_CODE 77)
+    PROPERTIES LABELS slurm TIMEOUT 600 RUN_SERIAL TRUE SKIP_RETURN_CODE 77 ENVIRONMENT "${IMPULSE_TEST_ENV}")
 
 # The browser view: its JSON API over loopback (curl), and headless Chromium driving the page
 # (Debian's chromium; the test installs it when missing). Label browser; CI runs it in the
@@ -42,4 +42,4 @@ set_tests_properties("cli: live --serve API: every command, every bad request a 
 add_test(NAME "browser: headless Chromium changes the opening through the page, the API and the frame agree"
     COMMAND bash ${PROJECT_SOURCE_DIR}/tests/browser/test_browser.sh $<TARGET_FILE:impulse>)
 set_tests_properties("browser: headless Chromium changes the opening through the page, the API and the frame agree"
-    PROPERTIES LABELS browser TIMEOUT 600 RUN_SERIAL TRUE SKIP_RETURN_CODE 77)
+    PROPERTIES LABELS browser TIMEOUT 600 RUN_SERIAL TRUE SKIP_RETURN_CODE 77 ENVIRONMENT "${IMPULSE_TEST_ENV}")
