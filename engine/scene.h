@@ -57,6 +57,11 @@ struct PhysicsDef {
 struct RunDef {
     std::int64_t events = 2000000;  // collisions in all, the discarded ones included
     std::int64_t discard = 150000;  // first collisions not measured
+    // The discard also lasts at least this much simulated time, and until this many times N
+    // disks have left through the sieve (hopper): measured in the flow's own units, so that a
+    // slow flow is not measured while still in its start-up transient.
+    double discard_time = 0;
+    double discard_replacements = 0;
     std::uint64_t seed = 1;
     double initial_speed = 0.5;  // hopper: rms speed of the initial random velocities
 };
@@ -115,6 +120,12 @@ struct ValidationError {
 // Checks everything that can be checked without building the world; the geometric checks that
 // need the hopper (does N fit) are done by the builder and reported the same way.
 std::optional<ValidationError> validate(const SceneDef& scene);
+
+// Is the discard over after `collisions` collisions, at simulated time `time`, with `exits` disks
+// having left through the sieve (of `disks`)? All three of run.discard, discard_time and
+// discard_replacements must be reached.
+bool discard_complete(const RunDef& run, std::int64_t collisions, double time, std::int64_t exits,
+                      std::size_t disks);
 
 // Side of the periodic box for a box scene: N pi d^2 / 4 = eta L^2.
 double box_side(const SceneDef& scene);

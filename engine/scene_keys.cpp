@@ -187,6 +187,12 @@ std::vector<SceneKey> build_keys() {
                          &S::run, &RunDef::events));
     k.push_back(make_key("run.discard", "-", "first collisions left out of every measurement",
                          &S::run, &RunDef::discard));
+    k.push_back(make_key("run.discard_time", "sqrt(d/g)",
+                         "the discard lasts at least this much simulated time as well",
+                         &S::run, &RunDef::discard_time));
+    k.push_back(make_key("run.discard_replacements", "N disks",
+                         "hopper: the discard lasts until this many times N disks have left through the sieve as well",
+                         &S::run, &RunDef::discard_replacements));
     k.push_back(make_key("run.seed", "-", "random seed (initial state, sieve, injection)",
                          &S::run, &RunDef::seed));
     k.push_back(make_key("run.initial_speed", "sqrt(g d)",

@@ -11,7 +11,8 @@ target_link_libraries(test_main PUBLIC Catch2::Catch2)
 add_executable(engine_tests
     engine/test_predict.cpp engine/test_collide.cpp engine/test_walls.cpp
     engine/test_collapse.cpp engine/test_gas.cpp engine/test_hopper.cpp engine/test_scene.cpp
-    engine/test_measure.cpp engine/test_model.cpp engine/test_checkpoint.cpp engine/test_stress.cpp)
+    engine/test_measure.cpp engine/test_model.cpp engine/test_checkpoint.cpp engine/test_stress.cpp
+    engine/test_blocking.cpp)
 target_include_directories(engine_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(engine_tests PRIVATE test_main impulse_engine)
 # --warn NoTests: a test name that matches nothing fails instead of passing silently.

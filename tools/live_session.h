@@ -139,14 +139,14 @@ public:
         const Engine& e = *engine_;
         const SceneDef& s = e.scene();
         const MeasureResults m = measure_->results();
-        const BatchMean v = flow_->flow_velocity();
+        const BlockedEstimate v = flow_->flow_velocity();
         auto num = [](double x) { return std::isfinite(x) ? format_double(x) : std::string("null"); };
         std::string j = "{\"event\": " + std::to_string(e.counts().collisions()) + ", \"time\": " + num(e.time()) +
                         ", \"since_change\": " + std::to_string(e.counts().collisions() - since_) +
                         ", \"opening\": " + num(s.hopper.opening) + ", \"sieve_reflect\": " + num(s.hopper.sieve_reflect) +
                         ", \"restitution\": " + num(s.physics.restitution) + ", \"gravity\": " + num(s.physics.gravity) +
                         ", \"wall_tangential\": " + num(s.physics.wall_tangential) +
-                        ", \"flow_velocity\": " + num(v.mean) + ", \"flow_velocity_error\": " + num(v.error) +
+                        ", \"flow_velocity\": " + num(v.value) + ", \"flow_velocity_error\": " + num(v.error) +
                         ", \"mean_impulse\": " + num(m.mean_impulse) + ", \"ratio_peak_min\": " + num(m.ratio.value) +
                         ", \"ratio_error\": " + num(m.ratio.error) + ", \"s_max\": " + num(m.s_max) +
                         ", \"frequent_fraction\": " + num(m.frequent_fraction) +
@@ -167,7 +167,7 @@ public:
     bool hopper() const { return engine_->scene().scene.kind == SceneKind::Hopper; }
     std::int64_t event() const { return engine_->counts().collisions(); }
     double time() const { return engine_->time(); }
-    double flow_velocity() const { return flow_->flow_velocity().mean; }
+    double flow_velocity() const { return flow_->flow_velocity().value; }
 
 private:
     static std::int64_t parse_count(const std::string& s) {
@@ -257,11 +257,11 @@ private:
                     static_cast<long long>(e.counts().collisions()), e.time(),
                     static_cast<long long>(e.counts().collisions() - since_));
         if (s.scene.kind == SceneKind::Hopper) {
-            const BatchMean v = flow_->flow_velocity();
+            const BlockedEstimate v = flow_->flow_velocity();
             sayf("parameters: opening %g, sieve_reflect %g, restitution %g, gravity %g, wall_tangential %g\n",
                         s.hopper.opening, s.hopper.sieve_reflect, s.physics.restitution, s.physics.gravity,
                         s.physics.wall_tangential);
-            sayf("flow_velocity %.4f +- %.4f\ndischarge_rate %.4f\n", v.mean, v.error, flow_->discharge_rate());
+            sayf("flow_velocity %.4f +- %.4f\ndischarge_rate %.4f\n", v.value, v.error, flow_->discharge_rate());
         }
         sayf("mean_impulse %.5g\nratio_peak_min %.4g +- %.3g\ns_max %.4g +- %.3g\nfrequent_fraction %.4f\n"
                     "kinetic_energy %.6g\nmax_overlap %.3g\n",

@@ -6,6 +6,7 @@
 #include <sstream>
 #include <iostream>
 #include <memory>
+#include <optional>
 #include <fstream>
 
 #include "check.h"
@@ -101,10 +102,13 @@ void write_measurements(const MeasureResults& m, const SceneDef& scene,
                               histogram_csv("v", {"all", "rare_on_frequent"},
                                             {&m.speed_all, &m.speed_rare_on_frequent}));
         s.add("mean_impulse", m.mean_impulse)
+            .add("mean_impulse_error", m.mean_impulse_error)
             .add("impulse_collisions", m.disk_collisions)
             .add("zero_impulses", m.zero_impulses)
             .add("ratio_peak_min", m.ratio.value)
             .add("ratio_error", m.ratio.error)
+            .add("ratio_error_converged", m.ratio.error_plateau)
+            .add("ratio_error_block", m.ratio.error_block)
             .add("i_peak", m.ratio.i_peak)
             .add("ratio_peak_min_frequent", m.ratio_frequent.value)
             .add("ratio_peak_min_rare", m.ratio_rare.value)
@@ -127,9 +131,45 @@ void write_measurements(const MeasureResults& m, const SceneDef& scene,
         s.add("mean_cluster_size", m.mean_cluster)
             .add("s_max", m.s_max)
             .add("s_max_error", m.s_max_error)
+            .add("s_max_error_converged", m.s_max_error_plateau)
             .add("cluster_aspect", m.cluster_aspect)
             .add("aspect_clusters", m.aspect_clusters);
     }
+}
+
+// The run's own stationarity check: first against second half of the measured run for v_f, <I>,
+// the ratio and S_max, each half with its own blocked error. |z| above kStationarityZ for any of
+// them marks the run as not stationary: a transient was measured. With four quantities at
+// |z| < 3, a stationary run raises a false alarm about once in a hundred runs.
+constexpr double kStationarityZ = 3.0;
+constexpr std::int64_t kStationarityWindows = 100;
+
+Json stationarity_json(const FlowObserver* flow, const MeasureResults* m, std::string& unsteady) {
+    Json j;
+    auto item = [&](const char* name, const HalfComparison& h) {
+        if (h.first.error <= 0 || h.second.error <= 0) return;  // too short to compare
+        Json x;
+        x.add("first_half", h.first.value)
+            .add("first_half_error", h.first.error)
+            .add("second_half", h.second.value)
+            .add("second_half_error", h.second.error)
+            .add("z", h.z);
+        j.add(name, x);
+        if (std::fabs(h.z) > kStationarityZ) {
+            char b[160];
+            std::snprintf(b, sizeof b, "%s%s %.4g -> %.4g, z = %+.1f", unsteady.empty() ? "" : "; ", name,
+                          h.first.value, h.second.value, h.z);
+            unsteady += b;
+        }
+    };
+    j.add("threshold_z", kStationarityZ);
+    if (flow) item("flow_velocity", flow->flow_velocity_halves());
+    if (m) {
+        item("mean_impulse", m->mean_impulse_halves);
+        item("ratio_peak_min", m->ratio_halves);
+        item("s_max", m->s_max_halves);
+    }
+    return j;
 }
 
 render::FrameStyle frame_style(const OutputDef& o) {
@@ -232,7 +272,7 @@ int simulate(const SceneDef& scene, const SimulateOptions& opt) {
         try {
             peek.str();
             peek.str();
-            peek.section("simulate.v1");
+            peek.section("simulate.v2");
             peek.pod(checkpoint_every);
         } catch (const CheckpointError& e) {
             std::cerr << "impulse: " << (opt.out / "checkpoint.bin").string() << ": " << e.what() << "\n";
@@ -280,14 +320,16 @@ int simulate(const SceneDef& scene, const SimulateOptions& opt) {
     // Resuming: the state saved by a checkpoint of this scene, after the engine was built.
     CheckpointReader resume(opt.resume);
     std::int64_t done = 0;
+    std::int64_t discarded = -1;  // collisions discarded, once the discard is over
     double energy = eng.kinetic_energy() + eng.potential_energy();
     if (!opt.resume.empty()) {
         try {
             resume.str();  // magic, already checked by read_checkpoint
             resume.str();  // the scene, already parsed by the caller
-            resume.section("simulate.v1");
+            resume.section("simulate.v2");
             resume.pod(checkpoint_every);
             resume.pod(done);
+            resume.pod(discarded);
             resume.pod(energy);
             resume.pod(frames_before);
             resume.pod(pngs_before);
@@ -339,9 +381,10 @@ int simulate(const SceneDef& scene, const SimulateOptions& opt) {
         CheckpointWriter w;
         w.str(kCheckpointMagic);
         w.str(scene_to_toml(scene));
-        w.section("simulate.v1");
+        w.section("simulate.v2");
         w.pod(checkpoint_every);
         w.pod(done);
+        w.pod(discarded);
         w.pod(energy);
         w.pod(frames_before);
         w.pod(pngs_before);
@@ -379,11 +422,26 @@ int simulate(const SceneDef& scene, const SimulateOptions& opt) {
                 while (next_checkpoint <= done) next_checkpoint += checkpoint_every;
             }
         };
-        while (done < scene.run.discard && !interrupt_signal()) {
-            const std::int64_t n = std::min(chunk, scene.run.discard - done);
+        // The discard: whole chunks up to run.discard, then window by window until the time and
+        // replacement criteria are met too (a window is the finest step that leaves results
+        // unchanged by where the steps fall).
+        auto discarding = [&] {
+            return !discard_complete(scene.run, done, eng.time(), eng.counts().sieve_exit, eng.size());
+        };
+        while (discarded < 0 && discarding() && done < scene.run.events && !interrupt_signal()) {
+            const std::int64_t n = done < scene.run.discard ? std::min(chunk, scene.run.discard - done)
+                                                            : scene.analysis.window;
             eng.run(n);
             done += n;
             after_chunk();
+        }
+        if (discarded < 0 && !interrupt_signal()) {
+            if (discarding())
+                throw InvariantError("the discard (run.discard, discard_time, discard_replacements) was not over after "
+                                     "all run.events = " + std::to_string(scene.run.events) +
+                                     " collisions, at simulated time " + format_double(eng.time()) +
+                                     ": nothing was measured; raise run.events");
+            discarded = done;
         }
         while (done < scene.run.events && !interrupt_signal()) {
             const std::int64_t n = std::min(chunk, scene.run.events - done);
@@ -410,7 +468,7 @@ int simulate(const SceneDef& scene, const SimulateOptions& opt) {
     if (signal != 0) s.add("signal", signal);
     s
         .add("events", collisions)
-        .add("discarded_events", std::min<std::int64_t>(collisions, scene.run.discard))
+        .add("discarded_events", discarded < 0 ? collisions : discarded)
         .add("sim_time", eng.time())
         .add("wall_seconds",
              std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count())
@@ -421,19 +479,37 @@ int simulate(const SceneDef& scene, const SimulateOptions& opt) {
         .add("regularised_fraction",
              collisions > 0 ? static_cast<double>(c.regularised) / static_cast<double>(collisions) : 0.0);
     if (flow) {
-        const BatchMean v = flow->flow_velocity();
-        s.add("flow_velocity", v.mean)
+        const BlockedEstimate v = flow->flow_velocity();
+        s.add("flow_velocity", v.value)
             .add("flow_velocity_error", v.error)
+            .add("flow_velocity_error_converged", v.plateau)
+            .add("flow_velocity_error_block", v.block_length * scene.analysis.window)
             .add("discharge_rate", flow->discharge_rate());
     }
     if (virial) {
-        const BatchMean z = virial->compressibility();
-        s.add("compressibility", z.mean)
+        const BlockedEstimate z = virial->compressibility();
+        s.add("compressibility", z.value)
             .add("compressibility_error", z.error)
             .add("collision_rate", virial->collision_rate())
             .add("virial_mean_impulse", virial->mean_impulse());
     }
-    if (measure) write_measurements(measure->results(), scene, opt.out, s);
+    std::optional<MeasureResults> measured;
+    if (measure) {
+        measured = measure->results();
+        write_measurements(*measured, scene, opt.out, s);
+    }
+    // Tested where a steady state is the point (a hopper flow, an elastic box; not a cooling
+    // box) and the measured run has at least kStationarityWindows windows.
+    const std::int64_t measured_windows = (collisions - (discarded < 0 ? collisions : discarded)) / scene.analysis.window;
+    const bool steady_scene = scene.scene.kind == SceneKind::Hopper || !dissipative(scene);
+    if ((flow || measure) && steady_scene && measured_windows >= kStationarityWindows) {
+        std::string unsteady;
+        s.add("stationarity", stationarity_json(flow.get(), measured ? &*measured : nullptr, unsteady));
+        s.add("stationary", unsteady.empty());
+        if (!unsteady.empty() && error.empty() && signal == 0)
+            std::cerr << "impulse: warning: the measured run is not stationary (first against second half: "
+                      << unsteady << "); discard more (run.discard_replacements) or run longer\n";
+    }
     if (snapper) s.add("snapshots", snapper->taken());
     if (renders) {
         if (auto err = finish_sink(); !err.empty() && error.empty()) error = "rendering: " + err;
@@ -463,7 +539,7 @@ int simulate(const SceneDef& scene, const SimulateOptions& opt) {
         s.add("trajectory_waits", trajectory_queue.waits()).add("trajectory", "trajectory.xyz");
     }
     if (measure && scene.output.plots) {
-        const MeasureResults m = measure->results();
+        const MeasureResults& m = *measured;
         std::vector<std::pair<render::PlotSpec, std::filesystem::path>> plots;
         try {
             if (scene.analysis.impulses && !m.p_all.centre.empty() && m.disk_collisions > 0)

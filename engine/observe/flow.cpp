@@ -6,36 +6,14 @@
 
 namespace impulse {
 
-BatchMean batch_mean(const std::vector<double>& x, const std::vector<double>& w, int batches) {
-    BatchMean r;
-    double sw = 0, swx = 0;
-    for (std::size_t k = 0; k < x.size(); ++k) {
-        sw += w[k];
-        swx += w[k] * x[k];
+HalfComparison FlowObserver::flow_velocity_halves() const {
+    std::vector<double> sums;
+    sums.reserve(2 * v_.size());
+    for (std::size_t k = 0; k < v_.size(); ++k) {
+        sums.push_back(dt_[k] * v_[k]);
+        sums.push_back(dt_[k]);
     }
-    if (sw <= 0) return r;
-    r.mean = swx / sw;
-    const std::size_t n = x.size();
-    if (n < static_cast<std::size_t>(2 * batches)) return r;  // too few samples for an error
-    std::vector<double> means;
-    for (int b = 0; b < batches; ++b) {
-        const std::size_t lo = n * b / batches, hi = n * (b + 1) / batches;
-        double bw = 0, bwx = 0;
-        for (std::size_t k = lo; k < hi; ++k) {
-            bw += w[k];
-            bwx += w[k] * x[k];
-        }
-        if (bw > 0) means.push_back(bwx / bw);
-    }
-    if (means.size() < 2) return r;
-    double m = 0;
-    for (double v : means) m += v;
-    m /= static_cast<double>(means.size());
-    double var = 0;
-    for (double v : means) var += (v - m) * (v - m);
-    var /= static_cast<double>(means.size() - 1);
-    r.error = std::sqrt(var / static_cast<double>(means.size()));
-    return r;
+    return compare_halves(sums, 2, [](std::span<const double> s) { return s[1] > 0 ? s[0] / s[1] : std::nan(""); });
 }
 
 void FlowObserver::on_window(const Window& w) {

@@ -2,21 +2,16 @@
 // v_f is the time average of -<v_y> over the disks whose centres lie in a fixed horizontal band
 // of the vertical section (analysis.flow_window_bottom..top above the funnel top): the state is
 // sampled at the end of every window and weighted by the window's duration, so busy periods
-// (many collisions per unit time) are not over-counted. The error is from batch means (20
-// contiguous batches). The discharge rate Q is disks leaving through the sieve per unit time.
+// (many collisions per unit time) are not over-counted. The error is blocked over the windows,
+// the block length chosen from the data (observe/blocking.h). The discharge rate Q is disks
+// leaving through the sieve per unit time.
 #pragma once
 #include <vector>
 
+#include "observe/blocking.h"
 #include "observe/observer.h"
 
 namespace impulse {
-
-struct BatchMean {
-    double mean = 0, error = 0;
-};
-// Weighted mean of samples and its error from `batches` contiguous batch means.
-BatchMean batch_mean(const std::vector<double>& values, const std::vector<double>& weights,
-                     int batches = 20);
 
 class FlowObserver final : public Observer {
 public:
@@ -25,7 +20,9 @@ public:
     void save(CheckpointWriter& out) const override;
     void load(CheckpointReader& in) override;
 
-    BatchMean flow_velocity() const { return batch_mean(v_, dt_); }
+    BlockedEstimate flow_velocity() const { return blocked_mean(v_, dt_); }
+    // First against second half of the measured windows (the run's stationarity check).
+    HalfComparison flow_velocity_halves() const;
     double discharge_rate() const { return time_ > 0 ? static_cast<double>(exits_) / time_ : 0; }
     double measured_time() const { return time_; }
 

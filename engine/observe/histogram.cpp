@@ -17,15 +17,6 @@ int bin_of(const Bins& b, double x) {
     return std::min(b.count - 1, static_cast<int>(f * b.count));
 }
 
-double stderr_of(const std::vector<double>& v) {
-    if (v.size() < 2) return 0;
-    double m = 0;
-    for (double x : v) m += x;
-    m /= static_cast<double>(v.size());
-    double s = 0;
-    for (double x : v) s += (x - m) * (x - m);
-    return std::sqrt(s / static_cast<double>(v.size() - 1) / static_cast<double>(v.size()));
-}
 }  // namespace
 
 HistogramBuilder::HistogramBuilder(const Bins& bins, std::int64_t expected, int batches)
@@ -55,14 +46,15 @@ Histogram HistogramBuilder::finish(double norm) const {
                                 : 0.5 * (bins_.edge(k) + bins_.edge(k + 1));
     if (norm <= 0) return h;
     std::vector<double> d(batches_);
+    const std::vector<double> ones(batches_, 1.0);
     for (int k = 0; k < n; ++k) {
         const double w = bins_.edge(k + 1) - bins_.edge(k);
         h.density[k] = count_[k] / (norm * w);
-        if (seen_ >= 2 * batches_) {
-            // Each batch's density, normalised by its share of `norm`.
+        if (seen_ >= 2 * batches_ && count_[k] > 0) {
+            // Each base block's density, normalised by its share of `norm`; blocked over blocks.
             for (int b = 0; b < batches_; ++b)
                 d[b] = per_batch_[static_cast<std::size_t>(k) * batches_ + b] * batches_ / (norm * w);
-            h.error[k] = stderr_of(d);
+            h.error[k] = blocked_mean(d, ones).error;
         }
     }
     return h;
@@ -76,50 +68,78 @@ Histogram histogram(const std::vector<double>& x, const Bins& bins, double norm,
 
 RatioBuilder::RatioBuilder(double i_min, std::int64_t expected)
     : i_min_(i_min), lo_(i_min * 2.0 / 3.0), hi_(i_min * 4.0 / 3.0),
-      expected_(std::max<std::int64_t>(expected, 1)),
-      bins_(static_cast<std::size_t>(kBatches + 1) * kBins, 0), in_min_(kBatches + 1, 0),
-      batch_n_(kBatches + 1, 0) {}
+      expected_(std::max<std::int64_t>(expected, 1)), sums_(kBlocks * kWidthSums, 0) {}
 
 void RatioBuilder::add(double v) {
-    const std::int64_t b = std::min<std::int64_t>(kBatches - 1, seen_ * kBatches / expected_);
+    const std::int64_t b = std::min<std::int64_t>(kBlocks - 1, seen_ * kBlocks / expected_);
     ++seen_;
-    for (std::int64_t slot : {b, static_cast<std::int64_t>(kBatches)}) {
-        batch_n_[slot] += 1;
-        if (v >= lo_ && v < hi_) in_min_[slot] += 1;
-        const int k = static_cast<int>(v / kWidth);
-        if (v >= 0 && k < kBins) bins_[static_cast<std::size_t>(slot) * kBins + k] += 1;
+    double* row = &sums_[static_cast<std::size_t>(b) * kWidthSums];
+    row[0] += 1;
+    if (v >= lo_ && v < hi_) row[1] += 1;
+    const int k = static_cast<int>(v / kWidth);
+    if (v >= 0 && k < kBins) row[2 + k] += 1;
+}
+
+int RatioBuilder::peak_bin(std::span<const double> s) const {
+    int peak = -1;
+    for (int k = 0; k < kBins; ++k) {
+        if ((k + 1) * kWidth <= i_min_) continue;
+        if (s[2 + k] > 0 && (peak < 0 || s[2 + k] > s[2 + peak])) peak = k;
     }
+    return peak;
+}
+
+double RatioBuilder::ratio_at(std::span<const double> s, int peak) const {
+    if (!(s[0] > 0) || !(s[1] > 0) || peak < 0) return std::nan("");
+    const double pm = s[1] / (s[0] * (hi_ - lo_));
+    return s[2 + peak] / (s[0] * kWidth) / pm;
 }
 
 Ratio RatioBuilder::finish() const {
-    auto ratio_of = [&](int slot, double& ip, double& pp, double& pm) {
-        const double n = batch_n_[slot];
-        pm = n > 0 ? in_min_[slot] / (n * (hi_ - lo_)) : 0;
-        pp = 0;
-        ip = 0;
-        for (int k = 0; k < kBins; ++k) {
-            if ((k + 1) * kWidth <= i_min_) continue;
-            const double p = n > 0 ? bins_[static_cast<std::size_t>(slot) * kBins + k] / (n * kWidth) : 0;
-            if (p > pp) {
-                pp = p;
-                ip = (k + 0.5) * kWidth;
-            }
-        }
-        return pm > 0 ? pp / pm : 0.0;
-    };
     Ratio r;
     if (seen_ == 0) return r;
-    r.value = ratio_of(kBatches, r.i_peak, r.p_peak, r.p_min);
-    if (seen_ >= 100 * kBatches) {
-        std::vector<double> v;
-        for (int b = 0; b < kBatches; ++b) {
-            double ip, pp, pm;
-            const double x = ratio_of(b, ip, pp, pm);
-            if (x > 0) v.push_back(x);
-        }
-        r.error = stderr_of(v);
+    std::vector<double> total(kWidthSums, 0);
+    for (std::size_t b = 0; b < kBlocks; ++b)
+        for (std::size_t c = 0; c < kWidthSums; ++c) total[c] += sums_[b * kWidthSums + c];
+    const int peak = peak_bin(total);
+    r.p_min = total[1] / (total[0] * (hi_ - lo_));
+    if (peak >= 0) {
+        r.i_peak = (peak + 0.5) * kWidth;
+        r.p_peak = total[2 + peak] / (total[0] * kWidth);
+    }
+    if (!(r.p_min > 0) || peak < 0) return r;
+    r.value = r.p_peak / r.p_min;
+    if (seen_ >= 100 * 16) {  // enough for 16 blocks of 100 samples
+        const BlockedEstimate e = blocked_jackknife(
+            sums_, kWidthSums, [&](std::span<const double> s) { return ratio_at(s, peak); });
+        r.error = e.error;
+        r.error_block = e.block_length * std::max<std::int64_t>(1, seen_ / kBlocks);
+        r.error_plateau = e.plateau;
     }
     return r;
+}
+
+HalfComparison RatioBuilder::halves() const {
+    HalfComparison h;
+    const std::size_t mid = kBlocks / 2;
+    const std::span<const double> all(sums_);
+    // Each half finds its own peak bin: the halves are compared as two independent runs would be.
+    auto half = [&](std::span<const double> part) {
+        std::vector<double> total(kWidthSums, 0);
+        const std::size_t n = part.size() / kWidthSums;
+        for (std::size_t b = 0; b < n; ++b)
+            for (std::size_t c = 0; c < kWidthSums; ++c) total[c] += part[b * kWidthSums + c];
+        const int peak = peak_bin(total);
+        return blocked_jackknife(part, kWidthSums, [&](std::span<const double> s) { return ratio_at(s, peak); });
+    };
+    if (seen_ < 100 * 32) return h;
+    h.first = half(all.subspan(0, mid * kWidthSums));
+    h.second = half(all.subspan(mid * kWidthSums));
+    const double e = std::hypot(h.first.error, h.second.error);
+    h.z = e > 0 && std::isfinite(h.first.value) && std::isfinite(h.second.value)
+              ? (h.second.value - h.first.value) / e
+              : 0;
+    return h;
 }
 
 Ratio ratio_peak_min(const std::vector<double>& i, double i_min) {

@@ -1,9 +1,11 @@
-// Impulse and speed distributions as densities, with batch-means error bars (PHYSICS.md §5).
+// Impulse and speed distributions as densities, with blocked error bars (observe/blocking.h).
 // Pure functions of recorded samples: testable alone, and the run's CSV files are written from
 // their results by the CLI.
 #pragma once
 #include <cstdint>
 #include <vector>
+
+#include "observe/blocking.h"
 
 namespace impulse {
 
@@ -22,10 +24,12 @@ struct Histogram {
 
 // Builds a Histogram from samples streamed in recorded order (no copy of the samples is kept:
 // for a 2e6-event run, copying them into fresh vectors cost ~0.1 s of page faults, measured).
-// `expected` is the number of samples that will be added, to assign them to batches.
+// `expected` is the number of samples that will be added, to assign them to `batches` equal base
+// blocks in recorded order; each bin's error is blocked over them.
 class HistogramBuilder {
 public:
-    HistogramBuilder(const Bins& bins, std::int64_t expected, int batches = 20);
+    static constexpr int kBaseBlocks = 256;
+    HistogramBuilder(const Bins& bins, std::int64_t expected, int batches = kBaseBlocks);
     void add(double x);
     Histogram finish(double norm) const;
 
@@ -38,19 +42,24 @@ private:
 
 // Density of `x` (already scaled, e.g. i = I/<I>) normalised by `norm` samples (the total that
 // the distribution is a fraction of: pass x.size() for a normalised P, or the total of a larger
-// set for a split such as frequent/rare, so the parts add up to the whole). Errors from
-// `batches` contiguous batch means of the density (samples in recorded order).
-Histogram histogram(const std::vector<double>& x, const Bins& bins, double norm, int batches = 20);
+// set for a split such as frequent/rare, so the parts add up to the whole). Errors blocked over
+// `batches` equal base blocks of the samples in recorded order.
+Histogram histogram(const std::vector<double>& x, const Bins& bins, double norm,
+                    int batches = HistogramBuilder::kBaseBlocks);
 
 struct Ratio {
     double value = 0, error = 0;
     double i_peak = 0, p_peak = 0, p_min = 0;
+    std::int64_t error_block = 0;  // samples per block where the blocked error levelled off
+    bool error_plateau = false;    // false: the run is too short for the error to level off
 };
 
-// P(I_peak) / P(I_min) for samples in units of <I> (PHYSICS.md §5): P(I_min) from the fraction
-// of samples in [i_min * 2/3, i_min * 4/3] (the bin [0.005, 0.01] for i_min = 0.0075) over its
-// width; P(I_peak) the largest density of linear bins of width 0.02 above i_min. Error from 20
-// batch means. value = 0 when P(I_min) is 0.
+// P(I_peak) / P(I_min) for samples in units of <I>: P(I_min) from the fraction of samples in
+// [i_min * 2/3, i_min * 4/3] (the bin [0.005, 0.01] for i_min = 0.0075) over its width; P(I_peak)
+// the largest density of linear bins of width 0.02 above i_min. value = 0 when P(I_min) is 0.
+// The error is the blocked jackknife (observe/blocking.h) over 256 base blocks of the samples in
+// recorded order, with the peak bin held where all the data put it: the jackknife needs a smooth
+// estimator, and the maximum over bins is not one (noise alone would raise every replica's peak).
 Ratio ratio_peak_min(const std::vector<double>& i, double i_min);
 
 // The same, streamed (see HistogramBuilder).
@@ -59,14 +68,19 @@ public:
     RatioBuilder(double i_min, std::int64_t expected);
     void add(double i);
     Ratio finish() const;
+    // The ratio of the first and of the second half of the samples, each with its own error.
+    HalfComparison halves() const;
 
 private:
-    static constexpr int kBatches = 20, kBins = 400;
+    static constexpr int kBlocks = 256, kBins = 400;
     static constexpr double kWidth = 0.02;
+    // Per base block: samples, samples in the I_min bin, then kBins peak-search bins.
+    static constexpr std::size_t kWidthSums = 2 + kBins;
+    int peak_bin(std::span<const double> sums) const;  // -1 when there is none
+    double ratio_at(std::span<const double> sums, int peak) const;
     double i_min_, lo_, hi_;
     std::int64_t expected_, seen_ = 0;
-    std::vector<double> bins_, in_min_;      // index batch * kBins + bin; batch kBatches = all
-    std::vector<double> batch_n_;
+    std::vector<double> sums_;  // kBlocks rows of kWidthSums
 };
 
 }  // namespace impulse

@@ -82,12 +82,22 @@ MeasureResults Measurements::results() const {
         // sample into its histograms and ratios, copying nothing.
         double sum = 0, vs = 0;
         std::int64_t part_n[3] = {0, 0, 0};
-        for (const auto& d : disk_) {
+        // <I> and its blocked error from base blocks of the samples in time order (sum I, count).
+        constexpr std::size_t kBlocks = HistogramBuilder::kBaseBlocks;
+        std::vector<double> impulse_sums(2 * kBlocks, 0);
+        for (std::size_t k = 0; k < disk_.size(); ++k) {
+            const auto& d = disk_[k];
             sum += d.impulse;
             vs += d.speed;
+            const std::size_t b = k * kBlocks / disk_.size();
+            impulse_sums[2 * b] += d.impulse;
+            impulse_sums[2 * b + 1] += 1;
         }
         r.disk_collisions = static_cast<std::int64_t>(disk_.size());
         r.mean_impulse = sum / static_cast<double>(disk_.size());
+        const auto mean_of = [](std::span<const double> s) { return s[1] > 0 ? s[0] / s[1] : std::nan(""); };
+        r.mean_impulse_error = blocked_jackknife(impulse_sums, 2, mean_of).error;
+        r.mean_impulse_halves = compare_halves(impulse_sums, 2, mean_of);
         r.mean_speed = vs / static_cast<double>(disk_.size());
         std::int64_t nonzero = 0;
         for (const auto& d : disk_)
@@ -128,6 +138,7 @@ MeasureResults Measurements::results() const {
         r.p_mixed = parts[1].finish(n);
         r.p_frequent = parts[2].finish(n);
         r.ratio = ratio.finish();
+        r.ratio_halves = ratio.halves();
         r.ratio_rare = part_ratio[0].finish();
         r.ratio_frequent = part_ratio[2].finish();
         r.speed_all = speed.finish(static_cast<double>(r.disk_collisions));
@@ -159,26 +170,19 @@ MeasureResults Measurements::results() const {
         r.s_max = smax_from_mean(r.mean_cluster);
         r.cluster_aspect = aspect_n_ > 0 ? aspect_sum_ / static_cast<double>(aspect_n_) : 0;
         r.aspect_clusters = aspect_n_;
-        // Error of S_max from 20 batch means of <S> over windows, mapped through the estimator.
-        const std::size_t m = window_mean_s_.size();
-        if (m >= 40) {
-            std::vector<double> est;
-            for (int b = 0; b < 20; ++b) {
-                double ws = 0, w = 0;
-                for (std::size_t k = m * b / 20; k < m * (b + 1) / 20; ++k) {
-                    ws += window_mean_s_[k] * window_s_weight_[k];
-                    w += window_s_weight_[k];
-                }
-                if (w > 0) est.push_back(smax_from_mean(ws / w));
-            }
-            double mean = 0;
-            for (double x : est) mean += x;
-            mean /= static_cast<double>(est.size());
-            double var = 0;
-            for (double x : est) var += (x - mean) * (x - mean);
-            r.s_max_error = std::sqrt(var / static_cast<double>(est.size() - 1) /
-                                      static_cast<double>(est.size()));
+        // Error of S_max: blocked jackknife over windows of (sum S, clusters), the estimator
+        // applied to each replica's <S>.
+        std::vector<double> sums;
+        sums.reserve(2 * window_mean_s_.size());
+        for (std::size_t k = 0; k < window_mean_s_.size(); ++k) {
+            sums.push_back(window_mean_s_[k] * window_s_weight_[k]);
+            sums.push_back(window_s_weight_[k]);
         }
+        const auto smax_of = [](std::span<const double> x) { return x[1] > 0 ? smax_from_mean(x[0] / x[1]) : std::nan(""); };
+        const BlockedEstimate e = blocked_jackknife(sums, 2, smax_of);
+        r.s_max_error = e.error;
+        r.s_max_error_plateau = e.plateau;
+        r.s_max_halves = compare_halves(sums, 2, smax_of);
     }
     return r;
 }

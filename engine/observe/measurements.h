@@ -28,9 +28,11 @@ struct MeasureConfig {
 struct MeasureResults {
     // Impulses of disk-disk collisions; zero impulses (I < 1e-12 <I>) reported apart.
     std::int64_t disk_collisions = 0, zero_impulses = 0;
-    double mean_impulse = 0;
+    double mean_impulse = 0, mean_impulse_error = 0;
     Histogram p_all, p_frequent, p_rare, p_mixed;  // parts normalised by the count of all
     Ratio ratio, ratio_frequent, ratio_rare;
+    // First against second half of the measured run (stationarity), each with its blocked error.
+    HalfComparison mean_impulse_halves, ratio_halves, s_max_halves;
     // Wall and sieve-reflection impulses, in units of their own mean.
     double mean_wall_impulse = 0;
     Histogram p_wall;
@@ -38,6 +40,7 @@ struct MeasureResults {
     double tau_bar = 0, frequent_fraction = 0;
     std::vector<std::int64_t> cluster_count;  // index S (0 unused)
     double mean_cluster = 0, s_max = 0, s_max_error = 0;
+    bool s_max_error_plateau = false;  // the blocked error levelled off (observe/blocking.h)
     double cluster_aspect = 0;  // mean over clusters of S >= 3
     std::int64_t aspect_clusters = 0;
     // Approach speeds |g_n| of disk-disk collisions: all, and a rare disk hitting a frequent one.

@@ -27,9 +27,9 @@ void VirialObserver::on_window(const Window& w) {
     dt_.push_back(dt);
 }
 
-BatchMean VirialObserver::compressibility() const {
-    BatchMean b = batch_mean(z_, dt_);
-    b.mean = time_ > 0 ? 1.0 + sigma_ * sum_i_ / (2.0 * n_disks_ * temperature() * time_) : 0;
+BlockedEstimate VirialObserver::compressibility() const {
+    BlockedEstimate b = blocked_mean(z_, dt_);
+    b.value = time_ > 0 ? 1.0 + sigma_ * sum_i_ / (2.0 * n_disks_ * temperature() * time_) : 0;
     return b;
 }
 

@@ -17,7 +17,7 @@ public:
     void save(CheckpointWriter& out) const override;
     void load(CheckpointReader& in) override;
 
-    BatchMean compressibility() const;
+    BlockedEstimate compressibility() const;
     double collision_rate() const;
     double mean_impulse() const { return n_ > 0 ? sum_i_ / static_cast<double>(n_) : 0; }
     double temperature() const { return time_ > 0 ? sum_tdt_ / time_ : 0; }
@@ -28,7 +28,7 @@ private:
     double n_disks_ = 0;
     double sum_i_ = 0, time_ = 0, sum_tdt_ = 0;
     long long n_ = 0;
-    std::vector<double> z_, dt_;  // per-window virial sums for batch errors
+    std::vector<double> z_, dt_;  // per-window virial sums for blocked errors
 };
 
 }  // namespace impulse

@@ -577,3 +577,31 @@ TEST_CASE("README shows tools/slurm/sweep-array.sh as it is (the file the Slurm 
     }
     CHECK(n > 10);
 }
+
+TEST_CASE("the discard can last a number of disk replacements, and every run tests its stationarity", "[cli]") {
+    // At a 9 d opening about 450 disks leave per 4e5 collisions: one replacement of the 500
+    // disks needs more than run.discard's 1.5e5 collisions, so the discard grows past it.
+    const fs::path out = scratch("replacements");
+    const Result r = impulse("run --set hopper.opening=9 --events 800000 --set run.discard_replacements=1 "
+                             "--set output.movie=false --set output.plots=false -q --out " + out.string());
+    REQUIRE(r.code == 0);
+    const std::string s = slurp(out / "summary.json");
+    const double discarded = json_number(s, "discarded_events");
+    CHECK(discarded > 150000);
+    CHECK(discarded < 800000);
+    CHECK(std::fmod(discarded, 1000) == 0);  // whole windows
+    CHECK(s.find("\"stationarity\": {") != std::string::npos);
+    CHECK(s.find("\"stationary\": ") != std::string::npos);
+    CHECK(s.find("\"ratio_error_converged\": ") != std::string::npos);
+    // A discard that never ends within run.events: exit 1, one line, nothing measured.
+    const fs::path out2 = scratch("replacements2");
+    const Result r2 = impulse("run --set hopper.opening=9 --events 200000 --set run.discard_time=1e6 "
+                              "--set output.movie=false -q --out " + out2.string());
+    CHECK(r2.code == 1);
+    CHECK(r2.err.find("nothing was measured") != std::string::npos);
+    // A box never replaces a disk: refused as a bad scene.
+    const Result r3 = impulse("run " + (fs::path(IMPULSE_SOURCE_DIR) / "media/scenes/elastic-box.toml").string() + " --set run.discard_replacements=1 -q --out " +
+                              scratch("replacements3").string());
+    CHECK(r3.code == 2);
+    CHECK(r3.err.find("run.discard_replacements") != std::string::npos);
+}

@@ -57,7 +57,7 @@ TEST_CASE("engine and observers saved mid-run continue bit for bit (hopper, TC, 
     CHECK(a.ratio.value == b.ratio.value);
     CHECK(a.s_max == b.s_max);
     CHECK(a.p_all.density == b.p_all.density);
-    CHECK(fw.flow_velocity().mean == f2.flow_velocity().mean);
+    CHECK(fw.flow_velocity().value == f2.flow_velocity().value);
 }
 
 TEST_CASE("a checkpoint past a clock rebase restores the offset (elastic box, long run)") {

@@ -49,16 +49,16 @@ TEST_CASE("compressibility from the collision virial matches the virial series",
         eng.run(40000);  // equilibrate from the lattice (40 collisions per disk)
         VirialObserver virial;
         eng.run(1000000, {&virial});
-        const BatchMean z = virial.compressibility();
-        INFO("eta = " << p.eta << " Z = " << z.mean << " +- " << z.error);
+        const BlockedEstimate z = virial.compressibility();
+        INFO("eta = " << p.eta << " Z = " << z.value << " +- " << z.error);
         // Tolerance: 4 standard errors (batch means) plus the reference's own error plus a
         // finite-size allowance of 0.1% of Z - 1 for N = 2000.
         const double tol = 4 * z.error + p.ref_err + 0.001 * (p.z_ref - 1);
         CHECK(z.error < 0.01);
-        CHECK(std::fabs(z.mean - p.z_ref) < tol);
+        CHECK(std::fabs(z.value - p.z_ref) < tol);
         // Enskog identity Z - 1 = sigma omega <I> / (4 T) holds exactly for the same sums.
         const double T = virial.temperature();
-        CHECK(z.mean - 1 ==
+        CHECK(z.value - 1 ==
               Approx(virial.collision_rate() * virial.mean_impulse() / (4 * T)).epsilon(1e-9));
     }
 }

@@ -24,11 +24,11 @@ TEST_CASE("hopper, 1e6 collisions: no overlap, nothing leaks, count constant, it
     CHECK(eng.all_inside(1e-9));
     CHECK(eng.counts().sieve_exit > 0);
     CHECK(eng.counts().injection + eng.counts().inject_retry >= eng.counts().sieve_exit);
-    const BatchMean v = flow.flow_velocity();
-    INFO("flow velocity " << v.mean << " +- " << v.error << ", discharge "
+    const BlockedEstimate v = flow.flow_velocity();
+    INFO("flow velocity " << v.value << " +- " << v.error << ", discharge "
                           << flow.discharge_rate());
-    CHECK(v.mean > 0);
-    CHECK(v.mean > 3 * v.error);
+    CHECK(v.value > 0);
+    CHECK(v.value > 3 * v.error);
     CHECK(flow.discharge_rate() > 0);
 }
 

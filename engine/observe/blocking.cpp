@@ -1,0 +1,97 @@
+#include "observe/blocking.h"
+
+#include <cmath>
+
+namespace impulse {
+
+namespace {
+
+struct Level {
+    double error;
+    std::int64_t length, blocks;
+};
+
+// Jackknife error with blocks of `length` base samples (the remainder joins the last block);
+// NaN when a replica is not finite (e.g. a ratio whose denominator vanished without a block).
+double jackknife_error(std::span<const double> sums, std::size_t width, std::size_t n,
+                       std::size_t length, const Estimator& est, const std::vector<double>& total) {
+    const std::size_t blocks = n / length;
+    std::vector<double> replica(width), theta(blocks);
+    for (std::size_t b = 0; b < blocks; ++b) {
+        const std::size_t lo = b * length, hi = b + 1 == blocks ? n : lo + length;
+        replica = total;
+        for (std::size_t k = lo; k < hi; ++k)
+            for (std::size_t c = 0; c < width; ++c) replica[c] -= sums[k * width + c];
+        theta[b] = est(replica);
+        if (!std::isfinite(theta[b])) return std::nan("");
+    }
+    double mean = 0;
+    for (double t : theta) mean += t;
+    mean /= static_cast<double>(blocks);
+    double ss = 0;
+    for (double t : theta) ss += (t - mean) * (t - mean);
+    return std::sqrt(ss * static_cast<double>(blocks - 1) / static_cast<double>(blocks));
+}
+
+}  // namespace
+
+BlockedEstimate blocked_jackknife(std::span<const double> sums, std::size_t width,
+                                  const Estimator& est, int min_blocks) {
+    BlockedEstimate r;
+    if (width == 0) return r;
+    const std::size_t n = sums.size() / width;
+    std::vector<double> total(width, 0);
+    for (std::size_t k = 0; k < n; ++k)
+        for (std::size_t c = 0; c < width; ++c) total[c] += sums[k * width + c];
+    r.value = n > 0 ? est(total) : 0;
+    std::vector<Level> levels;
+    const auto min_b = static_cast<std::size_t>(std::max(min_blocks, 2));
+    for (std::size_t length = 1; n / length >= min_b; length *= 2) {
+        const double e = jackknife_error(sums, width, n, length, est, total);
+        if (std::isfinite(e))
+            levels.push_back({e, static_cast<std::int64_t>(length), static_cast<std::int64_t>(n / length)});
+    }
+    if (levels.empty()) return r;
+    // The uncertainty of a level's error estimate (Flyvbjerg & Petersen eq. 28).
+    auto spread = [](const Level& l) { return l.error / std::sqrt(2.0 * static_cast<double>(l.blocks - 1)); };
+    std::size_t chosen = levels.size() - 1;
+    for (std::size_t l = 0; l + 1 < levels.size(); ++l) {
+        bool flat = true;
+        for (std::size_t m = l + 1; m < levels.size() && flat; ++m)
+            flat = levels[m].error <= levels[l].error + spread(levels[m]);
+        if (flat) {
+            chosen = l;
+            r.plateau = true;
+            break;
+        }
+    }
+    r.error = levels[chosen].error;
+    r.block_length = levels[chosen].length;
+    r.blocks = levels[chosen].blocks;
+    return r;
+}
+
+BlockedEstimate blocked_mean(std::span<const double> x, std::span<const double> w, int min_blocks) {
+    std::vector<double> sums;
+    sums.reserve(2 * x.size());
+    for (std::size_t k = 0; k < x.size(); ++k) {
+        sums.push_back(w[k] * x[k]);
+        sums.push_back(w[k]);
+    }
+    return blocked_jackknife(sums, 2, [](std::span<const double> s) { return s[1] > 0 ? s[0] / s[1] : std::nan(""); },
+                             min_blocks);
+}
+
+HalfComparison compare_halves(std::span<const double> sums, std::size_t width, const Estimator& est,
+                              int min_blocks) {
+    HalfComparison h;
+    const std::size_t n = width > 0 ? sums.size() / width : 0;
+    const std::size_t mid = n / 2;
+    h.first = blocked_jackknife(sums.subspan(0, mid * width), width, est, min_blocks);
+    h.second = blocked_jackknife(sums.subspan(mid * width), width, est, min_blocks);
+    const double e = std::hypot(h.first.error, h.second.error);
+    h.z = e > 0 ? (h.second.value - h.first.value) / e : 0;
+    return h;
+}
+
+}  // namespace impulse

@@ -1,0 +1,54 @@
+// Error bars for time-correlated measurements, with the block length chosen from the data.
+//
+// Successive windows of a flowing pile are correlated (a cluster or an arch lives for many
+// windows), so the scatter of short batches underestimates the error of a run's mean. Blocking
+// (Flyvbjerg & Petersen, J. Chem. Phys. 91, 461 (1989)) groups the time series into blocks of
+// 1, 2, 4, ... base samples; the estimated error grows with the block length until the blocks
+// are longer than the correlation time, then stays flat. The error reported is the first level
+// of that plateau: the first level that no longer block length (with at least `min_blocks`
+// blocks) exceeds by more than that level's own uncertainty, sigma / sqrt(2 (n_blocks - 1)).
+// When no shorter level qualifies, the longest usable blocks give the error and `plateau` is
+// false: the run is too short to bound its error, and the value is then a lower bound. (A
+// looser test, within twice the uncertainty, took the hopper's S_max at v_f = 1 as levelled off
+// while its error was still rising; across 8 seeds its scatter was then 2.5 times the error.)
+//
+// The estimator need not be a mean: each base sample is a fixed-width vector of additive sums
+// (for a weighted mean: sum w x and sum w; for a ratio of histogram bins: the bin counts), and
+// the error at each level is the delete-one-block jackknife of the estimator over the blocks.
+// For a plain mean this equals the usual standard error of block means.
+#pragma once
+#include <cstdint>
+#include <functional>
+#include <span>
+#include <vector>
+
+namespace impulse {
+
+struct BlockedEstimate {
+    double value = 0;              // the estimator on all the data
+    double error = 0;              // 0 when there are too few samples for min_blocks blocks
+    std::int64_t block_length = 0; // base samples per block at the chosen level
+    std::int64_t blocks = 0;       // blocks at the chosen level
+    bool plateau = false;          // the error stopped growing before the longest usable blocks
+};
+
+using Estimator = std::function<double(std::span<const double>)>;
+
+// `sums`: n base samples of `width` additive sums each, row-major (n * width values).
+BlockedEstimate blocked_jackknife(std::span<const double> sums, std::size_t width,
+                                  const Estimator& estimator, int min_blocks = 16);
+
+// The weighted mean sum(w x) / sum(w) of a series and its blocked error.
+BlockedEstimate blocked_mean(std::span<const double> x, std::span<const double> w,
+                             int min_blocks = 16);
+
+// First half against second half of a measured run: is it stationary? z = (second - first) /
+// sqrt(e_first^2 + e_second^2), each half with its own blocked error.
+struct HalfComparison {
+    BlockedEstimate first, second;
+    double z = 0;  // 0 when either half has no error estimate
+};
+HalfComparison compare_halves(std::span<const double> sums, std::size_t width,
+                              const Estimator& estimator, int min_blocks = 16);
+
+}  // namespace impulse

@@ -1,0 +1,124 @@
+// Blocked errors (observe/blocking.h) against closed forms: the standard error of the mean of
+// independent samples, and of an AR(1) series x_k = rho x_{k-1} + e_k, whose mean has variance
+// sigma_x^2 (1 + rho) / ((1 - rho) n) for n >> 1/(1 - rho). Each case is checked over many
+// independent series, so the tolerance is on the average, not on one noisy estimate.
+#include <catch2/catch.hpp>
+#include <cmath>
+#include <vector>
+
+#include "observe/blocking.h"
+#include "random.h"
+#include "scene.h"
+
+using namespace impulse;
+
+namespace {
+
+std::vector<double> ar1(Random& rng, std::size_t n, double rho) {
+    std::vector<double> x(n);
+    double v = rng.normal() / std::sqrt(1 - rho * rho);  // start in the stationary state
+    for (auto& e : x) {
+        v = rho * v + rng.normal();
+        e = v;
+    }
+    return x;
+}
+
+}  // namespace
+
+TEST_CASE("blocking: independent samples give sigma / sqrt(n) at the first level", "[blocking]") {
+    Random rng(11);
+    const std::size_t n = 4096;
+    const std::vector<double> w(n, 1.0);
+    double sum = 0;
+    int plateaus = 0;
+    for (int rep = 0; rep < 50; ++rep) {
+        std::vector<double> x(n);
+        for (auto& v : x) v = rng.normal();
+        const BlockedEstimate e = blocked_mean(x, w);
+        sum += e.error;
+        plateaus += e.plateau;
+    }
+    // sigma = 1: the error of the mean of 4096 samples is 1/64.
+    CHECK(sum / 50 == Approx(1.0 / 64).epsilon(0.05));
+    CHECK(plateaus >= 45);
+}
+
+TEST_CASE("blocking: an AR(1) series gets the correlated error, not the naive one", "[blocking]") {
+    Random rng(12);
+    const double rho = 0.9;
+    const std::size_t n = 1 << 16;
+    const std::vector<double> w(n, 1.0);
+    // sigma_x^2 = 1 / (1 - rho^2); Var(mean) = sigma_x^2 (1 + rho) / ((1 - rho) n).
+    const double exact = std::sqrt(1 / (1 - rho * rho) * (1 + rho) / (1 - rho) / static_cast<double>(n));
+    const double naive = std::sqrt(1 / (1 - rho * rho) / static_cast<double>(n));
+    double sum = 0;
+    int plateaus = 0;
+    for (int rep = 0; rep < 30; ++rep) {
+        const BlockedEstimate e = blocked_mean(ar1(rng, n, rho), w);
+        sum += e.error;
+        plateaus += e.plateau;
+        CHECK(e.block_length >= 16);  // blocks longer than the correlation time (~19 samples)
+    }
+    INFO("exact " << exact << " naive " << naive << " blocked " << sum / 30);
+    CHECK(sum / 30 == Approx(exact).epsilon(0.1));
+    CHECK(plateaus >= 25);
+}
+
+TEST_CASE("blocking: a series too short for its correlation time says so", "[blocking]") {
+    Random rng(13);
+    // Correlation time ~1000 samples, 4096 samples: 16 blocks of 256 are far too short.
+    const std::size_t n = 4096;
+    const std::vector<double> w(n, 1.0);
+    int plateaus = 0;
+    for (int rep = 0; rep < 20; ++rep) plateaus += blocked_mean(ar1(rng, n, 0.999), w).plateau;
+    CHECK(plateaus <= 4);
+}
+
+TEST_CASE("blocking: the jackknife carries a nonlinear estimator (a ratio of means)", "[blocking]") {
+    // r = <a> / <b> with a, b independent, means 2 and 4, sigma 1: by the delta method the error
+    // of r is r sqrt((1/2)^2 + (1/4)^2) / sqrt(n).
+    Random rng(14);
+    const std::size_t n = 8192;
+    double sum = 0;
+    for (int rep = 0; rep < 40; ++rep) {
+        std::vector<double> s;
+        for (std::size_t k = 0; k < n; ++k) {
+            s.push_back(2 + rng.normal());
+            s.push_back(4 + rng.normal());
+        }
+        const BlockedEstimate e = blocked_jackknife(s, 2, [](std::span<const double> v) { return v[0] / v[1]; });
+        CHECK(e.value == Approx(0.5).epsilon(0.02));
+        sum += e.error;
+    }
+    const double exact = 0.5 * std::sqrt(0.25 + 0.0625) / std::sqrt(static_cast<double>(n));
+    CHECK(sum / 40 == Approx(exact).epsilon(0.05));
+}
+
+TEST_CASE("stationarity: halves agree for a stationary series and not across a step", "[blocking]") {
+    Random rng(15);
+    const std::size_t n = 8192;
+    std::vector<double> steady, step;
+    for (std::size_t k = 0; k < n; ++k) {
+        const double x = rng.normal();
+        steady.insert(steady.end(), {x, 1.0});
+        step.insert(step.end(), {x + (k < n / 2 ? 0.0 : 0.2), 1.0});
+    }
+    const auto mean = [](std::span<const double> v) { return v[0] / v[1]; };
+    const HalfComparison a = compare_halves(steady, 2, mean), b = compare_halves(step, 2, mean);
+    CHECK(std::fabs(a.z) < 3);
+    // 0.2 against an error of the difference of sqrt(2 / 4096) = 0.022: z ~ 9.
+    CHECK(b.z > 6);
+    CHECK(b.second.value - b.first.value == Approx(0.2).margin(0.07));
+}
+
+TEST_CASE("the discard ends when every criterion is met", "[blocking]") {
+    RunDef r;
+    r.discard = 1000;
+    r.discard_time = 5;
+    r.discard_replacements = 1.5;
+    CHECK_FALSE(discard_complete(r, 999, 10, 1000, 500));
+    CHECK_FALSE(discard_complete(r, 2000, 4.9, 1000, 500));
+    CHECK_FALSE(discard_complete(r, 2000, 10, 749, 500));
+    CHECK(discard_complete(r, 1000, 5, 750, 500));
+}
