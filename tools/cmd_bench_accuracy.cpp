@@ -15,6 +15,7 @@
 #include <filesystem>
 #include <iostream>
 
+#include "bench_measure.h"
 #include "bench_table.h"
 #include "canvas.h"
 #include "commands.h"
@@ -27,34 +28,6 @@
 namespace impulse::cli {
 
 namespace {
-
-struct Measured {
-    MeasureResults m;
-    double seconds = 0, sim_time = 0, regularised = 0;
-    std::int64_t collisions = 0;
-};
-
-Measured measure(SceneDef s, std::int64_t events, std::int64_t discard) {
-    const auto t0 = std::chrono::steady_clock::now();
-    Engine e(s);
-    e.run(discard);
-    MeasureConfig mc;
-    mc.clusters = false;
-    mc.i_min = s.analysis.i_min;
-    mc.bins = Bins{false, 0.0, s.analysis.i_max, static_cast<int>(s.analysis.bin_count)};
-    mc.expected_collisions = events;
-    Measurements m(mc, e.size());
-    const double t_start = e.time();
-    const std::int64_t reg0 = e.counts().regularised;
-    e.run(events, {&m});
-    Measured r;
-    r.m = m.results();
-    r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    r.sim_time = e.time() - t_start;
-    r.collisions = events;
-    r.regularised = static_cast<double>(e.counts().regularised - reg0) / static_cast<double>(events);
-    return r;
-}
 
 // integral |p - q| di over the common bins (0 for identical distributions, 2 for disjoint).
 double l1(const Histogram& p, const Histogram& q) {
@@ -94,12 +67,6 @@ render::Image downsample4(const render::Image& big) {
     return out;
 }
 
-std::string f(const char* fmt, double v) {
-    char b[64];
-    std::snprintf(b, sizeof b, fmt, v);
-    return b;
-}
-
 }  // namespace
 
 int bench_accuracy(const std::filesystem::path& out, int repeats, bool quick) {
@@ -127,7 +94,7 @@ int bench_accuracy(const std::filesystem::path& out, int repeats, bool quick) {
     const std::int64_t ref_events = quick ? 400000 : 8000000;
     const Measured ref = measure(ref_scene, ref_events, discard);
     std::cout << "Statistics: seed 1 runs against a reference of " << ref_events << " collisions (seed 2; ratio "
-              << f("%.2f", ref.m.ratio.value) << " +- " << f("%.2f", ref.m.ratio.error) << ", " << f("%.1f", ref.seconds)
+              << fmt("%.2f", ref.m.ratio.value) << " +- " << fmt("%.2f", ref.m.ratio.error) << ", " << fmt("%.1f", ref.seconds)
               << " s)\n\n| collisions | wall s | ratio | its error (batch means) | ratio - reference | L1 distance of P(I) |\n"
                  "|---|---|---|---|---|---|\n";
     const std::vector<std::int64_t> lengths =
@@ -135,9 +102,9 @@ int bench_accuracy(const std::filesystem::path& out, int repeats, bool quick) {
     for (std::int64_t n : lengths) {
         const Measured r = measure(base, n, discard);
         const double d = l1(r.m.p_all, ref.m.p_all);
-        std::cout << "| " << n << " | " << f("%.2f", r.seconds) << " | " << f("%.2f", r.m.ratio.value) << " | "
-                  << f("%.2f", r.m.ratio.error) << " | " << f("%+.2f", r.m.ratio.value - ref.m.ratio.value) << " | "
-                  << f("%.4f", d) << " |\n";
+        std::cout << "| " << n << " | " << fmt("%.2f", r.seconds) << " | " << fmt("%.2f", r.m.ratio.value) << " | "
+                  << fmt("%.2f", r.m.ratio.error) << " | " << fmt("%+.2f", r.m.ratio.value - ref.m.ratio.value) << " | "
+                  << fmt("%.4f", d) << " |\n";
         row("statistics", "collisions", static_cast<double>(n), n, r.seconds, "ratio", r.m.ratio.value, "ratio_minus_reference",
             r.m.ratio.value - ref.m.ratio.value, "l1_p_of_i", d);
     }
@@ -169,9 +136,9 @@ int bench_accuracy(const std::filesystem::path& out, int repeats, bool quick) {
         const Measured& r = reg_runs[k];
         const double rate = static_cast<double>(r.collisions) / r.sim_time;
         const double change = p_at_min(r.m.p_all, base.analysis.i_min) / p_default;
-        std::cout << "| " << regs[k].name << " | " << f("%g", regs[k].value) << " | " << f("%.4g", rate) << " | "
-                  << f("%.4f", r.regularised) << " | " << f("%.2f", r.seconds) << " | " << f("%.3f", change) << " | "
-                  << f("%.2f", r.m.ratio.value) << " |\n";
+        std::cout << "| " << regs[k].name << " | " << fmt("%g", regs[k].value) << " | " << fmt("%.4g", rate) << " | "
+                  << fmt("%.4f", r.regularised) << " | " << fmt("%.2f", r.seconds) << " | " << fmt("%.3f", change) << " | "
+                  << fmt("%.2f", r.m.ratio.value) << " |\n";
         row("regularisation", regs[k].name, regs[k].value, r.collisions, r.seconds, "collisions_per_unit_time", rate,
             "regularised_fraction", r.regularised, "p_min_over_default", change);
     }
@@ -222,7 +189,7 @@ int bench_accuracy(const std::filesystem::path& out, int repeats, bool quick) {
             }
             const render::ImageDiff d = render::compare(img, reference);
             const double med = median(ms);
-            std::cout << "| " << hh << " | " << name << " | " << f("%.2f", med) << " | " << f("%.3f", d.mean) << " | "
+            std::cout << "| " << hh << " | " << name << " | " << fmt("%.2f", med) << " | " << fmt("%.3f", d.mean) << " | "
                       << d.max << " |\n";
             row("rendering", name, hh, 0, med / 1e3, "ms_per_frame", med, "mean_difference", d.mean, "max_difference",
                 d.max);

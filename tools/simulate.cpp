@@ -72,20 +72,6 @@ std::string histogram_csv(const std::string& x_name, const std::vector<std::stri
     return out;
 }
 
-MeasureConfig measure_config(const SceneDef& s) {
-    MeasureConfig c;
-    c.impulses = s.analysis.impulses;
-    c.clusters = s.analysis.clusters;
-    c.link_by_contact = s.analysis.cluster_link == ClusterLink::Contact;
-    c.contact_distance = s.analysis.contact_distance;
-    c.frequent_factor = s.analysis.frequent_factor;
-    c.i_min = s.analysis.i_min;
-    c.expected_collisions = s.run.events - s.run.discard;
-    const bool log = s.analysis.bins == BinScale::Log;
-    c.bins = Bins{log, log ? 1e-4 : 0.0, s.analysis.i_max, static_cast<int>(s.analysis.bin_count)};
-    return c;
-}
-
 // impulse.csv, impulse_wall.csv, velocity.csv, clusters.csv and the summary keys.
 void write_measurements(const MeasureResults& m, const SceneDef& scene,
                         const std::filesystem::path& out, Json& s) {
@@ -173,6 +159,20 @@ std::string plot_title(const SceneDef& scene) {
 }
 
 }  // namespace
+
+MeasureConfig measure_config(const SceneDef& s) {
+    MeasureConfig c;
+    c.impulses = s.analysis.impulses;
+    c.clusters = s.analysis.clusters;
+    c.link_by_contact = s.analysis.cluster_link == ClusterLink::Contact;
+    c.contact_distance = s.analysis.contact_distance;
+    c.frequent_factor = s.analysis.frequent_factor;
+    c.i_min = s.analysis.i_min;
+    c.expected_collisions = s.run.events - s.run.discard;
+    const bool log = s.analysis.bins == BinScale::Log;
+    c.bins = Bins{log, log ? 1e-4 : 0.0, s.analysis.i_max, static_cast<int>(s.analysis.bin_count)};
+    return c;
+}
 
 int simulate(const SceneDef& scene, const SimulateOptions& opt) {
     const auto t_start = std::chrono::steady_clock::now();

@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <string>
 
+#include "observe/measurements.h"
 #include "scene.h"
 
 namespace impulse::cli {
@@ -26,6 +27,9 @@ inline constexpr const char* kCheckpointMagic = "IMPULSE-CHECKPOINT-1\n";
 // Reads DIR/checkpoint.bin: the scene it embeds (as TOML) and the whole file. Returns an error
 // message, empty on success.
 std::string read_checkpoint(const std::filesystem::path& dir, std::string& scene_toml, std::string& bytes);
+
+// The impulse and cluster observer's configuration for a scene, as `impulse run` uses it.
+MeasureConfig measure_config(const SceneDef& scene);
 
 // Exit code: 0 success, 1 runtime failure (summary.json still written, with "error"), 2 a scene
 // the geometry cannot hold (nothing written).
