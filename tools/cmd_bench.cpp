@@ -1,5 +1,7 @@
-// impulse bench events|effects|render|accuracy [--out DIR] [--repeats N] [--quick]
-// (render: cmd_bench_render.cpp, accuracy: cmd_bench_accuracy.cpp)
+// impulse bench events|effects|render|accuracy|convergence|errors [--out DIR] [--repeats N] [--quick]
+//   [--jobs J] [--seeds N] [--openings D1,D2,...]
+// (render: cmd_bench_render.cpp, accuracy: cmd_bench_accuracy.cpp, convergence and errors:
+// cmd_bench_convergence.cpp)
 // Collisions per second of the engine alone (nothing rendered), median of N runs:
 //   (a) the paper's hopper with the impulse observer and the flow velocity on, nothing rendered;
 //   (b) elastic disks in a periodic box at packing fraction 0.5, N = 500 ... 1e6.
@@ -258,19 +260,52 @@ void add_bench_command(CLI::App& app, int& exit_code) {
         std::string out = "bench";
         int repeats = 5;
         bool quick = false;
+        int jobs = 0, seeds = 0;
+        std::vector<double> openings;
     };
     auto args = std::make_shared<Args>();
     CLI::App* bench = app.add_subcommand("bench", "Benchmarks that print measured figures");
     bench->add_option("which", args->which,
                       "events: engine collisions per second; effects: the cost of each observer; "
-                      "render: frames per second of the renderer, PNG and MP4; accuracy: what accuracy costs in time")
+                      "render: frames per second of the renderer, PNG and MP4; accuracy: what accuracy costs in time; "
+                      "convergence: the collapse remedies' bias against none over seeds; errors: reported errors "
+                      "against the seed scatter")
         ->required()
-        ->check(CLI::IsMember({"events", "effects", "render", "accuracy"}));
+        ->check(CLI::IsMember({"events", "effects", "render", "accuracy", "convergence", "errors"}));
     bench->add_option("--out", args->out, "folder for the CSV results (default bench)");
     bench->add_option("--repeats", args->repeats, "timed runs per case; the median is reported (default 5)")
         ->check(CLI::Range(1, 1000));
     bench->add_flag("--quick", args->quick, "short runs and small sizes only (a smoke test, not a figure)");
-    bench->callback([args, &exit_code] {
+    CLI::Option* jobs = bench->add_option("--jobs,-j", args->jobs,
+                                          "convergence, errors: runs at once (default: the hardware threads)")
+                            ->check(CLI::Range(1, 1024));
+    CLI::Option* seeds =
+        bench->add_option("--seeds", args->seeds,
+                          "convergence, errors: seeds 1..N per case (default 4 and 16; --quick 2 and 4)")
+            ->check(CLI::Range(2, 10000));
+    CLI::Option* openings =
+        bench->add_option("--openings", args->openings,
+                          "convergence, errors: hopper openings in d (default 7,9,14.5 and 9,14.5; --quick 9,14.5)")
+            ->delimiter(',')
+            ->check(CLI::PositiveNumber);
+    bench->callback([args, &exit_code, jobs, seeds, openings] {
+        const bool stats = args->which == "convergence" || args->which == "errors";
+        if (!stats && (jobs->count() || seeds->count() || openings->count())) {
+            std::cerr << "impulse: bench " << args->which
+                      << ": --jobs, --seeds and --openings are for bench convergence and bench errors\n";
+            exit_code = 2;
+            return;
+        }
+        if (stats) {
+            StatBenchOptions o;
+            o.out = args->out;
+            o.quick = args->quick;
+            o.jobs = args->jobs;
+            o.seeds = args->seeds;
+            o.openings = args->openings;
+            exit_code = args->which == "convergence" ? bench_convergence(o) : bench_errors(o);
+            return;
+        }
         exit_code = args->which == "events"   ? bench_events(args->out, args->repeats, args->quick)
                     : args->which == "render" ? bench_render(args->out, args->repeats, args->quick)
                     : args->which == "accuracy" ? bench_accuracy(args->out, args->repeats, args->quick)

@@ -3,6 +3,7 @@
 #pragma once
 #include <CLI/CLI.hpp>
 #include <filesystem>
+#include <vector>
 
 namespace impulse::cli {
 
@@ -17,6 +18,17 @@ void add_live_command(CLI::App& app, int& exit_code);
 // impulse bench render (cmd_bench_render.cpp), dispatched by `bench`.
 int bench_render(const std::filesystem::path& out, int repeats, bool quick);
 int bench_accuracy(const std::filesystem::path& out, int repeats, bool quick);  // cmd_bench_accuracy.cpp
+
+// impulse bench convergence and errors (cmd_bench_convergence.cpp).
+struct StatBenchOptions {
+    std::filesystem::path out = "bench";
+    bool quick = false;
+    int jobs = 0;                  // threads; 0: the hardware threads
+    int seeds = 0;                 // 0: the part's default (convergence 4, errors 16; --quick 2 and 4)
+    std::vector<double> openings;  // empty: the part's default
+};
+int bench_convergence(const StatBenchOptions& options);
+int bench_errors(const StatBenchOptions& options);
 
 // The scene keys with unit, default and help, for --help footers and README.
 std::string scene_keys_help();

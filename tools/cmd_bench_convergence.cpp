@@ -1,0 +1,510 @@
+// impulse bench convergence: does the collapse remedy bias the measurements? At each opening,
+// every remedy (TC model t_c, velocity cutoff, none) runs the paper's hopper over N seeds; the
+// seed means of the ratio P(I_peak)/P(I_min), P(I_min), <I>, S_max and v_f with their standard
+// errors (seed scatter / sqrt(N)) are compared with "none" at the same opening as z-scores, the
+// ratio's bias also against half the error bar one run reports. A remedy is "ok" when at every
+// opening |z| < 2 for ratio, P(I_min), S_max and v_f and |bias of the ratio| < half that error
+// bar; among the ok remedies that regularise (TC or cutoff), the cheapest in collisions per unit
+// simulated time is chosen.
+//
+// impulse bench errors: are the errors one run reports honest? N seeds of the default scene at
+// openings 9 and 14.5 d: for v_f, the ratio and S_max the seed mean, the seed scatter, the mean
+// reported error and chi^2/dof = sum_k (x_k - mean)^2 / err_k^2 / (N - 1), called honest when
+// in [0.4, 2].
+//
+// Both run their (opening, remedy, seed) jobs in memory on --jobs threads, each with its own
+// Engine and observers, and write DIR/bench_convergence.csv or DIR/bench_errors.csv: one row per
+// run (kind "run") and one per aggregate (kind "aggregate"), with the machine they ran on.
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <iostream>
+#include <mutex>
+#include <thread>
+
+#include "bench_measure.h"
+#include "bench_table.h"
+#include "commands.h"
+#include "engine.h"
+#include "output.h"
+
+namespace impulse::cli {
+
+namespace {
+
+// Collisions in all (the discarded ones included) at openings that need more than the scene's
+// default run.events: the slow flow at 7 d (v_f ≈ 0.72) moves fewer disks per collision.
+const std::vector<std::pair<double, std::int64_t>> kRunLength = {{7.0, 4000000}};
+
+std::int64_t run_length(double opening) {
+    for (const auto& [d, n] : kRunLength)
+        if (d == opening) return n;
+    return SceneDef{}.run.events;
+}
+
+// 1e-4 rather than 0.0001 for powers of ten, %g otherwise.
+std::string short_number(double v) {
+    const double e = std::round(std::log10(v));
+    if (v > 0 && std::fabs(v - std::pow(10.0, e)) < 1e-12 * v)
+        return "1e" + std::to_string(static_cast<int>(e));
+    return fmt("%g", v);
+}
+
+struct Remedy {
+    Regularise kind = Regularise::TC;
+    double value = 0;  // t_c or v_cutoff; 0 for none
+    const char* kind_name() const {
+        return kind == Regularise::TC ? "tc" : kind == Regularise::Cutoff ? "cutoff" : "none";
+    }
+    std::string name() const {
+        return kind == Regularise::None ? std::string("none")
+                                        : kind_name() + std::string(" ") + short_number(value);
+    }
+};
+
+struct Job {
+    double opening;
+    Remedy remedy;
+    std::uint64_t seed;
+    std::int64_t events;  // in all, discard included
+};
+
+struct Done {
+    Measured r;
+    std::string error;  // empty when the run finished
+};
+
+SceneDef scene_of(const Job& j) {
+    SceneDef s;
+    s.hopper.opening = j.opening;
+    s.run.seed = j.seed;
+    s.run.events = j.events;
+    s.physics.regularise = j.remedy.kind;
+    if (j.remedy.kind == Regularise::TC) s.physics.tc = j.remedy.value;
+    if (j.remedy.kind == Regularise::Cutoff) s.physics.v_cutoff = j.remedy.value;
+    return s;
+}
+
+// Checks every opening builds (a bad --openings value exits 2 before any run starts).
+std::string check_openings(const std::vector<double>& openings) {
+    for (double d : openings) {
+        SceneDef s;
+        s.hopper.opening = d;
+        if (auto e = validate(s)) return e->message();
+        try {
+            Engine probe(s);
+        } catch (const ValidationFailure& e) {
+            return e.what();
+        }
+    }
+    return "";
+}
+
+std::vector<Done> run_all(const std::vector<Job>& jobs, int threads) {
+    std::vector<Done> done(jobs.size());
+    std::mutex print;
+    std::size_t finished = 0;
+    run_jobs(jobs.size(), threads, [&](std::size_t k) {
+        const Job& j = jobs[k];
+        const SceneDef s = scene_of(j);
+        try {
+            done[k].r = measure(s, s.run.events - s.run.discard, s.run.discard, {true, true});
+        } catch (const std::exception& e) {
+            done[k].error = e.what();
+        }
+        std::lock_guard<std::mutex> lock(print);
+        std::cerr << "  [" << ++finished << "/" << jobs.size() << "] " << fmt("%g", j.opening)
+                  << " d, " << j.remedy.name() << ", seed " << j.seed << ": "
+                  << (done[k].error.empty() ? fmt("%.1f s", done[k].r.seconds)
+                                            : "failed: " + done[k].error)
+                  << std::endl;
+    });
+    return done;
+}
+
+std::string csv_quote(const std::string& s) {
+    std::string q = "\"";
+    for (char c : s) {
+        if (c == '"') q += '"';
+        q += c == '\n' ? ' ' : c;
+    }
+    return q + "\"";
+}
+
+// A CSV field: empty for NaN (not measured), else %.6g.
+std::string num(double v) { return std::isnan(v) ? std::string() : fmt("%.6g", v); }
+
+double z_score(double mx, double sx, double mn, double sn) {
+    if (mx == mn) return 0;
+    return (mx - mn) / std::sqrt(sx * sx + sn * sn);
+}
+
+double mean_of(const std::vector<double>& v) { return seed_stats(v).mean; }
+
+std::string pm(const SeedStats& s, const char* format) {
+    return fmt(format, s.mean) + " ± " + fmt(format, s.se);
+}
+
+// --quick and the part's defaults, overridden by whatever was given.
+struct Plan {
+    std::vector<double> openings;
+    int seeds;
+    std::int64_t quick_events;  // 0: the per-opening length
+};
+
+Plan plan_of(const StatBenchOptions& o, std::vector<double> openings, int seeds, int quick_seeds) {
+    Plan p;
+    p.openings = o.openings.empty() ? openings : o.openings;
+    p.seeds = o.seeds > 0 ? o.seeds : (o.quick ? quick_seeds : seeds);
+    p.quick_events = o.quick ? 300000 : 0;
+    return p;
+}
+
+}  // namespace
+
+int bench_convergence(const StatBenchOptions& o) {
+    const Plan plan =
+        plan_of(o, o.quick ? std::vector<double>{9, 14.5} : std::vector<double>{7, 9, 14.5}, 4, 2);
+    std::vector<Remedy> remedies;
+    if (o.quick) {
+        remedies = {{Regularise::TC, 1e-4},
+                    {Regularise::TC, 1e-6},
+                    {Regularise::Cutoff, 1e-4},
+                    {Regularise::None, 0}};
+    } else {
+        for (double t : {1e-3, 1e-4, 1e-5, 1e-6, 1e-7}) remedies.push_back({Regularise::TC, t});
+        for (double v : {1e-3, 1e-4, 1e-5, 1e-6}) remedies.push_back({Regularise::Cutoff, v});
+        remedies.push_back({Regularise::None, 0});
+    }
+    const std::size_t none = remedies.size() - 1;
+    if (auto err = check_openings(plan.openings); !err.empty()) {
+        std::cerr << "impulse: --openings: " << err << "\n";
+        return 2;
+    }
+    if (auto err = make_output_dir(o.out); !err.empty()) {
+        std::cerr << "impulse: " << err << "\n";
+        return 2;
+    }
+    const std::int64_t discard = SceneDef{}.run.discard;
+    std::vector<Job> jobs;  // opening-major, then remedy, then seed
+    for (double d : plan.openings)
+        for (const Remedy& r : remedies)
+            for (int s = 1; s <= plan.seeds; ++s)
+                jobs.push_back({d, r, static_cast<std::uint64_t>(s),
+                                plan.quick_events ? plan.quick_events : run_length(d)});
+    const std::string machine = machine_description();
+    std::cout << "impulse bench convergence: the collapse remedy against none, " << plan.seeds
+              << " seeds each"
+              << (o.quick ? " (--quick: a smoke test, too short for a figure)" : "")
+              << "\nmachine: " << machine << "\nruns: " << jobs.size() << " on "
+              << (o.jobs > 0 ? o.jobs
+                             : static_cast<int>(std::max(1u, std::thread::hardware_concurrency())))
+              << " threads; collisions in all per run (the first " << discard << " discarded):";
+    for (double d : plan.openings)
+        std::cout << " " << fmt("%g", d)
+                  << " d: " << (plan.quick_events ? plan.quick_events : run_length(d));
+    std::cout << "\n\n" << std::flush;
+    const auto t0 = std::chrono::steady_clock::now();
+    const std::vector<Done> done = run_all(jobs, o.jobs);
+    const double total =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+
+    std::string csv =
+        "kind,opening,remedy,value,seed,runs,failed,events,discard,"
+        "ratio,ratio_se,ratio_error,p_min,p_min_se,mean_impulse,mean_impulse_se,"
+        "s_max,s_max_se,s_max_error,v_f,v_f_se,v_f_error,"
+        "collisions_per_unit_time,wall_seconds,regularised_fraction,"
+        "z_ratio,z_p_min,z_s_max,z_v_f,ratio_bias,ratio_bias_se,ratio_half_error,"
+        "ok,remedy_ok,chosen,error,machine\n";
+    const std::string mq = csv_quote(machine);
+    for (std::size_t k = 0; k < jobs.size(); ++k) {
+        const Job& j = jobs[k];
+        const Measured& r = done[k].r;
+        const bool fine = done[k].error.empty();
+        const double nan = std::nan("");
+        auto v = [&](double x) { return num(fine ? x : nan); };
+        csv += "run," + num(j.opening) + "," + j.remedy.kind_name() + "," + num(j.remedy.value) +
+               "," + std::to_string(j.seed) + ",1," + (fine ? "0" : "1") + "," +
+               std::to_string(j.events) + "," + std::to_string(discard) + "," + v(r.m.ratio.value) +
+               ",," + v(r.m.ratio.error) + "," + v(r.m.ratio.p_min) + ",," + v(r.m.mean_impulse) +
+               ",," + v(r.m.s_max) + ",," + v(r.m.s_max_error) + "," + v(r.flow.mean) + ",," +
+               v(r.flow.error) + "," + v(r.collisions_per_unit_time()) + "," + v(r.seconds) + "," +
+               v(r.regularised) + ",,,,,,,,,,," + csv_quote(done[k].error) + "," + mq + "\n";
+    }
+
+    // Aggregates per (opening, remedy).
+    struct Agg {
+        int runs = 0, failed = 0;
+        SeedStats ratio, p_min, mean_i, s_max, v_f;
+        double ratio_err = 0, s_max_err = 0, v_f_err = 0, rate = 0, wall = 0, reg = 0;
+        double z[4] = {0, 0, 0, 0};
+        double bias = 0, bias_se = 0, half = 0;
+        bool ok = false;
+    };
+    const std::size_t no = plan.openings.size(), nr = remedies.size();
+    std::vector<std::vector<Agg>> agg(no, std::vector<Agg>(nr));
+    for (std::size_t i = 0; i < no; ++i)
+        for (std::size_t r = 0; r < nr; ++r) {
+            Agg& a = agg[i][r];
+            std::vector<double> ratio, p_min, mean_i, s_max, v_f, ratio_err, s_max_err, v_f_err,
+                rate, wall, reg;
+            for (int s = 0; s < plan.seeds; ++s) {
+                const std::size_t k = (i * nr + r) * plan.seeds + s;
+                if (!done[k].error.empty()) {
+                    ++a.failed;
+                    continue;
+                }
+                const Measured& m = done[k].r;
+                ratio.push_back(m.m.ratio.value);
+                p_min.push_back(m.m.ratio.p_min);
+                mean_i.push_back(m.m.mean_impulse);
+                s_max.push_back(m.m.s_max);
+                v_f.push_back(m.flow.mean);
+                ratio_err.push_back(m.m.ratio.error);
+                s_max_err.push_back(m.m.s_max_error);
+                v_f_err.push_back(m.flow.error);
+                rate.push_back(m.collisions_per_unit_time());
+                wall.push_back(m.seconds);
+                reg.push_back(m.regularised);
+            }
+            a.runs = static_cast<int>(ratio.size());
+            a.ratio = seed_stats(ratio);
+            a.p_min = seed_stats(p_min);
+            a.mean_i = seed_stats(mean_i);
+            a.s_max = seed_stats(s_max);
+            a.v_f = seed_stats(v_f);
+            a.ratio_err = mean_of(ratio_err);
+            a.s_max_err = mean_of(s_max_err);
+            a.v_f_err = mean_of(v_f_err);
+            a.rate = mean_of(rate);
+            a.wall = wall.empty() ? std::nan("") : median(wall);
+            a.reg = mean_of(reg);
+        }
+    for (std::size_t i = 0; i < no; ++i)
+        for (std::size_t r = 0; r < nr; ++r) {
+            Agg& a = agg[i][r];
+            const Agg& n = agg[i][none];
+            a.z[0] = z_score(a.ratio.mean, a.ratio.se, n.ratio.mean, n.ratio.se);
+            a.z[1] = z_score(a.p_min.mean, a.p_min.se, n.p_min.mean, n.p_min.se);
+            a.z[2] = z_score(a.s_max.mean, a.s_max.se, n.s_max.mean, n.s_max.se);
+            a.z[3] = z_score(a.v_f.mean, a.v_f.se, n.v_f.mean, n.v_f.se);
+            a.bias = a.ratio.mean - n.ratio.mean;
+            a.bias_se =
+                r == none ? 0 : std::sqrt(a.ratio.se * a.ratio.se + n.ratio.se * n.ratio.se);
+            a.half = 0.5 * a.ratio_err;
+            a.ok = a.failed == 0 && n.failed == 0 && std::fabs(a.bias) < a.half;  // false on NaN
+            for (double z : a.z) a.ok = a.ok && std::fabs(z) < 2;
+        }
+    // Per remedy: ok at every opening; cost = collisions per unit simulated time summed over the
+    // openings (the collisions it takes to simulate one unit of time at each of them).
+    std::vector<bool> remedy_ok(nr, true);
+    std::vector<double> cost(nr, 0), worst_z(nr, 0), worst_bias(nr, 0), most_reg(nr, 0);
+    for (std::size_t r = 0; r < nr; ++r)
+        for (std::size_t i = 0; i < no; ++i) {
+            const Agg& a = agg[i][r];
+            remedy_ok[r] = remedy_ok[r] && a.ok;
+            cost[r] += a.rate;
+            most_reg[r] = std::max(most_reg[r], a.reg);
+            for (double z : a.z)
+                worst_z[r] = std::isnan(z) ? z : std::max(worst_z[r], std::fabs(z));
+            const double b = std::fabs(a.bias) / a.half;
+            worst_bias[r] = std::isnan(b) ? b : std::max(worst_bias[r], b);
+        }
+    // Exact ties (settings that never act give none's runs bit for bit) go to the first in the
+    // list, the stronger setting.
+    std::ptrdiff_t chosen = -1;
+    for (std::size_t r = 0; r < nr; ++r)
+        if (r != none && remedy_ok[r] && (chosen < 0 || cost[r] < cost[chosen]))
+            chosen = static_cast<std::ptrdiff_t>(r);
+
+    std::cout << "\nSeed means ± standard error of the mean (seed scatter / sqrt(runs)); "
+                 "\"err (runs)\": the mean of the errors each run reports (batch means); z against "
+                 "none at the same opening; ratio bias: ratio - ratio(none) ± its standard error "
+                 "(the bias test resolves half an error bar only where that is well below it), "
+                 "against half the error bar of one run.\n\n"
+                 "| opening | remedy | runs | ratio | ratio err (runs) | P(I_min) | <I> | S_max "
+                 "| S_max err (runs) | v_f | v_f err (runs) | collisions / unit time "
+                 "| wall s (median) | regularised | z ratio | z P(I_min) | z S_max | z v_f "
+                 "| ratio bias | half error bar | ok |\n"
+                 "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---"
+                 "|---|\n";
+    for (std::size_t i = 0; i < no; ++i)
+        for (std::size_t r = 0; r < nr; ++r) {
+            const Agg& a = agg[i][r];
+            std::cout << "| " << fmt("%g", plan.openings[i]) << " | " << remedies[r].name() << " | "
+                      << a.runs
+                      << (a.failed ? " (" + std::to_string(a.failed) + " failed)" : std::string())
+                      << " | " << pm(a.ratio, "%.2f") << " | " << fmt("%.2f", a.ratio_err) << " | "
+                      << pm(a.p_min, "%.4f") << " | " << pm(a.mean_i, "%.4f") << " | "
+                      << pm(a.s_max, "%.2f") << " | " << fmt("%.2f", a.s_max_err) << " | "
+                      << pm(a.v_f, "%.3f") << " | " << fmt("%.3f", a.v_f_err) << " | "
+                      << fmt("%.4g", a.rate) << " | " << fmt("%.2f", a.wall) << " | "
+                      << fmt("%.2e", a.reg) << " | " << fmt("%+.2f", a.z[0]) << " | "
+                      << fmt("%+.2f", a.z[1]) << " | " << fmt("%+.2f", a.z[2]) << " | "
+                      << fmt("%+.2f", a.z[3]) << " | " << fmt("%+.2f", a.bias) << " ± "
+                      << fmt("%.2f", a.bias_se) << " | " << fmt("%.2f", a.half) << " | "
+                      << (a.ok ? "ok" : "no") << " |\n";
+            csv += "aggregate," + num(plan.openings[i]) + "," + remedies[r].kind_name() + "," +
+                   num(remedies[r].value) + ",," + std::to_string(a.runs) + "," +
+                   std::to_string(a.failed) + "," +
+                   std::to_string(jobs[(i * nr + r) * plan.seeds].events) + "," +
+                   std::to_string(discard) + "," + num(a.ratio.mean) + "," + num(a.ratio.se) + "," +
+                   num(a.ratio_err) + "," + num(a.p_min.mean) + "," + num(a.p_min.se) + "," +
+                   num(a.mean_i.mean) + "," + num(a.mean_i.se) + "," + num(a.s_max.mean) + "," +
+                   num(a.s_max.se) + "," + num(a.s_max_err) + "," + num(a.v_f.mean) + "," +
+                   num(a.v_f.se) + "," + num(a.v_f_err) + "," + num(a.rate) + "," + num(a.wall) +
+                   "," + num(a.reg) + "," + num(a.z[0]) + "," + num(a.z[1]) + "," + num(a.z[2]) +
+                   "," + num(a.z[3]) + "," + num(a.bias) + "," + num(a.bias_se) + "," +
+                   num(a.half) + "," + (a.ok ? "1" : "0") + "," + (remedy_ok[r] ? "1" : "0") + "," +
+                   (static_cast<std::ptrdiff_t>(r) == chosen ? "1" : "0") + ",\"\"," + mq + "\n";
+        }
+
+    std::cout << "\nPer remedy: ok when at every opening |z| < 2 for ratio, P(I_min), S_max "
+                 "and v_f and |ratio bias| < half error bar; cost: collisions per unit simulated "
+                 "time summed over the openings.\n\n"
+                 "| remedy | ok at every opening | largest abs z "
+                 "| largest abs bias / half error bar | cost | cost / none |\n"
+                 "|---|---|---|---|---|---|\n";
+    for (std::size_t r = 0; r < nr; ++r)
+        std::cout << "| " << remedies[r].name() << " | " << (remedy_ok[r] ? "ok" : "no") << " | "
+                  << fmt("%.2f", worst_z[r]) << " | " << fmt("%.2f", worst_bias[r]) << " | "
+                  << fmt("%.4g", cost[r]) << " | " << fmt("%.3f", cost[r] / cost[none]) << " |\n";
+
+    std::cout << "\nChoice: among the remedies that are ok, the one with the lowest cost in "
+                 "collisions per unit simulated time; a remedy that also regularises genuine "
+                 "inelastic collapse (TC or cutoff) is preferred to none; exact ties go to the "
+                 "stronger setting. ";
+    if (chosen >= 0)
+        std::cout << "Chosen: " << remedies[chosen].name() << " (cost " << fmt("%.4g", cost[chosen])
+                  << ", " << fmt("%.3f", cost[chosen] / cost[none]) << " of none's; largest |z| "
+                  << fmt("%.2f", worst_z[chosen]) << ", largest |bias| / half error bar "
+                  << fmt("%.2f", worst_bias[chosen]) << ")"
+                  << (most_reg[chosen] == 0
+                          ? ": it made no collision elastic in these runs (they are none's), so it "
+                            "changes nothing here and is there only for a genuine collapse"
+                          : "")
+                  << ".\n";
+    else
+        std::cout << "Chosen: none — no TC or cutoff setting is ok at every opening"
+                  << (remedy_ok[none] ? "" : " (and none itself failed a run)") << ".\n";
+    if (o.quick)
+        std::cout << "(--quick: too few seeds and collisions for this choice to mean anything.)\n";
+    write_file_atomic(o.out / "bench_convergence.csv", csv);
+    std::cout << "\n"
+              << jobs.size() << " runs in " << fmt("%.1f", total) << " s; wrote "
+              << (o.out / "bench_convergence.csv").string() << "\n";
+    return 0;
+}
+
+int bench_errors(const StatBenchOptions& o) {
+    const Plan plan = plan_of(o, {9, 14.5}, 16, 4);
+    if (auto err = check_openings(plan.openings); !err.empty()) {
+        std::cerr << "impulse: --openings: " << err << "\n";
+        return 2;
+    }
+    if (auto err = make_output_dir(o.out); !err.empty()) {
+        std::cerr << "impulse: " << err << "\n";
+        return 2;
+    }
+    const SceneDef base;
+    const Remedy remedy{base.physics.regularise,
+                        base.physics.regularise == Regularise::TC       ? base.physics.tc
+                        : base.physics.regularise == Regularise::Cutoff ? base.physics.v_cutoff
+                                                                        : 0.0};
+    const std::int64_t events = plan.quick_events ? plan.quick_events : base.run.events;
+    std::vector<Job> jobs;
+    for (double d : plan.openings)
+        for (int s = 1; s <= plan.seeds; ++s)
+            jobs.push_back({d, remedy, static_cast<std::uint64_t>(s), events});
+    const std::string machine = machine_description();
+    std::cout << "impulse bench errors: reported errors against the scatter of " << plan.seeds
+              << " seeds" << (o.quick ? " (--quick: a smoke test, too short for a figure)" : "")
+              << "\nmachine: " << machine << "\nruns: " << jobs.size() << " of " << events
+              << " collisions in all (the first " << base.run.discard << " discarded), remedy "
+              << remedy.name() << "\n\n"
+              << std::flush;
+    const auto t0 = std::chrono::steady_clock::now();
+    const std::vector<Done> done = run_all(jobs, o.jobs);
+    const double total =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+
+    std::string csv =
+        "kind,opening,remedy,value,seed,runs,failed,events,discard,"
+        "v_f,v_f_error,v_f_sd,v_f_chi2_dof,v_f_honest,"
+        "ratio,ratio_error,ratio_sd,ratio_chi2_dof,ratio_honest,"
+        "s_max,s_max_error,s_max_sd,s_max_chi2_dof,s_max_honest,"
+        "wall_seconds,error,machine\n";
+    const std::string mq = csv_quote(machine);
+    const std::string head = std::string(remedy.kind_name()) + "," + num(remedy.value) + ",";
+    for (std::size_t k = 0; k < jobs.size(); ++k) {
+        const Measured& r = done[k].r;
+        const bool fine = done[k].error.empty();
+        auto v = [&](double x) { return num(fine ? x : std::nan("")); };
+        csv += "run," + num(jobs[k].opening) + "," + head + std::to_string(jobs[k].seed) + ",1," +
+               (fine ? "0" : "1") + "," + std::to_string(events) + "," +
+               std::to_string(base.run.discard) + "," + v(r.flow.mean) + "," + v(r.flow.error) +
+               ",,,," + v(r.m.ratio.value) + "," + v(r.m.ratio.error) + ",,,," + v(r.m.s_max) +
+               "," + v(r.m.s_max_error) + ",,,," + v(r.seconds) + "," + csv_quote(done[k].error) +
+               "," + mq + "\n";
+    }
+    std::cout << "\nchi^2/dof = sum_k (x_k - mean)^2 / err_k^2 / (N - 1) over the N runs, err_k "
+                 "the error run k reports (batch means): about 1 when the reported errors are the "
+                 "real ones, below 1 when they overstate it, above when they understate it; honest "
+                 "when in [0.4, 2].\n\n"
+                 "| opening | quantity | runs | mean | seed scatter (sd) | mean reported error "
+                 "| sd / error | chi^2/dof | honest |\n"
+                 "|---|---|---|---|---|---|---|---|---|\n";
+    for (std::size_t i = 0; i < plan.openings.size(); ++i) {
+        struct Q {
+            const char* name;
+            std::vector<double> x, e;
+        };
+        Q q[3] = {{"v_f", {}, {}}, {"ratio", {}, {}}, {"S_max", {}, {}}};
+        int failed = 0;
+        for (int s = 0; s < plan.seeds; ++s) {
+            const Done& d = done[i * plan.seeds + s];
+            if (!d.error.empty()) {
+                ++failed;
+                continue;
+            }
+            q[0].x.push_back(d.r.flow.mean);
+            q[0].e.push_back(d.r.flow.error);
+            q[1].x.push_back(d.r.m.ratio.value);
+            q[1].e.push_back(d.r.m.ratio.error);
+            q[2].x.push_back(d.r.m.s_max);
+            q[2].e.push_back(d.r.m.s_max_error);
+        }
+        const int runs = static_cast<int>(q[0].x.size());
+        csv += "aggregate," + num(plan.openings[i]) + "," + head + "," + std::to_string(runs) +
+               "," + std::to_string(failed) + "," + std::to_string(events) + "," +
+               std::to_string(base.run.discard);
+        for (const Q& x : q) {
+            const SeedStats s = seed_stats(x.x);
+            const double err = mean_of(x.e);
+            double chi2 = runs >= 2 ? 0 : std::nan("");
+            for (std::size_t k = 0; runs >= 2 && k < x.x.size(); ++k)
+                chi2 += (x.x[k] - s.mean) * (x.x[k] - s.mean) / (x.e[k] * x.e[k]);
+            if (runs >= 2) chi2 /= runs - 1;
+            const bool honest = chi2 >= 0.4 && chi2 <= 2;
+            std::cout << "| " << fmt("%g", plan.openings[i]) << " | " << x.name << " | " << runs
+                      << (failed ? " (" + std::to_string(failed) + " failed)" : std::string())
+                      << " | " << fmt("%.4g", s.mean) << " | " << fmt("%.3g", s.sd) << " | "
+                      << fmt("%.3g", err) << " | " << fmt("%.2f", s.sd / err) << " | "
+                      << fmt("%.2f", chi2) << " | " << (honest ? "yes" : "no") << " |\n";
+            csv += "," + num(s.mean) + "," + num(err) + "," + num(s.sd) + "," + num(chi2) + "," +
+                   (honest ? "1" : "0");
+        }
+        std::vector<double> wall;
+        for (int s = 0; s < plan.seeds; ++s)
+            if (done[i * plan.seeds + s].error.empty())
+                wall.push_back(done[i * plan.seeds + s].r.seconds);
+        csv += "," + num(wall.empty() ? std::nan("") : median(wall)) + ",\"\"," + mq + "\n";
+    }
+    write_file_atomic(o.out / "bench_errors.csv", csv);
+    std::cout << "\n"
+              << jobs.size() << " runs in " << fmt("%.1f", total) << " s; wrote "
+              << (o.out / "bench_errors.csv").string() << "\n";
+    return 0;
+}
+
+}  // namespace impulse::cli
