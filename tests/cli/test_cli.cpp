@@ -4,9 +4,11 @@
 
 #include <catch2/catch.hpp>
 #include <algorithm>
+#include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <regex>
 #include <sstream>
 
@@ -576,4 +578,138 @@ TEST_CASE("README shows tools/slurm/sweep-array.sh as it is (the file the Slurm 
         ++n;
     }
     CHECK(n > 10);
+}
+
+namespace {
+
+// The fields of one CSV line ("" quoted fields may hold commas; "" inside is a quote).
+std::vector<std::string> csv_fields(const std::string& line) {
+    std::vector<std::string> f(1);
+    bool quoted = false;
+    for (std::size_t k = 0; k < line.size(); ++k) {
+        const char c = line[k];
+        if (quoted && c == '"' && k + 1 < line.size() && line[k + 1] == '"') {
+            f.back() += '"';
+            ++k;
+        } else if (c == '"') {
+            quoted = !quoted;
+        } else if (c == ',' && !quoted) {
+            f.emplace_back();
+        } else {
+            f.back() += c;
+        }
+    }
+    return f;
+}
+
+// Rows of a CSV file as column name -> value, checking every row has the header's width.
+std::vector<std::map<std::string, std::string>> csv_rows(const fs::path& p, const std::string& header) {
+    std::ifstream in(p);
+    std::string line;
+    REQUIRE(std::getline(in, line));
+    CHECK(line == header);
+    const std::vector<std::string> names = csv_fields(line);
+    std::vector<std::map<std::string, std::string>> rows;
+    while (std::getline(in, line)) {
+        const std::vector<std::string> f = csv_fields(line);
+        INFO(line);
+        REQUIRE(f.size() == names.size());
+        std::map<std::string, std::string> row;
+        for (std::size_t k = 0; k < f.size(); ++k) row[names[k]] = f[k];
+        rows.push_back(row);
+    }
+    return rows;
+}
+
+bool finite_number(const std::string& s) {
+    if (s.empty()) return false;
+    char* end = nullptr;
+    const double v = std::strtod(s.c_str(), &end);
+    return end == s.c_str() + s.size() && std::isfinite(v);
+}
+
+}  // namespace
+
+TEST_CASE("bench convergence --quick: a row per run and per aggregate, finite z-scores, a choice", "[cli]") {
+    const fs::path out = scratch("bench-convergence");
+    const Result r = impulse("bench convergence --quick --jobs 2 --out " + out.string());
+    INFO(r.err);
+    REQUIRE(r.code == 0);
+    CHECK(r.out.find("| 9 | tc 1e-4 | 2 |") != std::string::npos);
+    CHECK(r.out.find("| 14.5 | none | 2 |") != std::string::npos);
+    CHECK(r.out.find("Chosen: ") != std::string::npos);
+    const auto rows = csv_rows(
+        out / "bench_convergence.csv",
+        "kind,opening,remedy,value,seed,runs,failed,events,discard,ratio,ratio_se,ratio_error,p_min,p_min_se,"
+        "mean_impulse,mean_impulse_se,s_max,s_max_se,s_max_error,v_f,v_f_se,v_f_error,collisions_per_unit_time,"
+        "wall_seconds,regularised_fraction,z_ratio,z_p_min,z_s_max,z_v_f,ratio_bias,ratio_bias_se,"
+        "ratio_half_error,ok,remedy_ok,chosen,error,machine");
+    int runs = 0, aggregates = 0, chosen = 0;
+    for (const auto& row : rows) {
+        INFO(row.at("kind") << " " << row.at("opening") << " " << row.at("remedy") << " " << row.at("value"));
+        CHECK(!row.at("machine").empty());
+        if (row.at("kind") == "run") {
+            ++runs;
+            CHECK(row.at("failed") == "0");
+            CHECK(row.at("events") == "300000");
+            for (const char* c : {"ratio", "ratio_error", "p_min", "s_max", "v_f", "collisions_per_unit_time"})
+                CHECK(finite_number(row.at(c)));
+        } else {
+            REQUIRE(row.at("kind") == "aggregate");
+            ++aggregates;
+            CHECK(row.at("runs") == "2");
+            for (const char* c : {"z_ratio", "z_p_min", "z_s_max", "z_v_f", "ratio_bias", "ratio_half_error",
+                                  "ratio_se", "v_f_se"})
+                CHECK(finite_number(row.at(c)));
+            if (row.at("remedy") == "none") {  // against itself
+                CHECK(std::stod(row.at("z_ratio")) == 0);
+                CHECK(row.at("ok") == "1");
+            }
+            chosen += row.at("chosen") == "1";
+        }
+    }
+    CHECK(runs == 2 * 4 * 2);  // openings 9 and 14.5, four remedies, two seeds
+    CHECK(aggregates == 2 * 4);
+    CHECK(chosen <= 2);  // one remedy (a row at each opening) or none
+}
+
+TEST_CASE("bench errors --quick: a row per run and per opening, finite chi^2/dof", "[cli]") {
+    const fs::path out = scratch("bench-errors");
+    const Result r = impulse("bench errors --quick --jobs 2 --out " + out.string());
+    INFO(r.err);
+    REQUIRE(r.code == 0);
+    CHECK(r.out.find("| 9 | v_f | 4 |") != std::string::npos);
+    CHECK(r.out.find("| 14.5 | S_max | 4 |") != std::string::npos);
+    const auto rows = csv_rows(out / "bench_errors.csv",
+                               "kind,opening,remedy,value,seed,runs,failed,events,discard,v_f,v_f_error,v_f_sd,"
+                               "v_f_chi2_dof,v_f_honest,ratio,ratio_error,ratio_sd,ratio_chi2_dof,ratio_honest,"
+                               "s_max,s_max_error,s_max_sd,s_max_chi2_dof,s_max_honest,wall_seconds,error,machine");
+    int runs = 0, aggregates = 0;
+    for (const auto& row : rows) {
+        if (row.at("kind") == "run") {
+            ++runs;
+            CHECK(row.at("failed") == "0");
+            for (const char* c : {"v_f", "v_f_error", "ratio", "ratio_error", "s_max", "s_max_error"})
+                CHECK(finite_number(row.at(c)));
+        } else {
+            REQUIRE(row.at("kind") == "aggregate");
+            ++aggregates;
+            CHECK(row.at("runs") == "4");
+            for (const char* c : {"v_f_chi2_dof", "ratio_chi2_dof", "s_max_chi2_dof", "v_f_sd", "ratio_sd"})
+                CHECK(finite_number(row.at(c)));
+        }
+    }
+    CHECK(runs == 2 * 4);  // openings 9 and 14.5, four seeds
+    CHECK(aggregates == 2);
+}
+
+TEST_CASE("bench: --seeds, --jobs and --openings are for convergence and errors, and a bad opening exits 2", "[cli]") {
+    const fs::path out = scratch("bench-bad");
+    Result r = impulse("bench events --seeds 3 --out " + out.string());
+    CHECK(r.code == 2);
+    CHECK(lines(r.err) == 1);
+    r = impulse("bench errors --openings 30 --out " + out.string());
+    CHECK(r.code == 2);
+    CHECK(r.err.find("hopper.opening") != std::string::npos);
+    CHECK(!fs::exists(out));
 }
