@@ -21,7 +21,7 @@ struct MeasureOptions {
 
 struct Measured {
     MeasureResults m;
-    BatchMean flow;       // v_f and its batch-means error (zero unless asked for)
+    BlockedEstimate flow; // v_f and its blocked error (zero unless asked for)
     double seconds = 0;   // wall time of the whole run: building, discarded and measured collisions
     double sim_time = 0;  // simulated time of the measured collisions
     double regularised = 0;  // fraction of the measured collisions the collapse remedy made elastic

@@ -227,7 +227,7 @@ int bench_convergence(const StatBenchOptions& o) {
                "," + std::to_string(j.seed) + ",1," + (fine ? "0" : "1") + "," +
                std::to_string(j.events) + "," + std::to_string(discard) + "," + v(r.m.ratio.value) +
                ",," + v(r.m.ratio.error) + "," + v(r.m.ratio.p_min) + ",," + v(r.m.mean_impulse) +
-               ",," + v(r.m.s_max) + ",," + v(r.m.s_max_error) + "," + v(r.flow.mean) + ",," +
+               ",," + v(r.m.s_max) + ",," + v(r.m.s_max_error) + "," + v(r.flow.value) + ",," +
                v(r.flow.error) + "," + v(r.collisions_per_unit_time()) + "," + v(r.seconds) + "," +
                v(r.regularised) + ",,,,,,,,,,," + csv_quote(done[k].error) + "," + mq + "\n";
     }
@@ -259,7 +259,7 @@ int bench_convergence(const StatBenchOptions& o) {
                 p_min.push_back(m.m.ratio.p_min);
                 mean_i.push_back(m.m.mean_impulse);
                 s_max.push_back(m.m.s_max);
-                v_f.push_back(m.flow.mean);
+                v_f.push_back(m.flow.value);
                 ratio_err.push_back(m.m.ratio.error);
                 s_max_err.push_back(m.m.s_max_error);
                 v_f_err.push_back(m.flow.error);
@@ -442,7 +442,7 @@ int bench_errors(const StatBenchOptions& o) {
         auto v = [&](double x) { return num(fine ? x : std::nan("")); };
         csv += "run," + num(jobs[k].opening) + "," + head + std::to_string(jobs[k].seed) + ",1," +
                (fine ? "0" : "1") + "," + std::to_string(events) + "," +
-               std::to_string(base.run.discard) + "," + v(r.flow.mean) + "," + v(r.flow.error) +
+               std::to_string(base.run.discard) + "," + v(r.flow.value) + "," + v(r.flow.error) +
                ",,,," + v(r.m.ratio.value) + "," + v(r.m.ratio.error) + ",,,," + v(r.m.s_max) +
                "," + v(r.m.s_max_error) + ",,,," + v(r.seconds) + "," + csv_quote(done[k].error) +
                "," + mq + "\n";
@@ -467,7 +467,7 @@ int bench_errors(const StatBenchOptions& o) {
                 ++failed;
                 continue;
             }
-            q[0].x.push_back(d.r.flow.mean);
+            q[0].x.push_back(d.r.flow.value);
             q[0].e.push_back(d.r.flow.error);
             q[1].x.push_back(d.r.m.ratio.value);
             q[1].e.push_back(d.r.m.ratio.error);

@@ -606,6 +606,7 @@ TEST_CASE("the discard can last a number of disk replacements, and every run tes
                               scratch("replacements3").string());
     CHECK(r3.code == 2);
     CHECK(r3.err.find("run.discard_replacements") != std::string::npos);
+}
 
 namespace {
 
