@@ -11,10 +11,14 @@ std::optional<ValidationError> fail(const char* key, std::string reason) {
 bool finite_positive(double x) { return std::isfinite(x) && x > 0; }
 }  // namespace
 
-bool discard_complete(const RunDef& run, std::int64_t collisions, double time, std::int64_t exits,
+bool discard_complete(const RunDef& run, bool leaves, std::int64_t collisions, double time, std::int64_t exits,
                       std::size_t disks) {
     return collisions >= run.discard && time >= run.discard_time &&
-           static_cast<double>(exits) >= run.discard_replacements * static_cast<double>(disks);
+           (!leaves || static_cast<double>(exits) >= run.discard_replacements * static_cast<double>(disks));
+}
+
+bool disks_leave(const SceneDef& s) {
+    return s.scene.kind == SceneKind::Hopper && s.hopper.sieve_reflect < 1;
 }
 
 double box_side(const SceneDef& s) {
@@ -59,9 +63,6 @@ std::optional<ValidationError> validate(const SceneDef& s) {
         return fail("run.discard_time", "must be zero or positive");
     if (!(std::isfinite(r.discard_replacements) && r.discard_replacements >= 0 && r.discard_replacements <= 1e6))
         return fail("run.discard_replacements", "must lie in [0, 1e6]");
-    if (r.discard_replacements > 0 && (s.scene.kind != SceneKind::Hopper || s.hopper.sieve_reflect >= 1))
-        return fail("run.discard_replacements", "no disk ever leaves this scene (a box, or hopper.sieve_reflect = 1): "
-                                                "discard by run.discard or run.discard_time instead");
     if (!(std::isfinite(r.initial_speed) && r.initial_speed >= 0))
         return fail("run.initial_speed", "must not be negative");
 

@@ -59,9 +59,11 @@ struct RunDef {
     std::int64_t discard = 150000;  // first collisions not measured
     // The discard also lasts at least this much simulated time, and until this many times N
     // disks have left through the sieve (hopper): measured in the flow's own units, so that a
-    // slow flow is not measured while still in its start-up transient.
+    // slow flow is not measured while still in its start-up transient (one replacement: the
+    // initial lattice has been flushed through; measured transients at 6 and 9 d openings were
+    // shorter than that).
     double discard_time = 0;
-    double discard_replacements = 0;
+    double discard_replacements = 1;
     std::uint64_t seed = 1;
     double initial_speed = 0.5;  // hopper: rms speed of the initial random velocities
 };
@@ -121,10 +123,13 @@ struct ValidationError {
 // need the hopper (does N fit) are done by the builder and reported the same way.
 std::optional<ValidationError> validate(const SceneDef& scene);
 
+// Do disks leave this scene (a hopper whose sieve lets some through)?
+bool disks_leave(const SceneDef& scene);
+
 // Is the discard over after `collisions` collisions, at simulated time `time`, with `exits` disks
-// having left through the sieve (of `disks`)? All three of run.discard, discard_time and
-// discard_replacements must be reached.
-bool discard_complete(const RunDef& run, std::int64_t collisions, double time, std::int64_t exits,
+// having left through the sieve (of `disks`)? run.discard and discard_time must be reached, and
+// where disks leave (`leaves`) discard_replacements too; where none leave it does not apply.
+bool discard_complete(const RunDef& run, bool leaves, std::int64_t collisions, double time, std::int64_t exits,
                       std::size_t disks);
 
 // Side of the periodic box for a box scene: N pi d^2 / 4 = eta L^2.

@@ -191,7 +191,7 @@ std::vector<SceneKey> build_keys() {
                          "the discard lasts at least this much simulated time as well",
                          &S::run, &RunDef::discard_time));
     k.push_back(make_key("run.discard_replacements", "N disks",
-                         "hopper: the discard lasts until this many times N disks have left through the sieve as well",
+                         "hopper: the discard lasts until this many times N disks have left through the sieve as well (ignored where none leave)",
                          &S::run, &RunDef::discard_replacements));
     k.push_back(make_key("run.seed", "-", "random seed (initial state, sieve, injection)",
                          &S::run, &RunDef::seed));

@@ -16,7 +16,12 @@ namespace impulse::cli {
 Measured measure(const SceneDef& s, std::int64_t events, std::int64_t discard, MeasureOptions o) {
     const auto t0 = std::chrono::steady_clock::now();
     Engine e(s);
+    // The scene's discard: `discard` collisions, then window by window until its time and
+    // replacement criteria are met as well (as `impulse run` does).
     e.run(discard);
+    for (std::int64_t done = discard;
+         !discard_complete(s.run, disks_leave(s), done, e.time(), e.counts().sieve_exit, e.size()); done += s.analysis.window)
+        e.run(s.analysis.window);
     MeasureConfig mc = measure_config(s);
     mc.impulses = true;
     mc.clusters = o.clusters;

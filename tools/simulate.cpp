@@ -426,7 +426,7 @@ int simulate(const SceneDef& scene, const SimulateOptions& opt) {
         // replacement criteria are met too (a window is the finest step that leaves results
         // unchanged by where the steps fall).
         auto discarding = [&] {
-            return !discard_complete(scene.run, done, eng.time(), eng.counts().sieve_exit, eng.size());
+            return !discard_complete(scene.run, disks_leave(scene), done, eng.time(), eng.counts().sieve_exit, eng.size());
         };
         while (discarded < 0 && discarding() && done < scene.run.events && !interrupt_signal()) {
             const std::int64_t n = done < scene.run.discard ? std::min(chunk, scene.run.discard - done)

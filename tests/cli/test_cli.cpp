@@ -601,11 +601,12 @@ TEST_CASE("the discard can last a number of disk replacements, and every run tes
                               "--set output.movie=false -q --out " + out2.string());
     CHECK(r2.code == 1);
     CHECK(r2.err.find("nothing was measured") != std::string::npos);
-    // A box never replaces a disk: refused as a bad scene.
-    const Result r3 = impulse("run " + (fs::path(IMPULSE_SOURCE_DIR) / "media/scenes/elastic-box.toml").string() + " --set run.discard_replacements=1 -q --out " +
-                              scratch("replacements3").string());
-    CHECK(r3.code == 2);
-    CHECK(r3.err.find("run.discard_replacements") != std::string::npos);
+    // No disk ever leaves a box: the replacements do not apply, run.discard alone ends it.
+    const fs::path out3 = scratch("replacements3");
+    const Result r3 = impulse("run " + (fs::path(IMPULSE_SOURCE_DIR) / "media/scenes/elastic-box.toml").string() +
+                              " --events 60000 --set run.discard_replacements=3 -q --out " + out3.string());
+    CHECK(r3.code == 0);
+    CHECK(json_number(slurp(out3 / "summary.json"), "discarded_events") == 40000);
 }
 
 namespace {

@@ -117,8 +117,9 @@ TEST_CASE("the discard ends when every criterion is met", "[blocking]") {
     r.discard = 1000;
     r.discard_time = 5;
     r.discard_replacements = 1.5;
-    CHECK_FALSE(discard_complete(r, 999, 10, 1000, 500));
-    CHECK_FALSE(discard_complete(r, 2000, 4.9, 1000, 500));
-    CHECK_FALSE(discard_complete(r, 2000, 10, 749, 500));
-    CHECK(discard_complete(r, 1000, 5, 750, 500));
+    CHECK_FALSE(discard_complete(r, true, 999, 10, 1000, 500));
+    CHECK_FALSE(discard_complete(r, true, 2000, 4.9, 1000, 500));
+    CHECK_FALSE(discard_complete(r, true, 2000, 10, 749, 500));
+    CHECK(discard_complete(r, true, 1000, 5, 750, 500));
+    CHECK(discard_complete(r, false, 1000, 5, 0, 500));  // nothing leaves: replacements do not apply
 }
