@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <stdexcept>
 
 namespace impulse {
 
@@ -38,6 +39,105 @@ double SpeedDistribution::mean() const {
         sum += w * v * raw(*this, v);
     }
     return sum * h / 3 / raw_integral(*this);
+}
+
+TabulatedSpeed::TabulatedSpeed(double first, double step, std::vector<double> p)
+    : first_(first), step_(step), p_(std::move(p)) {
+    // Exact integrals of the piecewise linear density and of v times it.
+    double area = 0, moment = 0;
+    for (std::size_t j = 0; j + 1 < p_.size(); ++j) {
+        const double a = node(j), b = node(j + 1);
+        area += 0.5 * (b - a) * (p_[j] + p_[j + 1]);
+        moment += (b - a) / 6 * (p_[j] * (2 * a + b) + p_[j + 1] * (a + 2 * b));
+    }
+    if (!(area > 0) || !std::isfinite(area))
+        throw std::invalid_argument("tabulated speed distribution: no positive density");
+    for (double& x : p_) x /= area;
+    mean_ = moment / area;
+}
+
+TabulatedSpeed TabulatedSpeed::from_histogram(const std::vector<double>& centre,
+                                              const std::vector<double>& count) {
+    const std::size_t n = centre.size();
+    if (n < 2 || count.size() != n)
+        throw std::invalid_argument("speed histogram: needs at least two bins, one count each");
+    const double w = (centre.back() - centre.front()) / static_cast<double>(n - 1);
+    if (!(w > 0) || !(centre.front() > 0))
+        throw std::invalid_argument("speed histogram: bin centres must ascend from above 0");
+    for (std::size_t k = 1; k < n; ++k)
+        if (std::fabs(centre[k] - centre[k - 1] - w) > 1e-6 * w)
+            throw std::invalid_argument("speed histogram: bins of unequal width");
+    double total = 0;
+    for (double c : count) {
+        if (!(c >= 0)) throw std::invalid_argument("speed histogram: a negative or non-numeric count");
+        total += c;
+    }
+    if (!(total > 0)) throw std::invalid_argument("speed histogram: no counts");
+    // Nodes 0 and the centres, up to the first empty bin above the last occupied one.
+    std::size_t last = n - 1;
+    while (last > 0 && count[last - 1] == 0) --last;
+    std::vector<double> p;
+    p.reserve(last + 2);
+    p.push_back(0);
+    for (std::size_t k = 0; k <= last; ++k) p.push_back(count[k] / (total * w));
+    return TabulatedSpeed(centre.front(), w, std::move(p));
+}
+
+TabulatedSpeed TabulatedSpeed::sample(const std::function<double(double)>& density, double v_max,
+                                      int intervals) {
+    if (!(v_max > 0) || intervals < 1)
+        throw std::invalid_argument("tabulated speed distribution: needs v_max > 0 and intervals >= 1");
+    const double h = v_max / intervals;
+    std::vector<double> p(static_cast<std::size_t>(intervals) + 1);
+    for (int j = 0; j <= intervals; ++j) p[static_cast<std::size_t>(j)] = std::max(0.0, density(j * h));
+    return TabulatedSpeed(h, h, std::move(p));
+}
+
+double TabulatedSpeed::density(double v) const {
+    const std::size_t m = p_.size();
+    if (v < 0 || v > v_max()) return 0;
+    std::size_t j = 0;  // the segment [node(j), node(j + 1)] holding v
+    if (v >= first_) j = std::min(m - 2, static_cast<std::size_t>((v - first_) / step_) + 1);
+    const double a = node(j), b = node(j + 1);
+    const double f = std::clamp((v - a) / (b - a), 0.0, 1.0);
+    return p_[j] * (1 - f) + p_[j + 1] * f;
+}
+
+double speed_density(const SpeedDensity& p, double v) {
+    if (const auto* t = std::get_if<TabulatedSpeed>(&p)) return t->density(v);
+    return std::get<SpeedDistribution>(p).density(v);
+}
+
+double speed_mean(const SpeedDensity& p) {
+    if (const auto* t = std::get_if<TabulatedSpeed>(&p)) return t->mean();
+    return std::get<SpeedDistribution>(p).mean();
+}
+
+FitQuality chi2_against_histogram(const SpeedDensity& p, const std::vector<double>& centre,
+                                  const std::vector<double>& count, int parameters) {
+    FitQuality q;
+    const std::size_t n = std::min(centre.size(), count.size());
+    if (n < 2) return q;
+    const double w = (centre[n - 1] - centre[0]) / static_cast<double>(n - 1);
+    double total = 0;
+    for (std::size_t k = 0; k < n; ++k) total += count[k];
+    int bins = 0;
+    for (std::size_t k = 0; k < n; ++k) {
+        // Simpson on 8 intervals of the bin.
+        const double lo = centre[k] - 0.5 * w;
+        double integral = 0;
+        for (int m = 0; m <= 8; ++m) {
+            const double c = (m == 0 || m == 8) ? 1 : (m % 2 ? 4 : 2);
+            integral += c * speed_density(p, lo + w * m / 8);
+        }
+        const double expected = total * integral * w / 24;
+        if (!(expected >= 5)) continue;
+        const double d = count[k] - expected;
+        q.chi2 += d * d / expected;
+        ++bins;
+    }
+    q.dof = bins - 1 - parameters;
+    return q;
 }
 
 SpeedDistribution fit_speed_distribution(const std::vector<double>& centre,
@@ -112,16 +212,22 @@ SpeedDistribution fit_speed_distribution(const std::vector<double>& centre,
     return make(x[best]);
 }
 
-ImpulseModel::ImpulseModel(const SpeedDistribution& pv, double restitution, double s_max,
+ImpulseModel::ImpulseModel(const SpeedDensity& pv, double restitution, double s_max,
                            ModelVariant variant)
     : pv_(pv), q_(0.5 * (1 + restitution)), variant_(variant) {
-    p_v_norm_ = raw_integral(pv_);
+    if (const auto* p = std::get_if<SpeedDistribution>(&pv_)) {
+        p_v_norm_ = raw_integral(*p);
+        v_max_ = p->v_star + 60 * p->lambda();
+    } else {
+        p_v_norm_ = 1;  // the table is normalised
+        v_max_ = std::get<TabulatedSpeed>(pv_).v_max();
+    }
     // P(S) up to where exp(-S/S_max) < 1e-17.
     const int s_cap = std::max(2, static_cast<int>(std::ceil(40 * s_max)));
     const double z = -std::log1p(-std::exp(-1.0 / s_max));
     p_s_.assign(s_cap + 1, 0);
     for (int S = 1; S <= s_cap; ++S) p_s_[S] = std::exp(-S / s_max) / (S * z);
-    const double vmean = pv_.mean();
+    const double vmean = speed_mean(pv_);
     if (variant_ == ModelVariant::C) {
         // Flat bar: each cluster hit contributes a normalised P(I|v,S) (a spike at q v for S = 1),
         // so <I> = <v> sum_S P(S) <I/v>_S, with the bar's mean (q + q^S)/2 for S >= 2.
@@ -132,15 +238,15 @@ ImpulseModel::ImpulseModel(const SpeedDistribution& pv, double restitution, doub
         }
         norm_ = n;
         mean_ = vmean * m / n;
-        // H on a uniform grid in u = ln v, trapezoid rule (unnormalised P_v, like raw()).
+        // H on a uniform grid in u = ln v, trapezoid rule (P_v as pv_at() gives it).
         const int points = 100000;
         h_lo_ = std::log(1e-9);
-        const double h_hi = std::log(pv_.v_star + 60 * pv_.lambda());
+        const double h_hi = std::log(v_max_);
         h_step_ = (h_hi - h_lo_) / (points - 1);
         h_.assign(points, 0);
-        double prev = raw(pv_, std::exp(h_lo_));
+        double prev = pv_at(std::exp(h_lo_));
         for (int k = 1; k < points; ++k) {
-            const double cur = raw(pv_, std::exp(h_lo_ + k * h_step_));
+            const double cur = pv_at(std::exp(h_lo_ + k * h_step_));
             h_[k] = h_[k - 1] + 0.5 * (prev + cur) * h_step_;
             prev = cur;
         }
@@ -159,9 +265,14 @@ ImpulseModel::ImpulseModel(const SpeedDistribution& pv, double restitution, doub
     mean_ = vmean * m / nw;
 }
 
+double ImpulseModel::pv_at(double v) const {
+    if (const auto* t = std::get_if<TabulatedSpeed>(&pv_)) return t->density(v);
+    return raw(*std::get_if<SpeedDistribution>(&pv_), v);
+}
+
 double ImpulseModel::density_I(double I) const {
     if (!(I > 0)) return 0;
-    const double v_max = pv_.v_star + 60 * pv_.lambda();
+    const double v_max = v_max_;
     double sum = 0;
     if (variant_ != ModelVariant::C) {
         // Comb: sum_k W_k q^-k P_v(I q^-k), stopping once I q^-k is past the tail.
@@ -170,14 +281,14 @@ double ImpulseModel::density_I(double I) const {
             qk *= q_;
             const double v = I / qk;
             if (v > v_max) break;
-            sum += w_[k] / qk * raw(pv_, v);
+            sum += w_[k] / qk * pv_at(v);
         }
         return sum / (norm_ * p_v_norm_);
     }
     // Flat bar: S = 1 is the spike q v, P(I) = P_v(I/q)/q. For S >= 2 the bar density
     // 1/(v (q - q^S)) on v in [I/q, I/q^S] integrates to H(ln(I/q^S)) - H(ln(I/q)), with
-    // H(u) = int_{-inf}^u P_v(e^s) ds tabulated in ln v (PHYSICS.md §5).
-    sum += p_s_[1] * raw(pv_, I / q_) / q_;
+    // H(u) = int_{-inf}^u P_v(e^s) ds tabulated in ln v.
+    sum += p_s_[1] * pv_at(I / q_) / q_;
     const double a = H(std::log(I / q_));
     double qs = q_;
     for (std::size_t S = 2; S < p_s_.size(); ++S) {

@@ -1,13 +1,16 @@
-// The paper's impulse-distribution model (PHYSICS.md §5): a disk with approach speed v hits a
-// resting linear cluster of S disks, giving the impulses q^k v, k = 1..S, q = (1 + mu)/2. With
-// cluster sizes P(S) = exp(-S/S_max) / (S Z_S) and a speed distribution P_v (a Gaussian core
-// joined C1-continuously to an exponential tail), P(I) follows without quadrature over v.
+// The paper's impulse-distribution model: a disk with approach speed v hits a resting linear
+// cluster of S disks, giving the impulses q^k v, k = 1..S, q = (1 + mu)/2. With cluster sizes
+// P(S) = exp(-S/S_max) / (S Z_S) and a speed distribution P_v, P(I) follows without quadrature
+// over v. P_v is either parametric (a Gaussian core joined C1-continuously to an exponential
+// tail) or tabulated (a measured histogram of approach speeds, piecewise linear).
 //   Variant A (discrete comb, each of a cluster's S collisions counted): w_S = 1;
 //   variant B (discrete comb, P(I|v,S) normalised as printed in the paper): w_S = 1/S;
 //   variant C (the paper's flat bar: P(I|v,S) uniform on [q^S v, q v]).
 // Everything is in units where only ratios matter; P(I) is returned in i = I/<I>.
 #pragma once
+#include <functional>
 #include <optional>
+#include <variant>
 #include <vector>
 
 namespace impulse {
@@ -27,24 +30,77 @@ struct SpeedDistribution {
 SpeedDistribution fit_speed_distribution(const std::vector<double>& centre,
                                          const std::vector<double>& count);
 
+// A tabulated P_v, piecewise linear between nodes v_0 = 0 < v_1 < v_2 < ... with equal steps
+// above v_1 (v_j = v_1 + (j - 1) h), zero above the last node; normalised on [0, inf).
+class TabulatedSpeed {
+public:
+    // From a histogram of approach speeds (bin centres ascending, equal widths w, counts): the
+    // density count_k / (N w) at each centre, linear between centres, 0 at v = 0 (the first
+    // bin's density interpolated linearly to the origin: collisions are flux-weighted, a pair's
+    // collision rate grows with its approach speed, so the measured density vanishes linearly
+    // there) and 0 above the first empty bin past the last occupied one (the table ends there);
+    // renormalised to 1 (the interpolation moves about w P(w/2)/4 of probability). Throws
+    // std::invalid_argument for fewer than two bins, unequal widths, a first centre at or
+    // below 0, or no counts.
+    static TabulatedSpeed from_histogram(const std::vector<double>& centre,
+                                         const std::vector<double>& count);
+    // A density sampled at `intervals` + 1 equal steps over [0, v_max] (e.g. a parametric
+    // SpeedDistribution, to compare the table path with it), renormalised to 1.
+    static TabulatedSpeed sample(const std::function<double(double)>& density, double v_max,
+                                 int intervals);
+
+    double density(double v) const;  // normalised; 0 for v < 0 and above v_max()
+    double mean() const { return mean_; }
+    double v_max() const { return node(p_.size() - 1); }
+    std::size_t nodes() const { return p_.size(); }
+    double node(std::size_t j) const { return j == 0 ? 0.0 : first_ + static_cast<double>(j - 1) * step_; }
+    double node_density(std::size_t j) const { return p_[j]; }
+
+private:
+    TabulatedSpeed(double first, double step, std::vector<double> p);
+    double first_ = 1, step_ = 1;  // v_1 and h
+    std::vector<double> p_;        // density at the nodes
+    double mean_ = 0;
+};
+
+// The P_v the model takes: parametric or tabulated.
+using SpeedDensity = std::variant<SpeedDistribution, TabulatedSpeed>;
+double speed_density(const SpeedDensity& p, double v);  // normalised
+double speed_mean(const SpeedDensity& p);
+
+// Pearson's chi^2 of a P_v against a histogram (bin centres, counts, equal widths): expected
+// counts N times P_v integrated over each bin (Simpson), over the bins expecting at least 5;
+// dof = those bins - 1 - `parameters`. Counts are treated as Poisson; collisions are correlated
+// in time, so the real scatter is somewhat larger (in hopper runs the batch-means errors of
+// velocity.csv are 1.1 to 1.2 times Poisson) and an adequate fit sits a little above 1.
+struct FitQuality {
+    double chi2 = 0;
+    int dof = 0;
+    double per_dof() const { return dof > 0 ? chi2 / dof : 0.0; }
+};
+FitQuality chi2_against_histogram(const SpeedDensity& p, const std::vector<double>& centre,
+                                  const std::vector<double>& count, int parameters);
+
 enum class ModelVariant { A, B, C };
 
 class ImpulseModel {
 public:
-    ImpulseModel(const SpeedDistribution& pv, double restitution, double s_max, ModelVariant v);
+    ImpulseModel(const SpeedDensity& pv, double restitution, double s_max, ModelVariant v);
     double mean_impulse() const { return mean_; }
     double density(double i) const;  // P(i), i = I/<I>; integrates to 1
     // P(I_peak)/P(I_min), I_peak the largest interior local maximum above i_min; nullopt when P
     // is monotone there. P(I_min) is the density at i_min (`bin` false) or its average over
     // [2/3, 4/3] i_min, the bin the simulation estimates it from (`bin` true). The two agree to
     // 0.1% up to S_max = 20; at S_max = 50 and 100 (variant B) the bin average gives 0.6% and
-    // 2.2% lower ratios. PHYSICS.md §5's illustrative table is the point value.
+    // 2.2% lower ratios. The illustrative table (v0 = 1, s = 0.4, v* = 1.6) is the point value.
     std::optional<double> ratio(double i_min = 0.0075, bool bin = false) const;
 
 private:
     double density_I(double I) const;  // P(I), I in the speed's units
     double H(double u) const;          // variant C: int_{-inf}^u P_v(e^s) ds (unnormalised)
-    SpeedDistribution pv_;
+    double pv_at(double v) const;      // P_v, unnormalised (parametric) or normalised (table)
+    SpeedDensity pv_;
+    double v_max_ = 0;                 // P_v is negligible (parametric) or 0 (table) above
     double q_;
     ModelVariant variant_;
     std::vector<double> p_s_;  // P(S), index S (0 unused)

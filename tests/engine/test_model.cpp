@@ -2,6 +2,8 @@
 // mu = 0.9) and its own consistency (normalisation, mean).
 #include <catch2/catch.hpp>
 #include <cmath>
+#include <stdexcept>
+#include <vector>
 
 #include "model.h"
 
@@ -76,4 +78,109 @@ TEST_CASE("the speed-distribution fit recovers known parameters", "[model]") {
     CHECK(fit.v0 == Approx(truth.v0).margin(0.02));
     CHECK(fit.s == Approx(truth.s).margin(0.02));
     CHECK(fit.v_star == Approx(truth.v_star).margin(0.05));
+}
+
+// ---- Tabulated (measured) speed distributions.
+
+namespace {
+// Rayleigh P(v) = v exp(-v^2/2): vanishes linearly at 0 like a flux-weighted speed density.
+double rayleigh(double v) { return v > 0 ? v * std::exp(-0.5 * v * v) : 0.0; }
+// Its exact histogram: expected counts of n samples in `bins` bins of width w from 0.
+void rayleigh_histogram(double n, int bins, double w, std::vector<double>& centre, std::vector<double>& count) {
+    for (int k = 0; k < bins; ++k) {
+        const double a = k * w, b = a + w;
+        centre.push_back(a + 0.5 * w);
+        count.push_back(n * (std::exp(-0.5 * a * a) - std::exp(-0.5 * b * b)));
+    }
+}
+}  // namespace
+
+TEST_CASE("tabulated P(v) from a histogram: normalised, linear through the origin, exact mean", "[model]") {
+    std::vector<double> centre, count;
+    rayleigh_histogram(1e6, 200, 0.04, centre, count);
+    const TabulatedSpeed t = TabulatedSpeed::from_histogram(centre, count);
+    double sum = 0, mean = 0;
+    const double h = 1e-5;
+    for (double v = 0.5 * h; v < 9; v += h) {
+        sum += t.density(v) * h;
+        mean += v * t.density(v) * h;
+    }
+    CHECK(sum == Approx(1).epsilon(1e-6));
+    CHECK(t.mean() == Approx(mean).epsilon(1e-6));
+    CHECK(t.mean() == Approx(std::sqrt(M_PI / 2)).epsilon(1e-3));  // Rayleigh's
+    // 0 at v = 0 and linear up to the first centre: P(v)/v constant there.
+    CHECK(t.density(0) == 0);
+    const double slope = t.density(centre[0]) / centre[0];
+    for (double f : {0.01, 0.25, 0.5, 0.99}) CHECK(t.density(f * centre[0]) / (f * centre[0]) == Approx(slope).epsilon(1e-9));
+    CHECK(slope == Approx(1).epsilon(0.01));  // Rayleigh: P(v) ~ v near 0
+    // At the centres, the bins' densities (up to the 1e-3 renormalisation).
+    for (int k : {0, 10, 50, 100}) CHECK(t.density(centre[k]) == Approx(count[k] / (1e6 * 0.04)).epsilon(2e-3));
+    CHECK(t.density(-1) == 0);
+    CHECK(t.density(t.v_max() + 1e-9) == 0);
+    // Bad histograms are refused.
+    CHECK_THROWS_AS(TabulatedSpeed::from_histogram({0.5}, {1}), std::invalid_argument);
+    CHECK_THROWS_AS(TabulatedSpeed::from_histogram({0.5, 1.5, 3.5}, {1, 1, 1}), std::invalid_argument);
+    CHECK_THROWS_AS(TabulatedSpeed::from_histogram({0.5, 1.5}, {0, 0}), std::invalid_argument);
+    CHECK_THROWS_AS(TabulatedSpeed::from_histogram({-0.5, 0.5}, {1, 1}), std::invalid_argument);
+}
+
+TEST_CASE("the parametric P(v) sampled into a table gives the parametric model's ratios", "[model]") {
+    // An independent check of the table path: the table on a 2e4-interval grid reproduces the
+    // closed-form P_v's ratios within 0.01% (they differ by 3e-6: the grid's interpolation).
+    const SpeedDistribution p;
+    const TabulatedSpeed t = TabulatedSpeed::sample([&](double v) { return p.density(v); },
+                                                    p.v_star + 60 * p.lambda(), 20000);
+    CHECK(t.mean() == Approx(p.mean()).epsilon(1e-6));
+    for (double smax : {1.0, 5.0, 10.0, 20.0}) {
+        for (ModelVariant v : {ModelVariant::A, ModelVariant::B, ModelVariant::C}) {
+            INFO("S_max = " << smax << ", variant " << static_cast<int>(v));
+            const auto a = ImpulseModel(p, 0.9, smax, v).ratio();
+            const auto b = ImpulseModel(t, 0.9, smax, v).ratio();
+            REQUIRE(a.has_value() == b.has_value());
+            if (a) CHECK(*b == Approx(*a).epsilon(1e-4));
+        }
+    }
+}
+
+TEST_CASE("a measured Rayleigh P(v) with S_max = 0.2: P(i) is the single-disk closed form", "[model]") {
+    // S_max = 0.2: P(S = 2)/P(S = 1) = exp(-5)/2, so nearly every hit is on one disk and
+    // P(I) = P_v(I/q)/q with <I> = q <v>, <v> = sqrt(pi/2): P(i) = c x exp(-x^2/2) with
+    // c = x/i = sqrt(pi/2). The clusters of two and more (weight ~exp(-5)) and the table's
+    // interpolation move it by less than 0.1% for i <= 2.5 (measured: 1e-4; 8e-4 at i = 3.5).
+    std::vector<double> centre, count;
+    rayleigh_histogram(1e7, 400, 0.02, centre, count);
+    const TabulatedSpeed t = TabulatedSpeed::from_histogram(centre, count);
+    const double c = std::sqrt(M_PI / 2);
+    for (ModelVariant v : {ModelVariant::A, ModelVariant::B, ModelVariant::C}) {
+        const ImpulseModel m(t, 0.9, 0.2, v);
+        CHECK(m.mean_impulse() == Approx(0.95 * c).epsilon(1e-3));
+        for (double i : {0.02, 0.1, 0.3, 0.7, 1.0, 1.5, 2.0, 2.5}) {
+            INFO("variant " << static_cast<int>(v) << ", i = " << i);
+            const double x = c * i;
+            CHECK(m.density(i) == Approx(c * x * std::exp(-0.5 * x * x)).epsilon(1e-3));
+        }
+        // The model's ratio is the closed form's, P(i_peak)/P(i_min) with i_peak = 1/c.
+        const double closed = std::exp(-0.5) / (c * 0.0075 * std::exp(-0.5 * c * c * 0.0075 * 0.0075));
+        const auto r = m.ratio();
+        REQUIRE(r);
+        CHECK(*r == Approx(closed).epsilon(1e-3));
+    }
+}
+
+TEST_CASE("chi^2 of a P(v) against a histogram: about 1 per dof for the truth, large for a wrong form", "[model]") {
+    const SpeedDistribution truth{0.8, 0.3, 1.2};
+    std::vector<double> centre, count;
+    unsigned long long state = 11;
+    for (double v = 0.01; v < 6; v += 0.02) {
+        const double mean = 2e5 * 0.02 * truth.density(v);
+        state = state * 6364136223846793005ULL + 1442695040888963407ULL;
+        const double u = static_cast<double>(state >> 11) * 0x1.0p-53 - 0.5;
+        centre.push_back(v);
+        count.push_back(std::max(0.0, std::round(mean + u * std::sqrt(12 * mean))));  // variance = mean
+    }
+    const FitQuality good = chi2_against_histogram(truth, centre, count, 0);
+    CHECK(good.dof > 50);
+    CHECK(good.per_dof() == Approx(1).margin(0.3));
+    const FitQuality bad = chi2_against_histogram(SpeedDistribution{0.9, 0.3, 1.2}, centre, count, 0);
+    CHECK(bad.per_dof() > 10);
 }
