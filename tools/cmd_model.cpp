@@ -1,10 +1,14 @@
-// impulse model [--smax S1,S2,...] [--from RUN_DIR] [--v0 V --s S --vstar V] [--restitution MU]
-//               [--i-min I] [--out DIR]
+// impulse model [--smax S1,S2,...] [--from RUN_DIR [--pv measured|fit]] [--v0 V --s S --vstar V]
+//               [--restitution MU] [--i-min I] [--out DIR]
 // The paper's P(I) model (engine/model.h) for a list of S_max: variants A and B (discrete comb)
-// and C (flat bar). P(v) is given, or fitted to a run's approach speeds (--from: velocity.csv,
-// the speeds of rare disks hitting frequent ones when there are enough, else all), whose
-// restitution and measured S_max are then used too. Writes model_pi.csv (P(i) on a log grid),
-// model_ratio.csv (ratio vs 1/S_max) and model.json (the P(v) used), and prints the ratios.
+// and C (flat bar). P(v) is given (parametric), or taken from a run's approach speeds (--from:
+// velocity.csv, the speeds of rare disks hitting frequent ones when there are enough, else all),
+// whose restitution and measured S_max are then used too. With --from, P(v) is by default the
+// measured histogram itself (piecewise linear, vanishing linearly at v = 0 as flux-weighted
+// collision speeds do); --pv fit uses the parametric fit instead. Either way the other one is
+// evaluated beside it for comparison, with the fit's chi^2/dof against the histogram. Writes
+// model_pi.csv (P(i) on a log grid), model_ratio.csv (ratio vs 1/S_max), with --from
+// model_ratio_comparison.csv (the same for the other P(v)), and model.json (which P(v), why).
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -12,10 +16,12 @@
 #include <iostream>
 #include <regex>
 #include <sstream>
+#include <stdexcept>
 
 #include "commands.h"
 #include "model.h"
 #include "output.h"
+#include "results_io.h"
 #include "scene_file.h"
 #include "scene_keys.h"
 
@@ -25,66 +31,96 @@ namespace {
 
 namespace fs = std::filesystem;
 
+std::string fmt(const char* f, double a) {
+    char b[64];
+    std::snprintf(b, sizeof b, f, a);
+    return b;
+}
+
 struct FromRun {
-    SpeedDistribution pv;
+    ApproachSpeeds speeds;
+    SpeedDistribution fit;
+    FitQuality fit_quality;
+    std::optional<TabulatedSpeed> measured;
     double restitution = 0.9;
     double s_max = 0;
-    std::string source;
 };
 
 // Reads RUN_DIR/velocity.csv, scene.resolved.toml and summary.json. Returns an error message.
 std::string read_run(const fs::path& dir, FromRun& r) {
-    std::ifstream in(dir / "velocity.csv");
-    if (!in) return (dir / "velocity.csv").string() + ": cannot read (a run with analysis.impulses)";
-    std::string header;
-    std::getline(in, header);
-    if (header.rfind("v,count_all,", 0) != 0)
-        return (dir / "velocity.csv").string() + ": not an impulse velocity.csv";
-    std::vector<double> v, all, mixed;
-    for (std::string line; std::getline(in, line);) {
-        std::vector<double> f;
-        std::stringstream ss(line);
-        for (std::string cell; std::getline(ss, cell, ',');) f.push_back(std::stod(cell));
-        if (f.size() < 7) return (dir / "velocity.csv").string() + ": short row";
-        v.push_back(f[0]);
-        all.push_back(f[1]);
-        mixed.push_back(f[4]);
+    if (auto err = read_approach_speeds(dir, r.speeds); !err.empty()) return err;
+    try {
+        r.measured = TabulatedSpeed::from_histogram(r.speeds.v, r.speeds.count);
+    } catch (const std::invalid_argument& e) {
+        return (dir / "velocity.csv").string() + ": " + e.what();
     }
-    double n_mixed = 0;
-    for (double c : mixed) n_mixed += c;
-    r.source = n_mixed >= 1000 ? "rare_on_frequent" : "all";
-    r.pv = fit_speed_distribution(v, n_mixed >= 1000 ? mixed : all);
+    r.fit = fit_speed_distribution(r.speeds.v, r.speeds.count);
+    r.fit_quality = chi2_against_histogram(r.fit, r.speeds.v, r.speeds.count, 3);
     SceneSource src;
     src.file = (dir / "scene.resolved.toml").string();
     SceneResult scene = load_scene(src);
     if (!scene.error.empty()) return scene.error;
     r.restitution = scene.scene.physics.restitution;
-    std::ifstream sj(dir / "summary.json");
-    std::stringstream buf;
-    buf << sj.rdbuf();
+    const std::string text = slurp(dir / "summary.json");
     std::smatch m;
-    const std::string text = buf.str();
     if (std::regex_search(text, m, std::regex("\"s_max\": ([0-9.eE+-]+)"))) r.s_max = std::stod(m[1]);
     return {};
 }
 
 std::string opt(const std::optional<double>& x) { return x ? format_double(*x) : ""; }
 
-int model_command(std::vector<double> smax, const std::string& from, SpeedDistribution pv,
+// The ratios of variants A, B, C (and B with P(I_min) bin-averaged) for each S_max: a markdown
+// table (printed) and model_ratio.csv's rows.
+struct RatioTable {
+    std::string markdown, csv;
+    std::vector<std::optional<double>> a, b;
+};
+
+RatioTable ratio_table(const SpeedDensity& pv, double restitution, const std::vector<double>& smax,
+                       double i_min) {
+    RatioTable t;
+    t.csv = "s_max,inv_s_max,ratio_A,ratio_B,ratio_C,ratio_B_bin,mean_impulse_B\n";
+    t.markdown = "| S_max | 1/S_max | A | B | C | B (bin) |\n|---|---|---|---|---|---|\n";
+    auto show = [](const std::optional<double>& x) { return x ? fmt("%.2f", *x) : std::string("monotone"); };
+    for (double s : smax) {
+        const ImpulseModel ma(pv, restitution, s, ModelVariant::A), mb(pv, restitution, s, ModelVariant::B),
+            mc(pv, restitution, s, ModelVariant::C);
+        const auto a = ma.ratio(i_min), b = mb.ratio(i_min), c = mc.ratio(i_min), bb = mb.ratio(i_min, true);
+        t.a.push_back(a);
+        t.b.push_back(b);
+        t.csv += format_double(s) + "," + format_double(1 / s) + "," + opt(a) + "," + opt(b) + "," + opt(c) + "," +
+                 opt(bb) + "," + format_double(mb.mean_impulse()) + "\n";
+        char line[256];
+        std::snprintf(line, sizeof line, "| %g | %.4g | %s | %s | %s | %s |\n", s, 1 / s, show(a).c_str(),
+                      show(b).c_str(), show(c).c_str(), show(bb).c_str());
+        t.markdown += line;
+    }
+    return t;
+}
+
+// The parametric form in words, with the fit's quality when it was fitted.
+std::string describe_parametric(const SpeedDistribution& p) {
+    return "Gaussian core + exponential tail, v0 = " + fmt("%.4g", p.v0) + ", s = " + fmt("%.4g", p.s) +
+           ", v* = " + fmt("%.4g", p.v_star) + ", P(0)/P(v0) = " +
+           fmt("%.2f", std::exp(-0.5 * p.v0 * p.v0 / (p.s * p.s)));
+}
+
+int model_command(std::vector<double> smax, const std::string& from, std::string pv_mode, SpeedDistribution given,
                   double restitution, double i_min, const fs::path& out) {
-    std::string source = "given";
+    if (from.empty() && !pv_mode.empty()) {
+        std::cerr << "impulse: --pv " << pv_mode << " needs --from RUN_DIR (a run's approach speeds)\n";
+        return 2;
+    }
+    FromRun r;
     if (!from.empty()) {
-        FromRun r;
         if (auto err = read_run(from, r); !err.empty()) {
             std::cerr << "impulse: " << err << "\n";
             return 2;
         }
-        pv = r.pv;
+        if (pv_mode.empty()) pv_mode = "measured";
         restitution = r.restitution;
-        source = "fit to " + (fs::path(from) / "velocity.csv").string() + " (" + r.source + ")";
         if (r.s_max > 0) smax.push_back(r.s_max);
-    }
-    if (!(pv.s > 0) || !(pv.v_star > pv.v0) || !(pv.v0 >= 0)) {
+    } else if (!(given.s > 0) || !(given.v_star > given.v0) || !(given.v0 >= 0)) {
         std::cerr << "impulse: P(v) needs s > 0 and vstar > v0 >= 0\n";
         return 2;
     }
@@ -97,6 +133,36 @@ int model_command(std::vector<double> smax, const std::string& from, SpeedDistri
         std::cerr << "impulse: " << err << "\n";
         return 2;
     }
+
+    // The P(v) used, and with --from the other one for comparison.
+    const std::string csv_path = (fs::path(from) / "velocity.csv").string();
+    const std::string fit_words = "the parametric fit to " + csv_path + " (" + r.speeds.data() + ")";
+    const std::string chi2 = fmt("%.3g", r.fit_quality.per_dof()) + " (" + std::to_string(r.fit_quality.dof) + " dof)";
+    SpeedDensity pv = given, other = given;
+    std::string kind = "given", p_v, p_v_other, reason;
+    if (pv_mode == "measured") {
+        kind = "measured";
+        pv = *r.measured;
+        other = r.fit;
+        p_v = r.speeds.describe();
+        p_v_other = fit_words + ": " + describe_parametric(r.fit) + "; chi^2/dof against the histogram = " + chi2;
+        reason = "default with --from: collision speeds are flux-weighted (a pair's collision rate grows with "
+                 "its approach speed), so the measured density vanishes linearly at v = 0, which the parametric "
+                 "form cannot (its fit has P(0)/P(v0) = " +
+                 fmt("%.2f", std::exp(-0.5 * r.fit.v0 * r.fit.v0 / (r.fit.s * r.fit.s))) +
+                 ") and its fit misses the histogram, chi^2/dof = " + chi2;
+    } else if (pv_mode == "fit") {
+        kind = "fit";
+        pv = r.fit;
+        other = *r.measured;
+        p_v = fit_words + ": " + describe_parametric(r.fit) + "; chi^2/dof against the histogram = " + chi2;
+        p_v_other = r.speeds.describe();
+        reason = "--pv fit";
+    } else {
+        p_v = "given: " + describe_parametric(given);
+    }
+    if (!from.empty()) p_v += " (" + r.speeds.why() + ")";
+
     const ModelVariant variants[] = {ModelVariant::A, ModelVariant::B, ModelVariant::C};
     const char* names[] = {"A", "B", "C"};
     std::string pi = "i";
@@ -117,34 +183,42 @@ int model_command(std::vector<double> smax, const std::string& from, SpeedDistri
     }
     write_file_atomic(out / "model_pi.csv", pi);
 
-    std::string ratio = "s_max,inv_s_max,ratio_A,ratio_B,ratio_C,ratio_B_bin,mean_impulse_B\n";
-    std::cout << "impulse model: P(I_peak)/P(I_min), I_min = " << i_min << " <I>; P(v): v0 = "
-              << pv.v0 << ", s = " << pv.s << ", v* = " << pv.v_star << " (" << source
-              << "), mu = " << restitution << "\n\n| S_max | 1/S_max | A | B | C | B (bin) |\n"
-              << "|---|---|---|---|---|---|\n";
-    for (std::size_t k = 0; k < smax.size(); ++k) {
-        const auto a = models[k][0].ratio(i_min), b = models[k][1].ratio(i_min),
-                   c = models[k][2].ratio(i_min), bb = models[k][1].ratio(i_min, true);
-        ratio += format_double(smax[k]) + "," + format_double(1 / smax[k]) + "," + opt(a) + "," +
-                 opt(b) + "," + opt(c) + "," + opt(bb) + "," +
-                 format_double(models[k][1].mean_impulse()) + "\n";
-        char line[256];
-        auto show = [](const std::optional<double>& x) {
-            char b2[32];
-            if (x) std::snprintf(b2, sizeof b2, "%.2f", *x);
-            else std::snprintf(b2, sizeof b2, "monotone");
-            return std::string(b2);
-        };
-        std::snprintf(line, sizeof line, "| %g | %.4g | %s | %s | %s | %s |\n", smax[k], 1 / smax[k],
-                      show(a).c_str(), show(b).c_str(), show(c).c_str(), show(bb).c_str());
-        std::cout << line;
+    const RatioTable main = ratio_table(pv, restitution, smax, i_min);
+    write_file_atomic(out / "model_ratio.csv", main.csv);
+    if (from.empty()) {
+        const auto& g = std::get<SpeedDistribution>(pv);
+        std::cout << "impulse model: P(I_peak)/P(I_min), I_min = " << i_min << " <I>; P(v): v0 = " << g.v0
+                  << ", s = " << g.s << ", v* = " << g.v_star << " (given), mu = " << restitution << "\n\n"
+                  << main.markdown;
+    } else {
+        std::cout << "impulse model: P(I_peak)/P(I_min), I_min = " << i_min << " <I>, mu = " << restitution
+                  << ", from " << from << "\nP(v): " << p_v << ", <v> = " << fmt("%.4g", speed_mean(pv))
+                  << "\nwhy: " << reason << "\n\n"
+                  << main.markdown;
     }
-    write_file_atomic(out / "model_ratio.csv", ratio);
     Json j;
-    j.add("v0", pv.v0).add("s", pv.s).add("v_star", pv.v_star).add("lambda", pv.lambda())
-        .add("restitution", restitution).add("i_min", i_min).add("p_v_source", source);
+    j.add("p_v", p_v).add("p_v_kind", kind);
+    if (!reason.empty()) j.add("p_v_reason", reason);
+    j.add("mean_speed", speed_mean(pv)).add("restitution", restitution).add("i_min", i_min);
+    const SpeedDistribution& par = from.empty() ? given : r.fit;
+    j.add("v0", par.v0).add("s", par.s).add("v_star", par.v_star).add("lambda", par.lambda());
+    if (!from.empty()) {
+        j.add("p_v_source", csv_path + " (" + r.speeds.data() + ")")
+            .add("collisions", static_cast<std::int64_t>(r.speeds.collisions))
+            .add("rare_on_frequent_collisions", static_cast<std::int64_t>(r.speeds.rare_on_frequent_collisions))
+            .add("fit_chi2", r.fit_quality.chi2)
+            .add("fit_dof", r.fit_quality.dof)
+            .add("fit_chi2_per_dof", r.fit_quality.per_dof());
+        const RatioTable cmp = ratio_table(other, restitution, smax, i_min);
+        write_file_atomic(out / "model_ratio_comparison.csv", cmp.csv);
+        j.add("comparison_p_v", p_v_other).add("comparison_file", "model_ratio_comparison.csv");
+        std::cout << "\nfor comparison, P(v) " << p_v_other << ", <v> = " << fmt("%.4g", speed_mean(other))
+                  << ":\n\n"
+                  << cmp.markdown;
+    }
     write_file_atomic(out / "model.json", j.str() + "\n");
-    std::cout << "\nwrote " << (out / "model_ratio.csv").string() << ", model_pi.csv, model.json\n";
+    std::cout << "\nwrote " << (out / "model_ratio.csv").string() << ", model_pi.csv, "
+              << (from.empty() ? "" : "model_ratio_comparison.csv, ") << "model.json\n";
     return 0;
 }
 
@@ -153,8 +227,8 @@ int model_command(std::vector<double> smax, const std::string& from, SpeedDistri
 void add_model_command(CLI::App& app, int& exit_code) {
     struct Args {
         std::vector<double> smax{1, 2, 5, 10, 20, 50, 100};
-        std::string from;
-        SpeedDistribution pv;
+        std::string from, pv;
+        SpeedDistribution given;
         double restitution = 0.9, i_min = 0.0075;
         std::string out = "model";
     };
@@ -163,15 +237,18 @@ void add_model_command(CLI::App& app, int& exit_code) {
     m->add_option("--smax", a->smax, "cluster-size scales S_max (default 1,2,5,10,20,50,100)")
         ->delimiter(',');
     m->add_option("--from", a->from,
-                  "fit P(v) to a run's velocity.csv and use its restitution and S_max");
-    m->add_option("--v0", a->pv.v0, "P(v): centre of the Gaussian core, sqrt(g d) (default 1)");
-    m->add_option("--s", a->pv.s, "P(v): width of the core, sqrt(g d) (default 0.4)");
-    m->add_option("--vstar", a->pv.v_star, "P(v): where the exponential tail starts (default 1.6)");
+                  "take P(v) from a run's velocity.csv and use its restitution and S_max");
+    m->add_option("--pv", a->pv,
+                  "with --from: the measured histogram (measured, the default) or the parametric fit to it (fit)")
+        ->check(CLI::IsMember({"measured", "fit"}));
+    m->add_option("--v0", a->given.v0, "P(v): centre of the Gaussian core, sqrt(g d) (default 1)");
+    m->add_option("--s", a->given.s, "P(v): width of the core, sqrt(g d) (default 0.4)");
+    m->add_option("--vstar", a->given.v_star, "P(v): where the exponential tail starts (default 1.6)");
     m->add_option("--restitution", a->restitution, "mu; q = (1 + mu)/2 (default 0.9)");
     m->add_option("--i-min", a->i_min, "I_min in units of <I> (default 0.0075)");
     m->add_option("--out", a->out, "output folder (default model)");
     m->callback([a, &exit_code] {
-        exit_code = model_command(a->smax, a->from, a->pv, a->restitution, a->i_min, a->out);
+        exit_code = model_command(a->smax, a->from, a->pv, a->given, a->restitution, a->i_min, a->out);
     });
 }
 

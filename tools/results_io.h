@@ -21,4 +21,23 @@ double summary_nested(const std::string& json, const std::string& object, const 
 using Columns = std::map<std::string, std::vector<double>>;
 Columns read_csv(const std::filesystem::path& p);
 
+// A run's approach speeds |g_n| of disk-disk collisions (velocity.csv: equal bins over
+// [0, 8 <v>], counts for all collisions and for a rare disk hitting a frequent one). `count` is
+// the histogram the model's P(v) is built from: rare-on-frequent when it holds at least
+// kMinRareOnFrequent collisions, else all (as the run's own speed_fit chooses).
+inline constexpr double kMinRareOnFrequent = 1000;
+struct ApproachSpeeds {
+    std::vector<double> v, count;  // bin centres, counts of the chosen histogram
+    bool rare_on_frequent = false;  // which one was chosen
+    double collisions = 0;          // its total count
+    double rare_on_frequent_collisions = 0;
+    std::string data() const { return rare_on_frequent ? "rare_on_frequent" : "all"; }
+    // e.g. "measured rare-on-frequent approach speeds (flux-weighted, 200 bins), 123456 collisions"
+    std::string describe() const;
+    // Why that histogram: "at least 1000 rare-on-frequent collisions" or "only N ... (< 1000)".
+    std::string why() const;
+};
+// Reads DIR/velocity.csv into `s`. Returns an error message naming the file ("" when fine).
+std::string read_approach_speeds(const std::filesystem::path& dir, ApproachSpeeds& s);
+
 }  // namespace impulse::cli

@@ -221,6 +221,39 @@ TEST_CASE("run writes the measurement files, and model fits them", "[cli]") {
     CHECK(fs::exists(mod / "model_pi.csv"));
 }
 
+TEST_CASE("model --from uses the run's measured P(v) by default, says so, and shows the fit beside it", "[cli]") {
+    const fs::path out = scratch("measure-pv");
+    REQUIRE(impulse("run --set hopper.opening=9 --events 300000 --set output.movie=false --set output.plots=false -q "
+                    "--out " + out.string()).code == 0);
+    const fs::path mod = scratch("model-pv");
+    const Result m = impulse("model --from " + out.string() + " --smax 5 --out " + mod.string());
+    REQUIRE(m.code == 0);
+    INFO(m.out);
+    CHECK(std::regex_search(m.out, std::regex("P\\(v\\): measured (rare-on-frequent|all) approach speeds "
+                                              "\\(flux-weighted, 200 bins\\), [0-9]+ collisions")));
+    CHECK(m.out.find("for comparison, P(v) the parametric fit to") != std::string::npos);
+    CHECK(m.out.find("chi^2/dof against the histogram = ") != std::string::npos);
+    const std::string j = slurp(mod / "model.json");
+    CHECK(j.find("\"p_v\": \"measured ") != std::string::npos);
+    CHECK(j.find("\"p_v_kind\": \"measured\"") != std::string::npos);
+    CHECK(json_number(j, "fit_chi2_per_dof") > 0);
+    CHECK(json_number(j, "collisions") >= 1000);
+    // The comparison is written like model_ratio.csv, for the fit.
+    CHECK(slurp(mod / "model_ratio_comparison.csv").rfind("s_max,inv_s_max,ratio_A,ratio_B,ratio_C", 0) == 0);
+    CHECK(lines(slurp(mod / "model_ratio.csv")) == 3);  // header, 5 and the run's own S_max
+
+    const Result f = impulse("model --from " + out.string() + " --pv fit --smax 5 --out " + mod.string());
+    REQUIRE(f.code == 0);
+    CHECK(f.out.find("P(v): the parametric fit to") != std::string::npos);
+    CHECK(f.out.find("for comparison, P(v) measured ") != std::string::npos);
+    CHECK(slurp(mod / "model.json").find("\"p_v_kind\": \"fit\"") != std::string::npos);
+    // --pv needs a run; an unknown --pv is bad input.
+    const Result r = impulse("model --pv measured --out " + mod.string());
+    CHECK(r.code == 2);
+    CHECK(lines(r.err) == 1);
+    CHECK(impulse("model --from " + out.string() + " --pv histogram --out " + mod.string()).code == 2);
+}
+
 TEST_CASE("model: the illustrative table, and bad input", "[cli]") {
     const fs::path mod = scratch("model-table");
     const Result m = impulse("model --smax 10 --out " + mod.string());
