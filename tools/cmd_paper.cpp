@@ -14,6 +14,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
+#include <stdexcept>
 #include <thread>
 
 #include "commands.h"
@@ -74,7 +75,37 @@ struct PointResult {
     double v_f = 0, v_err = 0, mean_i = 0, ratio = 0, ratio_err = 0, s_max = 0, s_max_err = 0, freq = 0,
            aspect = 0, eps = 0, wall = 0, ratio_freq = 0, ratio_rare = 0;
     Columns impulse;
+    // The model's P(v) for this point: its measured approach speeds (velocity.csv), or when that
+    // cannot be read its summary's parametric fit, or failing that the illustrative default.
+    SpeedDensity pv;
+    std::string pv_words;  // which, in words
+    bool pv_measured = false;
+    SpeedDistribution fit;  // the summary's parametric fit (the default P(v) when absent)
+    bool fit_ok = false;
 };
+
+void read_point_speeds(PointResult& r) {
+    r.fit.v0 = summary_nested(r.summary, "speed_fit", "v0");
+    r.fit.s = summary_nested(r.summary, "speed_fit", "s");
+    r.fit.v_star = summary_nested(r.summary, "speed_fit", "v_star");
+    r.fit_ok = r.fit.s > 0 && r.fit.v_star > r.fit.v0 && r.fit.v0 >= 0;
+    if (!r.fit_ok) r.fit = SpeedDistribution{};
+    ApproachSpeeds a;
+    std::string err = read_approach_speeds(r.dir, a);
+    if (err.empty()) {
+        try {
+            r.pv = TabulatedSpeed::from_histogram(a.v, a.count);
+            r.pv_measured = true;
+            r.pv_words = a.describe();
+            return;
+        } catch (const std::invalid_argument& e) {
+            err = e.what();
+        }
+    }
+    r.pv = r.fit;
+    r.pv_words = std::string(r.fit_ok ? "the parametric fit in summary.json" : "the illustrative default P(v)") +
+                 " (velocity.csv unusable: " + err + ")";
+}
 
 PointResult read_point(const fs::path& out, double opening) {
     PointResult r;
@@ -96,6 +127,7 @@ PointResult read_point(const fs::path& out, double opening) {
     r.ratio_freq = summary_number(s, "ratio_peak_min_frequent");
     r.ratio_rare = summary_number(s, "ratio_peak_min_rare");
     r.impulse = read_csv(r.dir / "impulse.csv");
+    read_point_speeds(r);
     return r;
 }
 
@@ -275,16 +307,12 @@ int paper_command(const fs::path& out, bool quick, int jobs, bool quiet) {
     }
     plots.emplace_back(cluster_family_plot(cc, "Fig. 3a: clusters of frequent colliders"), out / "fig3a_clusters.png");
 
-    // Fig. 3b: the model (variant B, the paper's normalisation) with P(v) fitted to the middle
-    // point's approach speeds, for increasing S_max; inset: its ratio against 1/S_max, with the
-    // simulated points at their measured S_max.
+    // Fig. 3b: the model (variant B, the paper's normalisation) with the middle point's measured
+    // P(v), for increasing S_max; over it the model at that point's own S_max and its simulated
+    // P(I); inset: the model's ratio against 1/S_max, with the simulated points at their
+    // measured S_max.
     const PointResult& mid = pts[pts.size() / 2];
-    SpeedDistribution pv;
-    pv.v0 = summary_nested(mid.summary, "speed_fit", "v0");
-    pv.s = summary_nested(mid.summary, "speed_fit", "s");
-    pv.v_star = summary_nested(mid.summary, "speed_fit", "v_star");
-    const bool pv_ok = pv.s > 0 && pv.v_star > pv.v0 && pv.v0 >= 0;
-    if (!pv_ok) pv = SpeedDistribution{};
+    const SpeedDensity& pv = mid.pv;
     const double mu = scenes.front().physics.restitution;
     const std::vector<double> model_smax = {2, 5, 10, 20, 50, 100};
     std::string model_csv = "s_max,inv_s_max,model_ratio\n";
@@ -298,15 +326,18 @@ int paper_command(const fs::path& out, bool quick, int jobs, bool quiet) {
         inset_sim.line = false;
         inset_sim.markers = true;
         inset_sim.colour = render::series_colour(1);
-        for (double s : model_smax) {
-            const ImpulseModel m(pv, mu, s, ModelVariant::B);
-            ImpulseCurve c{"S_max = " + format_double(s).substr(0, format_double(s).find('.')), {}, {}};
+        auto model_curve = [&](const ImpulseModel& m, const std::string& label) {
+            ImpulseCurve c{label, {}, {}};
             for (int k = 0; k <= 240; ++k) {
                 const double i = 0.005 + 6.0 * k / 240.0;
                 c.i.push_back(i);
                 c.p.push_back(m.density(i));
             }
-            mc.push_back(c);
+            return c;
+        };
+        for (double s : model_smax) {
+            const ImpulseModel m(pv, mu, s, ModelVariant::B);
+            mc.push_back(model_curve(m, "S_max = " + format_double(s).substr(0, format_double(s).find('.'))));
             const auto r = m.ratio(i_min, true);
             model_ratio.push_back(r ? *r : std::nan(""));
             model_csv += format_double(s) + "," + format_double(1 / s) + "," + (r ? format_double(*r) : "") + "\n";
@@ -321,7 +352,40 @@ int paper_command(const fs::path& out, bool quick, int jobs, bool quiet) {
                 inset_sim.y.push_back(p.ratio);
                 inset_sim.y_error.push_back(p.ratio_err);
             }
-        render::PlotSpec f3b = impulse_family_plot(mc, "Fig. 3b: the model's P(I) for increasing S_max");
+        render::PlotSpec f3b = impulse_family_plot(
+            mc, "Fig. 3b: the model's P(I) for increasing S_max, P(v) measured at v_f = " + fmt("%.2f", mid.v_f));
+        // The middle point itself: the model at its S_max (dashed) and its simulated P(I) (markers).
+        if (mid.s_max > 0) {
+            const ImpulseCurve own = model_curve(ImpulseModel(pv, mu, mid.s_max, ModelVariant::B), "");
+            render::Series s;
+            s.label = "model at S_max = " + fmt("%.1f", mid.s_max) + " (v_f = " + fmt("%.2f", mid.v_f) + ")";
+            s.colour = {0, 0, 0, 255};
+            s.dashed = true;
+            s.width = 2.5f;
+            for (std::size_t k = 0; k < own.i.size(); ++k) {
+                s.x.push_back(own.i[k]);
+                s.y.push_back(own.p[k] > 0 ? own.p[k] : std::nan(""));
+            }
+            f3b.series.push_back(s);
+        }
+        if (mid.impulse.count("i") && mid.impulse.count("p_all")) {
+            const auto& i = mid.impulse.at("i");
+            const auto& p = mid.impulse.at("p_all");
+            const bool errs = mid.impulse.count("err_all") && mid.impulse.at("err_all").size() == p.size();
+            render::Series s;
+            s.label = "simulation, v_f = " + fmt("%.2f", mid.v_f);
+            s.colour = {90, 90, 90, 255};
+            s.line = false;
+            s.markers = true;
+            // Every bin below I = 0.1 <I> (where I_min lies), every third above.
+            for (std::size_t k = 0; k < i.size() && k < p.size(); ++k) {
+                if (i[k] > 6 || !(p[k] > 0) || (i[k] > 0.1 && k % 3 != 0)) continue;
+                s.x.push_back(i[k]);
+                s.y.push_back(p[k]);
+                if (errs) s.y_error.push_back(mid.impulse.at("err_all")[k]);
+            }
+            f3b.series.push_back(s);
+        }
         auto inset = std::make_shared<render::PlotSpec>();
         inset->x.title = "1 / S_max";
         inset->y.title = "ratio";
@@ -353,23 +417,23 @@ int paper_command(const fs::path& out, bool quick, int jobs, bool quiet) {
     const std::string fast_frame = copy_frame(fast, "fig2a_snapshot.png");
     const std::string slow_frame = copy_frame(slow, "fig2b_snapshot.png");
 
-    // Model against simulation at each point's S_max.
-    std::string cmp_csv = "hopper.opening,flow_velocity,s_max,ratio_simulated,ratio_error,ratio_model\n";
-    std::vector<double> model_at;
+    // Model against simulation at each point's S_max and measured P(v); the parametric fit's
+    // prediction beside it, for comparison.
+    std::string cmp_csv =
+        "hopper.opening,flow_velocity,s_max,ratio_simulated,ratio_error,ratio_model,ratio_model_fit,p_v\n";
+    std::vector<double> model_at, model_fit_at;
     for (const auto& p : pts) {
-        double r = std::nan("");
+        double r = std::nan(""), rf = std::nan("");
         if (p.s_max > 0) {
-            SpeedDistribution own;
-            own.v0 = summary_nested(p.summary, "speed_fit", "v0");
-            own.s = summary_nested(p.summary, "speed_fit", "s");
-            own.v_star = summary_nested(p.summary, "speed_fit", "v_star");
-            if (!(own.s > 0 && own.v_star > own.v0 && own.v0 >= 0)) own = pv;
-            if (auto x = ImpulseModel(own, mu, p.s_max, ModelVariant::B).ratio(i_min, true)) r = *x;
+            if (auto x = ImpulseModel(p.pv, mu, p.s_max, ModelVariant::B).ratio(i_min, true)) r = *x;
+            if (auto x = ImpulseModel(p.fit, mu, p.s_max, ModelVariant::B).ratio(i_min, true)) rf = *x;
         }
         model_at.push_back(r);
+        model_fit_at.push_back(rf);
         cmp_csv += format_double(p.opening) + "," + format_double(p.v_f) + "," + format_double(p.s_max) + "," +
                    format_double(p.ratio) + "," + format_double(p.ratio_err) + "," +
-                   (std::isfinite(r) ? format_double(r) : "") + "\n";
+                   (std::isfinite(r) ? format_double(r) : "") + "," + (std::isfinite(rf) ? format_double(rf) : "") +
+                   "," + (p.pv_measured ? "measured" : p.fit_ok ? "fit" : "default") + "\n";
     }
     write_file_atomic(out / "model_vs_simulation.csv", cmp_csv);
 
@@ -418,17 +482,27 @@ int paper_command(const fs::path& out, bool quick, int jobs, bool quiet) {
     r += "\n![Fig. 2a](fig2a_snapshot.png) ![Fig. 2b](fig2b_snapshot.png)\n\n";
     r += "![Fig. 2c](fig2c_impulse.png)\n\n![Fig. 2d](fig2d_impulse.png)\n\n";
     r += "## Fig. 3: cluster sizes, and the model\n\n![Fig. 3a](fig3a_clusters.png)\n\n![Fig. 3b](fig3b_model.png)\n\n";
-    r += "Model (variant B, PHYSICS.md §5) with P(v) fitted to the approach speeds of the point at v_f = " +
-         fmt("%.2f", mid.v_f) + (pv_ok ? "" : " (fit unavailable: PHYSICS.md's default P(v) used)") + ": v0 = " +
-         fmt("%.3f", pv.v0) + ", s = " + fmt("%.3f", pv.s) + ", v* = " + fmt("%.3f", pv.v_star) + " (model_ratio.csv):\n\n";
+    r += "Model (variant B) with P(v) from the point at v_f = " + fmt("%.2f", mid.v_f) + ": " + mid.pv_words +
+         (mid.pv_measured ? ", piecewise linear through the bin centres and vanishing linearly at v = 0, as "
+                            "approach speeds of collisions do (a pair collides at a rate growing with its "
+                            "approach speed)"
+                          : "") +
+         " (model_ratio.csv). Dashed in the figure: the model at that point's own S_max = " +
+         fmt("%.2f", mid.s_max) + "; markers: its simulated P(I).\n\n";
     r += "| S_max | 1/S_max | model ratio |\n|---|---|---|\n";
     for (std::size_t k = 0; k < model_smax.size(); ++k)
         r += "| " + fmt("%g", model_smax[k]) + " | " + fmt("%.4f", 1 / model_smax[k]) + " | " + fmt("%.2f", model_ratio[k]) + " |\n";
-    r += "\nModel at each point's own S_max and fitted P(v), against the simulation (model_vs_simulation.csv):\n\n";
-    r += "| v_f | S_max | simulated ratio | model ratio |\n|---|---|---|---|\n";
+    r += "\nModel at each point's own S_max and measured P(v), against the simulation (model_vs_simulation.csv; "
+         "the last column uses the parametric fit of summary.json's speed_fit instead, a Gaussian core and "
+         "exponential tail that stays finite at v = 0, for comparison):\n\n";
+    r += "| v_f | S_max | simulated ratio | model ratio | model, fitted P(v) |\n|---|---|---|---|---|\n";
     for (std::size_t k = 0; k < pts.size(); ++k)
         r += "| " + fmt("%.2f", pts[k].v_f) + " | " + fmt("%.2f", pts[k].s_max) + " | " + fmt("%.2f", pts[k].ratio) +
-             " +- " + fmt("%.2f", pts[k].ratio_err) + " | " + fmt("%.2f", model_at[k]) + " |\n";
+             " +- " + fmt("%.2f", pts[k].ratio_err) + " | " + fmt("%.2f", model_at[k]) + " | " +
+             fmt("%.2f", model_fit_at[k]) + " |\n";
+    for (const auto& p : pts)
+        if (!p.pv_measured)
+            r += "\nAt v_f = " + fmt("%.2f", p.v_f) + " the model used " + p.pv_words + ".\n";
 
     // The comparison, each statement decided by the numbers above.
     r += "\n## Against the paper's statements\n\n";
@@ -463,11 +537,30 @@ int paper_command(const fs::path& out, bool quick, int jobs, bool quiet) {
             ++compared;
             if (std::fabs(model_at[k] - pts[k].ratio) <= 3 * std::max(pts[k].ratio_err, 0.05 * pts[k].ratio)) ++matched;
         }
+    // Within 25% of the simulated ratio at the points nearest v_f = 1 and v_f = 2.
+    std::string near_words;
+    int near_ok = 0, near_n = 0;
+    for (double target : {1.0, 2.0}) {
+        std::size_t best = 0;
+        for (std::size_t k = 1; k < pts.size(); ++k)
+            if (std::fabs(pts[k].v_f - target) < std::fabs(pts[best].v_f - target)) best = k;
+        const double sim = pts[best].ratio, mod = model_at[best];
+        const bool ok = std::isfinite(mod) && std::isfinite(sim) && sim > 0 && std::fabs(mod - sim) <= 0.25 * sim;
+        ++near_n;
+        near_ok += ok;
+        near_words += (near_words.empty() ? "" : "; ") + std::string("at v_f = ") + fmt("%.2f", pts[best].v_f) +
+                      " the model gives " + fmt("%.2f", mod) + " against " + fmt("%.2f", sim) + " (" +
+                      (std::isfinite(mod) && sim > 0 ? fmt("%+.0f", 100 * (mod - sim) / sim) + "%" : "-") +
+                      (ok ? ", within 25%)" : ", not within 25%)");
+    }
+    const bool all_near = near_ok == near_n, all_matched = compared > 0 && matched == compared;
     r += "- *The model predicts the ratio from S_max.* " +
-         std::string(compared > 0 && matched == compared ? "**Yes**" : matched > 0 ? "**Partly**" : "**No**") + ": " +
-         std::to_string(matched) + " of " + std::to_string(compared) +
+         std::string(all_near && all_matched ? "**Yes**" : near_ok > 0 || matched > 0 ? "**Partly**" : "**No**") +
+         ", with each point's measured P(v): " + near_words + "; " + std::to_string(matched) + " of " +
+         std::to_string(compared) +
          " points within 3 sigma (or 5%). The model's trend (ratio falling as S_max grows) is the paper's; its "
-         "level depends on P(v) and on I_min's bin, see the tables.\n";
+         "level depends on P(v) near v = 0 (the parametric fit, finite there, gives far smaller ratios, see the "
+         "table) and on I_min's bin.\n";
     r += "- *Frequent colliders make the small-I excess (Fig. 2c/d).* At v_f = " + fmt("%.2f", slow.v_f) +
          " the ratio of frequent-collider P(I) is " + fmt("%.2f", slow.ratio_freq) + " against " +
          fmt("%.2f", slow.ratio_rare) + " for rare ones" +
