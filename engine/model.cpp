@@ -15,21 +15,25 @@ double core(const SpeedDistribution& p, double v) {
 // Unnormalised P_v.
 double raw(const SpeedDistribution& p, double v) {
     if (v < 0) return 0;
-    if (v <= p.v_star) return core(p, v);
-    return core(p, p.v_star) * std::exp(-(v - p.v_star) / p.lambda());
+    const double f = v <= p.v_star ? core(p, v) : core(p, p.v_star) * std::exp(-(v - p.v_star) / p.lambda());
+    return p.flux ? v * f : f;
 }
 double raw_integral(const SpeedDistribution& p) {
-    const double c = p.s * std::sqrt(M_PI / 2) *
+    // int_0^v* exp(-(v-v0)^2/2s^2) dv, and for `flux` int_0^v* v exp(...) dv = s^2 (e(0) - e(v*))
+    // + v0 times the former; the tail C int_v*^inf v^m exp(-(v-v*)/lambda) dv.
+    const double g = p.s * std::sqrt(M_PI / 2) *
                      (std::erf((p.v_star - p.v0) / (p.s * M_SQRT2)) - std::erf(-p.v0 / (p.s * M_SQRT2)));
-    return c + core(p, p.v_star) * p.lambda();
+    const double l = p.lambda();
+    if (!p.flux) return g + core(p, p.v_star) * l;
+    return p.s * p.s * (core(p, 0) - core(p, p.v_star)) + p.v0 * g + core(p, p.v_star) * l * (p.v_star + l);
 }
 }  // namespace
 
 double SpeedDistribution::density(double v) const { return raw(*this, v) / raw_integral(*this); }
 
 double SpeedDistribution::mean() const {
-    // Numerically (Simpson on [0, v* + 60 lambda]); smooth integrand.
-    const double hi = v_star + 60 * lambda();
+    // Numerically (Simpson on [0, v_max]); smooth integrand.
+    const double hi = v_max();
     const int n = 20000;
     const double h = hi / n;
     double sum = 0;
@@ -123,6 +127,7 @@ FitQuality chi2_against_histogram(const SpeedDensity& p, const std::vector<doubl
     for (std::size_t k = 0; k < n; ++k) total += count[k];
     int bins = 0;
     for (std::size_t k = 0; k < n; ++k) {
+        if (!(count[k] >= 5)) continue;
         // Simpson on 8 intervals of the bin.
         const double lo = centre[k] - 0.5 * w;
         double integral = 0;
@@ -130,10 +135,8 @@ FitQuality chi2_against_histogram(const SpeedDensity& p, const std::vector<doubl
             const double c = (m == 0 || m == 8) ? 1 : (m % 2 ? 4 : 2);
             integral += c * speed_density(p, lo + w * m / 8);
         }
-        const double expected = total * integral * w / 24;
-        if (!(expected >= 5)) continue;
-        const double d = count[k] - expected;
-        q.chi2 += d * d / expected;
+        const double d = count[k] - total * integral * w / 24;
+        q.chi2 += d * d / count[k];
         ++bins;
     }
     q.dof = bins - 1 - parameters;
@@ -141,21 +144,22 @@ FitQuality chi2_against_histogram(const SpeedDensity& p, const std::vector<doubl
 }
 
 SpeedDistribution fit_speed_distribution(const std::vector<double>& centre,
-                                         const std::vector<double>& count) {
+                                         const std::vector<double>& count, bool flux) {
     double n = 0, m1 = 0, m2 = 0;
     for (std::size_t k = 0; k < centre.size(); ++k) {
         n += count[k];
         m1 += count[k] * centre[k];
         m2 += count[k] * centre[k] * centre[k];
     }
-    if (!(n > 0)) return SpeedDistribution{};
+    if (!(n > 0)) return SpeedDistribution{1.0, 0.4, 1.6, flux};
     m1 /= n;
     const double sd = std::sqrt(std::max(1e-12, m2 / n - m1 * m1));
-    auto make = [](const std::array<double, 3>& x) {
-        return SpeedDistribution{x[0], std::exp(x[1]), x[0] + std::exp(x[2])};
+    auto make = [flux](const std::array<double, 3>& x) {
+        return SpeedDistribution{x[0], std::exp(x[1]), x[0] + std::exp(x[2]), flux};
     };
     auto nll = [&](const std::array<double, 3>& x) {
         const SpeedDistribution p = make(x);
+        if (flux && !(p.v_star > 0)) return 1e300;
         double l = 0;
         for (std::size_t k = 0; k < centre.size(); ++k)
             if (count[k] > 0) l -= count[k] * std::log(std::max(p.density(centre[k]), 1e-300));
@@ -217,7 +221,7 @@ ImpulseModel::ImpulseModel(const SpeedDensity& pv, double restitution, double s_
     : pv_(pv), q_(0.5 * (1 + restitution)), variant_(variant) {
     if (const auto* p = std::get_if<SpeedDistribution>(&pv_)) {
         p_v_norm_ = raw_integral(*p);
-        v_max_ = p->v_star + 60 * p->lambda();
+        v_max_ = p->v_max();
     } else {
         p_v_norm_ = 1;  // the table is normalised
         v_max_ = std::get<TabulatedSpeed>(pv_).v_max();

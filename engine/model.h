@@ -8,6 +8,7 @@
 //   variant C (the paper's flat bar: P(I|v,S) uniform on [q^S v, q v]).
 // Everything is in units where only ratios matter; P(I) is returned in i = I/<I>.
 #pragma once
+#include <algorithm>
 #include <functional>
 #include <optional>
 #include <variant>
@@ -17,18 +18,26 @@ namespace impulse {
 
 // P_v: C exp(-(v-v0)^2 / 2 s^2) on [0, v*], C exp(-(v*-v0)^2 / 2 s^2) exp(-(v-v*)/lambda) above,
 // lambda = s^2 / (v* - v0) (the slopes of the log match at v*). Requires v* > v0, s > 0.
+// `flux`: the same times v, so P_v vanishes linearly at v = 0 as the approach speeds of
+// collisions do (a pair collides at a rate proportional to its approach speed); the slopes of the
+// log still match at v* with the same lambda. Then v0 may be negative; requires v* > 0 too.
 struct SpeedDistribution {
     double v0 = 1.0, s = 0.4, v_star = 1.6;
+    bool flux = false;
     double density(double v) const;  // normalised on [0, inf)
     double mean() const;
     double lambda() const { return s * s / (v_star - v0); }
+    // Where P_v has fallen below ~e^-60 of its top (past the tail, or past the core when v*
+    // lies beyond it): the range the mean and the model integrate over.
+    double v_max() const { return v_star < v0 + 40 * s ? v_star + 60 * lambda() : std::max(v0, 0.0) + 40 * s; }
 };
 
-// Maximum-likelihood fit of a SpeedDistribution to a histogram (bin centres, counts, equal
-// widths): the multinomial log-likelihood sum count_k log P_v(v_k) maximised by Nelder-Mead over
-// (v0, log s, log(v* - v0)), started from the histogram's mean and spread.
+// Maximum-likelihood fit of a SpeedDistribution (of the form `flux` picks) to a histogram (bin
+// centres, counts, equal widths): the multinomial log-likelihood sum count_k log P_v(v_k)
+// maximised by Nelder-Mead over (v0, log s, log(v* - v0)), started from the histogram's mean
+// and spread.
 SpeedDistribution fit_speed_distribution(const std::vector<double>& centre,
-                                         const std::vector<double>& count);
+                                         const std::vector<double>& count, bool flux = false);
 
 // A tabulated P_v, piecewise linear between nodes v_0 = 0 < v_1 < v_2 < ... with equal steps
 // above v_1 (v_j = v_1 + (j - 1) h), zero above the last node; normalised on [0, inf).
@@ -68,9 +77,11 @@ using SpeedDensity = std::variant<SpeedDistribution, TabulatedSpeed>;
 double speed_density(const SpeedDensity& p, double v);  // normalised
 double speed_mean(const SpeedDensity& p);
 
-// Pearson's chi^2 of a P_v against a histogram (bin centres, counts, equal widths): expected
-// counts N times P_v integrated over each bin (Simpson), over the bins expecting at least 5;
-// dof = those bins - 1 - `parameters`. Counts are treated as Poisson; collisions are correlated
+// chi^2 of a P_v against a histogram (bin centres, counts n_k, equal widths): expected counts
+// E_k = N times P_v integrated over each bin (Simpson), chi^2 = sum (n_k - E_k)^2 / n_k over the
+// bins holding at least 5 counts (Neyman's form: the same bins and weights for every P_v compared
+// with one histogram, so a P_v cannot drop bins by predicting too few there); dof = those bins
+// - 1 - `parameters`. Counts are treated as Poisson; collisions are correlated
 // in time, so the real scatter is somewhat larger (in hopper runs the batch-means errors of
 // velocity.csv are 1.1 to 1.2 times Poisson) and an adequate fit sits a little above 1.
 struct FitQuality {

@@ -184,3 +184,52 @@ TEST_CASE("chi^2 of a P(v) against a histogram: about 1 per dof for the truth, l
     const FitQuality bad = chi2_against_histogram(SpeedDistribution{0.9, 0.3, 1.2}, centre, count, 0);
     CHECK(bad.per_dof() > 10);
 }
+
+TEST_CASE("flux-weighted parametric P(v): normalised, 0 at v = 0, C1 at v*, Rayleigh as a case", "[model]") {
+    for (const SpeedDistribution p : {SpeedDistribution{0.3, 0.2, 0.5, true}, SpeedDistribution{-0.3, 0.4, 0.3, true}}) {
+        INFO("v0 = " << p.v0);
+        double sum = 0, mean = 0;
+        const double h = 1e-4;
+        for (double v = 0.5 * h; v < 30; v += h) {
+            sum += p.density(v) * h;
+            mean += v * p.density(v) * h;
+        }
+        CHECK(sum == Approx(1).epsilon(1e-6));
+        CHECK(p.mean() == Approx(mean).epsilon(1e-6));
+        CHECK(p.density(0) == 0);
+        CHECK(p.density(1e-6) / 1e-6 == Approx(p.density(2e-6) / 2e-6).epsilon(1e-4));  // linear at 0
+        const double e = 1e-7, vs = p.v_star;
+        const double left = (std::log(p.density(vs - e)) - std::log(p.density(vs - 2 * e))) / e;
+        const double right = (std::log(p.density(vs + 2 * e)) - std::log(p.density(vs + e))) / e;
+        CHECK(left == Approx(right).epsilon(1e-4));
+    }
+    // v0 = 0, s = 1 with the tail far out: Rayleigh, including its mean (the range the mean
+    // integrates over follows the core, not the tail, when v* lies far beyond it).
+    const SpeedDistribution r{0, 1, 1e6, true};
+    for (double v : {0.1, 0.5, 1.0, 2.0, 3.0}) CHECK(r.density(v) == Approx(rayleigh(v)).epsilon(1e-9));
+    CHECK(r.mean() == Approx(std::sqrt(M_PI / 2)).epsilon(1e-6));
+    CHECK(ImpulseModel(r, 0.9, 0.2, ModelVariant::B).mean_impulse() == Approx(0.95 * std::sqrt(M_PI / 2)).epsilon(1e-3));
+}
+
+TEST_CASE("the flux-weighted fit recovers known parameters, with chi^2/dof about 1", "[model]") {
+    const SpeedDistribution truth{-0.2, 0.35, 0.4, true};
+    std::vector<double> centre, count;
+    unsigned long long state = 5;
+    for (int k = 0; k < 300; ++k) {
+        const double v = 0.01 + 0.02 * k;
+        const double mean = 2e5 * 0.02 * truth.density(v);
+        state = state * 6364136223846793005ULL + 1442695040888963407ULL;
+        const double u = static_cast<double>(state >> 11) * 0x1.0p-53 - 0.5;
+        centre.push_back(v);
+        count.push_back(std::max(0.0, std::round(mean + u * std::sqrt(12 * mean))));
+    }
+    const SpeedDistribution fit = fit_speed_distribution(centre, count, true);
+    CHECK(fit.flux);
+    CHECK(fit.v0 == Approx(truth.v0).margin(0.05));
+    CHECK(fit.s == Approx(truth.s).margin(0.02));
+    CHECK(fit.v_star == Approx(truth.v_star).margin(0.05));
+    CHECK(chi2_against_histogram(fit, centre, count, 3).per_dof() == Approx(1).margin(0.3));
+    // The Gaussian-core form cannot follow a density vanishing at 0.
+    const SpeedDistribution plain = fit_speed_distribution(centre, count);
+    CHECK(chi2_against_histogram(plain, centre, count, 3).per_dof() > 3);
+}
