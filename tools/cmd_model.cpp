@@ -9,6 +9,7 @@
 // evaluated beside it for comparison, with the fit's chi^2/dof against the histogram. Writes
 // model_pi.csv (P(i) on a log grid), model_ratio.csv (ratio vs 1/S_max), with --from
 // model_ratio_comparison.csv (the same for the other P(v)), and model.json (which P(v), why).
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -39,8 +40,8 @@ std::string fmt(const char* f, double a) {
 
 struct FromRun {
     ApproachSpeeds speeds;
-    SpeedDistribution fit;
-    FitQuality fit_quality;
+    SpeedDistribution fit, fit_flux;  // the parametric form fitted, and v times it
+    FitQuality fit_quality, fit_flux_quality;
     std::optional<TabulatedSpeed> measured;
     double restitution = 0.9;
     double s_max = 0;
@@ -56,6 +57,8 @@ std::string read_run(const fs::path& dir, FromRun& r) {
     }
     r.fit = fit_speed_distribution(r.speeds.v, r.speeds.count);
     r.fit_quality = chi2_against_histogram(r.fit, r.speeds.v, r.speeds.count, 3);
+    r.fit_flux = fit_speed_distribution(r.speeds.v, r.speeds.count, true);
+    r.fit_flux_quality = chi2_against_histogram(r.fit_flux, r.speeds.v, r.speeds.count, 3);
     SceneSource src;
     src.file = (dir / "scene.resolved.toml").string();
     SceneResult scene = load_scene(src);
@@ -98,12 +101,20 @@ RatioTable ratio_table(const SpeedDensity& pv, double restitution, const std::ve
     return t;
 }
 
-// The parametric form in words, with the fit's quality when it was fitted.
+// The parametric form in words.
 std::string describe_parametric(const SpeedDistribution& p) {
-    return "Gaussian core + exponential tail, v0 = " + fmt("%.4g", p.v0) + ", s = " + fmt("%.4g", p.s) +
-           ", v* = " + fmt("%.4g", p.v_star) + ", P(0)/P(v0) = " +
+    const std::string par = "v0 = " + fmt("%.4g", p.v0) + ", s = " + fmt("%.4g", p.s) + ", v* = " + fmt("%.4g", p.v_star);
+    if (p.flux) return "v times a Gaussian core + exponential tail (0 at v = 0), " + par;
+    return "Gaussian core + exponential tail, " + par + ", P(0)/P(v0) = " +
            fmt("%.2f", std::exp(-0.5 * p.v0 * p.v0 / (p.s * p.s)));
 }
+
+// A P(v) the model can use, named as --pv names it.
+struct Candidate {
+    std::string kind;
+    SpeedDensity pv;
+    std::string words;
+};
 
 int model_command(std::vector<double> smax, const std::string& from, std::string pv_mode, SpeedDistribution given,
                   double restitution, double i_min, const fs::path& out) {
@@ -134,34 +145,39 @@ int model_command(std::vector<double> smax, const std::string& from, std::string
         return 2;
     }
 
-    // The P(v) used, and with --from the other one for comparison.
+    // The P(v) used, and with --from the others for comparison.
     const std::string csv_path = (fs::path(from) / "velocity.csv").string();
-    const std::string fit_words = "the parametric fit to " + csv_path + " (" + r.speeds.data() + ")";
-    const std::string chi2 = fmt("%.3g", r.fit_quality.per_dof()) + " (" + std::to_string(r.fit_quality.dof) + " dof)";
-    SpeedDensity pv = given, other = given;
-    std::string kind = "given", p_v, p_v_other, reason;
-    if (pv_mode == "measured") {
-        kind = "measured";
-        pv = *r.measured;
-        other = r.fit;
-        p_v = r.speeds.describe();
-        p_v_other = fit_words + ": " + describe_parametric(r.fit) + "; chi^2/dof against the histogram = " + chi2;
-        reason = "default with --from: collision speeds are flux-weighted (a pair's collision rate grows with "
-                 "its approach speed), so the measured density vanishes linearly at v = 0, which the parametric "
-                 "form cannot (its fit has P(0)/P(v0) = " +
-                 fmt("%.2f", std::exp(-0.5 * r.fit.v0 * r.fit.v0 / (r.fit.s * r.fit.s))) +
-                 ") and its fit misses the histogram, chi^2/dof = " + chi2;
-    } else if (pv_mode == "fit") {
-        kind = "fit";
-        pv = r.fit;
-        other = *r.measured;
-        p_v = fit_words + ": " + describe_parametric(r.fit) + "; chi^2/dof against the histogram = " + chi2;
-        p_v_other = r.speeds.describe();
-        reason = "--pv fit";
+    auto chi2 = [](const FitQuality& q) {
+        return fmt("%.3g", q.per_dof()) + " (" + std::to_string(q.dof) + " dof)";
+    };
+    std::vector<Candidate> candidates;
+    std::string reason;
+    if (from.empty()) {
+        candidates.push_back({"given", given, "given: " + describe_parametric(given)});
     } else {
-        p_v = "given: " + describe_parametric(given);
+        const std::string data = csv_path + " (" + r.speeds.data() + ")";
+        candidates.push_back({"measured", *r.measured, r.speeds.describe() + " (" + r.speeds.why() + ")"});
+        candidates.push_back({"fit", r.fit,
+                              "the parametric fit to " + data + ": " + describe_parametric(r.fit) +
+                                  "; chi^2/dof against the histogram = " + chi2(r.fit_quality)});
+        candidates.push_back({"fit-flux", r.fit_flux,
+                              "the flux-weighted parametric fit to " + data + ": " + describe_parametric(r.fit_flux) +
+                                  "; chi^2/dof against the histogram = " + chi2(r.fit_flux_quality)});
+        std::stable_partition(candidates.begin(), candidates.end(),
+                              [&](const Candidate& c) { return c.kind == pv_mode; });
+        reason = pv_mode != "measured"
+                     ? "--pv " + pv_mode
+                     : "default with --from: collision speeds are flux-weighted (a pair's collision rate grows with "
+                       "its approach speed), so the measured density vanishes linearly at v = 0, which the "
+                       "parametric form cannot (its fit has P(0)/P(v0) = " +
+                           fmt("%.2f", std::exp(-0.5 * r.fit.v0 * r.fit.v0 / (r.fit.s * r.fit.s))) +
+                           ") and its fit misses the histogram, chi^2/dof = " + chi2(r.fit_quality) +
+                           "; v times that form vanishes at 0 but misses it too, chi^2/dof = " +
+                           chi2(r.fit_flux_quality);
     }
-    if (!from.empty()) p_v += " (" + r.speeds.why() + ")";
+    const SpeedDensity& pv = candidates.front().pv;
+    const std::string& p_v = candidates.front().words;
+    const std::string& kind = candidates.front().kind;
 
     const ModelVariant variants[] = {ModelVariant::A, ModelVariant::B, ModelVariant::C};
     const char* names[] = {"A", "B", "C"};
@@ -203,18 +219,35 @@ int model_command(std::vector<double> smax, const std::string& from, std::string
     const SpeedDistribution& par = from.empty() ? given : r.fit;
     j.add("v0", par.v0).add("s", par.s).add("v_star", par.v_star).add("lambda", par.lambda());
     if (!from.empty()) {
+        Json flux;
+        flux.add("v0", r.fit_flux.v0).add("s", r.fit_flux.s).add("v_star", r.fit_flux.v_star)
+            .add("lambda", r.fit_flux.lambda()).add("chi2", r.fit_flux_quality.chi2)
+            .add("dof", r.fit_flux_quality.dof).add("chi2_per_dof", r.fit_flux_quality.per_dof());
         j.add("p_v_source", csv_path + " (" + r.speeds.data() + ")")
             .add("collisions", static_cast<std::int64_t>(r.speeds.collisions))
             .add("rare_on_frequent_collisions", static_cast<std::int64_t>(r.speeds.rare_on_frequent_collisions))
             .add("fit_chi2", r.fit_quality.chi2)
             .add("fit_dof", r.fit_quality.dof)
-            .add("fit_chi2_per_dof", r.fit_quality.per_dof());
-        const RatioTable cmp = ratio_table(other, restitution, smax, i_min);
-        write_file_atomic(out / "model_ratio_comparison.csv", cmp.csv);
-        j.add("comparison_p_v", p_v_other).add("comparison_file", "model_ratio_comparison.csv");
-        std::cout << "\nfor comparison, P(v) " << p_v_other << ", <v> = " << fmt("%.4g", speed_mean(other))
-                  << ":\n\n"
-                  << cmp.markdown;
+            .add("fit_chi2_per_dof", r.fit_quality.per_dof())
+            .add("fit_flux", flux);
+        // The other P(v), one block of rows each in model_ratio_comparison.csv.
+        std::string csv;
+        std::vector<std::string> words;
+        for (std::size_t c = 1; c < candidates.size(); ++c) {
+            const RatioTable t = ratio_table(candidates[c].pv, restitution, smax, i_min);
+            std::stringstream rows(t.csv);
+            std::string line;
+            std::getline(rows, line);
+            if (csv.empty()) csv = "p_v," + line + "\n";
+            while (std::getline(rows, line)) csv += candidates[c].kind + "," + line + "\n";
+            words.push_back(candidates[c].kind + ": " + candidates[c].words);
+            std::cout << "\nfor comparison, P(v) " << candidates[c].words
+                      << ", <v> = " << fmt("%.4g", speed_mean(candidates[c].pv)) << " (--pv " << candidates[c].kind
+                      << "):\n\n"
+                      << t.markdown;
+        }
+        write_file_atomic(out / "model_ratio_comparison.csv", csv);
+        j.add("comparison_p_v", words).add("comparison_file", "model_ratio_comparison.csv");
     }
     write_file_atomic(out / "model.json", j.str() + "\n");
     std::cout << "\nwrote " << (out / "model_ratio.csv").string() << ", model_pi.csv, "
@@ -239,8 +272,9 @@ void add_model_command(CLI::App& app, int& exit_code) {
     m->add_option("--from", a->from,
                   "take P(v) from a run's velocity.csv and use its restitution and S_max");
     m->add_option("--pv", a->pv,
-                  "with --from: the measured histogram (measured, the default) or the parametric fit to it (fit)")
-        ->check(CLI::IsMember({"measured", "fit"}));
+                  "with --from: the measured histogram (measured, the default), the parametric fit to it (fit), "
+                  "or the fit of v times that form (fit-flux, vanishing at v = 0)")
+        ->check(CLI::IsMember({"measured", "fit", "fit-flux"}));
     m->add_option("--v0", a->given.v0, "P(v): centre of the Gaussian core, sqrt(g d) (default 1)");
     m->add_option("--s", a->given.s, "P(v): width of the core, sqrt(g d) (default 0.4)");
     m->add_option("--vstar", a->given.v_star, "P(v): where the exponential tail starts (default 1.6)");

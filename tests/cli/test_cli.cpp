@@ -238,8 +238,13 @@ TEST_CASE("model --from uses the run's measured P(v) by default, says so, and sh
     CHECK(j.find("\"p_v_kind\": \"measured\"") != std::string::npos);
     CHECK(json_number(j, "fit_chi2_per_dof") > 0);
     CHECK(json_number(j, "collisions") >= 1000);
-    // The comparison is written like model_ratio.csv, for the fit.
-    CHECK(slurp(mod / "model_ratio_comparison.csv").rfind("s_max,inv_s_max,ratio_A,ratio_B,ratio_C", 0) == 0);
+    // The comparison is written like model_ratio.csv, a block of rows for each other P(v).
+    const std::string cmp = slurp(mod / "model_ratio_comparison.csv");
+    CHECK(cmp.rfind("p_v,s_max,inv_s_max,ratio_A,ratio_B,ratio_C", 0) == 0);
+    CHECK(cmp.find("\nfit,5.0,") != std::string::npos);
+    CHECK(cmp.find("\nfit-flux,5.0,") != std::string::npos);
+    CHECK(lines(cmp) == 5);
+    CHECK(m.out.find("for comparison, P(v) the flux-weighted parametric fit to") != std::string::npos);
     CHECK(lines(slurp(mod / "model_ratio.csv")) == 3);  // header, 5 and the run's own S_max
 
     const Result f = impulse("model --from " + out.string() + " --pv fit --smax 5 --out " + mod.string());
@@ -247,6 +252,9 @@ TEST_CASE("model --from uses the run's measured P(v) by default, says so, and sh
     CHECK(f.out.find("P(v): the parametric fit to") != std::string::npos);
     CHECK(f.out.find("for comparison, P(v) measured ") != std::string::npos);
     CHECK(slurp(mod / "model.json").find("\"p_v_kind\": \"fit\"") != std::string::npos);
+    const Result x = impulse("model --from " + out.string() + " --pv fit-flux --smax 5 --out " + mod.string());
+    REQUIRE(x.code == 0);
+    CHECK(x.out.find("P(v): the flux-weighted parametric fit to") != std::string::npos);
     // --pv needs a run; an unknown --pv is bad input.
     const Result r = impulse("model --pv measured --out " + mod.string());
     CHECK(r.code == 2);
