@@ -1,19 +1,19 @@
-// impulse model [--smax S1,S2,...] [--from RUN_DIR [--pv measured|fit]] [--v0 V --s S --vstar V]
-//               [--restitution MU] [--i-min I] [--out DIR]
+// impulse model [--smax S1,S2,...] [--from RUN_DIR [--pv measured|fit|fit-flux]]
+//               [--v0 V --s S --vstar V] [--restitution MU] [--i-min I] [--out DIR]
 // The paper's P(I) model (engine/model.h) for a list of S_max: variants A and B (discrete comb)
 // and C (flat bar). P(v) is given (parametric), or taken from a run's approach speeds (--from:
 // velocity.csv, the speeds of rare disks hitting frequent ones when there are enough, else all),
 // whose restitution and measured S_max are then used too. With --from, P(v) is by default the
 // measured histogram itself (piecewise linear, vanishing linearly at v = 0 as flux-weighted
-// collision speeds do); --pv fit uses the parametric fit instead. Either way the other one is
-// evaluated beside it for comparison, with the fit's chi^2/dof against the histogram. Writes
-// model_pi.csv (P(i) on a log grid), model_ratio.csv (ratio vs 1/S_max), with --from
-// model_ratio_comparison.csv (the same for the other P(v)), and model.json (which P(v), why).
+// collision speeds do); --pv fit uses the parametric fit instead, --pv fit-flux the fit of v
+// times that form. The others are evaluated beside it for comparison, each fit with its
+// chi^2/dof against the histogram. Writes model_pi.csv (P(i) on a log grid), model_ratio.csv
+// (ratio vs 1/S_max), with --from model_ratio_comparison.csv (the same for the other P(v)), and
+// model.json (which P(v), why).
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
-#include <fstream>
 #include <iostream>
 #include <regex>
 #include <sstream>
