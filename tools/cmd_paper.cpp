@@ -5,8 +5,10 @@
 // Fig. 2a/b (snapshots with frequent disks coloured at the two velocities nearest the paper's
 // 2.03 and 0.96, and their movies), Fig. 2c/d (P(I) of all, frequent and rare collisions there),
 // Fig. 3a (S P(S) for three flow rates with the fitted S_max), Fig. 3b (the model's P(I) for
-// increasing S_max, inset ratio against 1/S_max with the simulated points), and report.md with
-// the numbers behind each figure and a comparison with the paper's statements.
+// increasing S_max with the middle point's measured P(v), over it the model at that point's own
+// S_max and its simulated P(I); inset ratio against 1/S_max with the simulated points), and
+// report.md with the numbers behind each figure (the model at each point's own S_max and
+// measured P(v)) and a comparison with the paper's statements.
 // The point folders are ordinary `run` folders and the sweep is resumable like `sweep`'s.
 #include <algorithm>
 #include <chrono>
