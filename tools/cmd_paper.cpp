@@ -47,6 +47,7 @@ struct PaperPlan {
     double fast = 0, slow = 0;     // Fig. 2a (v_f near 2.03) and 2b (near 0.96)
     std::vector<double> clusters;  // Fig. 3a: three flow rates
     std::int64_t events = 0, discard = 0;
+    double discard_replacements = 1;  // --quick measures before the disks are replaced
 };
 
 // Openings from `impulse sweep --vary hopper.opening=8,10,12,14,16` (README): v_f = 0.83, 1.19,
@@ -57,6 +58,7 @@ PaperPlan plan_for(bool quick) {
         p.openings = {9, 11.5, 14.5};
         p.events = 200000;
         p.discard = 30000;
+        p.discard_replacements = 0;
     } else {
         p.openings = {8.5, 9, 10, 11, 12, 13, 14, 14.5, 15};
         p.events = 2000000;
@@ -203,6 +205,7 @@ int paper_command(const fs::path& out, bool quick, int jobs, bool quiet) {
     const PaperPlan plan = plan_for(quick);
     const std::vector<std::string> sets = {"run.events=" + std::to_string(plan.events),
                                            "run.discard=" + std::to_string(plan.discard),
+                                           "run.discard_replacements=" + format_double(plan.discard_replacements),
                                            "output.movie=false"};
     Vary vary{"hopper.opening", {}};
     for (double o : plan.openings) vary.values.push_back(format_double(o));
@@ -446,8 +449,9 @@ int paper_command(const fs::path& out, bool quick, int jobs, bool quiet) {
     std::string r;
     r += "# impulse paper: the figures of Ferguson, Fisher & Chakraborty (EPL 66, 277, 2004)\n\n";
     r += "Made by `impulse paper" + std::string(quick ? " --quick" : "") + "`: " + std::to_string(pts.size()) +
-         " hopper openings, " + std::to_string(plan.events) + " events each (" + std::to_string(plan.discard) +
-         " discarded), mu = " + fmt("%.3g", mu) + ", sieve p = " + fmt("%.3g", scenes.front().hopper.sieve_reflect) +
+         " hopper openings, " + std::to_string(plan.events) + " events each (at least " + std::to_string(plan.discard) +
+         " discarded" + (plan.discard_replacements > 0 ? ", and until " + fmt("%g", plan.discard_replacements) + " replacement(s) of the disks" : std::string()) +
+         "), mu = " + fmt("%.3g", mu) + ", sieve p = " + fmt("%.3g", scenes.front().hopper.sieve_reflect) +
          ", seed " + std::to_string(scenes.front().run.seed) + ". Simulation and rendering took " +
          fmt("%.1f", sim_seconds) + " s of wall time (" + std::to_string(j) + " points at a time).";
     if (quick) r += " **Quick run: short runs, for CI; the numbers are noisy and the comparison below is not a result.**";

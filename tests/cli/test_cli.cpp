@@ -58,7 +58,8 @@ double json_number(const std::string& json, const std::string& key) {
     return std::stod(m[1]);
 }
 
-const std::string kShort = "--events 20000 --set run.discard=5000 -q";
+// Short runs measure before the disks are replaced (run.discard_replacements = 0).
+const std::string kShort = "--events 20000 --set run.discard=5000 --set run.discard_replacements=0 --set run.discard_replacements=0 -q";
 
 }  // namespace
 
@@ -175,7 +176,7 @@ TEST_CASE("an unregularised collapse is a runtime failure with a valid partial s
     const fs::path out = scratch("stall");
     // Elastic walls, perfectly inelastic-ish disks, no remedy: the hopper jams into collapse.
     const Result r = impulse("run --set physics.regularise=none --set physics.restitution=0.05 "
-                             "--events 3000000 --set run.discard=0 -q --out " + out.string());
+                             "--events 3000000 --set run.discard=0 --set run.discard_replacements=0 -q --out " + out.string());
     CHECK(r.code == 1);
     CHECK(lines(r.err) == 1);
     CHECK(r.err.find("collapse") != std::string::npos);
@@ -200,7 +201,7 @@ TEST_CASE("README lists every scene key", "[cli]") {
 
 TEST_CASE("run writes the measurement files, and model fits them", "[cli]") {
     const fs::path out = scratch("measure");
-    REQUIRE(impulse("run --events 200000 --set run.discard=50000 -q --out " + out.string()).code == 0);
+    REQUIRE(impulse("run --events 200000 --set run.discard=50000 --set run.discard_replacements=0 -q --out " + out.string()).code == 0);
     for (const char* f : {"impulse.csv", "impulse_wall.csv", "velocity.csv", "clusters.csv"}) {
         INFO(f);
         CHECK(fs::exists(out / f));
@@ -225,7 +226,7 @@ TEST_CASE("run writes the measurement files, and model fits them", "[cli]") {
 
 TEST_CASE("model --from uses the run's measured P(v) by default, says so, and shows the fit beside it", "[cli]") {
     const fs::path out = scratch("measure-pv");
-    REQUIRE(impulse("run --set hopper.opening=9 --events 300000 --set output.movie=false --set output.plots=false -q "
+    REQUIRE(impulse("run --set hopper.opening=9 --events 300000 --set run.discard_replacements=0 --set output.movie=false --set output.plots=false -q "
                     "--out " + out.string()).code == 0);
     const fs::path mod = scratch("model-pv");
     const Result m = impulse("model --from " + out.string() + " --smax 5 --out " + mod.string());
@@ -286,7 +287,7 @@ TEST_CASE("SIGINT and SIGTERM: outputs complete and marked interrupted, exit 130
         // there) and into the measured collisions; a signal during set-up is covered too (the
         // summary is still written, marked interrupted), but then there is nothing to measure.
         const std::string cmd = std::string("timeout --preserve-status -s ") + sig + " 3 " +
-                                IMPULSE_BIN + " run --events 1000000000 --set run.discard=1000 -q --out " +
+                                IMPULSE_BIN + " run --events 1000000000 --set run.discard=1000 --set run.discard_replacements=0 -q --out " +
                                 out.string() + " 2> " + (base / "err").string();
         const int status = std::system(cmd.c_str());
         CHECK(WEXITSTATUS(status) == code);
@@ -302,7 +303,7 @@ TEST_CASE("SIGINT and SIGTERM: outputs complete and marked interrupted, exit 130
 
 TEST_CASE("sweep runs each point once, and shards plus merge give the same sweep.csv", "[cli]") {
     const std::string common = "--vary hopper.opening=5,7 --vary hopper.sieve_reflect=0.2,0.6 "
-                               "--set run.events=20000 --set run.discard=5000 -q";
+                               "--set run.events=20000 --set run.discard=5000 --set run.discard_replacements=0 -q";
     const fs::path whole = scratch("sweep-whole"), parts = scratch("sweep-parts");
     REQUIRE(impulse("sweep " + common + " --jobs 2 --out " + whole.string()).code == 0);
     const std::string csv = slurp(whole / "sweep.csv");
@@ -333,7 +334,7 @@ TEST_CASE("sweep runs each point once, and shards plus merge give the same sweep
 
 TEST_CASE("trajectory xyz: one extended-XYZ frame per snapshot", "[cli]") {
     const fs::path out = scratch("xyz");
-    REQUIRE(impulse("run --events 60000 --set run.discard=10000 --trajectory xyz "
+    REQUIRE(impulse("run --events 60000 --set run.discard=10000 --set run.discard_replacements=0 --trajectory xyz "
                     "--set output.snapshot_every=2000 -q --out " + out.string()).code == 0);
     const std::string t = slurp(out / "trajectory.xyz");
     std::istringstream in(t);
@@ -402,7 +403,7 @@ bool is_png(const fs::path& p) {
 }  // namespace
 
 TEST_CASE("run renders movie.mp4 (ffprobe reads one frame per snapshot), frames and plots, the same each time", "[cli]") {
-    const std::string args = "--events 30000 --set run.discard=5000 --set output.frames=true "
+    const std::string args = "--events 30000 --set run.discard=5000 --set run.discard_replacements=0 --set output.frames=true "
                              "--set output.frame_every=5 --set output.height=256 -q --out ";
     const fs::path out = scratch("render"), again = scratch("render-again");
     REQUIRE(impulse("run " + args + out.string()).code == 0);
@@ -432,7 +433,7 @@ TEST_CASE("run renders movie.mp4 (ffprobe reads one frame per snapshot), frames 
 
 TEST_CASE("diff: exit 0 for equal images, 1 beyond the thresholds, 2 for a missing file", "[cli]") {
     const fs::path out = scratch("diff-run");
-    REQUIRE(impulse("run --events 20000 --set run.discard=5000 --set output.movie=false -q --out " + out.string()).code == 0);
+    REQUIRE(impulse("run --events 20000 --set run.discard=5000 --set run.discard_replacements=0 --set output.movie=false -q --out " + out.string()).code == 0);
     const std::string a = (out / "impulse.png").string(), b = (out / "clusters.png").string();
     Result r = impulse("diff " + a + " " + a);
     CHECK(r.code == 0);
@@ -490,7 +491,7 @@ TEST_CASE("paper --quick writes every figure as a PNG, report.md names them and 
 }
 
 TEST_CASE("checkpoint: a run interrupted and resumed gives the same summary, histograms, frames and movie, bit for bit", "[cli]") {
-    const std::string args = "--events 600000 --set run.discard=50000 --set output.frames=true "
+    const std::string args = "--events 600000 --set run.discard=50000 --set run.discard_replacements=0 --set output.frames=true "
                              "--set output.frame_every=50 --set output.height=256 --checkpoint-every 100000 -q";
     const fs::path whole = scratch("ckpt-whole"), cut = scratch("ckpt-cut");
     REQUIRE(impulse("run " + args + " --out " + whole.string()).code == 0);
@@ -538,7 +539,7 @@ TEST_CASE("checkpoint: a damaged checkpoint or a scene beside --resume is refuse
     CHECK(lines(r.err) == 1);
     // A real checkpoint cut short.
     const fs::path run = scratch("ckpt-trunc");
-    const std::string start = std::string(IMPULSE_BIN) + " run --events 100000000 --set run.discard=1000 " +
+    const std::string start = std::string(IMPULSE_BIN) + " run --events 100000000 --set run.discard=1000 --set run.discard_replacements=0 " +
                               "--set output.movie=false --checkpoint-every 100000 -q --out " + run.string() +
                               " 2>/dev/null & pid=$!; while [ ! -f " + (run / "checkpoint.bin").string() +
                               " ]; do sleep 0.02; done; kill -INT $pid; wait $pid";
