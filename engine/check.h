@@ -1,4 +1,4 @@
-// Two kinds of failure (STYLE.md §8):
+// Two kinds of failure:
 //  - bad input is reported by scene validation as one line naming the key (scene.h, ValidationError);
 //  - a broken invariant inside the engine is a bug or a numerical breakdown: IMPULSE_CHECK throws
 //    InvariantError with the expression and the values involved, so the run stops with exit code 1

@@ -1,4 +1,4 @@
-// Collision rules as pure functions (PHYSICS.md §2). Smooth disks, no rotation.
+// Collision rules as pure functions (docs/physics.md §2). Smooth disks, no rotation.
 #pragma once
 #include <cmath>
 

@@ -1,7 +1,7 @@
 // The event-driven engine. Built once from a validated SceneDef; `run` advances it by a number of
 // collisions. The loop itself lives in engine_loop.h and is a template over the scene's effects
 // (gravity, periodic box or walls, regularisation, observers), so an effect a scene does not ask
-// for is not in its loop at all (STYLE.md §4). engine.cpp picks the instantiation once per run.
+// for is not in its loop at all. engine.cpp picks the instantiation once per run.
 #pragma once
 #include <array>
 #include <cstdint>

@@ -450,7 +450,7 @@ private:
         return true;
     }
 
-    // Re-injection at the top (PHYSICS.md §2): up to 100 random places on the injection line;
+    // Re-injection at the top (docs/physics.md §2): up to 100 random places on the injection line;
     // if all overlap a disk, try again 0.1 time units later. The disk count never changes.
     void inject(std::uint32_t i) {
         DiskState& d = e_.disk_[i];
@@ -509,7 +509,7 @@ private:
         window_begin = e_.time();
     }
 
-    // Shift every clock back by `now` so absolute times stay small (PHYSICS.md §1).
+    // Shift every clock back by `now` so absolute times stay small (docs/physics.md §1).
     void rebase() {
         const double dt = e_.now_;
         for (auto& d : e_.disk_) d.t -= dt;

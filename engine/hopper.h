@@ -1,4 +1,4 @@
-// The paper's hopper (PHYSICS.md §6), built from a HopperDef. Coordinates: the opening (the
+// The paper's hopper (docs/physics.md §6), built from a HopperDef. Coordinates: the opening (the
 // sieve) lies on y = 0 between x = -opening/2 and +opening/2; symmetric funnel walls rise to the
 // vertical section of inner width `width` at y = funnel_top; a ceiling closes it at
 // y = funnel_top + height. Walls are listed counter-clockwise, so the domain is a convex polygon:

@@ -1,4 +1,4 @@
-// Particle state, split by how it is used (STYLE.md §1). The hot part is what event prediction
+// Particle state, split by how it is used. The hot part is what event prediction
 // reads for every neighbour: position and velocity at the disk's own local time, and the collision
 // counter that invalidates events predicted before its last collision. Everything else is cold.
 // Disks advance lazily: r and v are valid at local time t, and a disk is only brought to the

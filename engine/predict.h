@@ -1,4 +1,4 @@
-// Event times as pure functions of state (PHYSICS.md §1). Each returns the time tau >= 0 from
+// Event times as pure functions of state (docs/physics.md §1). Each returns the time tau >= 0 from
 // "now" until the event, or kInf when there is none.
 //
 // Rounding policy, in one place:
@@ -60,7 +60,7 @@ inline double predict_gap_closing(double h0, double h1, double h2) {
     if (h1 <= 0) return h0 <= 0 ? 0.0 : 2.0 * h0 / (-h1 + std::sqrt(A));  // A > 0 here
     // Rising (h1 > 0).
     if (A <= 0) {
-        // A roundoff overlap (h0 < 0) too deep to rise out of at this speed. PHYSICS.md §1 puts
+        // A roundoff overlap (h0 < 0) too deep to rise out of at this speed. docs/physics.md §1 puts
         // the event at the apex, -h1/h2, where the normal speed is zero; a wall cannot reflect a
         // zero normal speed, so the next prediction would be tau = 0 with v_n = 0 again: a
         // zero-time loop. Instead the overlap is taken as the contact level: the event is the

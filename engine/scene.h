@@ -1,7 +1,7 @@
 // SceneDef: the plain, validated description of a run. Defaults are the paper's (Ferguson, Fisher,
-// Chakraborty 2004) where it states them and documented proposals where it does not (PHYSICS.md
-// [P] items; README "Scene keys"). The parser (tools/scene_file) only fills these records; the
-// engine is built from them once and never sees the parser (STYLE.md §5).
+// Chakraborty 2004) where it states them and documented proposals where it does not (docs/physics.md;
+// README "Scene keys"). The parser (tools/scene_file) only fills these records; the
+// engine is built from them once and never sees the parser.
 #pragma once
 #include <cstdint>
 #include <optional>
@@ -30,7 +30,7 @@ struct ParticlesDef {
     double temperature = 1.0;       // box only: initial T = KE/(N-1), zero total momentum
 };
 
-// Hopper size is not given by the paper; these follow PHYSICS.md §6 (20 d wide, 40 d straight
+// Hopper size is not given by the paper; these follow docs/physics.md §6 (20 d wide, 40 d straight
 // section, 60 degree funnel). All lengths in disk diameters.
 struct HopperDef {
     double width = 20.0;         // inner width of the vertical section

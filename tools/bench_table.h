@@ -1,5 +1,5 @@
 // Benchmark helpers: medians of repeated timings, the machine they ran on, and CSV/markdown
-// output (STYLE.md §13: benchmark results are kept as CSV with the machine they came from).
+// output.
 #pragma once
 #include <algorithm>
 #include <fstream>

@@ -1,5 +1,5 @@
 // impulse: event-driven simulation of dense granular flow through a 2D hopper.
-// Exit codes: 0 success, 1 runtime failure, 2 bad usage or bad scene (DESIGN.md).
+// Exit codes: 0 success, 1 runtime failure, 2 bad usage or bad scene .
 #include <iostream>
 
 #include "commands.h"

@@ -1,5 +1,5 @@
 // Output files: every file is written to "<name>.tmp" and renamed when complete, so a final name
-// never holds a half-written file (DESIGN.md). A tiny JSON writer for summary.json.
+// never holds a half-written file . A tiny JSON writer for summary.json.
 #pragma once
 #include <cstdint>
 #include <filesystem>

@@ -1,4 +1,4 @@
-// Frequent colliders and their clusters (the paper; PHYSICS.md §5).
+// Frequent colliders and their clusters (the paper; docs/physics.md §5).
 //
 // tau_bar is the mean time between collisions (disk-disk plus wall) of the whole system over the
 // measured run so far, and omega0 = 1 / (factor * tau_bar). Over each window of K collisions,

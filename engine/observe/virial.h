@@ -1,5 +1,5 @@
 // Pressure from the collision virial and the collision rate, for elastic validation boxes
-// (PHYSICS.md §4a, §4b). With T = KE/(N-1) and zero total momentum,
+// (docs/physics.md §4a, §4b). With T = KE/(N-1) and zero total momentum,
 //   Z = PA/(NkT) = 1 + sigma * sum(I) / (2 N T t),
 // summed over disk-disk collisions in the measured time t. The collision rate is per disk per
 // unit time, 2 n_coll / (N t). T is the time average over windows (constant when elastic).

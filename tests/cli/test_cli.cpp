@@ -269,7 +269,7 @@ TEST_CASE("model: the illustrative table, and bad input", "[cli]") {
     const fs::path mod = scratch("model-table");
     const Result m = impulse("model --smax 10 --out " + mod.string());
     REQUIRE(m.code == 0);
-    CHECK(m.out.find("| 10 | 0.1 | 14.48 | 19.62 |") != std::string::npos);  // PHYSICS.md §5
+    CHECK(m.out.find("| 10 | 0.1 | 14.48 | 19.62 |") != std::string::npos);  // docs/physics.md §5
     CHECK(impulse("model --smax -3 --out " + mod.string()).code == 2);
     CHECK(impulse("model --vstar 0.5 --out " + mod.string()).code == 2);
     const Result r = impulse("model --from /no/such/run --out " + mod.string());

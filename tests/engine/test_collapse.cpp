@@ -1,4 +1,4 @@
-// Three disks in a line (McNamara & Young; PHYSICS.md §3.2): below r_c = 7 - 4 sqrt(3) the
+// Three disks in a line (McNamara & Young; docs/physics.md §3.2): below r_c = 7 - 4 sqrt(3) the
 // collision sequence converges to a finite time (inelastic collapse). Gaps (1, 1), velocities
 // (1, 0, -1.001), no gravity, inside an elastic smooth box so the disks keep meeting.
 #include <catch2/catch.hpp>
@@ -35,7 +35,7 @@ TEST_CASE("collapse below r_c without regularisation is reported, never an infin
     Engine eng = three_disks(0.03, Regularise::None);
     Recorder rec;
     eng.run(40, {&rec});
-    // The sequence accumulates at t* = 0.9996907 (PHYSICS.md §3.2), alternating 1-2, 2-3.
+    // The sequence accumulates at t* = 0.9996907 (docs/physics.md §3.2), alternating 1-2, 2-3.
     CHECK(rec.records.back().t == Approx(0.9996907).epsilon(1e-6));
     for (std::size_t k = 2; k < rec.records.size(); ++k) {
         CHECK(rec.records[k].kind == CollisionKind::Disk);
@@ -72,7 +72,7 @@ TEST_CASE("above r_c the three disks separate after a finite number of collision
     Engine eng = three_disks(0.075, Regularise::None);
     Recorder rec;
     eng.run(17, {&rec});
-    // PHYSICS.md §3.2: with r = 0.075 they separate after 17 collisions; the 18th event is a wall.
+    // docs/physics.md §3.2: with r = 0.075 they separate after 17 collisions; the 18th event is a wall.
     int disk = 0;
     for (const auto& r : rec.records) disk += r.kind == CollisionKind::Disk;
     CHECK(disk == 17);

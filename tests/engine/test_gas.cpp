@@ -1,5 +1,5 @@
 // Elastic hard disks in a periodic box: conservation, and the equation of state from the
-// collision virial against the virial series (PHYSICS.md §4a).
+// collision virial against the virial series (docs/physics.md §4a).
 #include <catch2/catch.hpp>
 #include <cmath>
 
@@ -38,7 +38,7 @@ TEST_CASE("elastic gas conserves energy to 1e-10 and momentum over 1e6 collision
 }
 
 TEST_CASE("compressibility from the collision virial matches the virial series", "[gas]") {
-    // Z_ref from B2..B10 (Clisby & McCoy), PHYSICS.md §4a table.
+    // Z_ref from B2..B10 (Clisby & McCoy), docs/physics.md §4a table.
     struct Point { double eta, z_ref, ref_err; };
     // N = 2000: at N = 500 the microcanonical O(1/N) corrections are visible (Z - 1 is 0.6% low
     // at eta = 0.2: 1.5670 +- 0.0006), at 2000 and 8000 they are within the statistics
@@ -64,7 +64,7 @@ TEST_CASE("compressibility from the collision virial matches the virial series",
 }
 
 TEST_CASE("homogeneous cooling follows Haff's law T = exp(-(1 - mu^2) C / 2)", "[gas]") {
-    // PHYSICS.md §4c: N = 200 (below the clustering instability), eta = 0.1, mu = 0.9, T0 = 1.
+    // docs/physics.md §4c: N = 200 (below the clustering instability), eta = 0.1, mu = 0.9, T0 = 1.
     // After C collisions per disk: Haff 0.3862 at C = 10 and 0.1496 at C = 20; an independent
     // event-driven check (8 runs) gave 0.3946 and 0.1546. Mean of 8 seeds within 5%.
     double t10 = 0, t20 = 0;

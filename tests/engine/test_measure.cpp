@@ -1,5 +1,5 @@
 // The paper's measurements against independent truth: the exact impulse distribution of an
-// elastic gas (PHYSICS.md §4b'), the primary impulses of a struck chain (§3.3), the S_max
+// elastic gas (docs/physics.md §4b'), the primary impulses of a struck chain (§3.3), the S_max
 // estimator on synthetic samples, and frequent/cluster labelling on hand-built sequences.
 #include <catch2/catch.hpp>
 #include <algorithm>
@@ -109,14 +109,14 @@ TEST_CASE("a resting chain struck by one disk: primary impulses q^k v", "[measur
                 CHECK(I < 0.05 * v);
             }
         }
-        if (S == 3) CHECK(secondary == 3);  // 0.00238, 0.00451, 0.00215 (PHYSICS.md §3.3)
+        if (S == 3) CHECK(secondary == 3);  // 0.00238, 0.00451, 0.00215 (docs/physics.md §3.3)
         if (S == 10) CHECK(impulses.size() == 55);
         if (S == 20) CHECK(impulses.size() == 210);
     }
 }
 
 TEST_CASE("S_max model: mean cluster size and the estimator", "[measure]") {
-    // PHYSICS.md §5: Z_S(20) = 3.020628, <S> = 6.457.
+    // docs/physics.md §5: Z_S(20) = 3.020628, <S> = 6.457.
     CHECK(-std::log1p(-std::exp(-1.0 / 20)) == Approx(3.020628).epsilon(1e-6));
     CHECK(mean_cluster_size(20) == Approx(6.457).epsilon(1e-3));
     CHECK(smax_from_mean(mean_cluster_size(7.5)) == Approx(7.5).epsilon(1e-9));

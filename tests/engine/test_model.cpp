@@ -1,4 +1,4 @@
-// The P(I) model against PHYSICS.md §5's illustrative table (v0 = 1, s = 0.4, v* = 1.6,
+// The P(I) model against docs/physics.md §5's illustrative table (v0 = 1, s = 0.4, v* = 1.6,
 // mu = 0.9) and its own consistency (normalisation, mean).
 #include <catch2/catch.hpp>
 #include <cmath>
@@ -36,7 +36,7 @@ TEST_CASE("model P(i) is a normalised density with mean 1", "[model]") {
     }
 }
 
-TEST_CASE("model ratio P(I_peak)/P(I_min) reproduces the table of PHYSICS.md §5", "[model]") {
+TEST_CASE("model ratio P(I_peak)/P(I_min) reproduces the table of docs/physics.md §5", "[model]") {
     struct Row {
         double smax;
         double a, b;  // 0: none (monotone)

@@ -1,4 +1,4 @@
-// Event-time functions against closed forms (PHYSICS.md §1).
+// Event-time functions against closed forms (docs/physics.md §1).
 #include <catch2/catch.hpp>
 #include <cmath>
 

@@ -1,4 +1,4 @@
-// Disks and walls under gravity: the bouncing ball (PHYSICS.md §3.1) on a floor and on an
+// Disks and walls under gravity: the bouncing ball (docs/physics.md §3.1) on a floor and on an
 // incline, and a disk dropped into a V corner (§3.6).
 #include <catch2/catch.hpp>
 #include <cmath>
