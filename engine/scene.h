@@ -36,7 +36,9 @@ struct HopperDef {
     double width = 20.0;         // inner width of the vertical section
     double height = 40.0;        // height of the vertical section above the funnel
     double funnel_angle = 60.0;  // degrees from the horizontal
-    double opening = 6.0;        // width of the opening (the sieve) at the bottom
+    // Width of the opening (the sieve) at the bottom: 9 d gives v_f = 1.0 sqrt(g d), the
+    // paper's slower flow (0.96), inside the range it measured (0.96 to 2.03).
+    double opening = 9.0;
     double sieve_reflect = 0.4;  // probability p that the sieve reflects a disk
     double sieve_restitution = 1.0;
     InjectVelocity inject_velocity = InjectVelocity::Exit;  // (0, v_y at exit) or rest
@@ -50,7 +52,11 @@ struct PhysicsDef {
     double wall_restitution = 1.0;     // normal, e_w (PHYSICS §2 proposal)
     double wall_tangential = 0.9;      // tangential, beta_w
     Regularise regularise = Regularise::TC;
-    double tc = 1e-4;        // TC model: elastic if a partner collided less than tc ago
+    // TC model: elastic if a partner collided less than tc ago. 1e-6 by the convergence study
+    // (impulse bench convergence; docs/statistics.md): at openings 7 to 14.5 d its ratio,
+    // P(I_min), S_max and v_f are within 1.4 standard errors of no remedy over 32 seeds, while
+    // 1e-4 (the first proposal) raised the ratio by up to 8.7 (z = 5) and 1e-5 by 2.8.
+    double tc = 1e-6;
     double v_cutoff = 1e-4;  // cutoff model: elastic if the normal speed is below v_cutoff
 };
 

@@ -262,6 +262,8 @@ void add_bench_command(CLI::App& app, int& exit_code) {
         bool quick = false;
         int jobs = 0, seeds = 0;
         std::vector<double> openings;
+        std::vector<std::string> remedies;
+        std::int64_t events = 0;
     };
     auto args = std::make_shared<Args>();
     CLI::App* bench = app.add_subcommand("bench", "Benchmarks that print measured figures");
@@ -288,11 +290,20 @@ void add_bench_command(CLI::App& app, int& exit_code) {
                           "convergence, errors: hopper openings in d (default 7,9,14.5 and 9,14.5; --quick 9,14.5)")
             ->delimiter(',')
             ->check(CLI::PositiveNumber);
-    bench->callback([args, &exit_code, jobs, seeds, openings] {
+    CLI::Option* remedies =
+        bench->add_option("--remedies", args->remedies,
+                          "convergence: only these remedies (tc:T, cutoff:V, none; none is always run as the reference)")
+            ->delimiter(',');
+    CLI::Option* events =
+        bench->add_option("--events", args->events, "errors: collisions in all per run (default: the scene's run.events)")
+            ->check(CLI::Range(std::int64_t{200000}, std::int64_t{1000000000}));
+    bench->callback([args, &exit_code, jobs, seeds, openings, remedies, events] {
         const bool stats = args->which == "convergence" || args->which == "errors";
-        if (!stats && (jobs->count() || seeds->count() || openings->count())) {
+        if ((remedies->count() && args->which != "convergence") || (events->count() && args->which != "errors") ||
+            (!stats && (jobs->count() || seeds->count() || openings->count()))) {
             std::cerr << "impulse: bench " << args->which
-                      << ": --jobs, --seeds and --openings are for bench convergence and bench errors\n";
+                      << ": --jobs, --seeds and --openings are for bench convergence and bench errors, "
+                         "--remedies for bench convergence, --events for bench errors\n";
             exit_code = 2;
             return;
         }
@@ -303,6 +314,8 @@ void add_bench_command(CLI::App& app, int& exit_code) {
             o.jobs = args->jobs;
             o.seeds = args->seeds;
             o.openings = args->openings;
+            o.remedies = args->remedies;
+            o.events = args->events;
             exit_code = args->which == "convergence" ? bench_convergence(o) : bench_errors(o);
             return;
         }

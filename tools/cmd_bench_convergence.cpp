@@ -166,7 +166,25 @@ int bench_convergence(const StatBenchOptions& o) {
     const Plan plan =
         plan_of(o, o.quick ? std::vector<double>{9, 14.5} : std::vector<double>{7, 9, 14.5}, 4, 2);
     std::vector<Remedy> remedies;
-    if (o.quick) {
+    if (!o.remedies.empty()) {
+        for (const std::string& name : o.remedies) {
+            const std::size_t colon = name.find(':');
+            const std::string kind = name.substr(0, colon);
+            double value = 0;
+            if (colon != std::string::npos) {
+                char* end = nullptr;
+                value = std::strtod(name.c_str() + colon + 1, &end);
+                if (end == name.c_str() + colon + 1 || *end != '\0' || !(value > 0) || !std::isfinite(value)) value = -1;
+            }
+            if (kind == "none" && colon == std::string::npos) continue;  // always run, last
+            if ((kind != "tc" && kind != "cutoff") || !(value > 0)) {
+                std::cerr << "impulse: --remedies: '" << name << "' is not tc:T, cutoff:V or none\n";
+                return 2;
+            }
+            remedies.push_back({kind == "tc" ? Regularise::TC : Regularise::Cutoff, value});
+        }
+        remedies.push_back({Regularise::None, 0});
+    } else if (o.quick) {
         remedies = {{Regularise::TC, 1e-4},
                     {Regularise::TC, 1e-6},
                     {Regularise::Cutoff, 1e-4},
@@ -199,7 +217,9 @@ int bench_convergence(const StatBenchOptions& o) {
               << "\nmachine: " << machine << "\nruns: " << jobs.size() << " on "
               << (o.jobs > 0 ? o.jobs
                              : static_cast<int>(std::max(1u, std::thread::hardware_concurrency())))
-              << " threads; collisions in all per run (the first " << discard << " discarded):";
+              << " threads; collisions in all per run (discarded: the first " << discard
+              << ", and until the disks have been replaced " << fmt("%g", SceneDef{}.run.discard_replacements)
+              << " time(s)):";
     for (double d : plan.openings)
         std::cout << " " << fmt("%g", d)
                   << " d: " << (plan.quick_events ? plan.quick_events : run_length(d));
@@ -292,7 +312,9 @@ int bench_convergence(const StatBenchOptions& o) {
             a.bias_se =
                 r == none ? 0 : std::sqrt(a.ratio.se * a.ratio.se + n.ratio.se * n.ratio.se);
             a.half = 0.5 * a.ratio_err;
-            a.ok = a.failed == 0 && n.failed == 0 && std::fabs(a.bias) < a.half;  // false on NaN
+            // A remedy's own failed run (a stall: it did not stop a collapse) rules it out; none's
+            // failures only leave it fewer runs to compare with.
+            a.ok = a.failed == 0 && std::fabs(a.bias) < a.half;  // false on NaN
             for (double z : a.z) a.ok = a.ok && std::fabs(z) < 2;
         }
     // Per remedy: ok at every opening; cost = collisions per unit simulated time summed over the
@@ -314,11 +336,11 @@ int bench_convergence(const StatBenchOptions& o) {
     // list, the stronger setting.
     std::ptrdiff_t chosen = -1;
     for (std::size_t r = 0; r < nr; ++r)
-        if (r != none && remedy_ok[r] && (chosen < 0 || cost[r] < cost[chosen]))
+        if (r != none && remedy_ok[r] && most_reg[r] > 0 && (chosen < 0 || cost[r] < cost[chosen]))
             chosen = static_cast<std::ptrdiff_t>(r);
 
     std::cout << "\nSeed means ± standard error of the mean (seed scatter / sqrt(runs)); "
-                 "\"err (runs)\": the mean of the errors each run reports (batch means); z against "
+                 "\"err (runs)\": the mean of the errors each run reports (blocked); z against "
                  "none at the same opening; ratio bias: ratio - ratio(none) ± its standard error "
                  "(the bias test resolves half an error bar only where that is well below it), "
                  "against half the error bar of one run.\n\n"
@@ -370,22 +392,17 @@ int bench_convergence(const StatBenchOptions& o) {
                   << fmt("%.2f", worst_z[r]) << " | " << fmt("%.2f", worst_bias[r]) << " | "
                   << fmt("%.4g", cost[r]) << " | " << fmt("%.3f", cost[r] / cost[none]) << " |\n";
 
-    std::cout << "\nChoice: among the remedies that are ok, the one with the lowest cost in "
-                 "collisions per unit simulated time; a remedy that also regularises genuine "
-                 "inelastic collapse (TC or cutoff) is preferred to none; exact ties go to the "
-                 "stronger setting. ";
+    std::cout << "\nChoice: among the remedies that are ok and acted at all (made some collision "
+                 "elastic: a setting that never acts gives none's runs bit for bit and does not "
+                 "stop a genuine collapse either, as a failed run of it shows), the one with the "
+                 "lowest cost in collisions per unit simulated time. ";
     if (chosen >= 0)
         std::cout << "Chosen: " << remedies[chosen].name() << " (cost " << fmt("%.4g", cost[chosen])
                   << ", " << fmt("%.3f", cost[chosen] / cost[none]) << " of none's; largest |z| "
                   << fmt("%.2f", worst_z[chosen]) << ", largest |bias| / half error bar "
-                  << fmt("%.2f", worst_bias[chosen]) << ")"
-                  << (most_reg[chosen] == 0
-                          ? ": it made no collision elastic in these runs (they are none's), so it "
-                            "changes nothing here and is there only for a genuine collapse"
-                          : "")
-                  << ".\n";
+                  << fmt("%.2f", worst_bias[chosen]) << ").\n";
     else
-        std::cout << "Chosen: none — no TC or cutoff setting is ok at every opening"
+        std::cout << "Chosen: none of them — no TC or cutoff setting that acts is ok at every opening"
                   << (remedy_ok[none] ? "" : " (and none itself failed a run)") << ".\n";
     if (o.quick)
         std::cout << "(--quick: too few seeds and collisions for this choice to mean anything.)\n";
@@ -411,7 +428,7 @@ int bench_errors(const StatBenchOptions& o) {
                         base.physics.regularise == Regularise::TC       ? base.physics.tc
                         : base.physics.regularise == Regularise::Cutoff ? base.physics.v_cutoff
                                                                         : 0.0};
-    const std::int64_t events = plan.quick_events ? plan.quick_events : base.run.events;
+    const std::int64_t events = o.events > 0 ? o.events : plan.quick_events ? plan.quick_events : base.run.events;
     std::vector<Job> jobs;
     for (double d : plan.openings)
         for (int s = 1; s <= plan.seeds; ++s)
@@ -420,7 +437,8 @@ int bench_errors(const StatBenchOptions& o) {
     std::cout << "impulse bench errors: reported errors against the scatter of " << plan.seeds
               << " seeds" << (o.quick ? " (--quick: a smoke test, too short for a figure)" : "")
               << "\nmachine: " << machine << "\nruns: " << jobs.size() << " of " << events
-              << " collisions in all (the first " << base.run.discard << " discarded), remedy "
+              << " collisions in all (discarded: the first " << base.run.discard << ", and until the disks have been replaced "
+              << fmt("%g", base.run.discard_replacements) << " time(s)), remedy "
               << remedy.name() << "\n\n"
               << std::flush;
     const auto t0 = std::chrono::steady_clock::now();
@@ -448,16 +466,17 @@ int bench_errors(const StatBenchOptions& o) {
                "," + mq + "\n";
     }
     std::cout << "\nchi^2/dof = sum_k (x_k - mean)^2 / err_k^2 / (N - 1) over the N runs, err_k "
-                 "the error run k reports (batch means): about 1 when the reported errors are the "
+                 "the error run k reports (blocked): about 1 when the reported errors are the "
                  "real ones, below 1 when they overstate it, above when they understate it; honest "
                  "when in [0.4, 2].\n\n"
                  "| opening | quantity | runs | mean | seed scatter (sd) | mean reported error "
-                 "| sd / error | chi^2/dof | honest |\n"
-                 "|---|---|---|---|---|---|---|---|---|\n";
+                 "| sd / error | chi^2/dof | honest | runs whose error levelled off |\n"
+                 "|---|---|---|---|---|---|---|---|---|---|\n";
     for (std::size_t i = 0; i < plan.openings.size(); ++i) {
         struct Q {
             const char* name;
             std::vector<double> x, e;
+            int converged = 0;  // runs whose blocked error reached its plateau
         };
         Q q[3] = {{"v_f", {}, {}}, {"ratio", {}, {}}, {"S_max", {}, {}}};
         int failed = 0;
@@ -473,6 +492,9 @@ int bench_errors(const StatBenchOptions& o) {
             q[1].e.push_back(d.r.m.ratio.error);
             q[2].x.push_back(d.r.m.s_max);
             q[2].e.push_back(d.r.m.s_max_error);
+            q[0].converged += d.r.flow.plateau;
+            q[1].converged += d.r.m.ratio.error_plateau;
+            q[2].converged += d.r.m.s_max_error_plateau;
         }
         const int runs = static_cast<int>(q[0].x.size());
         csv += "aggregate," + num(plan.openings[i]) + "," + head + "," + std::to_string(runs) +
@@ -490,7 +512,8 @@ int bench_errors(const StatBenchOptions& o) {
                       << (failed ? " (" + std::to_string(failed) + " failed)" : std::string())
                       << " | " << fmt("%.4g", s.mean) << " | " << fmt("%.3g", s.sd) << " | "
                       << fmt("%.3g", err) << " | " << fmt("%.2f", s.sd / err) << " | "
-                      << fmt("%.2f", chi2) << " | " << (honest ? "yes" : "no") << " |\n";
+                      << fmt("%.2f", chi2) << " | " << (honest ? "yes" : "no") << " | "
+                      << x.converged << " of " << runs << " |\n";
             csv += "," + num(s.mean) + "," + num(err) + "," + num(s.sd) + "," + num(chi2) + "," +
                    (honest ? "1" : "0");
         }

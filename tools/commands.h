@@ -26,6 +26,8 @@ struct StatBenchOptions {
     int jobs = 0;                  // threads; 0: the hardware threads
     int seeds = 0;                 // 0: the part's default (convergence 4, errors 16; --quick 2 and 4)
     std::vector<double> openings;  // empty: the part's default
+    std::vector<std::string> remedies;  // convergence: "tc:1e-6", "cutoff:1e-3", "none"; empty: all
+    std::int64_t events = 0;            // errors: collisions in all per run; 0: the scene's
 };
 int bench_convergence(const StatBenchOptions& options);
 int bench_errors(const StatBenchOptions& options);

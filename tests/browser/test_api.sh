@@ -40,11 +40,11 @@ post '{"command":"rate","value":20000}' 200 >/dev/null; [ "$(stat rate_cap)" = "
 e1=$(stat event); sleep 1; e2=$(stat event)
 [ $((e2 - e1)) -le 40000 ] || fail "the rate cap of 20000/s let $((e2 - e1)) collisions through in 1 s"
 post '{"command":"rate","value":0}' 200 >/dev/null
-for kv in "hopper.opening 8" "hopper.sieve_reflect 0.5" "physics.restitution 0.85" "physics.gravity 1.2" "physics.wall_tangential 0.95"; do
+for kv in "hopper.opening 10" "hopper.sieve_reflect 0.5" "physics.restitution 0.85" "physics.gravity 1.2" "physics.wall_tangential 0.95"; do
     set -- $kv
     post "{\"command\":\"set\",\"key\":\"$1\",\"value\":$2}" 200 | grep -q "ok: $1" || fail "set $1"
 done
-[ "$(stat opening)" = "8.0" ] && [ "$(stat sieve_reflect)" = "0.5" ] && [ "$(stat restitution)" = "0.85" ] &&
+[ "$(stat opening)" = "10.0" ] && [ "$(stat sieve_reflect)" = "0.5" ] && [ "$(stat restitution)" = "0.85" ] &&
     [ "$(stat gravity)" = "1.2" ] || fail "the parameters set are not what stats reports"
 post '{"command":"reset"}' 200 | grep -q reset || fail "reset"
 post '{"command":"save","file":"mine.live"}' 200 | grep -q saved || fail "save"

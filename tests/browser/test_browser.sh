@@ -27,7 +27,7 @@ for _ in $(seq 50); do curl -sf "http://127.0.0.1:$port/api/stats" >/dev/null 2>
 api() { local path=$1; shift; curl -sf "http://127.0.0.1:$port$path" "$@"; }
 api /api/command -X POST -d '{"command":"pause"}' >/dev/null
 api /frame.png > "$work/before.png"
-grep -q '"opening": 6.0' <(api /api/stats) || { echo "test_browser: the opening did not start at 6" >&2; exit 1; }
+grep -q '"opening": 9.0' <(api /api/stats) || { echo "test_browser: the opening did not start at 9" >&2; exit 1; }
 chromium --headless --no-sandbox --disable-gpu --disable-quic --no-first-run --disable-background-networking \
          --disable-component-update --disable-sync --user-data-dir="$work/profile" --window-size=1280,900 \
          --virtual-time-budget=5000 --screenshot="$work/page.png" \

@@ -606,7 +606,7 @@ TEST_CASE("live: bad commands get one line each naming the line, the rest still 
     CHECK(r.err.find("line 3: physics.restitution") != std::string::npos);
     CHECK(r.err.find("line 4: ") != std::string::npos);  // would put disks outside the walls
     CHECK(r.out.find("ran 5000 collisions") != std::string::npos);
-    CHECK(r.out.find("opening 6,") != std::string::npos);  // nothing was changed
+    CHECK(r.out.find("opening 9,") != std::string::npos);  // nothing was changed
 }
 
 TEST_CASE("README shows tools/slurm/sweep-array.sh as it is (the file the Slurm test submits)", "[cli]") {
