@@ -95,7 +95,7 @@ int bench_accuracy(const std::filesystem::path& out, int repeats, bool quick) {
     const Measured ref = measure(ref_scene, ref_events, discard);
     std::cout << "Statistics: seed 1 runs against a reference of " << ref_events << " collisions (seed 2; ratio "
               << fmt("%.2f", ref.m.ratio.value) << " +- " << fmt("%.2f", ref.m.ratio.error) << ", " << fmt("%.1f", ref.seconds)
-              << " s)\n\n| collisions | wall s | ratio | its error (batch means) | ratio - reference | L1 distance of P(I) |\n"
+              << " s)\n\n| collisions | wall s | ratio | its error (blocked) | ratio - reference | L1 distance of P(I) |\n"
                  "|---|---|---|---|---|---|\n";
     const std::vector<std::int64_t> lengths =
         quick ? std::vector<std::int64_t>{50000, 100000} : std::vector<std::int64_t>{100000, 300000, 1000000, 3000000};
@@ -129,8 +129,8 @@ int bench_accuracy(const std::filesystem::path& out, int repeats, bool quick) {
         reg_runs.push_back(measure(s, reg_events, discard));
         if (g.kind == Regularise::TC && g.value == 1e-4) p_default = p_at_min(reg_runs.back().m.p_all, s.analysis.i_min);
     }
-    std::cout << "\nRegularisation (" << reg_events << " collisions each after " << discard
-              << " discarded):\n\n| remedy | value | collisions per unit time | regularised fraction | wall s | "
+    std::cout << "\nRegularisation (" << reg_events << " collisions each after the scene's discard: " << discard
+              << " collisions and " << base.run.discard_replacements << " replacement(s) of the disks):\n\n| remedy | value | collisions per unit time | regularised fraction | wall s | "
                  "P(I_min) / P(I_min) at t_c = 1e-4 | ratio |\n|---|---|---|---|---|---|---|\n";
     for (std::size_t k = 0; k < regs.size(); ++k) {
         const Measured& r = reg_runs[k];

@@ -426,15 +426,21 @@ int paper_command(const fs::path& out, bool quick, int jobs, bool quiet) {
     // prediction beside it, for comparison.
     std::string cmp_csv =
         "hopper.opening,flow_velocity,s_max,ratio_simulated,ratio_error,ratio_model,ratio_model_fit,p_v\n";
-    std::vector<double> model_at, model_fit_at;
+    std::vector<double> model_at, model_fit_at, model_lo, model_hi;
     for (const auto& p : pts) {
-        double r = std::nan(""), rf = std::nan("");
+        double r = std::nan(""), rf = std::nan(""), lo = std::nan(""), hi = std::nan("");
         if (p.s_max > 0) {
             if (auto x = ImpulseModel(p.pv, mu, p.s_max, ModelVariant::B).ratio(i_min, true)) r = *x;
             if (auto x = ImpulseModel(p.fit, mu, p.s_max, ModelVariant::B).ratio(i_min, true)) rf = *x;
+            // The model's ratio falls as S_max grows: S_max + its error gives the low end.
+            if (auto x = ImpulseModel(p.pv, mu, p.s_max + p.s_max_err, ModelVariant::B).ratio(i_min, true)) lo = *x;
+            if (auto x = ImpulseModel(p.pv, mu, std::max(0.05, p.s_max - p.s_max_err), ModelVariant::B).ratio(i_min, true))
+                hi = *x;
         }
         model_at.push_back(r);
         model_fit_at.push_back(rf);
+        model_lo.push_back(lo);
+        model_hi.push_back(hi);
         cmp_csv += format_double(p.opening) + "," + format_double(p.v_f) + "," + format_double(p.s_max) + "," +
                    format_double(p.ratio) + "," + format_double(p.ratio_err) + "," +
                    (std::isfinite(r) ? format_double(r) : "") + "," + (std::isfinite(rf) ? format_double(rf) : "") +
@@ -466,7 +472,19 @@ int paper_command(const fs::path& out, bool quick, int jobs, bool quiet) {
              fmt("%.3f", p.s_max) + " | " + fmt("%.3f", p.s_max_err) + " | " + fmt("%.4f", p.freq) + " | " +
              fmt("%.3f", p.aspect) + " | " + fmt("%.0f", p.eps) + " |\n";
     r += "\nFlow velocity v_f in sqrt(g d) (d = 1: the paper's units; its 2.03 and 0.96 are 35.6 and 16.9 cm/s), "
-         "impulses in m sqrt(g d), errors from 20 batch means.\n\n";
+         "impulses in m sqrt(g d), errors blocked over each run (docs/statistics.md says how, and where "
+         "they are too small: v_f and S_max at slow flow).\n\n";
+    {
+        std::string unsteady;
+        for (const auto& p : pts)
+            if (p.summary.find("\"stationary\": false") != std::string::npos)
+                unsteady += (unsteady.empty() ? "" : ", ") + fmt("%g d", p.opening);
+        r += "Stationarity (each run's first against second measured half, |z| > 3 for v_f, <I>, the ratio or "
+             "S_max fails): " +
+             (unsteady.empty() ? std::string("every point passes.")
+                               : "not passed at " + unsteady + " (see `stationarity` in its summary.json).") +
+             "\n\n";
+    }
     r += "## Fig. 1: P(I) collapses at large I and fills up at small I\n\n";
     r += "![Fig. 1](fig1_impulse.png)\n\n![Fig. 1 inset](fig1_ratio.png)\n\n";
     r += "Spread of log10 P(I) between the flow velocities (max - min, mean over bins): " + fmt("%.3f", tail) +
@@ -501,10 +519,12 @@ int paper_command(const fs::path& out, bool quick, int jobs, bool quiet) {
     r += "\nModel at each point's own S_max and measured P(v), against the simulation (model_vs_simulation.csv; "
          "the last column uses the parametric fit of summary.json's speed_fit instead, a Gaussian core and "
          "exponential tail that stays finite at v = 0, for comparison):\n\n";
-    r += "| v_f | S_max | simulated ratio | model ratio | model, fitted P(v) |\n|---|---|---|---|---|\n";
+    r += "| v_f | S_max | simulated ratio | model ratio | model at S_max -+ its error | model, fitted P(v) |\n"
+         "|---|---|---|---|---|---|\n";
     for (std::size_t k = 0; k < pts.size(); ++k)
-        r += "| " + fmt("%.2f", pts[k].v_f) + " | " + fmt("%.2f", pts[k].s_max) + " | " + fmt("%.2f", pts[k].ratio) +
-             " +- " + fmt("%.2f", pts[k].ratio_err) + " | " + fmt("%.2f", model_at[k]) + " | " +
+        r += "| " + fmt("%.2f", pts[k].v_f) + " | " + fmt("%.2f", pts[k].s_max) + " +- " + fmt("%.2f", pts[k].s_max_err) +
+             " | " + fmt("%.2f", pts[k].ratio) + " +- " + fmt("%.2f", pts[k].ratio_err) + " | " +
+             fmt("%.2f", model_at[k]) + " | " + fmt("%.2f", model_hi[k]) + " .. " + fmt("%.2f", model_lo[k]) + " | " +
              fmt("%.2f", model_fit_at[k]) + " |\n";
     for (const auto& p : pts)
         if (!p.pv_measured)
@@ -557,7 +577,8 @@ int paper_command(const fs::path& out, bool quick, int jobs, bool quiet) {
         near_words += (near_words.empty() ? "" : "; ") + std::string("at v_f = ") + fmt("%.2f", pts[best].v_f) +
                       " the model gives " + fmt("%.2f", mod) + " against " + fmt("%.2f", sim) + " (" +
                       (std::isfinite(mod) && sim > 0 ? fmt("%+.0f", 100 * (mod - sim) / sim) + "%" : "-") +
-                      (ok ? ", within 25%)" : ", not within 25%)");
+                      (ok ? ", within 25%" : ", not within 25%") + "; " + fmt("%.2f", model_hi[best]) + " .. " +
+                      fmt("%.2f", model_lo[best]) + " with S_max -+ its error)";
     }
     const bool all_near = near_ok == near_n, all_matched = compared > 0 && matched == compared;
     r += "- *The model predicts the ratio from S_max.* " +
