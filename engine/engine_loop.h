@@ -63,6 +63,13 @@ public:
                 std::ostringstream os;
                 os << "simulated time stopped advancing at t = " << e.time() << " (event "
                    << e.collisions_done_ << ", disk " << i << ")";
+                // The case met in practice: a disk pressed onto a wall by gravity with a normal
+                // speed below what the clock resolves (~1e-16 at t ~ 5) meets the wall again at
+                // the same instant, for ever. A resting state on walls is not implemented; a
+                // larger t_c keeps such disks bouncing at speeds of order g t_c.
+                if (e.pending_[i].kind == EventKind::Wall && e.pending_[i].t_coll <= e.pending_[i].t_cell)
+                    os << ": it has come to rest on wall " << e.pending_[i].partner
+                       << " below the clock's resolution; a larger physics.tc (e.g. 1e-4) keeps it bouncing";
                 throw StallError(os.str());
             }
             e.now_ = t;

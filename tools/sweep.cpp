@@ -16,6 +16,7 @@
 #include "simulate.h"
 #include "output.h"
 #include "results_io.h"
+#include "scene_keys.h"
 
 namespace impulse::cli {
 
@@ -46,7 +47,76 @@ const std::vector<std::string> kSweepColumns = {
     "ratio_error",   "s_max",               "s_max_error",    "frequent_fraction",
     "cluster_aspect", "regularised_fraction", "events",        "events_per_second"};
 
-// sweep.csv from the plan and whatever points have finished. Returns the number missing.
+namespace {
+
+// sweep_seeds.csv: when run.seed is one of the varied keys, the points that differ only in the
+// seed are independent replicas. Each group of them gives a mean and a standard error from the
+// scatter between seeds (sd / sqrt(n)), which holds even where one run's own blocked error is too
+// small (slow flows have episodes longer than a run can average over; docs/statistics.md), and
+// chi2/dof of the runs about their mean with their own errors: about 1 when those are honest.
+void write_seed_replicas(const fs::path& dir, const std::vector<Vary>& vary, const std::vector<std::vector<std::string>>& rows) {
+    std::size_t seed_col = vary.size();
+    for (std::size_t k = 0; k < vary.size(); ++k)
+        if (vary[k].key == "run.seed") seed_col = k;
+    if (seed_col == vary.size()) return;
+    // Quantities with the column of their per-run error (none: no chi2).
+    const std::vector<std::pair<std::string, std::string>> q = {{"flow_velocity", "flow_velocity_error"},
+                                                                {"mean_impulse", ""},
+                                                                {"ratio_peak_min", "ratio_error"},
+                                                                {"s_max", "s_max_error"},
+                                                                {"frequent_fraction", ""}};
+    auto column = [&](const std::string& name) {
+        for (std::size_t k = 0; k < kSweepColumns.size(); ++k)
+            if (kSweepColumns[k] == name) return vary.size() + k;
+        return std::size_t(0);
+    };
+    std::string csv;
+    for (std::size_t k = 0; k < vary.size(); ++k)
+        if (k != seed_col) csv += vary[k].key + ",";
+    csv += "seeds";
+    for (const auto& [name, err] : q) csv += "," + name + "," + name + "_error" + (err.empty() ? "" : "," + name + "_chi2_dof");
+    csv += "\n";
+    std::vector<bool> done(rows.size(), false);
+    for (std::size_t a = 0; a < rows.size(); ++a) {
+        if (done[a]) continue;
+        std::vector<std::size_t> group;
+        for (std::size_t b = a; b < rows.size(); ++b) {
+            bool same = true;
+            for (std::size_t k = 0; k < vary.size() && same; ++k) same = k == seed_col || rows[a][k] == rows[b][k];
+            if (same) {
+                group.push_back(b);
+                done[b] = true;
+            }
+        }
+        for (std::size_t k = 0; k < vary.size(); ++k)
+            if (k != seed_col) csv += rows[a][k] + ",";
+        csv += std::to_string(group.size());
+        for (const auto& [name, err] : q) {
+            std::vector<double> x, e;
+            for (std::size_t g : group) {
+                x.push_back(std::strtod(rows[g][column(name)].c_str(), nullptr));
+                if (!err.empty()) e.push_back(std::strtod(rows[g][column(err)].c_str(), nullptr));
+            }
+            const double n = static_cast<double>(x.size());
+            double mean = 0, ss = 0, chi2 = 0;
+            for (double v : x) mean += v / n;
+            for (std::size_t k = 0; k < x.size(); ++k) {
+                ss += (x[k] - mean) * (x[k] - mean);
+                if (!err.empty()) chi2 += e[k] > 0 ? (x[k] - mean) * (x[k] - mean) / (e[k] * e[k]) : std::nan("");
+            }
+            const bool two = x.size() >= 2;
+            csv += "," + format_double(mean) + "," + (two ? format_double(std::sqrt(ss / (n - 1) / n)) : "");
+            if (!err.empty()) csv += "," + (two && std::isfinite(chi2) ? format_double(chi2 / (n - 1)) : "");
+        }
+        csv += "\n";
+    }
+    write_file_atomic(dir / "sweep_seeds.csv", csv);
+}
+
+}  // namespace
+
+// sweep.csv from the plan and whatever points have finished (and sweep_seeds.csv when the seed is
+// varied). Returns the number missing.
 int merge(const fs::path& dir, bool quiet) {
     const std::string plan = slurp(dir / "sweep.json");
     if (plan.empty()) {
@@ -66,6 +136,7 @@ int merge(const fs::path& dir, bool quiet) {
     for (const auto& v : vary) csv += v.key + ",";
     for (std::size_t k = 0; k < kSweepColumns.size(); ++k) csv += kSweepColumns[k] + (k + 1 < kSweepColumns.size() ? "," : "\n");
     int missing = 0;
+    std::vector<std::vector<std::string>> rows;  // the finished points' fields, as in sweep.csv
     for (const auto& p : points_of(vary)) {
         const fs::path d = dir / p.name;
         if (!completed(d)) {
@@ -73,11 +144,14 @@ int merge(const fs::path& dir, bool quiet) {
             continue;
         }
         const std::string s = slurp(d / "summary.json");
-        for (const auto& set : p.sets) csv += set.substr(set.find('=') + 1) + ",";
-        for (std::size_t k = 0; k < kSweepColumns.size(); ++k)
-            csv += summary_field(s, kSweepColumns[k]) + (k + 1 < kSweepColumns.size() ? "," : "\n");
+        std::vector<std::string> row;
+        for (const auto& set : p.sets) row.push_back(set.substr(set.find('=') + 1));
+        for (const auto& c : kSweepColumns) row.push_back(summary_field(s, c));
+        for (std::size_t k = 0; k < row.size(); ++k) csv += row[k] + (k + 1 < row.size() ? "," : "\n");
+        rows.push_back(std::move(row));
     }
     write_file_atomic(dir / "sweep.csv", csv);
+    write_seed_replicas(dir, vary, rows);
     // The sweep's plot: the ratio against flow velocity, when the points measured both.
     std::vector<RatioPoint> pts;
     const Columns c = read_csv(dir / "sweep.csv");

@@ -50,6 +50,25 @@ int lines(const std::string& s) {
     return n;
 }
 
+// A numeric CSV with a header row, by column (empty fields read as NaN).
+using Columns = std::map<std::string, std::vector<double>>;
+Columns read_csv(const fs::path& path) {
+    std::ifstream in(path);
+    std::string line;
+    std::getline(in, line);
+    std::vector<std::string> names;
+    std::stringstream h(line);
+    for (std::string f; std::getline(h, f, ',');) names.push_back(f);
+    Columns c;
+    while (std::getline(in, line)) {
+        std::stringstream r(line + ",");
+        std::string f;
+        for (std::size_t k = 0; k < names.size() && std::getline(r, f, ','); ++k)
+            c[names[k]].push_back(f.empty() ? std::nan("") : std::strtod(f.c_str(), nullptr));
+    }
+    return c;
+}
+
 // The value of a top-level number in summary.json (enough for the keys we check).
 double json_number(const std::string& json, const std::string& key) {
     std::smatch m;
@@ -298,6 +317,40 @@ TEST_CASE("SIGINT and SIGTERM: outputs complete and marked interrupted, exit 130
         CHECK(fs::exists(out / "impulse.csv"));
         for (const auto& f : fs::directory_iterator(out)) CHECK(f.path().extension() != ".tmp");
         CHECK(lines(slurp(base / "err")) == 1);
+    }
+}
+
+TEST_CASE("a sweep over seeds writes sweep_seeds.csv: the mean and the standard error between seeds", "[cli]") {
+    const fs::path out = scratch("sweep-seeds");
+    REQUIRE(impulse("sweep --vary hopper.opening=9,12 --vary run.seed=1,2,3 --set run.events=60000 "
+                    "--set run.discard=10000 --set run.discard_replacements=0 --set output.movie=false "
+                    "--set output.plots=false -q --jobs 2 --out " + out.string()).code == 0);
+    const Columns runs = read_csv(out / "sweep.csv");
+    const Columns seeds = read_csv(out / "sweep_seeds.csv");
+    REQUIRE(seeds.at("hopper.opening").size() == 2);
+    CHECK(seeds.count("run.seed") == 0);
+    for (std::size_t g = 0; g < 2; ++g) {
+        CHECK(seeds.at("seeds")[g] == 3);
+        // The same numbers from sweep.csv's rows, computed here.
+        for (const std::string q : {"flow_velocity", "ratio_peak_min", "s_max", "mean_impulse"}) {
+            std::vector<double> x, e;
+            for (std::size_t k = 0; k < runs.at("hopper.opening").size(); ++k)
+                if (runs.at("hopper.opening")[k] == seeds.at("hopper.opening")[g]) {
+                    x.push_back(runs.at(q)[k]);
+                    if (q != "mean_impulse") e.push_back(runs.at(q == "ratio_peak_min" ? "ratio_error" : q + "_error")[k]);
+                }
+            REQUIRE(x.size() == 3);
+            const double mean = (x[0] + x[1] + x[2]) / 3;
+            double ss = 0, chi2 = 0;
+            for (std::size_t k = 0; k < 3; ++k) {
+                ss += (x[k] - mean) * (x[k] - mean);
+                if (!e.empty()) chi2 += (x[k] - mean) * (x[k] - mean) / (e[k] * e[k]);
+            }
+            INFO(q);
+            CHECK(seeds.at(q)[g] == Approx(mean).epsilon(1e-12));
+            CHECK(seeds.at(q + "_error")[g] == Approx(std::sqrt(ss / 2 / 3)).epsilon(1e-9));
+            if (!e.empty()) CHECK(seeds.at(q + "_chi2_dof")[g] == Approx(chi2 / 2).epsilon(1e-9));
+        }
     }
 }
 

@@ -6,6 +6,7 @@
 
 #include <cmath>
 
+#include "check.h"
 #include "engine.h"
 
 using namespace impulse;
@@ -24,7 +25,11 @@ std::vector<Case> hard_cases() {
     c.push_back({"narrow opening 2.5 d (jamming)", s});
     s = SceneDef{};
     s.physics.restitution = 0.5;  // collapse-prone: TC regularisation carries it
-    c.push_back({"low restitution mu = 0.5", s});
+    // At mu = 0.5 the default t_c = 1e-6 (chosen for mu = 0.9) lets a disk come to rest on a
+    // funnel wall below the clock's resolution (the clock froze after 1.49e6 collisions: a
+    // resting state on walls is not implemented); t_c = 1e-4 keeps it bouncing.
+    s.physics.tc = 1e-4;
+    c.push_back({"low restitution mu = 0.5, t_c = 1e-4", s});
     s = SceneDef{};
     s.hopper.funnel_angle = 30;  // shallow funnel, closed sieve: the pile comes to rest on it
     s.hopper.opening = 1;
@@ -70,4 +75,24 @@ TEST_CASE("stress: the hard cases for 1e6 collisions each with no invariant brok
 
 TEST_CASE("stress: the hard cases for 1e7 collisions each with no invariant broken", "[stress-long]") {
     stress(10000000);
+}
+
+TEST_CASE("stress: a disk come to rest on a wall below the clock's resolution stops the run, naming the wall",
+          "[stress]") {
+    // mu = 0.5 with t_c = 1e-6: disk 54 ends up pressed onto the right funnel wall with a normal
+    // speed of ~6e-17 and an overlap of -2e-16; its next wall contact is 1e-16 away, below the
+    // clock's resolution at t = 5.4. The run must stop with a stall error that says so, not hang.
+    SceneDef s;
+    s.physics.restitution = 0.5;
+    s.physics.tc = 1e-6;
+    Engine e(s);
+    try {
+        e.run(2000000);
+        FAIL("expected a stall");
+    } catch (const StallError& x) {
+        const std::string m = x.what();
+        INFO(m);
+        CHECK(m.find("simulated time stopped advancing") != std::string::npos);
+        CHECK(m.find("has come to rest on wall") != std::string::npos);
+    }
 }

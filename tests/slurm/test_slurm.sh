@@ -66,7 +66,7 @@ slurmd -f "$SLURM_CONF"
 for _ in $(seq 60); do sinfo -h -o %T 2>/dev/null | grep -qE "idle|mixed" && break; sleep 1; done
 sinfo -h -o %T | grep -qE "idle|mixed" || { echo "test_slurm: the node never came up" >&2; cat "$work"/slurm*.log >&2; exit 1; }
 
-extra="--set run.events=20000 --set run.discard=5000 --set output.movie=false --set output.plots=false"
+extra="--set run.events=20000 --set run.discard=5000 --set run.discard_replacements=0 --set output.movie=false --set output.plots=false"
 cd "$work"
 sbatch --wait --export=ALL,IMPULSE="$impulse",OUT="$work/array",EXTRA="$extra" \
        --chdir="$work" "$src/tools/slurm/sweep-array.sh" >/dev/null
