@@ -83,6 +83,8 @@ void write_measurements(const MeasureResults& m, const SceneDef& scene,
                                             {&m.p_all, &m.p_frequent, &m.p_rare, &m.p_mixed}));
         if (!m.p_wall.centre.empty())
             write_file_atomic(out / "impulse_wall.csv", histogram_csv("i", {"wall"}, {&m.p_wall}));
+        if (!m.p_every.centre.empty())
+            write_file_atomic(out / "impulse_every.csv", histogram_csv("i", {"every"}, {&m.p_every}));
         if (!m.speed_all.centre.empty())
             write_file_atomic(out / "velocity.csv",
                               histogram_csv("v", {"all", "rare_on_frequent"},
@@ -96,10 +98,16 @@ void write_measurements(const MeasureResults& m, const SceneDef& scene,
             .add("ratio_error_converged", m.ratio.error_plateau)
             .add("ratio_error_block", m.ratio.error_block)
             .add("i_peak", m.ratio.i_peak)
+            .add("small_impulse_slope", m.small_slope)
+            .add("small_impulse_slope_error", m.small_slope_error)
             .add("ratio_peak_min_frequent", m.ratio_frequent.value)
             .add("ratio_peak_min_rare", m.ratio_rare.value)
             .add("mean_wall_impulse", m.mean_wall_impulse)
             .add("mean_approach_speed", m.mean_speed);
+        Json below;
+        const char* names[4] = {"1e-3", "1e-6", "1e-9", "1e-12"};
+        for (int k = 0; k < 4; ++k) below.add(names[k], m.fraction_below[k]);
+        s.add("impulse_fraction_below", below);
         Json fit;
         fit.add("v0", m.fit_v0).add("s", m.fit_s).add("v_star", m.fit_v_star)
             .add("data", m.fit_on_rare_on_frequent ? "rare_on_frequent" : "all");

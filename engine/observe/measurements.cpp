@@ -106,6 +106,37 @@ MeasureResults Measurements::results() const {
                 ++part_n[static_cast<int>(d.attribution)];
             }
         r.zero_impulses = r.disk_collisions - nonzero;
+        {
+            // Small impulses: threshold fractions and the log-log slope on 12 log bins.
+            constexpr int kLogBins = 12;
+            const double lo = 1e-3, hi = 3e-2;
+            std::int64_t below[4] = {0, 0, 0, 0}, logbin[kLogBins] = {};
+            for (const auto& d : disk_) {
+                const double i = d.impulse / r.mean_impulse;
+                for (int k = 0; k < 4; ++k) below[k] += i < MeasureResults::kSmallThresholds[k];
+                if (i >= lo && i < hi) ++logbin[std::min(kLogBins - 1, static_cast<int>(std::log(i / lo) / std::log(hi / lo) * kLogBins))];
+            }
+            for (int k = 0; k < 4; ++k) r.fraction_below[k] = static_cast<double>(below[k]) / static_cast<double>(r.disk_collisions);
+            // Weighted least squares of log10 P against log10 i, weights = counts (Poisson:
+            // the variance of log10 of a count n is 1 / (n ln(10)^2)).
+            double sw = 0, sx = 0, sy = 0, sxx = 0, sxy = 0;
+            int used = 0;
+            for (int k = 0; k < kLogBins; ++k) {
+                if (logbin[k] == 0) continue;
+                const double a = lo * std::pow(hi / lo, static_cast<double>(k) / kLogBins);
+                const double b = lo * std::pow(hi / lo, static_cast<double>(k + 1) / kLogBins);
+                const double x = std::log10(std::sqrt(a * b));
+                const double y = std::log10(static_cast<double>(logbin[k]) / (b - a));
+                const double w = static_cast<double>(logbin[k]) * std::log(10.0) * std::log(10.0);
+                sw += w; sx += w * x; sy += w * y; sxx += w * x * x; sxy += w * x * y;
+                ++used;
+            }
+            const double det = sw * sxx - sx * sx;
+            if (used >= 3 && det > 0) {
+                r.small_slope = (sw * sxy - sx * sy) / det;
+                r.small_slope_error = std::sqrt(sw / det);
+            }
+        }
         HistogramBuilder all(cfg_.bins, nonzero);
         std::vector<HistogramBuilder> parts;
         std::vector<RatioBuilder> part_ratio;
@@ -149,6 +180,31 @@ MeasureResults Measurements::results() const {
         r.fit_v0 = fit.v0;
         r.fit_s = fit.s;
         r.fit_v_star = fit.v_star;
+    }
+    if (cfg_.impulses && r.mean_impulse > 0) {
+        // Every collision's impulse in units of the disk-disk <I>.
+        std::vector<double> count(static_cast<std::size_t>(cfg_.bins.count), 0);
+        std::int64_t n = 0;
+        auto add = [&](double I) {
+            ++n;
+            const double i = I / r.mean_impulse;
+            if (!(i >= cfg_.bins.lo) || !(i < cfg_.bins.hi)) return;
+            const double f = cfg_.bins.log ? std::log(i / cfg_.bins.lo) / std::log(cfg_.bins.hi / cfg_.bins.lo)
+                                           : (i - cfg_.bins.lo) / (cfg_.bins.hi - cfg_.bins.lo);
+            count[static_cast<std::size_t>(std::min(cfg_.bins.count - 1, static_cast<int>(f * cfg_.bins.count)))] += 1;
+        };
+        for (const auto& d : disk_) add(d.impulse);
+        for (double I : wall_impulse_) add(I);
+        Histogram& h = r.p_every;
+        h.bins = cfg_.bins;
+        h.samples = n;
+        h.count = count;
+        for (int k = 0; k < cfg_.bins.count; ++k) {
+            const double a = cfg_.bins.edge(k), b = cfg_.bins.edge(k + 1);
+            h.centre.push_back(cfg_.bins.log ? std::sqrt(a * b) : 0.5 * (a + b));
+            h.density.push_back(count[k] / (static_cast<double>(n) * (b - a)));
+            h.error.push_back(std::sqrt(count[k]) / (static_cast<double>(n) * (b - a)));
+        }
     }
     if (cfg_.impulses && !wall_impulse_.empty()) {
         double sum = 0;

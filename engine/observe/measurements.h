@@ -33,9 +33,19 @@ struct MeasureResults {
     Ratio ratio, ratio_frequent, ratio_rare;
     // First against second half of the measured run (stationarity), each with its blocked error.
     HalfComparison mean_impulse_halves, ratio_halves, s_max_halves;
+    // The small-impulse end of P(I) (disk-disk): the fraction of impulses below 1e-3, 1e-6, 1e-9
+    // and 1e-12 <I> (zero impulses included; a finite fraction as the threshold goes to 0 is a
+    // peak at I = 0), and the slope d log P / d log I over [1e-3, 3e-2] <I> with its standard
+    // error (1: P ~ I, no plateau; 0: a plateau).
+    static constexpr double kSmallThresholds[4] = {1e-3, 1e-6, 1e-9, 1e-12};
+    double fraction_below[4] = {0, 0, 0, 0};
+    double small_slope = 0, small_slope_error = 0;
     // Wall and sieve-reflection impulses, in units of their own mean.
     double mean_wall_impulse = 0;
     Histogram p_wall;
+    // Every collision's impulse (disk-disk, wall, sieve reflection) in units of the disk-disk
+    // <I>, normalised over all of them; its errors are counting errors only (sqrt(count)).
+    Histogram p_every;
     // Frequent colliders and clusters.
     double tau_bar = 0, frequent_fraction = 0;
     std::vector<std::int64_t> cluster_count;  // index S (0 unused)
