@@ -66,6 +66,18 @@ TEST_CASE("elastic gas: P(I) = (I/2T) exp(-I^2/4T) and <I> = sqrt(pi T)", "[meas
     // Split parts add up to the whole.
     for (std::size_t k = 0; k < r.p_all.count.size(); ++k)
         CHECK(r.p_frequent.count[k] + r.p_rare.count[k] + r.p_mixed.count[k] == r.p_all.count[k]);
+
+    // The small-impulse end: P(i) ~ i there (d log P / d log i = 1 - I^2 / 2T, within 0.002 of 1
+    // below 3e-2 <I>), and the fraction below 1e-3 <I> is 1 - exp(-I^2/4T) = pi 1e-6 / 4 = 7.9e-7:
+    // at most a handful of the 4e5 impulses; none is zero.
+    INFO("small-impulse slope " << r.small_slope << " +- " << r.small_slope_error);
+    CHECK(r.small_slope_error > 0);
+    CHECK(r.small_slope_error < 0.2);
+    CHECK(std::fabs(r.small_slope - 1) < 4 * r.small_slope_error);
+    CHECK(r.fraction_below[0] < 1e-5);
+    CHECK(r.fraction_below[3] == 0);
+    // No walls: every collision's P(i) is the disk-disk one.
+    for (std::size_t k = 0; k < r.p_all.count.size(); ++k) CHECK(r.p_every.density[k] == Approx(r.p_all.density[k]));
 }
 
 TEST_CASE("a resting chain struck by one disk: primary impulses q^k v", "[measure]") {
