@@ -107,34 +107,43 @@ MeasureResults Measurements::results() const {
             }
         r.zero_impulses = r.disk_collisions - nonzero;
         {
-            // Small impulses: threshold fractions and the log-log slope on 12 log bins.
-            constexpr int kLogBins = 12;
+            // Small impulses: the threshold fractions, and the exponent a of P(i) ~ i^a on
+            // [lo, hi] by maximum likelihood on the raw samples (a fit to binned log densities
+            // is biased where bins are sparse: empty ones must be dropped). For a power law on
+            // [lo, hi], E_a[ln i] = d ln Z / da with Z = (hi^u - lo^u) / u, u = a + 1: the
+            // likelihood equation is E_a[ln i] = mean ln i, E_a rising in a; its error is
+            // 1 / sqrt(n Var_a[ln i]).
             const double lo = 1e-3, hi = 3e-2;
-            std::int64_t below[4] = {0, 0, 0, 0}, logbin[kLogBins] = {};
+            std::int64_t below[4] = {0, 0, 0, 0}, n_in = 0;
+            double sum_log = 0;
             for (const auto& d : disk_) {
                 const double i = d.impulse / r.mean_impulse;
                 for (int k = 0; k < 4; ++k) below[k] += i < MeasureResults::kSmallThresholds[k];
-                if (i >= lo && i < hi) ++logbin[std::min(kLogBins - 1, static_cast<int>(std::log(i / lo) / std::log(hi / lo) * kLogBins))];
+                if (i >= lo && i < hi) {
+                    ++n_in;
+                    sum_log += std::log(i);
+                }
             }
             for (int k = 0; k < 4; ++k) r.fraction_below[k] = static_cast<double>(below[k]) / static_cast<double>(r.disk_collisions);
-            // Weighted least squares of log10 P against log10 i, weights = counts (Poisson:
-            // the variance of log10 of a count n is 1 / (n ln(10)^2)).
-            double sw = 0, sx = 0, sy = 0, sxx = 0, sxy = 0;
-            int used = 0;
-            for (int k = 0; k < kLogBins; ++k) {
-                if (logbin[k] == 0) continue;
-                const double a = lo * std::pow(hi / lo, static_cast<double>(k) / kLogBins);
-                const double b = lo * std::pow(hi / lo, static_cast<double>(k + 1) / kLogBins);
-                const double x = std::log10(std::sqrt(a * b));
-                const double y = std::log10(static_cast<double>(logbin[k]) / (b - a));
-                const double w = static_cast<double>(logbin[k]) * std::log(10.0) * std::log(10.0);
-                sw += w; sx += w * x; sy += w * y; sxx += w * x * x; sxy += w * x * y;
-                ++used;
-            }
-            const double det = sw * sxx - sx * sx;
-            if (used >= 3 && det > 0) {
-                r.small_slope = (sw * sxy - sx * sy) / det;
-                r.small_slope_error = std::sqrt(sw / det);
+            auto mean_log = [&](double a) {
+                const double u = a + 1, la = std::log(lo), lb = std::log(hi);
+                if (std::fabs(u) < 1e-9) return 0.5 * (la + lb);
+                const double pa = std::pow(lo, u), pb = std::pow(hi, u);
+                return (pb * (u * lb - 1) - pa * (u * la - 1)) / (u * (pb - pa));
+            };
+            if (n_in >= 10) {
+                const double target = sum_log / static_cast<double>(n_in);
+                double a0 = -0.999, a1 = 10;
+                if (mean_log(a0) < target && mean_log(a1) > target) {
+                    for (int it = 0; it < 200; ++it) {
+                        const double m = 0.5 * (a0 + a1);
+                        (mean_log(m) < target ? a0 : a1) = m;
+                    }
+                    r.small_slope = 0.5 * (a0 + a1);
+                    const double h = 1e-4;
+                    const double var = (mean_log(r.small_slope + h) - mean_log(r.small_slope - h)) / (2 * h);
+                    r.small_slope_error = var > 0 ? 1 / std::sqrt(static_cast<double>(n_in) * var) : 0;
+                }
             }
         }
         HistogramBuilder all(cfg_.bins, nonzero);

@@ -35,8 +35,8 @@ struct MeasureResults {
     HalfComparison mean_impulse_halves, ratio_halves, s_max_halves;
     // The small-impulse end of P(I) (disk-disk): the fraction of impulses below 1e-3, 1e-6, 1e-9
     // and 1e-12 <I> (zero impulses included; a finite fraction as the threshold goes to 0 is a
-    // peak at I = 0), and the slope d log P / d log I over [1e-3, 3e-2] <I> with its standard
-    // error (1: P ~ I, no plateau; 0: a plateau).
+    // peak at I = 0), and the exponent of P(I) ~ I^a over [1e-3, 3e-2] <I> (maximum likelihood)
+    // with its standard error (1: P ~ I, no plateau; 0: a plateau).
     static constexpr double kSmallThresholds[4] = {1e-3, 1e-6, 1e-9, 1e-12};
     double fraction_below[4] = {0, 0, 0, 0};
     double small_slope = 0, small_slope_error = 0;
