@@ -20,13 +20,21 @@ std::string format_double(double x) {
 
 namespace {
 
+// What an error line quotes of a value: at most 100 characters (a 10 MB value must not make a
+// 10 MB error line), and how long it was when cut.
+std::string shown(const std::string& text) {
+    constexpr std::size_t kMax = 100;
+    if (text.size() <= kMax) return text;
+    return text.substr(0, kMax) + "... (" + std::to_string(text.size()) + " characters)";
+}
+
 std::optional<std::string> parse_double(const std::string& text, double& out) {
     const char* b = text.c_str();
     char* e = nullptr;
     errno = 0;
     const double v = std::strtod(b, &e);
-    if (e == b || *e != '\0') return "expected a number, got '" + text + "'";
-    if (errno == ERANGE || !std::isfinite(v)) return "number out of range: '" + text + "'";
+    if (e == b || *e != '\0') return "expected a number, got '" + shown(text) + "'";
+    if (errno == ERANGE || !std::isfinite(v)) return "number out of range: '" + shown(text) + "'";
     out = v;
     return std::nullopt;
 }
@@ -45,11 +53,13 @@ std::optional<std::string> parse_int(const std::string& text, Int& out) {
     }
     double d = 0;
     if (!parse_double(t, d) && d == std::floor(d) && std::fabs(d) < 9.0e15) {
-        if (d < 0 && std::is_unsigned_v<Int>) return "expected a non-negative integer, got '" + text + "'";
+        if (d < 0 && std::is_unsigned_v<Int>) return "expected a non-negative integer, got '" + shown(text) + "'";
         out = static_cast<Int>(d);
         return std::nullopt;
     }
-    return "expected an integer, got '" + text + "'";
+    if (ec == std::errc::result_out_of_range || (!parse_double(t, d) && std::fabs(d) >= 9.0e15))
+        return "integer out of range: '" + shown(text) + "'";
+    return "expected an integer, got '" + shown(text) + "'";
 }
 
 std::optional<std::string> parse_bool(const std::string& text, bool& out) {
@@ -61,7 +71,7 @@ std::optional<std::string> parse_bool(const std::string& text, bool& out) {
         out = false;
         return std::nullopt;
     }
-    return "expected true or false, got '" + text + "'";
+    return "expected true or false, got '" + shown(text) + "'";
 }
 
 std::string quote(const std::string& s) { return "\"" + s + "\""; }
@@ -103,7 +113,7 @@ SceneKey make_enum_key(std::string name, std::string help, Section SceneDef::*se
                 s.*sec.*mem = v;
                 return std::nullopt;
             }
-        return "expected one of " + choices + ", got '" + text + "'";
+        return "expected one of " + choices + ", got '" + shown(text) + "'";
     };
     k.get = [sec, mem, names](const SceneDef& s) -> std::string {
         for (auto& [n, v] : names)
@@ -294,7 +304,7 @@ const SceneKey* find_scene_key(const std::string& name) {
 std::optional<ValidationError> set_scene_key(SceneDef& scene, const std::string& name,
                                              const std::string& text) {
     const SceneKey* k = find_scene_key(name);
-    if (!k) return ValidationError{name, "unknown key (see `impulse run --help` for the list)"};
+    if (!k) return ValidationError{shown(name), "unknown key (see `impulse run --help` for the list)"};
     if (auto err = k->set(scene, text)) return ValidationError{name, *err};
     return std::nullopt;
 }

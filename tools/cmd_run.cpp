@@ -27,8 +27,9 @@ std::string scene_keys_help() {
 void add_run_command(CLI::App& app, int& exit_code) {
     struct Args {
         SceneSource src;
-        std::int64_t events = -1;
-        std::uint64_t seed = 0;
+        // As text: the scene's own parser reads them (run.events, run.seed), so an overflow or a
+        // negative seed is refused as it is in a scene file, never wrapped or capped.
+        std::string events, seed;
         std::string out = "out";
         bool quiet = false;
         std::int64_t checkpoint_every = 0;
@@ -93,8 +94,8 @@ void add_run_command(CLI::App& app, int& exit_code) {
             return;
         }
         SceneSource src = args->src;
-        if (events->count()) src.sets.push_back("run.events=" + std::to_string(args->events));
-        if (seed->count()) src.sets.push_back("run.seed=" + std::to_string(args->seed));
+        if (events->count()) src.sets.push_back("run.events=" + args->events);
+        if (seed->count()) src.sets.push_back("run.seed=" + args->seed);
         if (trajectory->count()) src.sets.push_back("output.trajectory=" + args->trajectory);
         SceneResult res = load_scene(src);
         if (!res.error.empty()) {

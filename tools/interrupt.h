@@ -6,6 +6,9 @@
 
 namespace impulse::cli {
 
+// Installed first thing in main for the commands that poll it (run, sweep, paper, live), so
+// that a signal at any moment after start-up ends in outputs marked interrupted; again by those
+// commands themselves (harmless). A signal ignored on entry is left ignored.
 void install_interrupt_handlers();
 // The signal that asked us to stop, or 0.
 int interrupt_signal();

@@ -1,14 +1,21 @@
 // impulse: event-driven simulation of dense granular flow through a 2D hopper.
 // Exit codes: 0 success, 1 runtime failure, 2 bad usage or bad scene .
+#include <cstring>
 #include <iostream>
 
 #include "commands.h"
+#include "interrupt.h"
 
 #ifndef IMPULSE_VERSION
 #define IMPULSE_VERSION "dev"
 #endif
 
 int main(int argc, char** argv) {
+    // Before anything else (parsing, the scene, the GL context): the long-running commands end
+    // in outputs marked interrupted whenever SIGINT or SIGTERM comes.
+    if (argc > 1)
+        for (const char* c : {"run", "sweep", "paper", "live"})
+            if (std::strcmp(argv[1], c) == 0) impulse::cli::install_interrupt_handlers();
     CLI::App app{
         "impulse: exact event-driven simulation of inelastic hard disks flowing through a 2D "
         "hopper (Ferguson, Fisher & Chakraborty, EPL 66, 277 (2004)). Units: disk diameter = "

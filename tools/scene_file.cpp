@@ -1,7 +1,10 @@
 #include "scene_file.h"
 
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <cstdio>
+#include <filesystem>
+#include <iterator>
 #include <fstream>
 #include <sstream>
 
@@ -57,15 +60,40 @@ SceneResult load_text(const std::string& text, const std::string& file,
 
 }  // namespace
 
+// The scene file's text, or an error. Only a regular file is read, and at most kMaxSceneBytes of
+// it: a directory, a FIFO (open() would block), a device such as /dev/zero (endless) or a huge
+// file is refused by what it is before anything is read. A NUL byte is refused (it would cut the
+// value it sits in short); a UTF-8 byte-order mark at the start is dropped, as editors write one.
+constexpr std::uintmax_t kMaxSceneBytes = 1 << 20;
+
+std::string read_scene_file(const std::string& file, std::string& text) {
+    namespace fs = std::filesystem;
+    std::error_code ec;
+    const fs::file_status st = fs::status(file, ec);
+    if (ec || !fs::exists(st)) return file + ": no such scene file";
+    if (fs::is_directory(st)) return file + ": is a directory, not a scene file";
+    if (!fs::is_regular_file(st))
+        return file + ": is not a regular file (a FIFO, a device or a socket); give a scene file";
+    const std::uintmax_t size = fs::file_size(file, ec);
+    if (ec) return file + ": cannot read the scene file";
+    if (size > kMaxSceneBytes)
+        return file + ": is " + std::to_string(size) + " bytes; a scene file is at most 1 MiB";
+    std::ifstream in(file, std::ios::binary);
+    if (!in) return file + ": cannot read the scene file";
+    text.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+    if (text.size() > kMaxSceneBytes) return file + ": grew past 1 MiB while being read";
+    if (text.rfind("\xEF\xBB\xBF", 0) == 0) text.erase(0, 3);
+    if (const auto nul = text.find('\0'); nul != std::string::npos) {
+        const auto line = 1 + std::count(text.begin(), text.begin() + static_cast<std::ptrdiff_t>(nul), '\n');
+        return file + ":" + std::to_string(line) + ": a NUL byte: not a text file";
+    }
+    return {};
+}
+
 SceneResult load_scene(const SceneSource& src) {
     std::string text;
-    if (!src.file.empty()) {
-        std::ifstream in(src.file);
-        if (!in) return {SceneDef{}, printable(src.file + ": cannot read the scene file")};
-        std::stringstream buf;
-        buf << in.rdbuf();
-        text = buf.str();
-    }
+    if (!src.file.empty())
+        if (auto err = read_scene_file(src.file, text); !err.empty()) return {SceneDef{}, printable(err)};
     SceneResult r = load_text(text, src.file, src.sets);
     r.error = printable(r.error);
     return r;

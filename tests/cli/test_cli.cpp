@@ -4,6 +4,7 @@
 
 #include <catch2/catch.hpp>
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
@@ -318,6 +319,44 @@ TEST_CASE("SIGINT and SIGTERM: outputs complete and marked interrupted, exit 130
         for (const auto& f : fs::directory_iterator(out)) CHECK(f.path().extension() != ".tmp");
         CHECK(lines(slurp(base / "err")) == 1);
     }
+}
+
+TEST_CASE("signals at every moment of start-up: nothing half-written, and once main runs a summary marked interrupted",
+          "[cli]") {
+    // How long the binary takes to reach main and return (loading its shared libraries): a
+    // signal before that meets the default action, since no code of ours runs yet.
+    const auto t0 = std::chrono::steady_clock::now();
+    REQUIRE(impulse("--version").code == 0);
+    const double to_main = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    for (auto [sig, code] : {std::pair{"INT", 130}, std::pair{"TERM", 143}})
+        for (int k = 1; k <= 10; ++k) {
+            const double delay = 0.05 * k;
+            INFO(sig << " after " << delay << " s (main reached after about " << to_main << " s)");
+            const fs::path out = scratch(std::string("early-") + sig + std::to_string(k));
+            const std::string cmd = std::string("timeout --preserve-status -s ") + sig + " " + std::to_string(delay) +
+                                    " " + IMPULSE_BIN + " run --events 1000000000 --set run.discard=1000 " +
+                                    "--set run.discard_replacements=0 -q --out " + out.string() + " 2>/dev/null";
+            const int status = std::system(cmd.c_str());
+            CHECK(WEXITSTATUS(status) == code);
+            if (fs::exists(out)) {
+                for (const auto& f : fs::directory_iterator(out)) CHECK(f.path().extension() != ".tmp");
+                const std::string s = slurp(out / "summary.json");
+                CHECK(s.find("\"interrupted\": true") != std::string::npos);
+            } else {
+                CHECK(delay < 2 * to_main + 0.05);  // only before our code ran can nothing be written
+            }
+        }
+    // A signal ignored on entry stays ignored (nohup, a background job): INT does nothing, TERM ends it.
+    const fs::path out = scratch("ignored-int");
+    const fs::path script = scratch("ignored-int-script") += ".sh";
+    std::ofstream(script) << "trap '' INT\n"
+                          << IMPULSE_BIN << " run --events 1000000000 --set run.discard=1000 "
+                          << "--set run.discard_replacements=0 -q --out " << out.string() << " 2>/dev/null &\n"
+                          << "pid=$!\nsleep 0.8\nkill -INT $pid\nsleep 0.8\n"
+                          << "kill -0 $pid && kill -TERM $pid\nwait $pid\n";
+    const int status = std::system(("timeout 60 bash " + script.string()).c_str());
+    CHECK(WEXITSTATUS(status) == 143);
+    CHECK(json_number(slurp(out / "summary.json"), "signal") == 15);
 }
 
 TEST_CASE("a sweep over seeds writes sweep_seeds.csv: the mean and the standard error between seeds", "[cli]") {
