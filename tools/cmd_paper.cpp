@@ -1,4 +1,5 @@
 // impulse paper [--out DIR] [--quick] [--jobs J] [--quiet]
+// (impulse paper --study NAME ...: cmd_paper_study.cpp.)
 // Every figure of the paper from one command: a flow-velocity sweep over hopper openings
 // (2e6 events each, 1.5e5 discarded, as in the paper; --quick: 2e5 and 3e4, fewer points, for
 // CI), then Fig. 1 (P(I) for every flow velocity, ratio against v_f with its extrapolation),
@@ -606,17 +607,34 @@ int paper_command(const fs::path& out, bool quick, int jobs, bool quiet) {
 
 void add_paper_command(CLI::App& app, int& exit_code) {
     struct Args {
-        std::string out = "paper";
+        std::string out;  // default: paper, or the study's name
+        std::string study;
         bool quick = false, quiet = false;
         int jobs = 0;
     };
     auto a = std::make_shared<Args>();
     CLI::App* p = app.add_subcommand("paper", "Regenerate every figure of the paper, with report.md");
-    p->add_option("--out", a->out, "output folder (default paper)");
+    p->add_option("--out", a->out, "output folder (default paper, or the study's name)");
+    p->add_option("--study", a->study, "run a study instead of the figures: small-impulses (the paper's small-impulse "
+                                       "statements tested, log-binned P(I) down to where flow stops)");
     p->add_flag("--quick", a->quick, "short runs and 3 flow velocities (for CI; not a result)");
     p->add_option("--jobs,-j", a->jobs, "points run at once (default: the number of cores)")->check(CLI::Range(1, 1024));
     p->add_flag("--quiet,-q", a->quiet, "print nothing but errors");
-    p->callback([a, &exit_code] { exit_code = paper_command(a->out, a->quick, a->jobs, a->quiet); });
+    p->callback([a, &exit_code] {
+        if (a->study.empty()) {
+            exit_code = paper_command(a->out.empty() ? "paper" : a->out, a->quick, a->jobs, a->quiet);
+            return;
+        }
+        const auto& names = paper_studies();
+        if (std::find(names.begin(), names.end(), a->study) == names.end()) {
+            std::string valid;
+            for (const auto& n : names) valid += (valid.empty() ? "" : ", ") + n;
+            std::cerr << "impulse: paper --study " << a->study << ": unknown study; valid studies: " << valid << "\n";
+            exit_code = 2;
+            return;
+        }
+        exit_code = paper_study_command(a->study, a->out.empty() ? a->study : a->out, a->quick, a->jobs, a->quiet);
+    });
 }
 
 }  // namespace impulse::cli

@@ -3,6 +3,7 @@
 #pragma once
 #include <CLI/CLI.hpp>
 #include <filesystem>
+#include <string>
 #include <vector>
 
 namespace impulse::cli {
@@ -31,6 +32,10 @@ struct StatBenchOptions {
 };
 int bench_convergence(const StatBenchOptions& options);
 int bench_errors(const StatBenchOptions& options);
+
+// impulse paper --study NAME (cmd_paper_study.cpp): the studies by name, and one run.
+const std::vector<std::string>& paper_studies();
+int paper_study_command(const std::string& study, const std::filesystem::path& out, bool quick, int jobs, bool quiet);
 
 // The scene keys with unit, default and help, for --help footers and README.
 std::string scene_keys_help();

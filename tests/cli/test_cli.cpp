@@ -543,6 +543,48 @@ TEST_CASE("paper --quick writes every figure as a PNG, report.md names them and 
     CHECK(again.out.find("0 to run") != std::string::npos);
 }
 
+TEST_CASE("paper --study small-impulses --quick writes its figures, one table row per point and a verdict per claim", "[cli]") {
+    const fs::path out = scratch("study");
+    const Result r = impulse("paper --study small-impulses --quick -q --out " + out.string());
+    REQUIRE(r.code == 0);
+    const std::string report = slurp(out / "report.md");
+    for (const char* f : {"small_a_impulse.png", "small_b_every.png", "small_c_ratio.png", "small_d_clusters.png"}) {
+        INFO(f);
+        CHECK(is_png(out / f));
+        CHECK(report.find(std::string("(") + f + ")") != std::string::npos);
+    }
+    // One table row per point: the quick study runs openings 14.5, 9 and 7 at sieve p = 0.4.
+    int rows = 0;
+    for (const char* o : {"14.5", "9", "7"}) {
+        INFO(o);
+        const std::string row = std::string("| ") + o + " | 0.4 | ";
+        int n = 0;
+        for (auto at = report.find(row); at != std::string::npos; at = report.find(row, at + 1)) ++n;
+        CHECK(n == 1);
+        rows += n;
+        CHECK(fs::exists(out / (std::string("hopper.opening=") + (o == std::string("9") ? "9.0" : o == std::string("7") ? "7.0" : o) +
+                                ",hopper.sieve_reflect=0.4") / "impulse_every.csv"));
+    }
+    CHECK(rows == 3);
+    // Each claim, (i) to (v), with exactly one verdict on its line.
+    const std::regex verdict(R"(\*\*(not reproduced|reproduced)\*\*)");
+    for (const char* claim : {"- (i) ", "- (ii) ", "- (iii) ", "- (iv) ", "- (v) "}) {
+        INFO(claim);
+        const auto at = report.find(claim);
+        REQUIRE(at != std::string::npos);
+        const std::string line = report.substr(at, report.find('\n', at) - at);
+        const auto n = std::distance(std::sregex_iterator(line.begin(), line.end(), verdict), std::sregex_iterator());
+        CHECK(n == 1);
+    }
+}
+
+TEST_CASE("paper --study with an unknown name exits 2 naming the valid studies", "[cli]") {
+    const Result r = impulse("paper --study nonsense --out " + scratch("study-bad").string());
+    CHECK(r.code == 2);
+    CHECK(lines(r.err) == 1);
+    CHECK(r.err.find("small-impulses") != std::string::npos);
+}
+
 TEST_CASE("checkpoint: a run interrupted and resumed gives the same summary, histograms, frames and movie, bit for bit", "[cli]") {
     const std::string args = "--events 600000 --set run.discard=50000 --set run.discard_replacements=0 --set output.frames=true "
                              "--set output.frame_every=50 --set output.height=256 --checkpoint-every 100000 -q";
