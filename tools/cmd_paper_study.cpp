@@ -248,7 +248,8 @@ double rank_correlation(const std::vector<double>& x, const std::vector<double>&
         sxx += (rx[k] - mx) * (rx[k] - mx);
         syy += (ry[k] - my) * (ry[k] - my);
     }
-    return sxx > 0 && syy > 0 ? sxy / std::sqrt(sxx * syy) : std::nan("");
+    // Ranks differ by at least 1/2 unless all tie: below that the sums are rounding (all equal).
+    return sxx > 0.1 && syy > 0.1 ? sxy / std::sqrt(sxx * syy) : std::nan("");
 }
 
 std::string pm(double v, double e, const char* f = "%.3f") { return fmt(f, v) + " ± " + fmt(f, e); }
