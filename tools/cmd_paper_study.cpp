@@ -498,7 +498,8 @@ int paper_study_command(const std::string& study, const fs::path& out, bool quic
     r += "- (iv) *Counting every collision (walls and sieve included) instead of disk-disk only.* The plateau of "
          "(i) with every collision: " +
          verdict(plateau_every) + ". At the slowest point the exponent over [1e-3, 3e-2] <I>, fitted the same way "
-         "to both histograms (count-weighted least squares of log P), is " +
+         "to both histograms (count-weighted least squares of log P over the bins with counts; dropping empty "
+         "bins biases it, alike for both, so it serves this comparison only), is " +
          pm(s_every.a, s_every.error) + " for every collision against " + pm(s_all.a, s_all.error) +
          " for disk-disk only (" + (differ ? "different by more than 2 sigma" : "the same within 2 sigma") +
          "); the fraction of collisions in the bins below 1e-3 <I> is " + fmt("%.3g", low_every) + " against " +
