@@ -81,10 +81,4 @@ void run_jobs(std::size_t count, int threads, const std::function<void(std::size
     for (auto& th : pool) th.join();
 }
 
-std::string fmt(const char* format, double v) {
-    char b[64];
-    std::snprintf(b, sizeof b, format, v);
-    return b;
-}
-
 }  // namespace impulse::cli

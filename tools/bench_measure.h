@@ -48,7 +48,5 @@ SeedStats seed_stats(const std::vector<double>& values);
 // must not share mutable state; an exception escaping a job ends the program, so catch inside.
 void run_jobs(std::size_t count, int threads, const std::function<void(std::size_t)>& job);
 
-// printf-style formatting of one number.
-std::string fmt(const char* format, double v);
 
 }  // namespace impulse::cli

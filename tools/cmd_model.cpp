@@ -32,12 +32,6 @@ namespace {
 
 namespace fs = std::filesystem;
 
-std::string fmt(const char* f, double a) {
-    char b[64];
-    std::snprintf(b, sizeof b, f, a);
-    return b;
-}
-
 struct FromRun {
     ApproachSpeeds speeds;
     SpeedDistribution fit, fit_flux;  // the parametric form fitted, and v times it

@@ -37,12 +37,6 @@ namespace {
 
 namespace fs = std::filesystem;
 
-std::string fmt(const char* f, double a) {
-    char b[64];
-    std::snprintf(b, sizeof b, f, a);
-    return b;
-}
-
 struct PaperPlan {
     std::vector<double> openings;
     double fast = 0, slow = 0;     // Fig. 2a (v_f near 2.03) and 2b (near 0.96)

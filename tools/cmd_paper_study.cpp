@@ -32,12 +32,6 @@ namespace {
 
 namespace fs = std::filesystem;
 
-std::string fmt(const char* f, double a) {
-    char b[64];
-    std::snprintf(b, sizeof b, f, a);
-    return b;
-}
-
 struct StudyPoint {
     double opening = 0, sieve = 0.4;
     std::int64_t events = 0;

@@ -110,4 +110,10 @@ std::string Json::str(int indent) const {
     return o + std::string(static_cast<std::size_t>(indent), ' ') + "}";
 }
 
+std::string fmt(const char* format, double v) {
+    char b[64];
+    std::snprintf(b, sizeof b, format, v);
+    return b;
+}
+
 }  // namespace impulse::cli

@@ -36,4 +36,7 @@ private:
 
 std::string json_quote(const std::string& s);
 
+// One number through a printf format ("%.3f"), for tables and reports.
+std::string fmt(const char* format, double v);
+
 }  // namespace impulse::cli

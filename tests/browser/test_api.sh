@@ -14,7 +14,12 @@ cleanup() {
 trap cleanup EXIT
 fail() { echo "test_api: $*" >&2; exit 1; }
 start() {
+    # Job control on: a non-interactive shell starts background jobs with SIGINT ignored, and
+    # impulse keeps a signal ignored on entry ignored (as nohup expects), so the SIGINT test
+    # below needs the server started with the default action.
+    set -m
     "$impulse" live --serve "127.0.0.1:$port" --out "$work/live" -q --set output.height=300 &
+    set +m
     server=$!
     for _ in $(seq 50); do curl -sf "http://127.0.0.1:$port/api/stats" >/dev/null 2>&1 && return; sleep 0.1; done
     fail "the server did not come up"

@@ -359,6 +359,46 @@ TEST_CASE("signals at every moment of start-up: nothing half-written, and once m
     CHECK(json_number(slurp(out / "summary.json"), "signal") == 15);
 }
 
+TEST_CASE("hostile scene paths and values: refused in one short line before anything runs, no folder left", "[cli]") {
+    const fs::path dir = scratch("hostile");
+    fs::create_directories(dir);
+    const fs::path fifo = dir / "fifo.toml", nul = dir / "nul.toml", big = dir / "big.toml";
+    REQUIRE(std::system(("mkfifo " + fifo.string()).c_str()) == 0);
+    std::ofstream(nul, std::ios::binary) << std::string("[particles]\ncount = 5\0 00\n", 26);
+    std::ofstream(big) << "# " << std::string(2 << 20, 'x') << "\n";
+    // A value of 900 000 characters (under the 1 MiB cap; a command-line argument cannot be that long).
+    const fs::path huge = dir / "huge.toml";
+    std::ofstream(huge) << "[hopper]\nopening = \"" << std::string(900000, '7') << "\"\n";
+    struct Case {
+        std::string args, says;
+    };
+    const std::vector<Case> cases = {
+        {"run " + dir.string(), "is a directory"},
+        {"run " + fifo.string(), "not a regular file"},  // open() would block on a FIFO
+        {"run /dev/zero", "not a regular file"},         // endless
+        {"run " + big.string(), "at most 1 MiB"},
+        {"run " + nul.string(), "NUL byte"},
+        {"run --events 99999999999999999999", "out of range"},
+        {"run --seed -5", "non-negative"},
+        {"run " + huge.string(), "(900000 characters)"},
+    };
+    for (const Case& c : cases) {
+        const fs::path out = scratch("hostile-out");
+        INFO(c.args.substr(0, 80));
+        const Result r = impulse(c.args + " -q --out " + out.string());
+        CHECK(r.code == 2);
+        CHECK(lines(r.err) == 1);
+        CHECK(r.err.size() < 400);
+        CHECK(r.err.find(c.says) != std::string::npos);
+        CHECK_FALSE(fs::exists(out));
+    }
+    // A UTF-8 byte-order mark is what some editors write first: accepted.
+    const fs::path bom = dir / "bom.toml", out = scratch("hostile-bom");
+    std::ofstream(bom) << "\xEF\xBB\xBF[hopper]\nopening = 10\n";
+    REQUIRE(impulse("run " + bom.string() + " " + kShort + " --out " + out.string()).code == 0);
+    CHECK(slurp(out / "scene.resolved.toml").find("opening = 10.0") != std::string::npos);
+}
+
 TEST_CASE("a sweep over seeds writes sweep_seeds.csv: the mean and the standard error between seeds", "[cli]") {
     const fs::path out = scratch("sweep-seeds");
     REQUIRE(impulse("sweep --vary hopper.opening=9,12 --vary run.seed=1,2,3 --set run.events=60000 "
@@ -635,7 +675,9 @@ TEST_CASE("checkpoint: a run interrupted and resumed gives the same summary, his
     // last checkpoint, so the outcome does not depend on timing).
     const fs::path base = scratch("ckpt-io");
     fs::create_directories(base);
-    const std::string start = std::string(IMPULSE_BIN) + " run " + args + " --out " + cut.string() + " 2> " +
+    // set -m: with job control the background job keeps SIGINT's default action (without it a
+    // non-interactive shell starts it with SIGINT ignored, which impulse leaves ignored).
+    const std::string start = std::string("set -m; ") + IMPULSE_BIN + " run " + args + " --out " + cut.string() + " 2> " +
                               (base / "err").string() + " & pid=$!; while [ ! -f " + (cut / "checkpoint.bin").string() +
                               " ]; do sleep 0.02; done; kill -INT $pid; wait $pid";
     const int status = std::system(("bash -c '" + start + "'").c_str());
@@ -673,7 +715,7 @@ TEST_CASE("checkpoint: a damaged checkpoint or a scene beside --resume is refuse
     CHECK(lines(r.err) == 1);
     // A real checkpoint cut short.
     const fs::path run = scratch("ckpt-trunc");
-    const std::string start = std::string(IMPULSE_BIN) + " run --events 100000000 --set run.discard=1000 --set run.discard_replacements=0 " +
+    const std::string start = std::string("set -m; ") + IMPULSE_BIN + " run --events 100000000 --set run.discard=1000 --set run.discard_replacements=0 " +
                               "--set output.movie=false --checkpoint-every 100000 -q --out " + run.string() +
                               " 2>/dev/null & pid=$!; while [ ! -f " + (run / "checkpoint.bin").string() +
                               " ]; do sleep 0.02; done; kill -INT $pid; wait $pid";
