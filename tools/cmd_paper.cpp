@@ -182,19 +182,6 @@ render::PlotSpec impulse_point_plot(const PointResult& p, double i_min, const st
     return impulse_plot(m, i_min, title);
 }
 
-std::vector<std::int64_t> cluster_counts(const fs::path& dir) {
-    const Columns c = read_csv(dir / "clusters.csv");
-    std::vector<std::int64_t> count;
-    if (!c.count("s")) return count;
-    const auto& s = c.at("s");
-    const auto& n = c.at("count");
-    std::int64_t top = 0;
-    for (double v : s) top = std::max(top, static_cast<std::int64_t>(v));
-    count.assign(static_cast<std::size_t>(top + 1), 0);
-    for (std::size_t k = 0; k < s.size(); ++k) count[static_cast<std::size_t>(s[k])] = static_cast<std::int64_t>(n[k]);
-    return count;
-}
-
 int paper_command(const fs::path& out, bool quick, int jobs, bool quiet) {
     const auto t_start = std::chrono::steady_clock::now();
     const PaperPlan plan = plan_for(quick);

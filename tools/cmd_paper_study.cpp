@@ -173,19 +173,6 @@ Line weighted_line(const std::vector<double>& x, const std::vector<double>& y, c
     return l;
 }
 
-std::vector<std::int64_t> cluster_counts(const fs::path& dir) {
-    const Columns c = read_csv(dir / "clusters.csv");
-    std::vector<std::int64_t> count;
-    if (!c.count("s")) return count;
-    const auto& s = c.at("s");
-    const auto& n = c.at("count");
-    std::int64_t top = 0;
-    for (double v : s) top = std::max(top, static_cast<std::int64_t>(v));
-    count.assign(static_cast<std::size_t>(top + 1), 0);
-    for (std::size_t k = 0; k < s.size(); ++k) count[static_cast<std::size_t>(s[k])] = static_cast<std::int64_t>(n[k]);
-    return count;
-}
-
 // A second hump of S P(S): a local maximum at S > 2 S_max over bins of at least 20 counts, the
 // bins those of the cluster figure (single sizes to 10, then widths 2 to 20, 5 to 50, 10 beyond).
 // Returns its S, or NaN when there is none.

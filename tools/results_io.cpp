@@ -1,5 +1,6 @@
 #include "results_io.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -107,6 +108,19 @@ std::string read_approach_speeds(const std::filesystem::path& dir, ApproachSpeed
     s.rare_on_frequent_collisions = n_mixed;
     if (!(s.collisions > 0)) return f.string() + ": no collisions";
     return "";
+}
+
+std::vector<std::int64_t> cluster_counts(const std::filesystem::path& dir) {
+    const Columns c = read_csv(dir / "clusters.csv");
+    std::vector<std::int64_t> count;
+    if (!c.count("s")) return count;
+    const auto& s = c.at("s");
+    const auto& n = c.at("count");
+    std::int64_t top = 0;
+    for (double v : s) top = std::max(top, static_cast<std::int64_t>(v));
+    count.assign(static_cast<std::size_t>(top + 1), 0);
+    for (std::size_t k = 0; k < s.size(); ++k) count[static_cast<std::size_t>(s[k])] = static_cast<std::int64_t>(n[k]);
+    return count;
 }
 
 }  // namespace impulse::cli

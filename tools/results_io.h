@@ -1,6 +1,7 @@
 // Reading back what runs wrote: whole files, summary.json fields, and CSV columns. For sweep,
 // merge and paper, which combine finished run folders (and for nothing on a run's hot path).
 #pragma once
+#include <cstdint>
 #include <filesystem>
 #include <map>
 #include <string>
@@ -20,6 +21,10 @@ double summary_nested(const std::string& json, const std::string& object, const 
 // A CSV with a header row and numeric cells: columns by name. Empty when unreadable.
 using Columns = std::map<std::string, std::vector<double>>;
 Columns read_csv(const std::filesystem::path& p);
+
+// A run folder's clusters.csv as counts indexed by cluster size S (index 0 unused); empty when
+// the file is missing.
+std::vector<std::int64_t> cluster_counts(const std::filesystem::path& dir);
 
 // A run's approach speeds |g_n| of disk-disk collisions (velocity.csv: equal bins over
 // [0, 8 <v>], counts for all collisions and for a rare disk hitting a frequent one). `count` is

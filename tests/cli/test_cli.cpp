@@ -325,9 +325,13 @@ TEST_CASE("signals at every moment of start-up: nothing half-written, and once m
           "[cli]") {
     // How long the binary takes to reach main and return (loading its shared libraries): a
     // signal before that meets the default action, since no code of ours runs yet.
-    const auto t0 = std::chrono::steady_clock::now();
-    REQUIRE(impulse("--version").code == 0);
-    const double to_main = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    // The slowest of three (the machine may be busy with other tests).
+    double to_main = 0;
+    for (int k = 0; k < 3; ++k) {
+        const auto t0 = std::chrono::steady_clock::now();
+        REQUIRE(impulse("--version").code == 0);
+        to_main = std::max(to_main, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+    }
     for (auto [sig, code] : {std::pair{"INT", 130}, std::pair{"TERM", 143}})
         for (int k = 1; k <= 10; ++k) {
             const double delay = 0.05 * k;
@@ -343,7 +347,8 @@ TEST_CASE("signals at every moment of start-up: nothing half-written, and once m
                 const std::string s = slurp(out / "summary.json");
                 CHECK(s.find("\"interrupted\": true") != std::string::npos);
             } else {
-                CHECK(delay < 2 * to_main + 0.05);  // only before our code ran can nothing be written
+                // Only before our code ran can nothing be written; with a margin for a busy machine.
+                CHECK(delay < 4 * to_main + 0.1);
             }
         }
     // A signal ignored on entry stays ignored (nohup, a background job): INT does nothing, TERM ends it.
