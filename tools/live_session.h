@@ -279,7 +279,7 @@ private:
             if (!sr.error.empty()) throw std::runtime_error("load: " + sr.error);
             auto e = std::make_unique<Engine>(sr.scene);
             e->load(r);
-            r.section("end");
+            r.end();
             engine_ = std::move(e);
             reset_statistics();
         } catch (const CheckpointError& err) {

@@ -374,7 +374,7 @@ int simulate(const SceneDef& scene, const SimulateOptions& opt) {
     if (!opt.resume.empty()) {
         try {
             for (Observer* o : observers) o->load(resume);
-            resume.section("end");
+            resume.end();
         } catch (const CheckpointError& e) {
             std::cerr << "impulse: " << (opt.out / "checkpoint.bin").string() << ": " << e.what() << "\n";
             return 2;
@@ -583,11 +583,18 @@ int simulate(const SceneDef& scene, const SimulateOptions& opt) {
 
 std::string read_checkpoint(const std::filesystem::path& dir, std::string& scene_toml, std::string& bytes) {
     const std::filesystem::path f = dir / "checkpoint.bin";
+    std::error_code ec;
+    const auto st = std::filesystem::status(f, ec);
+    if (ec || !std::filesystem::exists(st))
+        return f.string() + ": no checkpoint here (run with --checkpoint-every N to make one)";
+    // Only a regular file, and only as many bytes as it has: /dev/zero would be read for ever.
+    if (!std::filesystem::is_regular_file(st)) return f.string() + ": not a regular file";
+    const std::uintmax_t size = std::filesystem::file_size(f, ec);
     std::ifstream in(f, std::ios::binary);
-    if (!in) return f.string() + ": no checkpoint here (run with --checkpoint-every N to make one)";
-    std::stringstream ss;
-    ss << in.rdbuf();
-    bytes = ss.str();
+    if (ec || !in) return f.string() + ": cannot read the checkpoint";
+    bytes.assign(static_cast<std::size_t>(size), '\0');
+    in.read(bytes.data(), static_cast<std::streamsize>(size));
+    if (static_cast<std::uintmax_t>(in.gcount()) != size) return f.string() + ": cannot read the checkpoint";
     try {
         CheckpointReader r(bytes);
         if (r.str() != kCheckpointMagic) return f.string() + ": not an impulse checkpoint (or another version)";

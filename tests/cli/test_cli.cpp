@@ -731,7 +731,31 @@ TEST_CASE("checkpoint: a damaged checkpoint or a scene beside --resume is refuse
     r = impulse("run --resume " + run.string());
     CHECK(r.code == 2);
     CHECK(lines(r.err) == 1);
-    CHECK(r.err.find("truncated") != std::string::npos);
+    CHECK(r.err.find("cut short") != std::string::npos);
+    // One byte flipped anywhere, or bytes appended: refused by the checksum before anything is
+    // used (a flip at half the file used to crash the resume, others resumed into other results).
+    for (int tenth = 0; tenth <= 10; ++tenth) {
+        std::string damaged = bytes;
+        const std::size_t at = std::min(damaged.size() - 1, damaged.size() * static_cast<std::size_t>(tenth) / 10);
+        damaged[at] = static_cast<char>(damaged[at] ^ 0x10);
+        std::ofstream(run / "checkpoint.bin", std::ios::binary | std::ios::trunc) << damaged;
+        r = impulse("run --resume " + run.string());
+        INFO("byte " << at << " of " << bytes.size());
+        CHECK(r.code == 2);
+        CHECK(lines(r.err) == 1);
+        CHECK(r.err.find("checksum") != std::string::npos);
+    }
+    std::ofstream(run / "checkpoint.bin", std::ios::binary | std::ios::trunc) << bytes << "1234567";
+    r = impulse("run --resume " + run.string());
+    CHECK(r.code == 2);
+    CHECK(lines(r.err) == 1);
+    // A device as the checkpoint: refused by what it is, not read for ever.
+    fs::remove(run / "checkpoint.bin");
+    fs::create_symlink("/dev/zero", run / "checkpoint.bin");
+    r = impulse("run --resume " + run.string());
+    CHECK(r.code == 2);
+    CHECK(lines(r.err) == 1);
+    CHECK(r.err.find("not a regular file") != std::string::npos);
 }
 
 TEST_CASE("live driven from a pipe: run, steer, stats, frame, plot, save and load, with live.png kept", "[cli]") {
