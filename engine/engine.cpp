@@ -79,7 +79,8 @@ Engine::Engine(const SceneDef& scene) : scene_(scene), p_(make_params(scene)), r
                                              (static_cast<double>(n) * p_.mass));
     } else {
         geometry_ = build_hopper(scene);
-        Placement pl = place_in_hopper(geometry_, scene);
+        Placement pl = scene.run.start == StartState::Pile ? deposit_in_hopper(geometry_, scene, rng_)
+                                                            : place_in_hopper(geometry_, scene);
         if (pl.positions.empty())
             throw ValidationFailure(
                 {"particles.count", std::to_string(n) + " disks do not fit below the injection "

@@ -3,11 +3,12 @@
 // vertical section of inner width `width` at y = funnel_top; a ceiling closes it at
 // y = funnel_top + height. Walls are listed counter-clockwise, so the domain is a convex polygon:
 // every corner is concave seen from inside, and no disk can touch a segment end from inside
-// (PHYSICS §1: no quartic endpoint events are needed).
+// (docs/physics.md §1: no quartic endpoint events are needed).
 #pragma once
 #include <optional>
 #include <vector>
 
+#include "random.h"
 #include "scene.h"
 #include "walls.h"
 
@@ -36,5 +37,11 @@ struct Placement {
     std::size_t room = 0;
 };
 Placement place_in_hopper(const Geometry& g, const SceneDef& scene);
+
+// A pile deposited under gravity, disk by disk (Visscher & Bolsterli, Nature 239, 504 (1972)):
+// each disk is dropped at a random x below the injection line and moves downhill, falling,
+// sliding along a wall or rolling over a disk, until it rests on two supports (or on a
+// horizontal wall). Surfaces keep a gap of 1e-3 d, so no two disks touch at t = 0.
+Placement deposit_in_hopper(const Geometry& g, const SceneDef& scene, Random& rng);
 
 }  // namespace impulse

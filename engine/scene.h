@@ -13,8 +13,10 @@ namespace impulse {
 enum class SceneKind { Hopper, Box };
 enum class Regularise { TC, Cutoff, None };
 enum class InjectVelocity { Exit, Rest };
+enum class StartState { Pile, Lattice };
 enum class BinScale { Linear, Log };
 enum class ClusterLink { Collision, Contact };
+enum class FrequentRule { Rate, Count };
 enum class FrameColour { Class, Speed, Impulse };
 enum class FrameAntialias { None, Smooth, Msaa4 };
 
@@ -72,11 +74,22 @@ struct RunDef {
     double discard_replacements = 1;
     std::uint64_t seed = 1;
     double initial_speed = 0.5;  // hopper: rms speed of the initial random velocities
+    // Hopper: how the disks are placed at t = 0: a square lattice at 1.1 d (a gas that falls and
+    // packs under gravity), or a pile deposited disk by disk under gravity. Measured at 9 d over
+    // 8 seeds (docs/statistics.md, "Steady state"), the lattice reaches the steady flow velocity
+    // after 1.25e5 collisions and the pile only after 3.75e5: a pile at rest must dilate before
+    // it flows. So the lattice stays the default; the replacement discard covers both.
+    StartState start = StartState::Lattice;
 };
 
 struct AnalysisDef {
     bool impulses = true;
     double frequent_factor = 50.0;
+    // How a window's frequent colliders are counted: a disk's rate n_i / dt above
+    // 1/(factor tau_bar), dt the window's duration (rate), or its count n_i above the window's
+    // collisions / factor, i.e. more than 20 in a window of 1000 (count: the paper's wording, "a
+    // fixed count in 1000 events"). They differ in windows shorter or longer than average.
+    FrequentRule frequent_rule = FrequentRule::Rate;
     std::int64_t window = 1000;
     bool clusters = true;
     ClusterLink cluster_link = ClusterLink::Collision;

@@ -208,12 +208,20 @@ std::vector<SceneKey> build_keys() {
     k.push_back(make_key("run.initial_speed", "sqrt(g d)",
                          "hopper: rms speed of the random initial velocities", &S::run,
                          &RunDef::initial_speed));
+    k.push_back(make_enum_key("run.start",
+                              "hopper: initial state: a pile deposited under gravity, or a square lattice",
+                              &S::run, &RunDef::start,
+                              {{"pile", StartState::Pile}, {"lattice", StartState::Lattice}}));
 
     k.push_back(make_key("analysis.impulses", "-", "record impulses: P(I) split by frequent/rare, wall P(I), approach speeds",
                          &S::analysis, &AnalysisDef::impulses));
     k.push_back(make_key("analysis.frequent_factor", "-",
                          "omega0 = 1/(factor * tau_bar) defines frequent colliders", &S::analysis,
                          &AnalysisDef::frequent_factor));
+    k.push_back(make_enum_key("analysis.frequent_rule",
+                              "frequent if the disk's rate in the window exceeds omega0 (rate), or its count exceeds the window's collisions / frequent_factor (count)",
+                              &S::analysis, &AnalysisDef::frequent_rule,
+                              {{"rate", FrequentRule::Rate}, {"count", FrequentRule::Count}}));
     k.push_back(make_key("analysis.window", "events", "collisions per observer window (flow and pressure samples, frequent-collider classification)",
                          &S::analysis, &AnalysisDef::window));
     k.push_back(make_key("analysis.clusters", "-", "find clusters of frequent colliders, P(S), S_max",

@@ -35,6 +35,11 @@ namespace impulse::cli {
 
 namespace {
 
+// The model variant the report and Fig. 3b use: the paper's own P(I, v, S), a flat bar between
+// (1 - eps)^S v and (1 - eps) v ("for two particles ... a bar of height 1 with limits at
+// (1 - eps)^2 v and (1 - eps) v", its Fig. 4b). The discrete comb (B) is reported beside it.
+constexpr ModelVariant kPaperVariant = ModelVariant::C;
+
 namespace fs = std::filesystem;
 
 struct PaperPlan {
@@ -294,7 +299,8 @@ int paper_command(const fs::path& out, bool quick, int jobs, bool quiet) {
     }
     plots.emplace_back(cluster_family_plot(cc, "Fig. 3a: clusters of frequent colliders"), out / "fig3a_clusters.png");
 
-    // Fig. 3b: the model (variant B, the paper's normalisation) with the middle point's measured
+    // Fig. 3b: the model (variant C, the paper's own P(I,v,S): "a bar of height 1 with limits at
+    // (1-eps)^2 v and (1-eps) v" for S = 2, its Fig. 4b) with the middle point's measured
     // P(v), for increasing S_max; over it the model at that point's own S_max and its simulated
     // P(I); inset: the model's ratio against 1/S_max, with the simulated points at their
     // measured S_max.
@@ -323,7 +329,7 @@ int paper_command(const fs::path& out, bool quick, int jobs, bool quiet) {
             return c;
         };
         for (double s : model_smax) {
-            const ImpulseModel m(pv, mu, s, ModelVariant::B);
+            const ImpulseModel m(pv, mu, s, kPaperVariant);
             mc.push_back(model_curve(m, "S_max = " + format_double(s).substr(0, format_double(s).find('.'))));
             const auto r = m.ratio(i_min, true);
             model_ratio.push_back(r ? *r : std::nan(""));
@@ -343,7 +349,7 @@ int paper_command(const fs::path& out, bool quick, int jobs, bool quiet) {
             mc, "Fig. 3b: the model's P(I) for increasing S_max, P(v) measured at v_f = " + fmt("%.2f", mid.v_f));
         // The middle point itself: the model at its S_max (dashed) and its simulated P(I) (markers).
         if (mid.s_max > 0) {
-            const ImpulseCurve own = model_curve(ImpulseModel(pv, mu, mid.s_max, ModelVariant::B), "");
+            const ImpulseCurve own = model_curve(ImpulseModel(pv, mu, mid.s_max, kPaperVariant), "");
             render::Series s;
             s.label = "model at S_max = " + fmt("%.1f", mid.s_max) + " (v_f = " + fmt("%.2f", mid.v_f) + ")";
             s.colour = {0, 0, 0, 255};
@@ -407,26 +413,28 @@ int paper_command(const fs::path& out, bool quick, int jobs, bool quiet) {
     // Model against simulation at each point's S_max and measured P(v); the parametric fit's
     // prediction beside it, for comparison.
     std::string cmp_csv =
-        "hopper.opening,flow_velocity,s_max,ratio_simulated,ratio_error,ratio_model,ratio_model_fit,p_v\n";
-    std::vector<double> model_at, model_fit_at, model_lo, model_hi;
+        "hopper.opening,flow_velocity,s_max,ratio_simulated,ratio_error,ratio_model,ratio_model_fit,ratio_model_comb,p_v\n";
+    std::vector<double> model_at, model_fit_at, model_lo, model_hi, model_comb_at;
     for (const auto& p : pts) {
-        double r = std::nan(""), rf = std::nan(""), lo = std::nan(""), hi = std::nan("");
+        double r = std::nan(""), rf = std::nan(""), lo = std::nan(""), hi = std::nan(""), rc = std::nan("");
         if (p.s_max > 0) {
-            if (auto x = ImpulseModel(p.pv, mu, p.s_max, ModelVariant::B).ratio(i_min, true)) r = *x;
-            if (auto x = ImpulseModel(p.fit, mu, p.s_max, ModelVariant::B).ratio(i_min, true)) rf = *x;
+            if (auto x = ImpulseModel(p.pv, mu, p.s_max, ModelVariant::B).ratio(i_min, true)) rc = *x;
+            if (auto x = ImpulseModel(p.pv, mu, p.s_max, kPaperVariant).ratio(i_min, true)) r = *x;
+            if (auto x = ImpulseModel(p.fit, mu, p.s_max, kPaperVariant).ratio(i_min, true)) rf = *x;
             // The model's ratio falls as S_max grows: S_max + its error gives the low end.
-            if (auto x = ImpulseModel(p.pv, mu, p.s_max + p.s_max_err, ModelVariant::B).ratio(i_min, true)) lo = *x;
-            if (auto x = ImpulseModel(p.pv, mu, std::max(0.05, p.s_max - p.s_max_err), ModelVariant::B).ratio(i_min, true))
+            if (auto x = ImpulseModel(p.pv, mu, p.s_max + p.s_max_err, kPaperVariant).ratio(i_min, true)) lo = *x;
+            if (auto x = ImpulseModel(p.pv, mu, std::max(0.05, p.s_max - p.s_max_err), kPaperVariant).ratio(i_min, true))
                 hi = *x;
         }
         model_at.push_back(r);
+        model_comb_at.push_back(rc);
         model_fit_at.push_back(rf);
         model_lo.push_back(lo);
         model_hi.push_back(hi);
         cmp_csv += format_double(p.opening) + "," + format_double(p.v_f) + "," + format_double(p.s_max) + "," +
                    format_double(p.ratio) + "," + format_double(p.ratio_err) + "," +
                    (std::isfinite(r) ? format_double(r) : "") + "," + (std::isfinite(rf) ? format_double(rf) : "") +
-                   "," + (p.pv_measured ? "measured" : p.fit_ok ? "fit" : "default") + "\n";
+                   "," + (std::isfinite(rc) ? format_double(rc) : "") + "," + (p.pv_measured ? "measured" : p.fit_ok ? "fit" : "default") + "\n";
     }
     write_file_atomic(out / "model_vs_simulation.csv", cmp_csv);
 
@@ -488,7 +496,8 @@ int paper_command(const fs::path& out, bool quick, int jobs, bool quiet) {
     r += "\n![Fig. 2a](fig2a_snapshot.png) ![Fig. 2b](fig2b_snapshot.png)\n\n";
     r += "![Fig. 2c](fig2c_impulse.png)\n\n![Fig. 2d](fig2d_impulse.png)\n\n";
     r += "## Fig. 3: cluster sizes, and the model\n\n![Fig. 3a](fig3a_clusters.png)\n\n![Fig. 3b](fig3b_model.png)\n\n";
-    r += "Model (variant B) with P(v) from the point at v_f = " + fmt("%.2f", mid.v_f) + ": " + mid.pv_words +
+    r += "Model (variant C: P(I | v, S) the paper's flat bar on [q^S v, q v]; `impulse model` prints the discrete "
+         "comb variants A and B beside it) with P(v) from the point at v_f = " + fmt("%.2f", mid.v_f) + ": " + mid.pv_words +
          (mid.pv_measured ? ", piecewise linear through the bin centres and vanishing linearly at v = 0, as "
                             "approach speeds of collisions do (a pair collides at a rate growing with its "
                             "approach speed)"
@@ -500,14 +509,15 @@ int paper_command(const fs::path& out, bool quick, int jobs, bool quiet) {
         r += "| " + fmt("%g", model_smax[k]) + " | " + fmt("%.4f", 1 / model_smax[k]) + " | " + fmt("%.2f", model_ratio[k]) + " |\n";
     r += "\nModel at each point's own S_max and measured P(v), against the simulation (model_vs_simulation.csv; "
          "the last column uses the parametric fit of summary.json's speed_fit instead, a Gaussian core and "
-         "exponential tail that stays finite at v = 0, for comparison):\n\n";
-    r += "| v_f | S_max | simulated ratio | model ratio | model at S_max -+ its error | model, fitted P(v) |\n"
-         "|---|---|---|---|---|---|\n";
+         "exponential tail that stays finite at v = 0, for comparison; and variant B, the discrete comb of "
+         "impulses q^k v with P(I | v, S) normalised, at the same S_max and P(v)):\n\n";
+    r += "| v_f | S_max | simulated ratio | model ratio | model at S_max -+ its error | model, fitted P(v) | model, comb (B) |\n"
+         "|---|---|---|---|---|---|---|\n";
     for (std::size_t k = 0; k < pts.size(); ++k)
         r += "| " + fmt("%.2f", pts[k].v_f) + " | " + fmt("%.2f", pts[k].s_max) + " +- " + fmt("%.2f", pts[k].s_max_err) +
              " | " + fmt("%.2f", pts[k].ratio) + " +- " + fmt("%.2f", pts[k].ratio_err) + " | " +
              fmt("%.2f", model_at[k]) + " | " + fmt("%.2f", model_hi[k]) + " .. " + fmt("%.2f", model_lo[k]) + " | " +
-             fmt("%.2f", model_fit_at[k]) + " |\n";
+             fmt("%.2f", model_fit_at[k]) + " | " + fmt("%.2f", model_comb_at[k]) + " |\n";
     for (const auto& p : pts)
         if (!p.pv_measured)
             r += "\nAt v_f = " + fmt("%.2f", p.v_f) + " the model used " + p.pv_words + ".\n";

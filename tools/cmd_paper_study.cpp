@@ -251,12 +251,12 @@ render::PlotSpec loglog(render::PlotSpec p) {
 }  // namespace
 
 const std::vector<std::string>& paper_studies() {
-    static const std::vector<std::string> s = {"small-impulses"};
+    static const std::vector<std::string> s = {"small-impulses", "choices"};
     return s;
 }
 
 int paper_study_command(const std::string& study, const fs::path& out, bool quick, int jobs, bool quiet) {
-    (void)study;  // the only study so far: small-impulses
+    if (study == "choices") return paper_choices_command(out, quick, jobs, quiet);
     const auto t_start = std::chrono::steady_clock::now();
     const StudyPlan plan = study_plan(quick);
     const std::vector<std::string> sets = {"run.discard=" + std::to_string(plan.discard),

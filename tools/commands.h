@@ -36,6 +36,8 @@ int bench_errors(const StatBenchOptions& options);
 // impulse paper --study NAME (cmd_paper_study.cpp): the studies by name, and one run.
 const std::vector<std::string>& paper_studies();
 int paper_study_command(const std::string& study, const std::filesystem::path& out, bool quick, int jobs, bool quiet);
+// impulse paper --study choices (cmd_paper_choices.cpp): modelling choices side by side.
+int paper_choices_command(const std::filesystem::path& out, bool quick, int jobs, bool quiet);
 
 // The scene keys with unit, default and help, for --help footers and README.
 std::string scene_keys_help();

@@ -27,6 +27,7 @@
 #include "results_io.h"
 #include "scene_file.h"
 #include "scene_keys.h"
+#include "simulate.h"
 
 namespace impulse::cli {
 
@@ -189,11 +190,10 @@ private:
 
     void reset_statistics() {
         const SceneDef& s = engine_->scene();
-        MeasureConfig mc;
-        mc.frequent_factor = s.analysis.frequent_factor;
-        mc.i_min = s.analysis.i_min;
-        const bool log = s.analysis.bins == BinScale::Log;
-        mc.bins = Bins{log, log ? 1e-4 : 0.0, s.analysis.i_max, static_cast<int>(s.analysis.bin_count)};
+        // The run's own analysis settings (one place: simulate.cpp's measure_config); a live
+        // session has no planned length, so nothing is reserved for it.
+        MeasureConfig mc = measure_config(s);
+        mc.expected_collisions = 0;
         measure_ = std::make_unique<Measurements>(mc, engine_->size());
         const double top = engine_->geometry().funnel_top;
         flow_ = std::make_unique<FlowObserver>(top + s.analysis.flow_window_bottom, top + s.analysis.flow_window_top);

@@ -215,6 +215,7 @@ MeasureConfig measure_config(const SceneDef& s) {
     c.link_by_contact = s.analysis.cluster_link == ClusterLink::Contact;
     c.contact_distance = s.analysis.contact_distance;
     c.frequent_factor = s.analysis.frequent_factor;
+    c.frequent_by_count = s.analysis.frequent_rule == FrequentRule::Count;
     c.i_min = s.analysis.i_min;
     c.expected_collisions = s.run.events - s.run.discard;
     const bool log = s.analysis.bins == BinScale::Log;

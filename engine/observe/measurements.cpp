@@ -25,7 +25,10 @@ void Measurements::on_window(const Window& w) {
     collisions_ += n;
     ++windows_;
     const double tau_bar = collisions_ > 0 ? time_ / static_cast<double>(collisions_) : 0;
-    frequent_ = classify_frequent(collisions_per_disk(w.records, disks_), dt, tau_bar,
+    // By count, the window's duration is replaced by its collisions times tau_bar, so the
+    // threshold is a fixed number of collisions: n_i > n / factor.
+    const double dt_rule = cfg_.frequent_by_count ? static_cast<double>(n) * tau_bar : dt;
+    frequent_ = classify_frequent(collisions_per_disk(w.records, disks_), dt_rule, tau_bar,
                                   cfg_.frequent_factor);
     std::int64_t nf = 0;
     for (auto f : frequent_) nf += f;

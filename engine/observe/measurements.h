@@ -20,6 +20,7 @@ struct MeasureConfig {
     bool link_by_contact = false;   // clusters by contact distance instead of collisions
     double contact_distance = 1.1;  // d
     double frequent_factor = 50;
+    bool frequent_by_count = false;  // analysis.frequent_rule = "count"
     double i_min = 0.0075;
     Bins bins;  // for P(I), in units of <I>
     std::int64_t expected_collisions = 0;  // reserve room up front (0: grow as needed)

@@ -662,11 +662,37 @@ TEST_CASE("paper --study small-impulses --quick writes its figures, one table ro
     }
 }
 
+TEST_CASE("paper --study choices --quick: a choice of analysis leaves the dynamics alone, a choice of walls does not", "[cli]") {
+    const fs::path out = scratch("choices");
+    const Result r = impulse("paper --study choices --quick -q --out " + out.string());
+    REQUIRE(r.code == 0);
+    CHECK(is_png(out / "choices_impulse.png"));
+    const Columns c = read_csv(out / "choices.csv");
+    REQUIRE(c.count("flow_velocity"));
+    REQUIRE(c.at("flow_velocity").size() == 3);  // quick: defaults, walls-smooth, frequent-by-count
+    const auto& v = c.at("flow_velocity");
+    const auto& ratio = c.at("ratio_peak_min");
+    const auto& smax = c.at("s_max");
+    // Counting frequent colliders differently measures the same runs: v_f and the ratio are
+    // identical bit for bit, S_max is not (busy windows are shorter than average).
+    CHECK(v[2] == v[0]);
+    CHECK(ratio[2] == ratio[0]);
+    CHECK(smax[2] != smax[0]);
+    // Smooth walls change the dynamics: another flow velocity.
+    CHECK(v[1] != v[0]);
+    const std::string report = slurp(out / "report.md");
+    for (const char* name : {"| defaults |", "| walls-smooth |", "| frequent-by-count |"}) {
+        INFO(name);
+        CHECK(report.find(name) != std::string::npos);
+    }
+}
+
 TEST_CASE("paper --study with an unknown name exits 2 naming the valid studies", "[cli]") {
     const Result r = impulse("paper --study nonsense --out " + scratch("study-bad").string());
     CHECK(r.code == 2);
     CHECK(lines(r.err) == 1);
     CHECK(r.err.find("small-impulses") != std::string::npos);
+    CHECK(r.err.find("choices") != std::string::npos);
 }
 
 TEST_CASE("checkpoint: a run interrupted and resumed gives the same summary, histograms, frames and movie, bit for bit", "[cli]") {

@@ -200,6 +200,35 @@ TEST_CASE("frequent colliders and clusters on a hand-built window", "[measure]")
     CHECK(cluster_aspect({{0, 0}, {1, 0}, {0, 1}, {1, 1}}) == Approx(1));
 }
 
+TEST_CASE("frequent by rate or by count: the two rules differ only in windows of unusual length",
+          "[measure]") {
+    // The same 13 collisions among 8 disks (counts 3,4,4,3,1,3,3,2) in a long window (dt = 10)
+    // and then a short one (dt = 0.01); factor 5. tau_bar = elapsed time / collisions so far.
+    // Window 1: tau_bar = 10/13, omega0 = 13/50 per unit time: by rate n_i > 2.6, the same as
+    // by count (n_i > 13/5 = 2.6): 6 of 8 frequent. Window 2: tau_bar = 10.01/26: by rate
+    // n_i > 0.01 * 26 / (5 * 10.01) = 0.0052, so all 8 are frequent; by count still n_i > 2.6.
+    std::vector<CollisionRecord> rec;
+    auto disk = [&](std::uint32_t i, std::uint32_t j) { rec.push_back({0, i, j, CollisionKind::Disk, false, 1, 1}); };
+    auto wall = [&](std::uint32_t i) { rec.push_back({0, i, 0, CollisionKind::Wall, false, 1, 1}); };
+    disk(0, 1), disk(1, 2), disk(0, 1), disk(1, 2), disk(2, 0), disk(5, 6), disk(5, 6), disk(5, 6);
+    disk(3, 4), wall(3), wall(7), wall(7), disk(2, 3);
+    SceneDef s;
+    s.scene.kind = SceneKind::Box;
+    s.particles.count = 8;
+    s.particles.packing_fraction = 0.1;
+    const Engine eng(s);
+    for (bool by_count : {false, true}) {
+        MeasureConfig mc;
+        mc.frequent_factor = 5;
+        mc.frequent_by_count = by_count;
+        Measurements m(mc, 8);
+        m.on_window(Window{0, 0.0, 10.0, rec, eng});
+        m.on_window(Window{13, 10.0, 10.01, rec, eng});
+        INFO((by_count ? "by count" : "by rate"));
+        CHECK(m.results().frequent_fraction == Approx(by_count ? 0.75 : 0.875));
+    }
+}
+
 TEST_CASE("ratio P(I_peak)/P(I_min) on a known distribution", "[measure]") {
     // i uniform on [0, 2): P = 1/2 everywhere, so the ratio is 1; i = sqrt(u) * 2 has
     // P(i) = i / 2 on [0, 2): P(0.0075) = 0.00375 and the peak is at the top bin, 0.995 ->
