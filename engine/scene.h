@@ -51,7 +51,7 @@ struct PhysicsDef {
     double gravity = 1.0;              // |g| in units of g
     double gravity_direction = -90.0;  // degrees from +x; -90 is straight down
     double restitution = 0.9;          // disk-disk, mu
-    double wall_restitution = 1.0;     // normal, e_w (PHYSICS §2 proposal)
+    double wall_restitution = 1.0;     // normal, e_w (docs/physics.md §2)
     double wall_tangential = 0.9;      // tangential, beta_w
     Regularise regularise = Regularise::TC;
     // TC model: elastic if a partner collided less than tc ago. 1e-6 by the convergence study
