@@ -12,3 +12,6 @@ target_compile_definitions(impulse PRIVATE IMPULSE_VERSION="${PROJECT_VERSION}")
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
 target_link_libraries(impulse PRIVATE PkgConfig::HTTPLIB)
+# Its JSON API is read by Debian's nlohmann-json (header-only): strict RFC 8259.
+find_package(nlohmann_json 3 REQUIRED)
+target_link_libraries(impulse PRIVATE nlohmann_json::nlohmann_json)

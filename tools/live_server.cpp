@@ -2,6 +2,8 @@
 
 #include <httplib.h>
 
+#include <nlohmann/json.hpp>
+
 #include <atomic>
 #include <condition_variable>
 #include <deque>
@@ -9,6 +11,7 @@
 #include <future>
 #include <iostream>
 #include <mutex>
+#include <set>
 #include <thread>
 
 #include "live_page.h"
@@ -16,82 +19,45 @@
 namespace impulse::cli {
 
 std::vector<std::pair<std::string, JsonValue>> parse_flat_json(const std::string& body) {
-    std::vector<std::pair<std::string, JsonValue>> out;
-    std::size_t i = 0;
-    auto ws = [&] {
-        while (i < body.size() && std::isspace(static_cast<unsigned char>(body[i]))) ++i;
+    using nlohmann::json;
+    std::set<std::string> seen;
+    std::string twice;
+    // The callback sees every key of the top-level object (depth 1) as it is read.
+    const json::parser_callback_t on_key = [&](int depth, json::parse_event_t event, json& parsed) {
+        if (event == json::parse_event_t::key && depth == 1 && parsed.is_string() &&
+            !seen.insert(parsed.get<std::string>()).second && twice.empty())
+            twice = parsed.get<std::string>();
+        return true;
     };
-    auto fail = [&](const std::string& why) -> void {
-        throw std::runtime_error("malformed JSON at byte " + std::to_string(i) + ": " + why);
-    };
-    auto string = [&] {
-        if (i >= body.size() || body[i] != '"') fail("expected a string");
-        ++i;
-        std::string s;
-        while (i < body.size() && body[i] != '"') {
-            if (body[i] == '\\') {
-                if (++i >= body.size()) fail("unterminated escape");
-                const char c = body[i];
-                if (c == 'n') s += '\n';
-                else if (c == 't') s += '\t';
-                else if (c == '"' || c == '\\' || c == '/') s += c;
-                else fail("unsupported escape");
-            } else if (static_cast<unsigned char>(body[i]) < 0x20) {
-                fail("control character in a string");
-            } else {
-                s += body[i];
-            }
-            ++i;
-        }
-        if (i >= body.size()) fail("unterminated string");
-        ++i;
-        return s;
-    };
-    ws();
-    if (i >= body.size() || body[i] != '{') fail("expected an object");
-    ++i;
-    ws();
-    if (i < body.size() && body[i] == '}') {
-        ++i;
-    } else {
-        while (true) {
-            ws();
-            std::string key = string();
-            ws();
-            if (i >= body.size() || body[i] != ':') fail("expected ':'");
-            ++i;
-            ws();
-            JsonValue v;
-            if (i < body.size() && body[i] == '"') {
-                v.text = string();
-            } else if (body.compare(i, 4, "true") == 0 || body.compare(i, 5, "false") == 0) {
-                v.kind = JsonValue::Kind::Bool;
-                v.number = body[i] == 't' ? 1 : 0;
-                i += body[i] == 't' ? 4 : 5;
-            } else {
-                const char* b = body.c_str() + i;
-                char* e = nullptr;
-                v.number = std::strtod(b, &e);
-                if (e == b || !std::isfinite(v.number)) fail("expected a string, number or boolean");
-                v.kind = JsonValue::Kind::Number;
-                v.text.assign(b, static_cast<std::size_t>(e - b));
-                i += static_cast<std::size_t>(e - b);
-            }
-            out.emplace_back(std::move(key), std::move(v));
-            ws();
-            if (i < body.size() && body[i] == ',') {
-                ++i;
-                continue;
-            }
-            if (i < body.size() && body[i] == '}') {
-                ++i;
-                break;
-            }
-            fail("expected ',' or '}'");
-        }
+    json doc;
+    try {
+        doc = json::parse(body, on_key);
+    } catch (const json::exception& e) {
+        std::string what = e.what();  // "[json.exception.parse_error.101] parse error at ..."
+        if (const auto b = what.find("] "); what.rfind("[json.exception.", 0) == 0 && b != std::string::npos)
+            what.erase(0, b + 2);
+        throw std::runtime_error("malformed JSON: " + what);
     }
-    ws();
-    if (i != body.size()) fail("text after the object");
+    if (!doc.is_object()) throw std::runtime_error("malformed JSON: expected an object");
+    if (!twice.empty()) throw std::runtime_error("malformed JSON: the field '" + twice + "' is given twice");
+    std::vector<std::pair<std::string, JsonValue>> out;
+    for (const auto& [key, value] : doc.items()) {
+        JsonValue v;
+        if (value.is_string()) {
+            v.text = value.get<std::string>();
+        } else if (value.is_boolean()) {
+            v.kind = JsonValue::Kind::Bool;
+            v.number = value.get<bool>() ? 1 : 0;
+        } else if (value.is_number()) {
+            v.kind = JsonValue::Kind::Number;
+            v.number = value.get<double>();
+            v.text = value.dump();
+            if (!std::isfinite(v.number)) throw std::runtime_error("malformed JSON: '" + key + "' is not a finite number");
+        } else {
+            throw std::runtime_error("malformed JSON: '" + key + "' must be a string, number or boolean");
+        }
+        out.emplace_back(key, std::move(v));
+    }
     return out;
 }
 

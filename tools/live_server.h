@@ -15,6 +15,8 @@
 // hand it jobs and wait for the answer, so a slow client only ever holds up its own handler.
 #pragma once
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "live_session.h"
 
@@ -24,8 +26,10 @@ namespace impulse::cli {
 // 127.0.0.1, PORT to 8765). Returns the exit code (1 when the address cannot be bound).
 int serve_live(LiveSession& session, const std::string& address, const fs::path& out, bool quiet);
 
-// Parses a flat JSON object of strings, numbers and booleans (what the API accepts). Throws
-// std::runtime_error with a one-line reason for anything else.
+// Parses a flat JSON object of strings, numbers and booleans (what the API accepts) with
+// nlohmann-json: strict RFC 8259 (no hex or other non-JSON numbers, every escape checked, backslash-u
+// escapes and surrogate pairs decoded, UTF-8 validated), and a key given twice is refused.
+// Throws std::runtime_error with a one-line reason for anything else.
 struct JsonValue {
     enum class Kind { String, Number, Bool } kind = Kind::String;
     std::string text;

@@ -75,6 +75,41 @@ post '{"command":"run","speed":2}' 400 | grep -q "unknown field" || fail "unknow
 post '{"command":"save","file":"../escape"}' 400 | grep -q "plain file name" || fail "path in file"
 post "{\"command\":\"run\",\"key\":\"$(head -c 6000 /dev/zero | tr '\0' a)\"}" 413 | grep -q "too large" || fail "oversized body"
 [ "$(curl -s -o /dev/null -w '%{http_code}' "http://127.0.0.1:$port/nothing")" = 404 ] || fail "404"
+# Hostile JSON: strict RFC 8259 (nlohmann-json). Numbers JSON does not have (hex was read as 16
+# by strtod), bad or cut-off escapes, lone surrogates, bytes that are not UTF-8, a field given
+# twice (which one would win?), comments, trailing commas or text, nested values: all 400.
+g_before=$(stat gravity)
+for bad in '{"command":"set","key":"physics.gravity","value":0x10}' \
+           '{"command":"set","key":"physics.gravity","value":+1}' \
+           '{"command":"set","key":"physics.gravity","value":.5}' \
+           '{"command":"set","key":"physics.gravity","value":1.}' \
+           '{"command":"set","key":"physics.gravity","value":01}' \
+           '{"command":"set","key":"physics.gravity","value":NaN}' \
+           '{"command":"set","key":"physics.gravity","value":Infinity}' \
+           '{"command":"set","key":"physics.gravity","value":1e999}' \
+           '{"command":"set","key":"physics.gravity","value":2,}' \
+           '{"command":"set","key":"physics.gravity","value":2} x' \
+           '{"command":"set","key":"physics.gravity",/* c */"value":2}' \
+           "{'command':'run'}" \
+           '{"command":"r\x75n"}' \
+           '{"command":"r\u07"}' \
+           '{"command":"\ud800"}' \
+           '{"command":"run","command":"quit"}' \
+           '{"command":{"name":"run"}}' \
+           '{"command":"run","file":null}' \
+           '["run"]' \
+           ''; do
+    post "$bad" 400 | grep -q "malformed JSON\|must be a string\|missing \"command\"" || fail "hostile JSON accepted: $bad"
+done
+post "$(printf '{"command":"save","file":"\xff\xfe"}')" 400 | grep -q "malformed JSON" || fail "invalid UTF-8 accepted"
+post "$(printf '{"command":"r\tun"}')" 400 | grep -q "malformed JSON" || fail "a raw control character in a string accepted"
+[ "$(stat gravity)" = "$g_before" ] || fail "a hostile request changed the gravity to $(stat gravity)"
+# ... while what JSON allows is read as JSON means it: \u escapes, exponents, whitespace.
+post '{"command":"\u0070ause"}' 200 | grep -q paused || fail "a \\u escape was not decoded"
+post ' { "command" : "set" , "key" : "physics.gravity" , "value" : 1.25E0 } ' 200 >/dev/null || fail "valid JSON refused"
+[ "$(stat gravity)" = "1.25" ] || fail "gravity 1.25E0 read as $(stat gravity)"
+post '{"command":"set","key":"physics.gravity","value":1.2}' 200 >/dev/null
+post '{"command":"run"}' 200 >/dev/null
 [ "$(stat opening)" = "$before" ] || fail "a bad request changed the opening"
 if [ -e "$work/escape" ]; then fail "a bad file name was written"; fi
 
@@ -92,4 +127,4 @@ kill -INT "$server"
 set +e; wait "$server"; code=$?; set -e
 server=""
 [ "$code" = 130 ] || fail "SIGINT: exit $code, expected 130"
-echo "test_api: every command, every bad request 4xx, two clients, quit and SIGINT"
+echo "test_api: every command, every bad request 4xx (hostile JSON), two clients, quit and SIGINT"
