@@ -146,7 +146,8 @@ int serve_live(LiveSession& session, const std::string& address, const fs::path&
     std::string failure;
 
     httplib::Server svr;
-    svr.set_payload_max_length(4096);  // larger bodies get 413 from httplib
+    constexpr std::size_t kMaxBody = 4096;
+    svr.set_payload_max_length(kMaxBody);  // a larger Content-Length gets 413 unread
     auto wait = [](auto fut) {
         if (fut.wait_for(std::chrono::seconds(20)) != std::future_status::ready)
             throw HttpError(503, "the simulation did not answer in time");
@@ -192,11 +193,28 @@ int serve_live(LiveSession& session, const std::string& address, const fs::path&
             res.set_content(json_reply(false, e.what()), "application/json");
         }
     });
-    svr.Post("/api/command", [&](const httplib::Request& req, httplib::Response& res) {
+    svr.Post("/api/command", [&](const httplib::Request&, httplib::Response& res, const httplib::ContentReader& read) {
         try {
+            // Read here, a piece at a time, so that the limit holds for a chunked body too
+            // (httplib checks only Content-Length, and would gather any chunked body whole).
+            std::string body;
+            bool too_large = false;
+            const bool whole = read([&](const char* data, std::size_t n) {
+                if (body.size() + n > kMaxBody) {
+                    too_large = true;
+                    return false;
+                }
+                body.append(data, n);
+                return true;
+            });
+            if (too_large || res.status == 413) {
+                res.set_header("Connection", "close");
+                throw HttpError(413, "request body too large (at most 4096 bytes)");
+            }
+            if (!whole) throw HttpError(400, "the request body could not be read");
             std::vector<std::pair<std::string, JsonValue>> fields;
             try {
-                fields = parse_flat_json(req.body);
+                fields = parse_flat_json(body);
             } catch (const std::exception& e) {
                 throw HttpError(400, e.what());
             }
@@ -279,7 +297,7 @@ int serve_live(LiveSession& session, const std::string& address, const fs::path&
         }
     });
     svr.set_error_handler([](const httplib::Request&, httplib::Response& res) {
-        if (res.body.empty()) {
+        if (res.body.empty() || res.status == 413) {  // 413: also when httplib stopped a chunked body first
             const std::string what = res.status == 404   ? "no such page (/, /frame.png, /api/stats, /api/command)"
                                      : res.status == 413 ? "request body too large (at most 4096 bytes)"
                                                          : "bad request";

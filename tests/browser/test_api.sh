@@ -110,6 +110,18 @@ post ' { "command" : "set" , "key" : "physics.gravity" , "value" : 1.25E0 } ' 20
 [ "$(stat gravity)" = "1.25" ] || fail "gravity 1.25E0 read as $(stat gravity)"
 post '{"command":"set","key":"physics.gravity","value":1.2}' 200 >/dev/null
 post '{"command":"run"}' 200 >/dev/null
+# The body limit holds for a chunked body too (413; it was read whole and answered 400), and a
+# small chunked body is read as any other.
+# (From standard input, so curl cannot know the size and sends it chunked; valid JSON, which was
+# run as a command.)
+{ printf '{"command":"pause","file":"'; head -c 10000000 /dev/zero | tr '\0' a; printf '"}'; } > "$work/big"
+code=$(curl -s -o "$work/big.out" -w '%{http_code}' -H 'Transfer-Encoding: chunked' -H 'Content-Type: application/json' \
+       --data-binary @- "http://127.0.0.1:$port/api/command" < "$work/big" || true)
+[ "$code" = 413 ] || fail "a 10 MB chunked body: status $code, expected 413"
+grep -q "too large" "$work/big.out" || fail "a 10 MB chunked body: $(head -c 200 "$work/big.out")"
+[ "$(stat running)" = "true" ] || fail "the 10 MB chunked body was run as a command"
+out=$(curl -s -w '\n%{http_code}' -H 'Transfer-Encoding: chunked' --data-binary '{"command":"run"}' "http://127.0.0.1:$port/api/command")
+[ "${out##*$'\n'}" = 200 ] || fail "a small chunked body: $out"
 [ "$(stat opening)" = "$before" ] || fail "a bad request changed the opening"
 if [ -e "$work/escape" ]; then fail "a bad file name was written"; fi
 
@@ -127,4 +139,4 @@ kill -INT "$server"
 set +e; wait "$server"; code=$?; set -e
 server=""
 [ "$code" = 130 ] || fail "SIGINT: exit $code, expected 130"
-echo "test_api: every command, every bad request 4xx (hostile JSON), two clients, quit and SIGINT"
+echo "test_api: every command, every bad request 4xx (hostile JSON, chunked oversize), two clients, quit and SIGINT"
