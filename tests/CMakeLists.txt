@@ -40,6 +40,17 @@ add_test(NAME "cli: live --serve API: every command, every bad request a 4xx, tw
     COMMAND bash ${PROJECT_SOURCE_DIR}/tests/browser/test_api.sh $<TARGET_FILE:impulse>)
 set_tests_properties("cli: live --serve API: every command, every bad request a 4xx, two clients, quit and SIGINT"
     PROPERTIES LABELS cli TIMEOUT 300 ENVIRONMENT "${IMPULSE_TEST_ENV}")
+# The browser view under hostile load: 16 idle sockets and 50 polling clients (live_load, a
+# loopback client bounded in count and time). Label load, run on its own (RUN_SERIAL: its bound
+# on the engine's rate compares the engine with itself, so nothing else may run beside it).
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(HTTPLIB_CLIENT REQUIRED IMPORTED_TARGET cpp-httplib)
+add_executable(live_load browser/live_load.cpp)
+target_link_libraries(live_load PRIVATE PkgConfig::HTTPLIB_CLIENT Threads::Threads)
+add_test(NAME "load: live --serve with 16 idle sockets and 50 polling clients: stats p95 < 0.5 s, engine at half its rate or more"
+    COMMAND bash ${PROJECT_SOURCE_DIR}/tests/browser/test_load.sh $<TARGET_FILE:impulse> $<TARGET_FILE:live_load>)
+set_tests_properties("load: live --serve with 16 idle sockets and 50 polling clients: stats p95 < 0.5 s, engine at half its rate or more"
+    PROPERTIES LABELS load TIMEOUT 120 RUN_SERIAL TRUE ENVIRONMENT "${IMPULSE_TEST_ENV}")
 add_test(NAME "browser: headless Chromium changes the opening through the page, the API and the frame agree"
     COMMAND bash ${PROJECT_SOURCE_DIR}/tests/browser/test_browser.sh $<TARGET_FILE:impulse>)
 set_tests_properties("browser: headless Chromium changes the opening through the page, the API and the frame agree"

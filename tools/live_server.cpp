@@ -1,6 +1,7 @@
 #include "live_server.h"
 
 #include <httplib.h>
+#include <sys/socket.h>
 
 #include <nlohmann/json.hpp>
 
@@ -119,6 +120,150 @@ private:
     bool closed_ = false;
 };
 
+// The connections: httplib hands every accepted connection to this queue. Up to `max` threads
+// run them at once, started as they are needed (none waiting idle) and kept; beyond that,
+// connections wait their turn. httplib's own pool is max(8, cores - 1) threads for ever, which a
+// handful of idle sockets filled.
+class ConnectionPool : public httplib::TaskQueue {
+public:
+    explicit ConnectionPool(std::size_t max) : max_(max) {}
+    ~ConnectionPool() override { shutdown(); }
+    void enqueue(std::function<void()> fn) override {
+        std::lock_guard<std::mutex> lock(m_);
+        jobs_.push_back(std::move(fn));
+        if (jobs_.size() > waiting_ && threads_.size() < max_)
+            threads_.emplace_back([this] { work(); });
+        else
+            cv_.notify_one();
+    }
+    // Runs what is queued, then joins every thread.
+    void shutdown() override {
+        std::vector<std::thread> all;
+        {
+            std::lock_guard<std::mutex> lock(m_);
+            stop_ = true;
+            all.swap(threads_);
+        }
+        cv_.notify_all();
+        for (auto& t : all) t.join();
+    }
+
+private:
+    void work() {
+        std::unique_lock<std::mutex> lock(m_);
+        while (true) {
+            ++waiting_;
+            cv_.wait(lock, [&] { return stop_ || !jobs_.empty(); });
+            --waiting_;
+            if (jobs_.empty()) return;  // stopping, nothing left
+            auto fn = std::move(jobs_.front());
+            jobs_.pop_front();
+            lock.unlock();
+            fn();
+            lock.lock();
+        }
+    }
+    const std::size_t max_;
+    std::mutex m_;
+    std::condition_variable cv_;
+    std::deque<std::function<void()>> jobs_;
+    std::vector<std::thread> threads_;
+    std::size_t waiting_ = 0;
+    bool stop_ = false;
+};
+
+// What the simulation thread publishes for the handlers, which never touch the engine.
+struct EngineState {
+    std::atomic<std::uint64_t> commands{0};  // commands that changed something, run so far
+    std::atomic<std::int64_t> event{0};      // collisions so far
+    std::atomic<bool> running{true};
+};
+
+// One reply (the statistics, or the frame) made on the simulation thread and shared by every
+// request. Requests are answered from the last one made, at once, as long as no command has
+// run since; meanwhile a new one is made in the background when the engine has moved on and
+// the last is at least 100 ms old and at least 9 times as old as it took the simulation thread
+// to make (so making them never takes more than a tenth of that thread, whatever the number
+// of viewers). After a command, requests wait for one made after it.
+class SharedReply {
+public:
+    struct Made {
+        std::string body;
+        std::uint64_t commands = 0;
+        std::int64_t event = 0;
+        std::chrono::steady_clock::time_point at;
+        std::chrono::steady_clock::duration cost{};
+    };
+    using Ptr = std::shared_ptr<const Made>;
+
+    // `make` returns the body; it is run on the simulation thread (through `jobs`) and must
+    // capture by value what it uses from the handler (a handler may have stopped waiting).
+    template <class Make>
+    Ptr get(JobQueue& jobs, const EngineState& state, const Make& make, std::chrono::seconds timeout) {
+        const std::uint64_t need = state.commands.load();
+        const auto deadline = std::chrono::steady_clock::now() + timeout;
+        std::unique_lock<std::mutex> lock(m_);
+        const std::uint64_t errors = errors_;
+        while (true) {
+            if (closed_) throw HttpError(503, "the simulation is stopping");
+            if (errors_ != errors) throw HttpError(500, error_);
+            if (latest_ && latest_->commands >= need) {
+                if (!pending_ && due(state)) start(jobs, state, make);
+                return latest_;
+            }
+            if (!pending_) start(jobs, state, make);
+            if (cv_.wait_until(lock, deadline) == std::cv_status::timeout)
+                throw HttpError(503, "the simulation did not answer in time");
+        }
+    }
+    // Waiters get 503 at once, and nothing more is made.
+    void close() {
+        std::lock_guard<std::mutex> lock(m_);
+        closed_ = true;
+        cv_.notify_all();
+    }
+
+private:
+    bool due(const EngineState& state) const {
+        if (latest_->event == state.event.load()) return false;  // nothing new to show
+        const auto age = std::chrono::steady_clock::now() - latest_->at;
+        return age >= std::chrono::milliseconds(100) && age >= 9 * latest_->cost;
+    }
+    template <class Make>
+    void start(JobQueue& jobs, const EngineState& state, const Make& make) {
+        pending_ = true;
+        jobs.submit([this, &state, make] {
+            const auto t = std::chrono::steady_clock::now();
+            auto m = std::make_shared<Made>();
+            m->commands = state.commands.load();
+            m->event = state.event.load();
+            std::string error;
+            try {
+                m->body = make();
+            } catch (const std::exception& e) {
+                error = e.what();
+            }
+            m->at = std::chrono::steady_clock::now();
+            m->cost = m->at - t;
+            std::lock_guard<std::mutex> lock(m_);
+            pending_ = false;
+            if (error.empty()) {
+                latest_ = std::move(m);
+            } else {
+                error_ = error;
+                ++errors_;
+            }
+            cv_.notify_all();
+        });
+    }
+    std::mutex m_;
+    std::condition_variable cv_;
+    Ptr latest_;
+    bool pending_ = false, closed_ = false;
+    std::uint64_t errors_ = 0;
+    std::string error_;
+};
+
 }  // namespace
 
 int serve_live(LiveSession& session, const std::string& address, const fs::path& out, bool quiet) {
@@ -145,9 +290,28 @@ int serve_live(LiveSession& session, const std::string& address, const fs::path&
     std::vector<std::pair<double, double>> flow_history;
     std::string failure;
 
+    EngineState state;                  // published by the simulation thread
+    SharedReply frame_reply, stats_reply;
+
     httplib::Server svr;
     constexpr std::size_t kMaxBody = 4096;
     svr.set_payload_max_length(kMaxBody);  // a larger Content-Length gets 413 unread
+    // Idle and slow connections: 2 s without a byte (a half-open request, or keep-alive with no
+    // next request) and the connection is closed; a reader that takes no bytes for 5 s too.
+    svr.set_read_timeout(2, 0);
+    svr.set_keep_alive_timeout(2);
+    svr.set_keep_alive_max_count(100);
+    svr.set_write_timeout(5, 0);
+    svr.new_task_queue = [] { return new ConnectionPool(128); };
+    svr.set_tcp_nodelay(true);  // small answers go out at once, not after a delayed ACK
+    // httplib listens with a backlog of 5: many viewers connecting at once would have their
+    // connections dropped and retried a second later. Listening again on the same socket only
+    // raises the backlog (Linux).
+    int listen_socket = -1;
+    svr.set_socket_options([&listen_socket](socket_t sock) {
+        httplib::default_socket_options(sock);
+        listen_socket = sock;
+    });
     auto wait = [](auto fut) {
         if (fut.wait_for(std::chrono::seconds(20)) != std::future_status::ready)
             throw HttpError(503, "the simulation did not answer in time");
@@ -157,23 +321,34 @@ int serve_live(LiveSession& session, const std::string& address, const fs::path&
             throw HttpError(503, "the simulation is stopping");
         }
     };
+    auto fail_reply = [](httplib::Response& res, int status, const std::string& what) {
+        res.status = status;
+        res.set_content(json_reply(false, what), "application/json");
+    };
     svr.Get("/", [](const httplib::Request&, httplib::Response& res) { res.set_content(kLivePage, "text/html; charset=utf-8"); });
     svr.Get("/frame.png", [&](const httplib::Request&, httplib::Response& res) {
         try {
-            const std::string png = wait(jobs.submit([&session] { return session.frame_png(); }));
+            const SharedReply::Ptr png = frame_reply.get(jobs, state, [&session] {
+                return render::encode_png(session.frame_image());
+            }, std::chrono::seconds(20));
             res.set_header("Cache-Control", "no-store");
-            res.set_content(png, "image/png");
+            res.set_content(png->body, "image/png");
         } catch (const HttpError& e) {
-            res.status = e.status;
-            res.set_content(json_reply(false, e.what()), "application/json");
+            fail_reply(res, e.status, e.what());
         } catch (const std::exception& e) {
-            res.status = 500;
-            res.set_content(json_reply(false, e.what()), "application/json");
+            fail_reply(res, 500, e.what());
         }
+    });
+    // The engine's progress, from what the simulation thread publishes: never waits for it.
+    svr.Get("/api/progress", [&](const httplib::Request&, httplib::Response& res) {
+        res.set_header("Cache-Control", "no-store");
+        res.set_content("{\"event\": " + std::to_string(state.event.load()) +
+                            ", \"running\": " + (state.running.load() ? "true" : "false") + "}",
+                        "application/json");
     });
     svr.Get("/api/stats", [&](const httplib::Request&, httplib::Response& res) {
         try {
-            std::string j = wait(jobs.submit([&session, &running, &rate_cap, &flow_history] {
+            const SharedReply::Ptr j = stats_reply.get(jobs, state, [&session, &running, &rate_cap, &flow_history] {
                 std::string s = session.stats_json();
                 s.pop_back();  // the closing brace: the server's own fields follow
                 s += ", \"running\": " + std::string(running ? "true" : "false") +
@@ -182,15 +357,13 @@ int serve_live(LiveSession& session, const std::string& address, const fs::path&
                     s += (k ? ", [" : "[") + format_double(flow_history[k].first) + ", " +
                          (std::isfinite(flow_history[k].second) ? format_double(flow_history[k].second) : "null") + "]";
                 return s + "]}";
-            }));
+            }, std::chrono::seconds(20));
             res.set_header("Cache-Control", "no-store");
-            res.set_content(j, "application/json");
+            res.set_content(j->body, "application/json");
         } catch (const HttpError& e) {
-            res.status = e.status;
-            res.set_content(json_reply(false, e.what()), "application/json");
+            fail_reply(res, e.status, e.what());
         } catch (const std::exception& e) {
-            res.status = 500;
-            res.set_content(json_reply(false, e.what()), "application/json");
+            fail_reply(res, 500, e.what());
         }
     });
     svr.Post("/api/command", [&](const httplib::Request&, httplib::Response& res, const httplib::ContentReader& read) {
@@ -241,11 +414,12 @@ int serve_live(LiveSession& session, const std::string& address, const fs::path&
                 if (!k || k->kind != JsonValue::Kind::String) throw HttpError(400, "set: \"key\" must be a string");
                 const double v = number("value");
                 const std::string line = "set " + k->text + " " + format_double(v);
-                message = wait(jobs.submit([&session, &flow_history, line]() -> std::string {
+                message = wait(jobs.submit([&session, &flow_history, &state, line]() -> std::string {
                     std::string reply;
                     try {
                         session.execute(line, reply);
                         flow_history.clear();
+                        ++state.commands;
                     } catch (const std::exception& e) {
                         return std::string("!") + e.what();
                     }
@@ -255,11 +429,18 @@ int serve_live(LiveSession& session, const std::string& address, const fs::path&
             } else if (cmd == "rate") {
                 const double v = number("value");
                 if (!(v >= 0 && v <= 1e9)) throw HttpError(400, "rate: collisions per second in [0, 1e9] (0: no cap)");
-                wait(jobs.submit([&rate_cap, v] { rate_cap = v; }));
+                wait(jobs.submit([&rate_cap, &state, v] {
+                    rate_cap = v;
+                    ++state.commands;
+                }));
                 message = "rate cap " + format_double(v) + " collisions/s";
             } else if (cmd == "run" || cmd == "pause") {
                 const bool r = cmd == "run";
-                wait(jobs.submit([&running, r] { running = r; }));
+                wait(jobs.submit([&running, &state, r] {
+                    running = r;
+                    state.running = r;
+                    ++state.commands;
+                }));
                 message = r ? "running" : "paused";
             } else if (cmd == "reset" || cmd == "save" || cmd == "frame") {
                 std::string file;
@@ -269,7 +450,7 @@ int serve_live(LiveSession& session, const std::string& address, const fs::path&
                         throw HttpError(400, cmd + ": \"file\" must be a plain file name (it is written in the live folder)");
                     file = f->text;
                 }
-                message = wait(jobs.submit([&session, out, cmd, file]() -> std::string {
+                message = wait(jobs.submit([&session, &state, out, cmd, file]() -> std::string {
                     const std::string stamp = std::to_string(session.event());
                     std::string line = cmd;
                     if (cmd == "save") line += " " + (out / (file.empty() ? "checkpoint-" + stamp + ".live" : file)).string();
@@ -277,6 +458,7 @@ int serve_live(LiveSession& session, const std::string& address, const fs::path&
                     std::string reply;
                     try {
                         session.execute(line, reply);
+                        ++state.commands;
                     } catch (const std::exception& e) {
                         return std::string("!") + e.what();
                     }
@@ -298,7 +480,7 @@ int serve_live(LiveSession& session, const std::string& address, const fs::path&
     });
     svr.set_error_handler([](const httplib::Request&, httplib::Response& res) {
         if (res.body.empty() || res.status == 413) {  // 413: also when httplib stopped a chunked body first
-            const std::string what = res.status == 404   ? "no such page (/, /frame.png, /api/stats, /api/command)"
+            const std::string what = res.status == 404   ? "no such page (/, /frame.png, /api/stats, /api/progress, /api/command)"
                                      : res.status == 413 ? "request body too large (at most 4096 bytes)"
                                                          : "bad request";
             res.set_content(json_reply(false, what), "application/json");
@@ -308,6 +490,8 @@ int serve_live(LiveSession& session, const std::string& address, const fs::path&
         std::cerr << "impulse: cannot listen on " << host << ":" << port << " (in use, or not an address of this machine)\n";
         return 1;
     }
+    if (listen_socket >= 0) ::listen(listen_socket, 128);
+    state.event = session.event();
     std::thread server([&] { svr.listen_after_bind(); });
     // stop() does nothing until the server has started listening: wait for that first, so an
     // early quit or signal cannot leave join() waiting for ever.
@@ -332,6 +516,7 @@ int serve_live(LiveSession& session, const std::string& address, const fs::path&
             break;
         }
         done += 1000;
+        state.event = session.event();
         const auto now = std::chrono::steady_clock::now();
         if (now - last_sample > std::chrono::milliseconds(500)) {
             flow_history.emplace_back(session.time(), session.flow_velocity());
@@ -345,6 +530,8 @@ int serve_live(LiveSession& session, const std::string& address, const fs::path&
         }
     }
     jobs.close();  // handlers still waiting get 503 at once; nothing queued runs any more
+    frame_reply.close();
+    stats_reply.close();
     svr.stop();
     server.join();
     if (!failure.empty()) {

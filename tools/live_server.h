@@ -12,7 +12,12 @@
 //                          -> {"ok": true, "message": ...}, or 4xx {"ok": false, "error": ...}
 //
 // The simulation runs on its own thread and owns the engine and the GL context; HTTP handlers
-// hand it jobs and wait for the answer, so a slow client only ever holds up its own handler.
+// hand it jobs and wait for the answer. Frames and statistics are made there at most once per
+// state of the engine (and, while it runs, at most every 100 ms and at most a tenth of that
+// thread's time) and shared by every request that asks meanwhile: any number of viewers cost the
+// engine what one does. Connections are served by a pool that grows to 128 threads; a connection
+// that sends nothing for 2 s (half-open, or an idle keep-alive) is closed, so idle sockets cannot
+// hold the handlers.
 #pragma once
 #include <string>
 #include <utility>

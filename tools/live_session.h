@@ -128,11 +128,11 @@ public:
         if (engine_->scene().scene.kind == SceneKind::Hopper) obs.push_back(flow_.get());
         engine_->run(n, obs);
     }
-    // The current state drawn and encoded as PNG bytes.
-    std::string frame_png() {
+    // The current state drawn (encode it with render::encode_png, on any thread).
+    render::Image frame_image() {
         render::Image img;
         draw(img);
-        return render::encode_png(img);
+        return img;
     }
     // Statistics and parameters as one JSON object, with P(I) (since the last change) on 120 bins.
     std::string stats_json() {

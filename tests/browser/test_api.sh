@@ -122,6 +122,27 @@ grep -q "too large" "$work/big.out" || fail "a 10 MB chunked body: $(head -c 200
 [ "$(stat running)" = "true" ] || fail "the 10 MB chunked body was run as a command"
 out=$(curl -s -w '\n%{http_code}' -H 'Transfer-Encoding: chunked' --data-binary '{"command":"run"}' "http://127.0.0.1:$port/api/command")
 [ "${out##*$'\n'}" = 200 ] || fail "a small chunked body: $out"
+# Idle sockets: 16 connections left silent, with half a request, or kept alive after one answer
+# cannot hold the server: the statistics still come within 2 s, and each idle socket is closed
+# by the server within a few seconds.
+idle=()
+for k in $(seq 16); do
+    exec {fd}<>"/dev/tcp/127.0.0.1/$port"
+    case $((k % 3)) in
+        1) printf 'GET /api/stats HTTP/1.1\r\nHost: x\r\n' >&"$fd" ;;
+        2) printf 'GET /api/stats HTTP/1.1\r\nHost: x\r\n\r\n' >&"$fd" ;;
+    esac
+    idle+=("$fd")
+done
+sleep 0.5
+t0=$(date +%s%N)
+curl -sf -m 2 -o /dev/null "http://127.0.0.1:$port/api/stats" || fail "with 16 idle sockets open, stats did not answer within 2 s"
+echo "test_api: stats with 16 idle sockets open: $(( ($(date +%s%N) - t0) / 1000000 )) ms"
+for fd in "${idle[@]}"; do
+    # The server closes it: reading gets end of file (after the answer, for the keep-alive ones).
+    timeout 10 cat <&"$fd" >/dev/null || fail "an idle socket was still open after 10 s"
+    exec {fd}<&-
+done
 [ "$(stat opening)" = "$before" ] || fail "a bad request changed the opening"
 if [ -e "$work/escape" ]; then fail "a bad file name was written"; fi
 
@@ -139,4 +160,4 @@ kill -INT "$server"
 set +e; wait "$server"; code=$?; set -e
 server=""
 [ "$code" = 130 ] || fail "SIGINT: exit $code, expected 130"
-echo "test_api: every command, every bad request 4xx (hostile JSON, chunked oversize), two clients, quit and SIGINT"
+echo "test_api: every command, every bad request 4xx (hostile JSON, chunked oversize), idle sockets, two clients, quit and SIGINT"

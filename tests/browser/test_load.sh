@@ -1,0 +1,35 @@
+#!/usr/bin/env bash
+# `impulse live --serve` under hostile load over loopback (tests/browser/live_load.cpp): 16 idle
+# sockets held open (silent, half a request, an idle keep-alive; reopened whenever the server
+# closes one) and 50 clients each asking for a frame and the statistics every 100 ms. Checked:
+# /api/stats answers at p95 under 0.5 s, every request is answered, and the engine keeps at
+# least half the rate it has unloaded (measured just before and just after). Then the server
+# still quits cleanly. About 25 s.
+# Usage: tests/browser/test_load.sh path/to/impulse path/to/live_load [live_load options]
+set -euo pipefail
+impulse=$(readlink -f "$1")
+load=$(readlink -f "$2")
+shift 2
+work=$(mktemp -d /tmp/impulse-load.XXXXXX)
+port=$((20000 + RANDOM % 20000))
+server=""
+cleanup() {
+    [ -n "$server" ] && kill "$server" 2>/dev/null || true
+    rm -rf "$work"
+}
+trap cleanup EXIT
+fail() { echo "test_load: $*" >&2; exit 1; }
+"$impulse" live --serve "127.0.0.1:$port" --out "$work/live" -q --set output.height=300 &
+server=$!
+for _ in $(seq 100); do curl -sf -o /dev/null "http://127.0.0.1:$port/api/stats" 2>/dev/null && break; sleep 0.1; done
+curl -sf -o /dev/null "http://127.0.0.1:$port/api/stats" || fail "the server did not come up"
+# Warm-up of the engine itself (the first collisions of a fresh hopper are not typical).
+sleep 2
+code=0
+"$load" "$port" --idle 16 --clients 50 --pause-ms 100 --warmup 3 --seconds 10 --p95-max 0.5 --rate-min 0.5 "$@" || code=$?
+curl -sf -m 10 -X POST --data-binary '{"command":"quit"}' "http://127.0.0.1:$port/api/command" >/dev/null ||
+    fail "quit after the load was not answered"
+wait "$server" || fail "the server did not exit 0 after quit"
+server=""
+[ "$code" = 0 ] || fail "the load test failed (figures above)"
+echo "test_load: 16 idle sockets + 50 polling clients: stats p95 under 0.5 s, engine at least half its rate"
