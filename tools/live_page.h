@@ -46,7 +46,7 @@ button{margin:2px}
 <script>
 "use strict";
 const $ = (id) => document.getElementById(id);
-let running = true, lastStats = null;
+let running = true, lastStats = null, ended = false;
 function say(text, bad) { const m = $("msg"); m.textContent = text; m.className = bad ? "err" : ""; }
 async function command(body) {
   try {
@@ -54,14 +54,26 @@ async function command(body) {
     const j = await r.json();
     say(j.ok ? j.message : ("refused: " + j.error), !j.ok);
     return j;
-  } catch (e) { say("no answer: " + e, true); return {ok: false}; }
+  } catch (e) { say(ended ? "the session has ended" : "no answer from the server (has the session ended?)", true); return {ok: false}; }
+}
+// After Stop (or when the server has gone) nothing more is asked: the page says so instead.
+function end(text) {
+  if (ended) return;
+  ended = true;
+  clearInterval(timer);
+  for (const b of document.querySelectorAll("button, input, select")) b.disabled = true;
+  document.title = "impulse live (ended)";
+  say(text, false);
 }
 $("run").onclick = async () => { const j = await command({command: running ? "pause" : "run"}); if (j.ok) { running = !running; $("run").textContent = running ? "Pause" : "Run"; } };
 $("rate").onchange = () => command({command: "rate", value: Number($("rate").value)});
 $("saveframe").onclick = () => command({command: "frame"});
 $("savecheckpoint").onclick = () => command({command: "save"});
 $("reset").onclick = () => command({command: "reset"});
-$("quit").onclick = () => command({command: "quit"});
+$("quit").onclick = async () => {
+  const j = await command({command: "quit"});
+  if (j.ok) end("the session has ended" + (lastStats ? " at event " + lastStats.event : "") + "; start impulse live --serve again for a new one");
+};
 for (const input of document.querySelectorAll("input[data-key]")) {
   input.onchange = async () => {
     input.dataset.editing = "";
@@ -75,7 +87,7 @@ for (const input of document.querySelectorAll("input[data-key]")) {
 }
 // The frame: the next one is asked for when the last has arrived, at the rate chosen.
 const img = $("frame");
-img.onload = img.onerror = () => setTimeout(() => { img.src = "/frame.png?t=" + Date.now(); }, 1000 / Number($("fps").value));
+img.onload = img.onerror = () => setTimeout(() => { if (!ended) img.src = "/frame.png?t=" + Date.now(); }, 1000 / Number($("fps").value));
 function fmt(x, d) { return x === null || x === undefined ? "-" : (typeof x === "number" ? x.toFixed(d) : String(x)); }
 function plot(canvas, xs, ys, opt) {
   const c = canvas.getContext("2d"), W = canvas.width, H = canvas.height, L = 48, B = 26, T = 16, R = 8;
@@ -94,7 +106,9 @@ function plot(canvas, xs, ys, opt) {
   c.strokeStyle = "#1f77b4"; c.lineWidth = 2; c.beginPath();
   pts.forEach((p, k) => (k ? c.lineTo(X(p[0]), Y(p[1])) : c.moveTo(X(p[0]), Y(p[1])))); c.stroke();
 }
+let misses = 0;
 async function refresh() {
+  if (ended) return;
   try {
     const s = await (await fetch("/api/stats")).json();
     lastStats = s;
@@ -112,9 +126,15 @@ async function refresh() {
     plot($("pi"), s.p_i.map((_, k) => 0.025 + 0.05 * k), s.p_i, {log: true, x0: 0, x1: 6, title: "P(I) since the last change (log scale)", xlabel: "I / ⟨I⟩"});
     plot($("vf"), s.flow_history.map(p => p[0]), s.flow_history.map(p => p[1]), {log: false, title: "flow velocity v_f", xlabel: "simulated time"});
     document.body.dataset.event = s.event;
-  } catch (e) { say("no answer from the server: " + e, true); }
+    misses = 0;
+  } catch (e) {
+    // The server is gone (stopped with Ctrl-C, or from another page) when it does not answer
+    // three times running: the session has ended.
+    if (++misses >= 3) end("the session has ended (the server no longer answers)");
+    else say("no answer from the server yet", true);
+  }
 }
-setInterval(refresh, 1000);
+const timer = setInterval(refresh, 1000);
 refresh().then(() => {
   // ?set=KEY:VALUE,... changes those controls through the page, as a viewer would.
   const set = new URLSearchParams(location.search).get("set");
