@@ -1,7 +1,10 @@
 #include "live_server.h"
 
 #include <httplib.h>
+#include <sys/resource.h>
 #include <sys/socket.h>
+#include <sys/syscall.h>
+#include <unistd.h>
 
 #include <nlohmann/json.hpp>
 
@@ -120,6 +123,14 @@ private:
     bool closed_ = false;
 };
 
+// The HTTP threads run at a lower priority (nice 10) than the simulation: on a machine with
+// few cores, clients that poll without pause would otherwise take the engine's core from it.
+// Only ever lowered (allowed to anyone); where it fails, nothing changes.
+void lower_priority() {
+    const auto tid = static_cast<id_t>(::syscall(SYS_gettid));
+    if (::setpriority(PRIO_PROCESS, tid, 10) != 0) {}
+}
+
 // The connections: httplib hands every accepted connection to this queue. Up to `max` threads
 // run them at once, started as they are needed (none waiting idle) and kept; beyond that,
 // connections wait their turn. httplib's own pool is max(8, cores - 1) threads for ever, which a
@@ -150,6 +161,7 @@ public:
 
 private:
     void work() {
+        lower_priority();
         std::unique_lock<std::mutex> lock(m_);
         while (true) {
             ++waiting_;
@@ -492,7 +504,10 @@ int serve_live(LiveSession& session, const std::string& address, const fs::path&
     }
     if (listen_socket >= 0) ::listen(listen_socket, 128);
     state.event = session.event();
-    std::thread server([&] { svr.listen_after_bind(); });
+    std::thread server([&] {
+        lower_priority();
+        svr.listen_after_bind();
+    });
     // stop() does nothing until the server has started listening: wait for that first, so an
     // early quit or signal cannot leave join() waiting for ever.
     for (int k = 0; k < 5000 && !svr.is_running(); ++k) std::this_thread::sleep_for(std::chrono::milliseconds(1));
