@@ -75,6 +75,74 @@ post '{"command":"run","speed":2}' 400 | grep -q "unknown field" || fail "unknow
 post '{"command":"save","file":"../escape"}' 400 | grep -q "plain file name" || fail "path in file"
 post "{\"command\":\"run\",\"key\":\"$(head -c 6000 /dev/zero | tr '\0' a)\"}" 413 | grep -q "too large" || fail "oversized body"
 [ "$(curl -s -o /dev/null -w '%{http_code}' "http://127.0.0.1:$port/nothing")" = 404 ] || fail "404"
+# Hostile JSON: strict RFC 8259 (nlohmann-json). Numbers JSON does not have (hex was read as 16
+# by strtod), bad or cut-off escapes, lone surrogates, bytes that are not UTF-8, a field given
+# twice (which one would win?), comments, trailing commas or text, nested values: all 400.
+g_before=$(stat gravity)
+for bad in '{"command":"set","key":"physics.gravity","value":0x10}' \
+           '{"command":"set","key":"physics.gravity","value":+1}' \
+           '{"command":"set","key":"physics.gravity","value":.5}' \
+           '{"command":"set","key":"physics.gravity","value":1.}' \
+           '{"command":"set","key":"physics.gravity","value":01}' \
+           '{"command":"set","key":"physics.gravity","value":NaN}' \
+           '{"command":"set","key":"physics.gravity","value":Infinity}' \
+           '{"command":"set","key":"physics.gravity","value":1e999}' \
+           '{"command":"set","key":"physics.gravity","value":2,}' \
+           '{"command":"set","key":"physics.gravity","value":2} x' \
+           '{"command":"set","key":"physics.gravity",/* c */"value":2}' \
+           "{'command':'run'}" \
+           '{"command":"r\x75n"}' \
+           '{"command":"r\u07"}' \
+           '{"command":"\ud800"}' \
+           '{"command":"run","command":"quit"}' \
+           '{"command":{"name":"run"}}' \
+           '{"command":"run","file":null}' \
+           '["run"]' \
+           ''; do
+    post "$bad" 400 | grep -q "malformed JSON\|must be a string\|missing \"command\"" || fail "hostile JSON accepted: $bad"
+done
+post "$(printf '{"command":"save","file":"\xff\xfe"}')" 400 | grep -q "malformed JSON" || fail "invalid UTF-8 accepted"
+post "$(printf '{"command":"r\tun"}')" 400 | grep -q "malformed JSON" || fail "a raw control character in a string accepted"
+[ "$(stat gravity)" = "$g_before" ] || fail "a hostile request changed the gravity to $(stat gravity)"
+# ... while what JSON allows is read as JSON means it: \u escapes, exponents, whitespace.
+post '{"command":"\u0070ause"}' 200 | grep -q paused || fail "a \\u escape was not decoded"
+post ' { "command" : "set" , "key" : "physics.gravity" , "value" : 1.25E0 } ' 200 >/dev/null || fail "valid JSON refused"
+[ "$(stat gravity)" = "1.25" ] || fail "gravity 1.25E0 read as $(stat gravity)"
+post '{"command":"set","key":"physics.gravity","value":1.2}' 200 >/dev/null
+post '{"command":"run"}' 200 >/dev/null
+# The body limit holds for a chunked body too (413; it was read whole and answered 400), and a
+# small chunked body is read as any other.
+# (From standard input, so curl cannot know the size and sends it chunked; valid JSON, which was
+# run as a command.)
+{ printf '{"command":"pause","file":"'; head -c 10000000 /dev/zero | tr '\0' a; printf '"}'; } > "$work/big"
+code=$(curl -s -o "$work/big.out" -w '%{http_code}' -H 'Transfer-Encoding: chunked' -H 'Content-Type: application/json' \
+       --data-binary @- "http://127.0.0.1:$port/api/command" < "$work/big" || true)
+[ "$code" = 413 ] || fail "a 10 MB chunked body: status $code, expected 413"
+grep -q "too large" "$work/big.out" || fail "a 10 MB chunked body: $(head -c 200 "$work/big.out")"
+[ "$(stat running)" = "true" ] || fail "the 10 MB chunked body was run as a command"
+out=$(curl -s -w '\n%{http_code}' -H 'Transfer-Encoding: chunked' --data-binary '{"command":"run"}' "http://127.0.0.1:$port/api/command")
+[ "${out##*$'\n'}" = 200 ] || fail "a small chunked body: $out"
+# Idle sockets: 16 connections left silent, with half a request, or kept alive after one answer
+# cannot hold the server: the statistics still come within 2 s, and each idle socket is closed
+# by the server within a few seconds.
+idle=()
+for k in $(seq 16); do
+    exec {fd}<>"/dev/tcp/127.0.0.1/$port"
+    case $((k % 3)) in
+        1) printf 'GET /api/stats HTTP/1.1\r\nHost: x\r\n' >&"$fd" ;;
+        2) printf 'GET /api/stats HTTP/1.1\r\nHost: x\r\n\r\n' >&"$fd" ;;
+    esac
+    idle+=("$fd")
+done
+sleep 0.5
+t0=$(date +%s%N)
+curl -sf -m 2 -o /dev/null "http://127.0.0.1:$port/api/stats" || fail "with 16 idle sockets open, stats did not answer within 2 s"
+echo "test_api: stats with 16 idle sockets open: $(( ($(date +%s%N) - t0) / 1000000 )) ms"
+for fd in "${idle[@]}"; do
+    # The server closes it: reading gets end of file (after the answer, for the keep-alive ones).
+    timeout 10 cat <&"$fd" >/dev/null || fail "an idle socket was still open after 10 s"
+    exec {fd}<&-
+done
 [ "$(stat opening)" = "$before" ] || fail "a bad request changed the opening"
 if [ -e "$work/escape" ]; then fail "a bad file name was written"; fi
 
@@ -92,4 +160,4 @@ kill -INT "$server"
 set +e; wait "$server"; code=$?; set -e
 server=""
 [ "$code" = 130 ] || fail "SIGINT: exit $code, expected 130"
-echo "test_api: every command, every bad request 4xx, two clients, quit and SIGINT"
+echo "test_api: every command, every bad request 4xx (hostile JSON, chunked oversize), idle sockets, two clients, quit and SIGINT"
