@@ -44,8 +44,14 @@ const std::vector<Choice>& all_choices() {
         {"defaults", "the defaults: walls e_w = 1 and beta_w = 0.9, re-injected with the exit velocity, 20 d wide, frequent by rate", {}},
         {"walls-inelastic", "walls inelastic in the normal direction too (e_w = 0.9)", {"physics.wall_restitution=0.9"}},
         {"walls-smooth", "smooth walls, no tangential loss (beta_w = 1)", {"physics.wall_tangential=1"}},
-        {"inject-at-rest", "re-injected at rest, not with the exit velocity", {"hopper.inject_velocity=\"rest\""}},
-        {"wide-30", "a hopper 30 d wide instead of 20 (the paper gives no size)", {"hopper.width=30"}},
+        {"inject-at-rest",
+         "re-injected at rest, not with the exit velocity. Disks then fall for longer, most of them are in the air "
+         "at any time, and the pile only fills the funnel: the v_f band (1 to 6 d above the funnel) then samples "
+         "falling disks, and this v_f is not the pile's",
+         {"hopper.inject_velocity=\"rest\""}},
+        {"wide-30", "a hopper 30 d wide instead of 20 (the paper gives no size), with 750 disks so that the pile "
+                    "stands as high above the funnel, and 4e6 collisions for the longer replacement discard",
+         {"hopper.width=30", "particles.count=750", "run.events=4000000"}},
         {"frequent-by-count", "frequent by a fixed count: more than 1/50 of the window's collisions (20 of 1000), not by rate",
          {"analysis.frequent_rule=\"count\""}, false},
         {"omega0-doubled", "omega0 = 1/(25 tau_bar)", {"analysis.frequent_factor=25"}, false},
@@ -65,6 +71,7 @@ const Quantity kQuantities[] = {
     {"fraction_below_1e-3", "below 1e-3 <I>", "%.2e"},
     {"s_max", "S_max", "%.2f"},
     {"frequent_fraction", "frequent fraction", "%.4f"},
+    {"regularised_fraction", "regularised", "%.2e"},
 };
 constexpr std::size_t kQ = sizeof(kQuantities) / sizeof(kQuantities[0]);
 
@@ -144,12 +151,13 @@ int paper_choices_command(const fs::path& out, bool quick, int jobs, bool quiet)
 
     // Per choice: every quantity's seed mean and standard error, and the seed-pooled P(I).
     std::vector<std::array<Stat, kQ>> stats(choices.size());
+    std::vector<int> unsteady(choices.size(), 0);  // runs that failed their stationarity test
     std::vector<ImpulseCurve> curves;
     std::string failed;
     for (std::size_t c = 0; c < choices.size(); ++c) {
         std::array<std::vector<double>, kQ> values;
         ImpulseCurve curve{choices[c].name, {}, {}};
-        int pooled = 0;
+        int pooled = 0, not_stationary = 0;
         for (int seed = 1; seed <= seeds; ++seed) {
             const fs::path dir = dirs[c * static_cast<std::size_t>(seeds) + static_cast<std::size_t>(seed - 1)];
             if (!completed(dir)) {
@@ -158,6 +166,7 @@ int paper_choices_command(const fs::path& out, bool quick, int jobs, bool quiet)
                 continue;
             }
             const std::string s = slurp(dir / "summary.json");
+            not_stationary += summary_field(s, "stationary") == "false";
             for (std::size_t q = 0; q < kQ; ++q) values[q].push_back(read_quantity(s, kQuantities[q].key));
             const Columns p = read_csv(dir / "impulse.csv");
             if (!p.count("i") || !p.count("p_all")) continue;
@@ -170,6 +179,7 @@ int paper_choices_command(const fs::path& out, bool quick, int jobs, bool quiet)
         }
         for (auto& v : curve.p) v /= std::max(pooled, 1);
         for (std::size_t q = 0; q < kQ; ++q) stats[c][q] = stat(values[q]);
+        unsteady[c] = not_stationary;
         if (pooled > 0) curves.push_back(curve);
     }
     if (stats.empty() || stats[0][0].n < 2) {
@@ -260,7 +270,17 @@ int paper_choices_command(const fs::path& out, bool quick, int jobs, bool quiet)
         const bool plateau = std::isfinite(a) && std::isfinite(ae) && std::fabs(a) < 2 * ae + 0.1;
         r += "- **" + choices[c].name + "**: " + (changed.empty() ? "changes none of them" : "changes " + changed) +
              "; small-I exponent " + fmt("%.2f", a) + " ± " + fmt("%.2f", ae) +
-             (plateau ? ", a plateau as the paper describes" : ", no plateau (P(I) still falls towards I = 0)") + ".\n";
+             (plateau ? ", a plateau as the paper describes" : ", no plateau (P(I) still falls towards I = 0)") + ".";
+        // A result the collapse remedy shapes, or one that drifts, is not a property of the choice.
+        const double reg = stats[c][kQ - 1].mean;
+        if (std::isfinite(reg) && reg > 0.01)
+            r += " **Caution:** " + fmt("%.0f", 100 * reg) + "% of its collisions were made elastic by the collapse "
+                 "remedy (defaults: " + fmt("%.2f", 100 * stats[0][kQ - 1].mean) + "%), so these numbers are shaped by "
+                 "the remedy rather than by the choice alone.";
+        if (unsteady[c] > 0)
+            r += " " + std::to_string(unsteady[c]) + " of its " + std::to_string(stats[c][0].n) +
+                 " runs failed their own stationarity test.";
+        r += "\n";
     }
     r += "\n![P(I) for each choice](choices_impulse.png)\n";
     write_file_atomic(out / "report.md", r);
