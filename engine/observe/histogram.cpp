@@ -70,6 +70,15 @@ RatioBuilder::RatioBuilder(double i_min, std::int64_t expected)
     : i_min_(i_min), lo_(i_min * 2.0 / 3.0), hi_(i_min * 4.0 / 3.0),
       expected_(std::max<std::int64_t>(expected, 1)), sums_(kBlocks * kWidthSums, 0) {}
 
+RatioBuilder::RatioBuilder(double i_min, std::vector<double> rows)
+    : i_min_(i_min), lo_(i_min * 2.0 / 3.0), hi_(i_min * 4.0 / 3.0), expected_(1),
+      blocks_(rows.size() / kWidthSums), sums_(std::move(rows)) {
+    double n = 0;
+    for (std::size_t b = 0; b < blocks_; ++b) n += sums_[b * kWidthSums];
+    seen_ = static_cast<std::int64_t>(n);
+    expected_ = std::max<std::int64_t>(seen_, 1);
+}
+
 void RatioBuilder::add(double v) {
     const std::int64_t b = std::min<std::int64_t>(kBlocks - 1, seen_ * kBlocks / expected_);
     ++seen_;
@@ -99,7 +108,7 @@ Ratio RatioBuilder::finish() const {
     Ratio r;
     if (seen_ == 0) return r;
     std::vector<double> total(kWidthSums, 0);
-    for (std::size_t b = 0; b < kBlocks; ++b)
+    for (std::size_t b = 0; b < blocks_; ++b)
         for (std::size_t c = 0; c < kWidthSums; ++c) total[c] += sums_[b * kWidthSums + c];
     const int peak = peak_bin(total);
     r.p_min = total[1] / (total[0] * (hi_ - lo_));
@@ -113,7 +122,7 @@ Ratio RatioBuilder::finish() const {
         const BlockedEstimate e = blocked_jackknife(
             sums_, kWidthSums, [&](std::span<const double> s) { return ratio_at(s, peak); });
         r.error = e.error;
-        r.error_block = e.block_length * std::max<std::int64_t>(1, seen_ / kBlocks);
+        r.error_block = e.block_length * std::max<std::int64_t>(1, seen_ / static_cast<std::int64_t>(std::max<std::size_t>(blocks_, 1)));
         r.error_plateau = e.plateau;
     }
     return r;
@@ -121,7 +130,7 @@ Ratio RatioBuilder::finish() const {
 
 HalfComparison RatioBuilder::halves() const {
     HalfComparison h;
-    const std::size_t mid = kBlocks / 2;
+    const std::size_t mid = blocks_ / 2;
     const std::span<const double> all(sums_);
     // Each half finds its own peak bin: the halves are compared as two independent runs would be.
     auto half = [&](std::span<const double> part) {
@@ -134,7 +143,7 @@ HalfComparison RatioBuilder::halves() const {
     };
     if (seen_ < 100 * 32) return h;
     h.first = half(all.subspan(0, mid * kWidthSums));
-    h.second = half(all.subspan(mid * kWidthSums));
+    h.second = half(all.subspan(mid * kWidthSums, (blocks_ - mid) * kWidthSums));
     const double e = std::hypot(h.first.error, h.second.error);
     h.z = e > 0 && std::isfinite(h.first.value) && std::isfinite(h.second.value)
               ? (h.second.value - h.first.value) / e
@@ -146,6 +155,72 @@ Ratio ratio_peak_min(const std::vector<double>& i, double i_min) {
     RatioBuilder b(i_min, static_cast<std::int64_t>(i.size()));
     for (double v : i) b.add(v);
     return b.finish();
+}
+
+}  // namespace impulse
+
+namespace impulse {
+
+FineHistogram::FineHistogram(int bits)
+    : bits_(bits), mask_((std::uint64_t{1} << bits) - 1), fine_(static_cast<std::size_t>(kWindow) << bits, 0.0),
+      coarse_(std::size_t{1} << (11 + kCoarseBits), 0.0) {
+    place(1.0);
+}
+
+void FineHistogram::place(double scale) {
+    const std::int64_t e = scale > 0 && std::isfinite(scale)
+                               ? static_cast<std::int64_t>(std::bit_cast<std::uint64_t>(scale) >> 52)
+                               : 1023;
+    lo_exp_ = static_cast<std::uint64_t>(std::clamp<std::int64_t>(e - kBelow, 1, 2047 - kWindow));
+}
+
+template <class F>
+void FineHistogram::sweep(F&& f) const {
+    const auto value = [](std::uint64_t bits) { return std::bit_cast<double>(bits); };
+    for (std::uint64_t e = 0; e < 2047; ++e) {
+        const std::uint64_t r = e - lo_exp_;
+        const bool fine = r < static_cast<std::uint64_t>(kWindow);
+        const int bits = fine ? bits_ : kCoarseBits;
+        const std::uint64_t n = std::uint64_t{1} << bits;
+        const double* c = fine ? &fine_[r << bits_] : &coarse_[e << kCoarseBits];
+        for (std::uint64_t m = 0; m < n; ++m) {
+            if (c[m] == 0) continue;
+            const std::uint64_t lo = (e << 52) | (m << (52 - bits));
+            const std::uint64_t hi = m + 1 == n ? (e + 1) << 52 : (e << 52) | ((m + 1) << (52 - bits));
+            f(value(lo), value(hi), c[m]);
+        }
+    }
+}
+
+std::vector<double> FineHistogram::below(const std::vector<double>& xs) const {
+    std::vector<double> out(xs.size(), 0.0);
+    std::size_t q = 0;
+    while (q < xs.size() && !(xs[q] > 0)) ++q;  // nothing is below 0
+    double acc = zeros_;
+    sweep([&](double lo, double hi, double c) {
+        for (; q < xs.size() && xs[q] < hi; ++q)
+            out[q] = acc + (xs[q] > lo ? c * (xs[q] - lo) / (hi - lo) : 0.0);
+        acc += c;
+    });
+    for (; q < xs.size(); ++q) out[q] = acc;
+    return out;
+}
+
+double FineHistogram::sum_log(double a, double b) const {
+    double s = 0;
+    sweep([&](double lo, double hi, double c) {
+        const double l = std::max(lo, a), h = std::min(hi, b);
+        if (!(h > l)) return;
+        s += c * (h - l) / (hi - lo) * 0.5 * (std::log(l) + std::log(h));
+    });
+    return s;
+}
+
+double FineHistogram::total() const {
+    double t = zeros_;
+    for (double c : fine_) t += c;
+    for (double c : coarse_) t += c;
+    return t;
 }
 
 }  // namespace impulse

@@ -2,6 +2,7 @@
 // Pure functions of recorded samples: testable alone, and the run's CSV files are written from
 // their results by the CLI.
 #pragma once
+#include <bit>
 #include <cstdint>
 #include <vector>
 
@@ -66,21 +67,78 @@ Ratio ratio_peak_min(const std::vector<double>& i, double i_min);
 class RatioBuilder {
 public:
     RatioBuilder(double i_min, std::int64_t expected);
+    // From base blocks already summed: rows of kWidthSums (samples, samples in the I_min bin,
+    // then kBins peak-search bins of width kWidth), in time order, any number of rows.
+    RatioBuilder(double i_min, std::vector<double> rows);
+    static constexpr int kBins = 400;
+    static constexpr double kWidth = 0.02;
+    static constexpr std::size_t kWidthSums = 2 + kBins;
     void add(double i);
     Ratio finish() const;
     // The ratio of the first and of the second half of the samples, each with its own error.
     HalfComparison halves() const;
 
 private:
-    static constexpr int kBlocks = 256, kBins = 400;
-    static constexpr double kWidth = 0.02;
-    // Per base block: samples, samples in the I_min bin, then kBins peak-search bins.
-    static constexpr std::size_t kWidthSums = 2 + kBins;
+    static constexpr int kBlocks = 256;
     int peak_bin(std::span<const double> sums) const;  // -1 when there is none
     double ratio_at(std::span<const double> sums, int peak) const;
     double i_min_, lo_, hi_;
     std::int64_t expected_, seen_ = 0;
-    std::vector<double> sums_;  // kBlocks rows of kWidthSums
+    std::size_t blocks_ = kBlocks;
+    std::vector<double> sums_;  // blocks_ rows of kWidthSums
+};
+
+// A histogram of raw positive values whose scale is not known yet (impulses, to be reported in
+// units of a mean known only at the end), for rebinning into any bins later. Bins come from the
+// bits of the double, so adding costs a shift and an increment (no log, no division): values
+// whose binary exponent lies in a window of kWindow octaves around `scale` get bins of relative
+// width 2^-bits (at most; 2^-bits / 2 at the top of an octave), every other positive double
+// (down to subnormals, up to infinity) coarse bins of relative width 2^-kCoarseBits. Values <= 0
+// (and NaN) are counted apart, as zeros. Fixed size: (kWindow 2^bits + 2^(11 + kCoarseBits))
+// doubles, whatever the number of values.
+class FineHistogram {
+public:
+    static constexpr int kWindow = 32, kBelow = 24, kCoarseBits = 4;
+    FineHistogram() = default;
+    explicit FineHistogram(int bits);
+    // The window of fine bins: kBelow octaves below scale's, kWindow - kBelow from it up.
+    void place(double scale);
+    void add(double x) {
+        if (!(x > 0)) {
+            zeros_ += 1;
+            return;
+        }
+        const std::uint64_t b = std::bit_cast<std::uint64_t>(x);
+        const std::uint64_t r = (b >> 52) - lo_exp_;
+        if (r < kWindow)
+            fine_[(r << bits_) | ((b >> (52 - bits_)) & mask_)] += 1;
+        else
+            coarse_[b >> (52 - kCoarseBits)] += 1;
+    }
+    // For each x of an ascending list: the number of values below x (zeros included for x > 0;
+    // 0 for x <= 0), counting a bin that x splits in proportion to the part below x.
+    std::vector<double> below(const std::vector<double>& xs) const;
+    // Sum of ln x over the values in [a, b), each bin's part at the log-centre of that part.
+    double sum_log(double a, double b) const;
+    double total() const;
+    std::uint64_t bytes() const { return (fine_.size() + coarse_.size()) * sizeof(double); }
+    // The counts as stored (for checkpoints: the layout is fixed by bits and scale).
+    std::vector<double>& fine() { return fine_; }
+    std::vector<double>& coarse() { return coarse_; }
+    double& zeros() { return zeros_; }
+    std::uint64_t& lo_exp() { return lo_exp_; }
+    const std::vector<double>& fine() const { return fine_; }
+    const std::vector<double>& coarse() const { return coarse_; }
+    double zeros() const { return zeros_; }
+    std::uint64_t lo_exp() const { return lo_exp_; }
+
+private:
+    template <class F>
+    void sweep(F&& f) const;  // f(lo, hi, count) for every non-empty bin, in ascending order
+    int bits_ = 0;
+    std::uint64_t mask_ = 0, lo_exp_ = 0;
+    double zeros_ = 0;
+    std::vector<double> fine_, coarse_;
 };
 
 }  // namespace impulse

@@ -9,12 +9,26 @@
 namespace impulse {
 
 Measurements::Measurements(const MeasureConfig& c, std::size_t disks)
-    : cfg_(c), disks_(disks), frequent_(disks, 0), cluster_count_(2, 0) {
-    // Growing the sample vector while the run goes is what made this observer cost 27% of the
-    // loop's speed (measured, bench effects); reserving brings it to ~8%. Capped at 1e7 samples
-    // (120 MB): longer runs grow from there.
-    if (cfg_.impulses && cfg_.expected_collisions > 0)
-        disk_.reserve(static_cast<std::size_t>(std::min<std::int64_t>(cfg_.expected_collisions, 10000000)));
+    : cfg_(c), disks_(disks), frequent_(disks, 0), cluster_count_(2, 0), window_sums_(4 * kBlocks, 0.0) {
+    // Everything of a fixed size is allocated (and touched) here: the memory a run uses does not
+    // depend on its length, and nothing is allocated while it runs.
+    if (cfg_.impulses) {
+        disk_.reserve(static_cast<std::size_t>(kWarmup));
+        wall_impulse_.reserve(static_cast<std::size_t>(kWarmup));
+        wall_at_.reserve(static_cast<std::size_t>(kWarmup));
+        const std::size_t b = static_cast<std::size_t>(cfg_.bins.count);
+        off_ratio_ = 3 * b;
+        off_speed_ = off_ratio_ + 3 * (RatioBuilder::kBins + 1);
+        off_mixed_ = off_speed_ + kSpeedBins;
+        off_wall_ = off_mixed_ + kSpeedBins;
+        count_width_ = off_wall_ + b;
+        for (auto& h : part_) h = FineHistogram(13);
+        speed_all_ = FineHistogram(11);
+        speed_mixed_ = FineHistogram(11);
+        wall_ = FineHistogram(12);
+        block_sums_.assign(2 * kBlocks * kDoubles, 0.0);
+        block_counts_.assign(2 * kBlocks * count_width_, 0);
+    }
 }
 
 void Measurements::on_window(const Window& w) {
@@ -33,12 +47,33 @@ void Measurements::on_window(const Window& w) {
 
     if (cfg_.impulses) {
         for (const auto& r : w.records) {
+            const bool wall = r.kind == CollisionKind::Wall || r.kind == CollisionKind::SieveReflect;
+            // Exact sums of every collision, warm-up included (whose samples are kept as float).
+            if (r.kind == CollisionKind::Disk) {
+                ++n_disk_;
+                sum_impulse_ += r.impulse;
+                sum_speed_ += r.normal_speed;
+            } else if (wall) {
+                ++n_wall_;
+                sum_wall_ += r.impulse;
+            }
+            if (streaming_) {
+                if (r.kind == CollisionKind::Disk)
+                    stream_disk(r.impulse, r.normal_speed, attribute(r, frequent_));
+                else if (wall)
+                    stream_wall(r.impulse);
+                continue;
+            }
             if (r.kind == CollisionKind::Disk) {
                 disk_.push_back({static_cast<float>(r.impulse), static_cast<float>(r.normal_speed),
                                  attribute(r, frequent_)});
-            } else if (r.kind == CollisionKind::Wall || r.kind == CollisionKind::SieveReflect) {
+            } else if (wall) {
                 wall_impulse_.push_back(r.impulse);
+                wall_at_.push_back(static_cast<std::int64_t>(disk_.size()));
             }
+            if (static_cast<std::int64_t>(disk_.size()) >= kWarmup ||
+                static_cast<std::int64_t>(wall_impulse_.size()) >= kWarmup)
+                end_warmup();
         }
     }
     if (cfg_.clusters) {
@@ -66,8 +101,22 @@ void Measurements::on_window(const Window& w) {
             }
         }
         if (!clusters.empty()) {
-            window_mean_s_.push_back(sum / static_cast<double>(clusters.size()));
-            window_s_weight_.push_back(static_cast<double>(clusters.size()));
+            // (mean S) times clusters, as the per-window series was once kept.
+            const double nc = static_cast<double>(clusters.size());
+            const std::size_t row = window_rows_;
+            window_sums_[2 * row] += sum / nc * nc;
+            window_sums_[2 * row + 1] += nc;
+            if (++windows_in_block_ == windows_per_block_) {
+                windows_in_block_ = 0;
+                if (++window_rows_ == 2 * kBlocks) {
+                    for (std::size_t k = 0; k < kBlocks; ++k)
+                        for (std::size_t c = 0; c < 2; ++c)
+                            window_sums_[2 * k + c] = window_sums_[4 * k + c] + window_sums_[4 * k + 2 + c];
+                    std::fill(window_sums_.begin() + 2 * kBlocks, window_sums_.end(), 0.0);
+                    window_rows_ = kBlocks;
+                    windows_per_block_ *= 2;
+                }
+            }
         }
     }
 }
@@ -76,20 +125,52 @@ MeasureResults Measurements::results() const {
     MeasureResults r;
     r.tau_bar = collisions_ > 0 ? time_ / static_cast<double>(collisions_) : 0;
     r.frequent_fraction = windows_ > 0 ? frequent_sum_ / static_cast<double>(windows_) : 0;
+    if (cfg_.impulses) {
+        if (streaming_)
+            results_streamed(r);
+        else
+            results_exact(r);
+    }
+    if (cfg_.clusters) {
+        r.cluster_count = cluster_count_;
+        double n = 0, s = 0;
+        for (std::size_t k = 1; k < cluster_count_.size(); ++k) {
+            n += static_cast<double>(cluster_count_[k]);
+            s += static_cast<double>(k) * static_cast<double>(cluster_count_[k]);
+        }
+        r.mean_cluster = n > 0 ? s / n : 0;
+        r.s_max = smax_from_mean(r.mean_cluster);
+        r.cluster_aspect = aspect_n_ > 0 ? aspect_sum_ / static_cast<double>(aspect_n_) : 0;
+        r.aspect_clusters = aspect_n_;
+        // Error of S_max: blocked jackknife over (blocks of) windows of (sum S, clusters), the
+        // estimator applied to each replica's <S>. Up to 2 kBlocks windows with clusters, one
+        // window a block (as when every window was kept).
+        const std::size_t rows = window_rows_ + (windows_in_block_ > 0 ? 1 : 0);
+        const std::span<const double> sums(window_sums_.data(), 2 * rows);
+        const auto smax_of = [](std::span<const double> x) { return x[1] > 0 ? smax_from_mean(x[0] / x[1]) : std::nan(""); };
+        const BlockedEstimate e = blocked_jackknife(sums, 2, smax_of);
+        r.s_max_error = e.error;
+        r.s_max_error_plateau = e.plateau;
+        r.s_max_halves = compare_halves(sums, 2, smax_of);
+    }
+    return r;
+}
 
-    if (cfg_.impulses && !disk_.empty()) {
+// The samples of a run that ended within its warm-up, exactly as when every sample was kept.
+void Measurements::results_exact(MeasureResults& r) const {
+    if (!disk_.empty()) {
         // Pass 1: means and the size of each part (for batch assignment); pass 2 streams every
         // sample into its histograms and ratios, copying nothing.
         double sum = 0, vs = 0;
         std::int64_t part_n[3] = {0, 0, 0};
         // <I> and its blocked error from base blocks of the samples in time order (sum I, count).
-        constexpr std::size_t kBlocks = HistogramBuilder::kBaseBlocks;
-        std::vector<double> impulse_sums(2 * kBlocks, 0);
+        constexpr std::size_t kParts = HistogramBuilder::kBaseBlocks;
+        std::vector<double> impulse_sums(2 * kParts, 0);
         for (std::size_t k = 0; k < disk_.size(); ++k) {
             const auto& d = disk_[k];
             sum += d.impulse;
             vs += d.speed;
-            const std::size_t b = k * kBlocks / disk_.size();
+            const std::size_t b = k * kParts / disk_.size();
             impulse_sums[2 * b] += d.impulse;
             impulse_sums[2 * b + 1] += 1;
         }
@@ -190,7 +271,7 @@ MeasureResults Measurements::results() const {
         r.fit_s = fit.s;
         r.fit_v_star = fit.v_star;
     }
-    if (cfg_.impulses && r.mean_impulse > 0) {
+    if (r.mean_impulse > 0) {
         // Every collision's impulse in units of the disk-disk <I>.
         std::vector<double> count(static_cast<std::size_t>(cfg_.bins.count), 0);
         std::int64_t n = 0;
@@ -215,7 +296,7 @@ MeasureResults Measurements::results() const {
             h.error.push_back(std::sqrt(count[k]) / (static_cast<double>(n) * (b - a)));
         }
     }
-    if (cfg_.impulses && !wall_impulse_.empty()) {
+    if (!wall_impulse_.empty()) {
         double sum = 0;
         for (double I : wall_impulse_) sum += I;
         r.mean_wall_impulse = sum / static_cast<double>(wall_impulse_.size());
@@ -224,32 +305,6 @@ MeasureResults Measurements::results() const {
         for (double I : wall_impulse_) i.push_back(I / r.mean_wall_impulse);
         r.p_wall = histogram(i, cfg_.bins, static_cast<double>(i.size()));
     }
-    if (cfg_.clusters) {
-        r.cluster_count = cluster_count_;
-        double n = 0, s = 0;
-        for (std::size_t k = 1; k < cluster_count_.size(); ++k) {
-            n += static_cast<double>(cluster_count_[k]);
-            s += static_cast<double>(k) * static_cast<double>(cluster_count_[k]);
-        }
-        r.mean_cluster = n > 0 ? s / n : 0;
-        r.s_max = smax_from_mean(r.mean_cluster);
-        r.cluster_aspect = aspect_n_ > 0 ? aspect_sum_ / static_cast<double>(aspect_n_) : 0;
-        r.aspect_clusters = aspect_n_;
-        // Error of S_max: blocked jackknife over windows of (sum S, clusters), the estimator
-        // applied to each replica's <S>.
-        std::vector<double> sums;
-        sums.reserve(2 * window_mean_s_.size());
-        for (std::size_t k = 0; k < window_mean_s_.size(); ++k) {
-            sums.push_back(window_mean_s_[k] * window_s_weight_[k]);
-            sums.push_back(window_s_weight_[k]);
-        }
-        const auto smax_of = [](std::span<const double> x) { return x[1] > 0 ? smax_from_mean(x[0] / x[1]) : std::nan(""); };
-        const BlockedEstimate e = blocked_jackknife(sums, 2, smax_of);
-        r.s_max_error = e.error;
-        r.s_max_error_plateau = e.plateau;
-        r.s_max_halves = compare_halves(sums, 2, smax_of);
-    }
-    return r;
 }
 
 }  // namespace impulse
@@ -265,7 +320,7 @@ void Measurements::classify(Snapshot& s) const {
 namespace impulse {
 
 void Measurements::save(CheckpointWriter& out) const {
-    out.section("measurements.v1");
+    out.section("measurements.v2");
     out.pod(static_cast<std::uint64_t>(disks_));
     out.pod(time_);
     out.pod(collisions_);
@@ -274,15 +329,39 @@ void Measurements::save(CheckpointWriter& out) const {
     out.vec(frequent_);
     out.vec(disk_);
     out.vec(wall_impulse_);
+    out.vec(wall_at_);
+    out.pod(static_cast<std::uint8_t>(streaming_));
+    out.pod(scale_);
+    out.pod(speed_scale_);
+    out.pod(wall_scale_);
+    out.pod(n_disk_);
+    out.pod(n_part_);
+    out.pod(n_wall_);
+    out.pod(sum_impulse_);
+    out.pod(sum_speed_);
+    out.pod(sum_wall_);
+    for (const FineHistogram* h : {&part_[0], &part_[1], &part_[2], &speed_all_, &speed_mixed_, &wall_}) {
+        out.pod(h->lo_exp());
+        out.pod(h->zeros());
+        out.vec(h->fine());
+        out.vec(h->coarse());
+    }
+    out.pod(block_length_);
+    out.pod(in_block_);
+    out.pod(block_);
+    out.vec(block_sums_);
+    out.vec(block_counts_);
     out.vec(cluster_count_);
-    out.vec(window_mean_s_);
-    out.vec(window_s_weight_);
+    out.pod(windows_per_block_);
+    out.pod(windows_in_block_);
+    out.pod(static_cast<std::uint64_t>(window_rows_));
+    out.vec(window_sums_);
     out.pod(aspect_sum_);
     out.pod(aspect_n_);
 }
 
 void Measurements::load(CheckpointReader& in) {
-    in.section("measurements.v1");
+    in.section("measurements.v2");
     std::uint64_t n = 0;
     in.pod(n);
     if (n != disks_) throw CheckpointError("checkpoint: measurements for another number of disks");
@@ -291,13 +370,413 @@ void Measurements::load(CheckpointReader& in) {
     in.pod(windows_);
     in.pod(frequent_sum_);
     in.vec(frequent_);
+    // The warm-up buffers keep their room (kWarmup): nothing grows once the run goes on.
     in.vec(disk_);
     in.vec(wall_impulse_);
+    in.vec(wall_at_);
+    if (cfg_.impulses) {
+        disk_.reserve(static_cast<std::size_t>(kWarmup));
+        wall_impulse_.reserve(static_cast<std::size_t>(kWarmup));
+        wall_at_.reserve(static_cast<std::size_t>(kWarmup));
+    }
+    std::uint8_t streaming = 0;
+    in.pod(streaming);
+    streaming_ = streaming != 0;
+    in.pod(scale_);
+    in.pod(speed_scale_);
+    in.pod(wall_scale_);
+    inv_scale_ = 1 / scale_;
+    inv_speed_scale_ = 1 / speed_scale_;
+    inv_wall_scale_ = 1 / wall_scale_;
+    in.pod(n_disk_);
+    in.pod(n_part_);
+    in.pod(n_wall_);
+    in.pod(sum_impulse_);
+    in.pod(sum_speed_);
+    in.pod(sum_wall_);
+    for (FineHistogram* h : {&part_[0], &part_[1], &part_[2], &speed_all_, &speed_mixed_, &wall_}) {
+        const std::size_t fine = h->fine().size(), coarse = h->coarse().size();
+        in.pod(h->lo_exp());
+        in.pod(h->zeros());
+        in.vec(h->fine());
+        in.vec(h->coarse());
+        if (h->fine().size() != fine || h->coarse().size() != coarse)
+            throw CheckpointError("checkpoint: measurements with other histograms");
+    }
+    const std::size_t sums = block_sums_.size(), counts = block_counts_.size(), windows = window_sums_.size();
+    in.pod(block_length_);
+    in.pod(in_block_);
+    in.pod(block_);
+    in.vec(block_sums_);
+    in.vec(block_counts_);
     in.vec(cluster_count_);
-    in.vec(window_mean_s_);
-    in.vec(window_s_weight_);
+    in.pod(windows_per_block_);
+    in.pod(windows_in_block_);
+    std::uint64_t rows = 0;
+    in.pod(rows);
+    window_rows_ = static_cast<std::size_t>(rows);
+    in.vec(window_sums_);
     in.pod(aspect_sum_);
     in.pod(aspect_n_);
+    if (block_sums_.size() != sums || block_counts_.size() != counts || window_sums_.size() != windows ||
+        window_rows_ >= 2 * kBlocks || (streaming_ && (block_ >= 2 * kBlocks || block_length_ <= 0)))
+        throw CheckpointError("checkpoint: measurements with other bins or blocks");
+}
+
+std::uint64_t Measurements::accumulator_bytes() const {
+    std::uint64_t b = block_sums_.size() * sizeof(double) + block_counts_.size() * sizeof(std::uint32_t) +
+                      window_sums_.size() * sizeof(double);
+    for (const FineHistogram* h : {&part_[0], &part_[1], &part_[2], &speed_all_, &speed_mixed_, &wall_}) b += h->bytes();
+    return b;
+}
+
+namespace {
+
+int bin_in(const Bins& b, double x) {
+    if (!(x >= b.lo) || !(x < b.hi)) return -1;
+    const double f = b.log ? std::log(x / b.lo) / std::log(b.hi / b.lo) : (x - b.lo) / (b.hi - b.lo);
+    return std::min(b.count - 1, static_cast<int>(f * b.count));
+}
+
+constexpr Bins kSpeedUnits{false, 0, 8, 200};  // speeds in units of the provisional mean speed
+
+}  // namespace
+
+void Measurements::end_warmup() {
+    streaming_ = true;
+    double si = 0, sv = 0, sw = 0;
+    for (const auto& d : disk_) {
+        si += d.impulse;
+        sv += d.speed;
+    }
+    for (double I : wall_impulse_) sw += I;
+    const double nd = static_cast<double>(disk_.size()), nw = static_cast<double>(wall_impulse_.size());
+    scale_ = nd > 0 ? si / nd : 0;
+    speed_scale_ = nd > 0 ? sv / nd : 0;
+    wall_scale_ = nw > 0 ? sw / nw : 0;
+    if (!(scale_ > 0) || !std::isfinite(scale_)) scale_ = wall_scale_ > 0 && std::isfinite(wall_scale_) ? wall_scale_ : 1;
+    if (!(speed_scale_ > 0) || !std::isfinite(speed_scale_)) speed_scale_ = 1;
+    if (!(wall_scale_ > 0) || !std::isfinite(wall_scale_)) wall_scale_ = scale_;
+    inv_scale_ = 1 / scale_;
+    inv_speed_scale_ = 1 / speed_scale_;
+    inv_wall_scale_ = 1 / wall_scale_;
+    for (auto& h : part_) h.place(scale_);
+    speed_all_.place(speed_scale_);
+    speed_mixed_.place(speed_scale_);
+    wall_.place(wall_scale_);
+    block_length_ = kWarmup / static_cast<std::int64_t>(kBlocks);
+    // The warm-up replayed in time order (each wall impulse after the disk-disk collisions that
+    // preceded it).
+    std::size_t w = 0;
+    for (std::size_t k = 0; k < disk_.size(); ++k) {
+        for (; w < wall_impulse_.size() && wall_at_[w] <= static_cast<std::int64_t>(k); ++w) stream_wall(wall_impulse_[w]);
+        stream_disk(disk_[k].impulse, disk_[k].speed, disk_[k].attribution);
+    }
+    for (; w < wall_impulse_.size(); ++w) stream_wall(wall_impulse_[w]);
+    disk_.clear();  // the room stays: the memory does not change with the run's length
+    wall_impulse_.clear();
+    wall_at_.clear();
+}
+
+void Measurements::stream_disk(double impulse, double speed, Attribution a) {
+    const auto p = static_cast<std::size_t>(a);
+    part_[p].add(impulse);
+    speed_all_.add(speed);
+    ++n_part_[p];
+    double* d = &block_sums_[block_ * kDoubles];
+    std::uint32_t* c = &block_counts_[block_ * count_width_];
+    d[kN] += 1;
+    d[kSumI] += impulse;
+    d[kSumV] += speed;
+    const double i = impulse * inv_scale_;
+    if (i >= 1e-12) {
+        d[kNonzero0 + p] += 1;
+        const int k = bin_in(cfg_.bins, i);
+        if (k >= 0) ++c[p * static_cast<std::size_t>(cfg_.bins.count) + static_cast<std::size_t>(k)];
+        std::uint32_t* ratio = c + off_ratio_ + p * (RatioBuilder::kBins + 1);
+        if (i >= cfg_.i_min * 2.0 / 3.0 && i < cfg_.i_min * 4.0 / 3.0) ++ratio[0];
+        if (i < RatioBuilder::kBins * RatioBuilder::kWidth) {
+            const int q = static_cast<int>(i / RatioBuilder::kWidth);
+            if (q < RatioBuilder::kBins) ++ratio[1 + q];
+        }
+    }
+    const int v = bin_in(kSpeedUnits, speed * inv_speed_scale_);
+    if (v >= 0) ++c[off_speed_ + static_cast<std::size_t>(v)];
+    if (a == Attribution::Mixed) {
+        speed_mixed_.add(speed);
+        d[kMixed] += 1;
+        if (v >= 0) ++c[off_mixed_ + static_cast<std::size_t>(v)];
+    }
+    if (++in_block_ == block_length_) next_block();
+}
+
+void Measurements::stream_wall(double impulse) {
+    wall_.add(impulse);
+    double* d = &block_sums_[block_ * kDoubles];
+    d[kWalls] += 1;
+    d[kSumW] += impulse;
+    const int k = bin_in(cfg_.bins, impulse * inv_wall_scale_);
+    if (k >= 0) ++block_counts_[block_ * count_width_ + off_wall_ + static_cast<std::size_t>(k)];
+}
+
+// A block is full: start the next; when all 2 kBlocks are full, neighbours merge pairwise into
+// kBlocks blocks of twice the length. (Counts are 32-bit: blocks of up to 4e9 collisions, runs of
+// up to 1e12 disk-disk collisions.)
+void Measurements::next_block() {
+    in_block_ = 0;
+    if (++block_ < 2 * kBlocks) return;
+    for (std::size_t k = 0; k < kBlocks; ++k) {
+        for (std::size_t c = 0; c < kDoubles; ++c)
+            block_sums_[k * kDoubles + c] = block_sums_[2 * k * kDoubles + c] + block_sums_[(2 * k + 1) * kDoubles + c];
+        for (std::size_t c = 0; c < count_width_; ++c)
+            block_counts_[k * count_width_ + c] =
+                block_counts_[2 * k * count_width_ + c] + block_counts_[(2 * k + 1) * count_width_ + c];
+    }
+    std::fill(block_sums_.begin() + static_cast<std::ptrdiff_t>(kBlocks * kDoubles), block_sums_.end(), 0.0);
+    std::fill(block_counts_.begin() + static_cast<std::ptrdiff_t>(kBlocks * count_width_), block_counts_.end(), 0u);
+    block_ = kBlocks;
+    block_length_ *= 2;
+}
+
+namespace {
+
+Histogram make_histogram(const Bins& bins, std::vector<double> count, double norm, std::int64_t samples) {
+    Histogram h;
+    h.bins = bins;
+    h.samples = samples;
+    const int n = bins.count;
+    h.centre.resize(n);
+    h.density.assign(n, 0);
+    h.error.assign(n, 0);
+    for (int k = 0; k < n; ++k) {
+        const double a = bins.edge(k), b = bins.edge(k + 1);
+        h.centre[k] = bins.log ? std::sqrt(a * b) : 0.5 * (a + b);
+        if (norm > 0) h.density[k] = count[k] / (norm * (b - a));
+    }
+    h.count = std::move(count);
+    return h;
+}
+
+// Counts in `bins` scaled by `unit` from fine histograms, values below `floor` units left out.
+std::vector<double> rebin(const Bins& bins, double unit, std::initializer_list<const FineHistogram*> from,
+                          double floor = 0) {
+    std::vector<double> edges(static_cast<std::size_t>(bins.count) + 1);
+    for (int k = 0; k <= bins.count; ++k) edges[k] = std::max(bins.edge(k), floor) * unit;
+    std::vector<double> count(static_cast<std::size_t>(bins.count), 0.0);
+    for (const FineHistogram* h : from) {
+        const std::vector<double> f = h->below(edges);
+        for (int k = 0; k < bins.count; ++k) count[k] += std::max(0.0, f[k + 1] - f[k]);
+    }
+    return count;
+}
+
+// Blocked errors of a histogram whose values were rebinned: per bin, the blocked relative error
+// of (its count / m) over the base blocks, counted in provisional units (count_s(b, k)), scaled
+// by sqrt(provisional count / final count). Only with at least min_samples samples (as before).
+template <class C>
+void block_errors(Histogram& h, std::size_t rows, C count_s, const std::vector<double>& m, double min_samples) {
+    if (static_cast<double>(h.samples) < min_samples) return;
+    std::vector<double> sums(2 * rows);
+    const auto ratio = [](std::span<const double> s) { return s[1] > 0 ? s[0] / s[1] : std::nan(""); };
+    for (int k = 0; k < h.bins.count; ++k) {
+        if (!(h.count[k] > 0)) continue;
+        double cs = 0;
+        for (std::size_t b = 0; b < rows; ++b) {
+            sums[2 * b] = count_s(b, k);
+            sums[2 * b + 1] = m[b];
+            cs += sums[2 * b];
+        }
+        const double w = h.bins.edge(k + 1) - h.bins.edge(k);
+        const double poisson = h.density[k] / std::sqrt(h.count[k]);
+        if (!(cs > 0)) {
+            h.error[k] = poisson;
+            continue;
+        }
+        (void)w;
+        const BlockedEstimate e = blocked_jackknife(sums, 2, ratio);
+        const double rel = e.value > 0 ? e.error / e.value : 0;
+        h.error[k] = std::isfinite(rel) ? h.density[k] * rel * std::sqrt(cs / h.count[k]) : 0;
+    }
+}
+
+// The ratio P(I_peak)/P(I_min) of samples in units of `unit` from fine histograms (values below
+// 1e-12 units left out, as zero impulses), its errors from the base blocks in provisional units.
+Ratio streamed_ratio(double i_min, double unit, std::initializer_list<const FineHistogram*> from,
+                     const RatioBuilder& blocks) {
+    Ratio r;
+    const double lo = i_min * 2.0 / 3.0, hi = i_min * 4.0 / 3.0;
+    std::vector<double> edges(RatioBuilder::kBins + 1);
+    for (int k = 0; k <= RatioBuilder::kBins; ++k) edges[k] = std::max(k * RatioBuilder::kWidth, 1e-12) * unit;
+    std::vector<double> peaks(RatioBuilder::kBins, 0.0);
+    double n = 0, in_min = 0;
+    for (const FineHistogram* h : from) {
+        const std::vector<double> f = h->below(edges);
+        for (int k = 0; k < RatioBuilder::kBins; ++k) peaks[k] += std::max(0.0, f[k + 1] - f[k]);
+        const std::vector<double> g = h->below({1e-12 * unit, lo * unit, hi * unit});
+        n += h->total() - g[0];
+        in_min += g[2] - g[1];
+    }
+    if (!(n > 0)) return r;
+    int peak = -1;
+    for (int k = 0; k < RatioBuilder::kBins; ++k) {
+        if ((k + 1) * RatioBuilder::kWidth <= i_min) continue;
+        if (peaks[k] > 0 && (peak < 0 || peaks[k] > peaks[peak])) peak = k;
+    }
+    r.p_min = in_min / (n * (hi - lo));
+    if (peak >= 0) {
+        r.i_peak = (peak + 0.5) * RatioBuilder::kWidth;
+        r.p_peak = peaks[peak] / (n * RatioBuilder::kWidth);
+    }
+    if (!(r.p_min > 0) || peak < 0) return r;
+    r.value = r.p_peak / r.p_min;
+    const Ratio s = blocks.finish();
+    if (s.value > 0 && std::isfinite(s.error)) {
+        r.error = s.error * r.value / s.value;
+        r.error_block = s.error_block;
+        r.error_plateau = s.error_plateau;
+    }
+    return r;
+}
+
+}  // namespace
+
+void Measurements::results_streamed(MeasureResults& r) const {
+    const std::size_t rows = block_ + (block_sums_[block_ * kDoubles + kN] > 0 || block_sums_[block_ * kDoubles + kWalls] > 0);
+    const auto sum_at = [&](std::size_t b, std::size_t c) { return block_sums_[b * kDoubles + c]; };
+    const auto count_at = [&](std::size_t b, std::size_t c) { return static_cast<double>(block_counts_[b * count_width_ + c]); };
+    const std::size_t nb = static_cast<std::size_t>(cfg_.bins.count);
+    if (n_disk_ > 0) {
+        const double n_all = static_cast<double>(n_disk_);
+        r.disk_collisions = n_disk_;
+        r.mean_impulse = sum_impulse_ / n_all;
+        r.mean_speed = sum_speed_ / n_all;
+        std::vector<double> impulse_sums(2 * rows);
+        for (std::size_t b = 0; b < rows; ++b) {
+            impulse_sums[2 * b] = sum_at(b, kSumI);
+            impulse_sums[2 * b + 1] = sum_at(b, kN);
+        }
+        const auto mean_of = [](std::span<const double> s) { return s[1] > 0 ? s[0] / s[1] : std::nan(""); };
+        r.mean_impulse_error = blocked_jackknife(impulse_sums, 2, mean_of).error;
+        r.mean_impulse_halves = compare_halves(impulse_sums, 2, mean_of);
+        const double I = r.mean_impulse;
+        // Thresholds in units of <I>: zero impulses, the small-impulse fractions, the slope range.
+        const double lo = 1e-3, hi = 3e-2;
+        const std::vector<double> marks{1e-12 * I, 1e-9 * I, 1e-6 * I, 1e-3 * I, 3e-2 * I};
+        double below[5] = {0, 0, 0, 0, 0}, part_n[3] = {0, 0, 0}, sum_log = 0;
+        for (std::size_t p = 0; p < 3; ++p) {
+            const std::vector<double> f = part_[p].below(marks);
+            for (int k = 0; k < 5; ++k) below[k] += f[k];
+            part_n[p] = static_cast<double>(n_part_[p]) - f[0];
+            sum_log += part_[p].sum_log(lo * I, hi * I);
+        }
+        r.zero_impulses = std::llround(below[0]);
+        const double nonzero = n_all - below[0];
+        for (int k = 0; k < 4; ++k) r.fraction_below[k] = below[3 - k] / n_all;
+        {
+            const double n_in = below[4] - below[3];
+            const double mean_ln = n_in > 0 ? sum_log / n_in - std::log(I) : 0;
+            auto mean_log = [&](double a) {
+                const double u = a + 1, la = std::log(lo), lb = std::log(hi);
+                if (std::fabs(u) < 1e-9) return 0.5 * (la + lb);
+                const double pa = std::pow(lo, u), pb = std::pow(hi, u);
+                return (pb * (u * lb - 1) - pa * (u * la - 1)) / (u * (pb - pa));
+            };
+            if (n_in >= 10) {
+                double a0 = -0.999, a1 = 10;
+                if (mean_log(a0) < mean_ln && mean_log(a1) > mean_ln) {
+                    for (int it = 0; it < 200; ++it) {
+                        const double m = 0.5 * (a0 + a1);
+                        (mean_log(m) < mean_ln ? a0 : a1) = m;
+                    }
+                    r.small_slope = 0.5 * (a0 + a1);
+                    const double h = 1e-4;
+                    const double var = (mean_log(r.small_slope + h) - mean_log(r.small_slope - h)) / (2 * h);
+                    r.small_slope_error = var > 0 ? 1 / std::sqrt(n_in * var) : 0;
+                }
+            }
+        }
+        // P(I): each part rebinned in units of <I>, errors blocked in units of the provisional s.
+        std::vector<double> nonzero_s(rows, 0.0), part_s[3];
+        for (std::size_t p = 0; p < 3; ++p) {
+            part_s[p].resize(rows);
+            for (std::size_t b = 0; b < rows; ++b) {
+                part_s[p][b] = sum_at(b, kNonzero0 + p);
+                nonzero_s[b] += part_s[p][b];
+            }
+        }
+        const double min_samples = 2.0 * HistogramBuilder::kBaseBlocks;
+        std::vector<double> all_count(nb, 0.0);
+        Histogram* parts[3] = {&r.p_rare, &r.p_mixed, &r.p_frequent};
+        for (std::size_t p = 0; p < 3; ++p) {
+            std::vector<double> c = rebin(cfg_.bins, I, {&part_[p]}, 1e-12);
+            for (std::size_t k = 0; k < nb; ++k) all_count[k] += c[k];
+            *parts[p] = make_histogram(cfg_.bins, std::move(c), nonzero, std::llround(part_n[p]));
+            block_errors(*parts[p], rows, [&](std::size_t b, int k) { return count_at(b, p * nb + k); }, part_s[p],
+                         min_samples);
+        }
+        r.p_all = make_histogram(cfg_.bins, std::move(all_count), nonzero, std::llround(nonzero));
+        block_errors(r.p_all, rows,
+                     [&](std::size_t b, int k) { return count_at(b, k) + count_at(b, nb + k) + count_at(b, 2 * nb + k); },
+                     nonzero_s, min_samples);
+        // Ratios: values rebinned, errors (and the halves) from the blocks.
+        constexpr std::size_t kw = RatioBuilder::kWidthSums;
+        auto ratio_blocks = [&](std::initializer_list<std::size_t> ps) {
+            std::vector<double> s(rows * kw, 0.0);
+            for (std::size_t b = 0; b < rows; ++b)
+                for (std::size_t p : ps) {
+                    s[b * kw] += sum_at(b, kNonzero0 + p);
+                    for (std::size_t c = 0; c <= static_cast<std::size_t>(RatioBuilder::kBins); ++c)
+                        s[b * kw + 1 + c] += count_at(b, off_ratio_ + p * (RatioBuilder::kBins + 1) + c);
+                }
+            return RatioBuilder(cfg_.i_min, std::move(s));
+        };
+        const RatioBuilder all_blocks = ratio_blocks({0, 1, 2});
+        r.ratio = streamed_ratio(cfg_.i_min, I, {&part_[0], &part_[1], &part_[2]}, all_blocks);
+        r.ratio_halves = all_blocks.halves();
+        r.ratio_rare = streamed_ratio(cfg_.i_min, I, {&part_[0]}, ratio_blocks({0}));
+        r.ratio_frequent = streamed_ratio(cfg_.i_min, I, {&part_[2]}, ratio_blocks({2}));
+        // Approach speeds in units of the mean speed (bins of raw speed up to 8 <v>).
+        const Bins vb{false, 0, 8 * r.mean_speed, static_cast<int>(kSpeedBins)};
+        const double n_mixed = speed_mixed_.total();
+        std::vector<double> all_m(rows), mixed_m(rows);
+        for (std::size_t b = 0; b < rows; ++b) {
+            all_m[b] = sum_at(b, kN);
+            mixed_m[b] = sum_at(b, kMixed);
+        }
+        r.speed_all = make_histogram(vb, rebin(vb, 1.0, {&speed_all_}), n_all, n_disk_);
+        block_errors(r.speed_all, rows, [&](std::size_t b, int k) { return count_at(b, off_speed_ + k); }, all_m,
+                     min_samples);
+        r.speed_rare_on_frequent =
+            make_histogram(vb, rebin(vb, 1.0, {&speed_mixed_}), n_mixed, static_cast<std::int64_t>(n_mixed));
+        block_errors(r.speed_rare_on_frequent, rows, [&](std::size_t b, int k) { return count_at(b, off_mixed_ + k); },
+                     mixed_m, min_samples);
+        r.fit_on_rare_on_frequent = n_mixed >= 1000;
+        const Histogram& h = r.fit_on_rare_on_frequent ? r.speed_rare_on_frequent : r.speed_all;
+        const SpeedDistribution fit = fit_speed_distribution(h.centre, h.count);
+        r.fit_v0 = fit.v0;
+        r.fit_s = fit.s;
+        r.fit_v_star = fit.v_star;
+    }
+    if (r.mean_impulse > 0) {
+        // Every collision's impulse in units of the disk-disk <I>: counting errors only.
+        const double n = static_cast<double>(n_disk_ + n_wall_);
+        Histogram& h = r.p_every;
+        h = make_histogram(cfg_.bins, rebin(cfg_.bins, r.mean_impulse, {&part_[0], &part_[1], &part_[2], &wall_}), n,
+                           n_disk_ + n_wall_);
+        for (std::size_t k = 0; k < nb; ++k) {
+            const double w = cfg_.bins.edge(static_cast<int>(k) + 1) - cfg_.bins.edge(static_cast<int>(k));
+            h.error[k] = std::sqrt(h.count[k]) / (n * w);
+        }
+    }
+    if (n_wall_ > 0) {
+        r.mean_wall_impulse = sum_wall_ / static_cast<double>(n_wall_);
+        r.p_wall = make_histogram(cfg_.bins, rebin(cfg_.bins, r.mean_wall_impulse, {&wall_}),
+                                  static_cast<double>(n_wall_), n_wall_);
+        std::vector<double> m(rows);
+        for (std::size_t b = 0; b < rows; ++b) m[b] = sum_at(b, kWalls);
+        block_errors(r.p_wall, rows, [&](std::size_t b, int k) { return count_at(b, off_wall_ + k); }, m,
+                     2.0 * HistogramBuilder::kBaseBlocks);
+    }
 }
 
 }  // namespace impulse

@@ -1,8 +1,19 @@
 // The paper's measurements as one observer, run only when the scene asks (analysis.impulses,
 // analysis.clusters), after the discarded collisions. Per window, in this order: count each
 // disk's collisions, classify frequent disks, attribute the window's collisions, find clusters.
-// Impulses and approach speeds are kept (in time order) so that the distributions, scaled by the
-// final <I>, and their batch-means errors are computed once at the end.
+//
+// Statistics stream, in memory and checkpoints of a fixed size whatever the run length. The
+// first kWarmup disk-disk collisions are kept as samples, and a run that ends within them is
+// computed from them exactly (as every earlier version did). Then the warm-up's means fix a
+// provisional scale s, and every collision goes (a) into fine histograms of the raw value
+// (FineHistogram: relative bin width <= 2^-13 for impulses), from which the distributions are
+// rebinned in units of the final <I> (and mean speed, mean wall impulse) at the end, and (b) into
+// base blocks in time order of L disk-disk collisions each: exact sums, and counts in the
+// reported bins in units of s, for the blocked errors. When 2 kBlocks blocks are full, neighbours
+// merge pairwise (L doubles), so there are always kBlocks to 2 kBlocks equal blocks (plus the
+// one being filled). A bin's error is that of the same bin in units of s, scaled by the square
+// root of the ratio of their counts (a bin's statistical inefficiency varies smoothly along the
+// distribution; docs/statistics.md, "Streamed statistics").
 #pragma once
 #include <cstdint>
 #include <vector>
@@ -69,6 +80,10 @@ public:
     void save(CheckpointWriter& out) const override;
     void load(CheckpointReader& in) override;
     MeasureResults results() const;
+    static constexpr std::int64_t kWarmup = 65536;  // disk-disk collisions kept as samples
+    static constexpr std::size_t kBlocks = 256;      // 256 to 512 base blocks
+    // Bytes of the fixed-size accumulators (fine histograms and base blocks).
+    std::uint64_t accumulator_bytes() const;
     // The last window's frequent flags written into a snapshot's classes (parked disks stay
     // parked), for the trajectory writer and the renderer.
     void classify(Snapshot& s) const;
@@ -86,11 +101,37 @@ private:
         float impulse, speed;
         Attribution attribution;
     };
-    std::vector<Sample> disk_;  // disk-disk collisions in time order
-    std::vector<double> wall_impulse_;
+    std::vector<Sample> disk_;  // the warm-up's disk-disk collisions in time order
+    std::vector<double> wall_impulse_;  // the warm-up's wall and sieve-reflection impulses
+    std::vector<std::int64_t> wall_at_;  // disk-disk collisions before each of them
+    void end_warmup();
+    void next_block();
+    void stream_disk(double impulse, double speed, Attribution a);
+    void stream_wall(double impulse);
+    void results_streamed(MeasureResults& r) const;
+    void results_exact(MeasureResults& r) const;
+    // After the warm-up.
+    bool streaming_ = false;
+    double scale_ = 0, speed_scale_ = 0, wall_scale_ = 0;  // provisional units of the blocks
+    double inv_scale_ = 0, inv_speed_scale_ = 0, inv_wall_scale_ = 0;
+    std::int64_t n_disk_ = 0, n_part_[3] = {0, 0, 0}, n_wall_ = 0;
+    double sum_impulse_ = 0, sum_speed_ = 0, sum_wall_ = 0;
+    FineHistogram part_[3];  // disk-disk impulses by attribution
+    FineHistogram speed_all_, speed_mixed_, wall_;
+    // Base blocks: kDoubles sums and count_width_ counts per block, 2 kBlocks blocks.
+    enum : std::size_t { kN, kSumI, kSumV, kNonzero0, kNonzero1, kNonzero2, kMixed, kWalls, kSumW, kDoubles };
+    static constexpr std::size_t kSpeedBins = 200;  // [0, 8 <v>)
+    std::size_t count_width_ = 0, off_ratio_ = 0, off_speed_ = 0, off_mixed_ = 0, off_wall_ = 0;
+    std::int64_t block_length_ = 0, in_block_ = 0;
+    std::uint64_t block_ = 0;  // the block being filled
+    std::vector<double> block_sums_;
+    std::vector<std::uint32_t> block_counts_;
     std::vector<std::int64_t> cluster_count_;
-    std::vector<double> window_mean_s_;  // per window, for the S_max error
-    std::vector<double> window_s_weight_;
+    // Per kept window with clusters (sum S, clusters), summed over blocks of windows that double
+    // like the impulse blocks: windows_per_block_ windows each, 2 kBlocks at most.
+    std::int64_t windows_per_block_ = 1, windows_in_block_ = 0;
+    std::size_t window_rows_ = 0;
+    std::vector<double> window_sums_;
     double aspect_sum_ = 0;
     std::int64_t aspect_n_ = 0;
 };

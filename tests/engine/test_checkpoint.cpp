@@ -60,6 +60,64 @@ TEST_CASE("engine and observers saved mid-run continue bit for bit (hopper, TC, 
     CHECK(fw.flow_velocity().value == f2.flow_velocity().value);
 }
 
+TEST_CASE("measurements saved while streaming (past the warm-up and a merge of blocks) continue bit for bit") {
+    // 4e5 collisions measured: the warm-up of 65536 disk-disk collisions ends, the base blocks
+    // (256 collisions long at first) merge once, and the checkpoint falls between the two.
+    SceneDef scene;
+    scene.run.seed = 3;
+    Engine whole(scene);
+    Measurements mw(config(), whole.size());
+    whole.run(20000);
+    whole.run(400000, {&mw});
+    Engine first(scene);
+    Measurements m1(config(), first.size());
+    first.run(20000);
+    first.run(100000, {&m1});
+    CheckpointWriter w;
+    first.save(w);
+    m1.save(w);
+    Engine second(scene);
+    Measurements m2(config(), second.size());
+    CheckpointReader r(w.bytes());
+    second.load(r);
+    m2.load(r);
+    CHECK(r.done());
+    second.run(300000, {&m2});
+    const MeasureResults a = mw.results(), b = m2.results();
+    CHECK(a.disk_collisions > 2 * Measurements::kWarmup);
+    CHECK(a.mean_impulse == b.mean_impulse);
+    CHECK(a.mean_impulse_error == b.mean_impulse_error);
+    CHECK(a.zero_impulses == b.zero_impulses);
+    CHECK(a.ratio.value == b.ratio.value);
+    CHECK(a.ratio.error == b.ratio.error);
+    CHECK(a.ratio_halves.z == b.ratio_halves.z);
+    CHECK(a.small_slope == b.small_slope);
+    CHECK(a.s_max == b.s_max);
+    CHECK(a.s_max_error == b.s_max_error);
+    CHECK(a.p_all.density == b.p_all.density);
+    CHECK(a.p_all.error == b.p_all.error);
+    CHECK(a.p_wall.density == b.p_wall.density);
+    CHECK(a.speed_all.error == b.speed_all.error);
+    CHECK(a.fit_v_star == b.fit_v_star);
+}
+
+TEST_CASE("the measurements' checkpoint does not grow with the run: 2e6 collisions within 10% of 2e5") {
+    SceneDef scene;
+    auto size_after = [&](std::int64_t n) {
+        Engine e(scene);
+        Measurements m(config(), e.size());
+        e.run(20000);
+        e.run(n, {&m});
+        CheckpointWriter w;
+        m.save(w);
+        return static_cast<double>(w.bytes().size());
+    };
+    const double small = size_after(200000), large = size_after(2000000);
+    INFO("checkpoint of the measurements: " << small << " bytes at 2e5 collisions, " << large << " at 2e6");
+    CHECK(large <= 1.1 * small);
+    CHECK(large >= small / 1.1);
+}
+
 TEST_CASE("a checkpoint past a clock rebase restores the offset (elastic box, long run)") {
     SceneDef scene;
     scene.scene.kind = SceneKind::Box;

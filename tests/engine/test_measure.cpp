@@ -218,3 +218,93 @@ TEST_CASE("ratio P(I_peak)/P(I_min) on a known distribution", "[measure]") {
     CHECK(b.value == Approx(0.995 / 0.00375).epsilon(0.3));
     CHECK(b.error > 0);
 }
+
+TEST_CASE("streamed statistics against the exact per-sample computation and the closed form (exponential impulses)",
+          "[measure]") {
+    // 2e6 disk-disk impulses, exponential with mean 1/2, one in 997 exactly 0, fed in windows of
+    // 1000 past the warm-up (Measurements::kWarmup), so that everything comes from the fine
+    // histograms and the base blocks. Exact: counts, <I>, zero impulses. Rebinned: a fine bin
+    // (relative width <= 2^-13) that a reported edge splits is shared in proportion, so a bin's
+    // count can be off by at most the samples within 2^-13 (relative) of its two edges: that,
+    // counted on the samples themselves, is the tolerance.
+    SceneDef scene;
+    scene.scene.kind = SceneKind::Box;
+    scene.particles.count = 1000;
+    scene.physics.gravity = 0;
+    const Engine eng(scene);
+    MeasureConfig mc;
+    mc.clusters = false;
+    mc.bins = Bins{false, 0, 8, 400};
+    Measurements m(mc, 1000);
+    Random rng(11);
+    const std::int64_t n = 2000000;
+    std::vector<double> impulse;
+    impulse.reserve(n);
+    std::vector<CollisionRecord> records(1000);
+    std::int64_t zeros = 0;
+    double sum = 0, t = 0;
+    for (std::int64_t k = 0; k < n; k += 1000) {
+        for (std::size_t r = 0; r < records.size(); ++r) {
+            const std::int64_t e = k + static_cast<std::int64_t>(r);
+            const double I = e % 997 == 0 ? 0.0 : -0.5 * std::log(1 - rng.uniform());
+            zeros += I == 0;
+            sum += I;
+            impulse.push_back(I);
+            records[r] = {t += 1e-3, static_cast<std::uint32_t>(r), static_cast<std::uint32_t>((r * 7 + 1) % 1000),
+                          CollisionKind::Disk, false, I, 2 * rng.uniform()};
+        }
+        m.on_window({k, t - 1, t, records, eng});
+    }
+    const MeasureResults res = m.results();
+    CHECK(res.disk_collisions == n);
+    CHECK(res.zero_impulses == zeros);
+    CHECK(res.mean_impulse == Approx(sum / static_cast<double>(n)).epsilon(1e-13));
+    CHECK(res.mean_impulse == Approx(0.5 * (1 - static_cast<double>(zeros) / n)).epsilon(4 * 1.0 / std::sqrt(n)));
+    CHECK(res.mean_impulse_error == Approx(res.mean_impulse / std::sqrt(static_cast<double>(n))).epsilon(0.3));
+    CHECK(res.fraction_below[3] == Approx(static_cast<double>(zeros) / n).epsilon(1e-12));
+
+    // The exact computation: every sample in units of <I>, as when all were kept.
+    const double mean = res.mean_impulse;
+    std::vector<double> i;
+    for (double I : impulse)
+        if (I / mean >= 1e-12) i.push_back(I / mean);
+    const double nonzero = static_cast<double>(i.size());
+    const Histogram exact = histogram(i, mc.bins, nonzero);
+    const double edge_window = std::ldexp(1.0, -13);
+    std::vector<double> sorted = i;
+    std::sort(sorted.begin(), sorted.end());
+    auto near = [&](double x) {  // samples within edge_window (relative) of x
+        return static_cast<double>(std::upper_bound(sorted.begin(), sorted.end(), x * (1 + edge_window)) -
+                                   std::lower_bound(sorted.begin(), sorted.end(), x * (1 - edge_window)));
+    };
+    double worst = 0, worst_closed = 0;
+    for (int k = 0; k < mc.bins.count; ++k) {
+        const double a = mc.bins.edge(k), b = mc.bins.edge(k + 1), w = b - a;
+        const double tol = (near(a) + near(b)) / (nonzero * w) + 1e-12;
+        CHECK(std::fabs(res.p_all.density[k] - exact.density[k]) <= tol);
+        worst = std::max(worst, std::fabs(res.p_all.count[k] - exact.count[k]));
+        // Against the closed form: P(i) = e^-i, bin-averaged, within 5 counting errors.
+        const double closed = (std::exp(-a) - std::exp(-b)) / w;
+        if (exact.count[k] >= 100) {
+            const double sigma = std::sqrt(exact.count[k]) / (nonzero * w);
+            CHECK(std::fabs(res.p_all.density[k] - closed) < 5 * sigma + 2e-3 * closed);
+            worst_closed = std::max(worst_closed, std::fabs(res.p_all.density[k] - closed) / sigma);
+            // Independent samples: the blocked error is the counting error (within its own spread).
+            if (exact.count[k] >= 1000) CHECK(res.p_all.error[k] == Approx(sigma).epsilon(0.4));
+        }
+    }
+    INFO("largest count difference " << worst << ", largest |P - closed form| / sigma " << worst_closed);
+    CHECK(worst <= 20);
+    // The ratio: P(I_peak) at [0, 0.02) (the largest density above I_min), P(I_min) on [0.005, 0.01).
+    const Ratio r = ratio_peak_min(i, mc.i_min);
+    const double tol = r.value * ((near(0.005) + near(0.01)) / (r.p_min * nonzero * 0.005) +
+                                  (near(0.02) + near(1e-12)) / (r.p_peak * nonzero * 0.02));
+    CHECK(res.ratio.value == Approx(r.value).margin(tol + 1e-12));
+    CHECK(res.ratio.i_peak == r.i_peak);
+    const double closed = ((1 - std::exp(-0.02)) / 0.02) / ((std::exp(-0.005) - std::exp(-0.01)) / 0.005);
+    CHECK(res.ratio.value == Approx(closed).epsilon(0.05));
+    CHECK(res.ratio.error == Approx(r.error).epsilon(0.35));
+    // Speeds uniform on [0, 2): mean 1, P(v) = 1/2 below 2.
+    CHECK(res.mean_speed == Approx(1).epsilon(0.003));
+    for (int k = 0; k < 45; ++k) CHECK(res.speed_all.density[k] == Approx(0.5).epsilon(0.05));
+}
