@@ -1,7 +1,7 @@
-// impulse bench events|effects|render|accuracy|convergence|errors [--out DIR] [--repeats N] [--quick]
+// impulse bench events|effects|render|accuracy|convergence|errors|memory [--out DIR] [--repeats N] [--quick]
 //   [--jobs J] [--seeds N] [--openings D1,D2,...]
 // (render: cmd_bench_render.cpp, accuracy: cmd_bench_accuracy.cpp, convergence and errors:
-// cmd_bench_convergence.cpp)
+// cmd_bench_convergence.cpp, memory: cmd_bench_memory.cpp)
 // Collisions per second of the engine alone (nothing rendered), median of N runs:
 //   (a) the paper's hopper with the impulse observer and the flow velocity on, nothing rendered;
 //   (b) elastic disks in a periodic box at packing fraction 0.5, N = 500 ... 1e6.
@@ -271,9 +271,10 @@ void add_bench_command(CLI::App& app, int& exit_code) {
                       "events: engine collisions per second; effects: the cost of each observer; "
                       "render: frames per second of the renderer, PNG and MP4; accuracy: what accuracy costs in time; "
                       "convergence: the collapse remedies' bias against none over seeds; errors: reported errors "
-                      "against the seed scatter")
+                      "against the seed scatter; memory: peak memory and checkpoint size of run and live at 1e6 "
+                      "and 1e8 collisions")
         ->required()
-        ->check(CLI::IsMember({"events", "effects", "render", "accuracy", "convergence", "errors"}));
+        ->check(CLI::IsMember({"events", "effects", "render", "accuracy", "convergence", "errors", "memory"}));
     bench->add_option("--out", args->out, "folder for the CSV results (default bench)");
     bench->add_option("--repeats", args->repeats, "timed runs per case; the median is reported (default 5)")
         ->check(CLI::Range(1, 1000));
@@ -320,6 +321,7 @@ void add_bench_command(CLI::App& app, int& exit_code) {
             return;
         }
         exit_code = args->which == "events"   ? bench_events(args->out, args->repeats, args->quick)
+                    : args->which == "memory" ? bench_memory(args->out, args->quick)
                     : args->which == "render" ? bench_render(args->out, args->repeats, args->quick)
                     : args->which == "accuracy" ? bench_accuracy(args->out, args->repeats, args->quick)
                                               : bench_effects(args->out, args->repeats, args->quick);

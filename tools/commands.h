@@ -19,6 +19,7 @@ void add_live_command(CLI::App& app, int& exit_code);
 // impulse bench render (cmd_bench_render.cpp), dispatched by `bench`.
 int bench_render(const std::filesystem::path& out, int repeats, bool quick);
 int bench_accuracy(const std::filesystem::path& out, int repeats, bool quick);  // cmd_bench_accuracy.cpp
+int bench_memory(const std::filesystem::path& out, bool quick);  // cmd_bench_memory.cpp
 
 // impulse bench convergence and errors (cmd_bench_convergence.cpp).
 struct StatBenchOptions {
