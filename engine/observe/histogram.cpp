@@ -161,17 +161,34 @@ Ratio ratio_peak_min(const std::vector<double>& i, double i_min) {
 
 namespace impulse {
 
-FineHistogram::FineHistogram(int bits)
-    : bits_(bits), mask_((std::uint64_t{1} << bits) - 1), fine_(static_cast<std::size_t>(kWindow) << bits, 0.0),
-      coarse_(std::size_t{1} << (11 + kCoarseBits), 0.0) {
-    place(1.0);
-}
+FineHistogram::FineHistogram(int floor_bits, std::vector<Bins> resolve, int per_bin)
+    : floor_bits_(floor_bits), per_bin_(per_bin), resolve_(std::move(resolve)),
+      coarse_(std::size_t{1} << (11 + kCoarseBits), 0.0) {}
 
 void FineHistogram::place(double scale) {
-    const std::int64_t e = scale > 0 && std::isfinite(scale)
-                               ? static_cast<std::int64_t>(std::bit_cast<std::uint64_t>(scale) >> 52)
-                               : 1023;
-    lo_exp_ = static_cast<std::uint64_t>(std::clamp<std::int64_t>(e - kBelow, 1, 2047 - kWindow));
+    scale_ = scale > 0 && std::isfinite(scale) ? scale : 1.0;
+    const auto e = static_cast<std::int64_t>(std::bit_cast<std::uint64_t>(scale_) >> 52);
+    lo_exp_ = static_cast<std::uint64_t>(std::clamp<std::int64_t>(e - kBelow, 1, 2046 - kWindow));
+    std::uint32_t offset = 0;
+    for (int r = 0; r < kWindow; ++r) {
+        // The octave [a, 2a) in units of the scale: bins per octave that give every reported bin
+        // (within 10% of the scale) per_bin fine ones.
+        const double a = std::ldexp(1.0, static_cast<int>(static_cast<std::int64_t>(lo_exp_) + r - 1023)) / scale_;
+        double need = 0;
+        for (const Bins& b : resolve_) {
+            if (!(a < 1.1 * b.hi && 2 * a > b.lo / 1.1)) continue;
+            need = std::max(need, b.log ? per_bin_ * b.count * std::log(2.0) / std::log(b.hi / b.lo)
+                                        : a * per_bin_ * b.count / (b.hi - b.lo));
+        }
+        int bits = floor_bits_;
+        while (bits < kMaxBits && std::ldexp(1.0, bits) < need) ++bits;
+        bits_[r] = static_cast<std::uint8_t>(bits);
+        shift_[r] = static_cast<std::uint8_t>(52 - bits);
+        offset_[r] = offset;
+        offset += std::uint32_t{1} << bits;
+    }
+    offset_[kWindow] = offset;
+    fine_.assign(offset, 0);
 }
 
 template <class F>
@@ -179,15 +196,15 @@ void FineHistogram::sweep(F&& f) const {
     const auto value = [](std::uint64_t bits) { return std::bit_cast<double>(bits); };
     for (std::uint64_t e = 0; e < 2047; ++e) {
         const std::uint64_t r = e - lo_exp_;
-        const bool fine = r < static_cast<std::uint64_t>(kWindow);
-        const int bits = fine ? bits_ : kCoarseBits;
+        const bool fine = r < static_cast<std::uint64_t>(kWindow) && !fine_.empty();
+        const int bits = fine ? bits_[r] : kCoarseBits;
         const std::uint64_t n = std::uint64_t{1} << bits;
-        const double* c = fine ? &fine_[r << bits_] : &coarse_[e << kCoarseBits];
         for (std::uint64_t m = 0; m < n; ++m) {
-            if (c[m] == 0) continue;
+            const double c = fine ? static_cast<double>(fine_[offset_[r] + m]) : coarse_[(e << kCoarseBits) + m];
+            if (c == 0) continue;
             const std::uint64_t lo = (e << 52) | (m << (52 - bits));
             const std::uint64_t hi = m + 1 == n ? (e + 1) << 52 : (e << 52) | ((m + 1) << (52 - bits));
-            f(value(lo), value(hi), c[m]);
+            f(value(lo), value(hi), c);
         }
     }
 }
@@ -218,7 +235,7 @@ double FineHistogram::sum_log(double a, double b) const {
 
 double FineHistogram::total() const {
     double t = zeros_;
-    for (double c : fine_) t += c;
+    for (std::uint32_t c : fine_) t += c;
     for (double c : coarse_) t += c;
     return t;
 }

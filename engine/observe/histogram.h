@@ -90,18 +90,20 @@ private:
 
 // A histogram of raw positive values whose scale is not known yet (impulses, to be reported in
 // units of a mean known only at the end), for rebinning into any bins later. Bins come from the
-// bits of the double, so adding costs a shift and an increment (no log, no division): values
-// whose binary exponent lies in a window of kWindow octaves around `scale` get bins of relative
-// width 2^-bits (at most; 2^-bits / 2 at the top of an octave), every other positive double
+// bits of the double, so adding costs a shift, a table look-up and an increment (no log, no
+// division). Values whose binary exponent lies in a window of kWindow octaves around `scale`
+// get fine bins: each octave as many bits of mantissa as it needs for per_bin fine bins in each
+// bin of `resolve` (the bins the values will be reported in, in units of about `scale`), at
+// least floor_bits (relative width 2^-floor_bits), at most kMaxBits; every other positive double
 // (down to subnormals, up to infinity) coarse bins of relative width 2^-kCoarseBits. Values <= 0
-// (and NaN) are counted apart, as zeros. Fixed size: (kWindow 2^bits + 2^(11 + kCoarseBits))
-// doubles, whatever the number of values.
+// (and NaN) are counted apart, as zeros. Fine counts are 32-bit: a fine bin holds < 2^32 values.
 class FineHistogram {
 public:
-    static constexpr int kWindow = 32, kBelow = 24, kCoarseBits = 4;
+    static constexpr int kWindow = 32, kBelow = 24, kCoarseBits = 4, kMaxBits = 20;
     FineHistogram() = default;
-    explicit FineHistogram(int bits);
-    // The window of fine bins: kBelow octaves below scale's, kWindow - kBelow from it up.
+    FineHistogram(int floor_bits, std::vector<Bins> resolve, int per_bin);
+    // Lays out (and allocates) the fine bins around scale: kBelow octaves below its own, the rest
+    // from it up. Once, before the first add.
     void place(double scale);
     void add(double x) {
         if (!(x > 0)) {
@@ -111,7 +113,7 @@ public:
         const std::uint64_t b = std::bit_cast<std::uint64_t>(x);
         const std::uint64_t r = (b >> 52) - lo_exp_;
         if (r < kWindow)
-            fine_[(r << bits_) | ((b >> (52 - bits_)) & mask_)] += 1;
+            ++fine_[offset_[r] + ((b & kMantissa) >> shift_[r])];
         else
             coarse_[b >> (52 - kCoarseBits)] += 1;
     }
@@ -121,24 +123,29 @@ public:
     // Sum of ln x over the values in [a, b), each bin's part at the log-centre of that part.
     double sum_log(double a, double b) const;
     double total() const;
-    std::uint64_t bytes() const { return (fine_.size() + coarse_.size()) * sizeof(double); }
-    // The counts as stored (for checkpoints: the layout is fixed by bits and scale).
-    std::vector<double>& fine() { return fine_; }
-    std::vector<double>& coarse() { return coarse_; }
+    std::uint64_t bytes() const { return fine_.size() * sizeof(std::uint32_t) + coarse_.size() * sizeof(double); }
+    // The counts as stored (for checkpoints: the layout follows from the constructor and scale).
+    double scale() const { return scale_; }
     double& zeros() { return zeros_; }
-    std::uint64_t& lo_exp() { return lo_exp_; }
-    const std::vector<double>& fine() const { return fine_; }
-    const std::vector<double>& coarse() const { return coarse_; }
     double zeros() const { return zeros_; }
-    std::uint64_t lo_exp() const { return lo_exp_; }
+    std::vector<std::uint32_t>& fine() { return fine_; }
+    const std::vector<std::uint32_t>& fine() const { return fine_; }
+    std::vector<double>& coarse() { return coarse_; }
+    const std::vector<double>& coarse() const { return coarse_; }
 
 private:
+    static constexpr std::uint64_t kMantissa = (std::uint64_t{1} << 52) - 1;
     template <class F>
     void sweep(F&& f) const;  // f(lo, hi, count) for every non-empty bin, in ascending order
-    int bits_ = 0;
-    std::uint64_t mask_ = 0, lo_exp_ = 0;
+    int floor_bits_ = 0, per_bin_ = 1;
+    std::vector<Bins> resolve_;
+    double scale_ = 0;
+    std::uint64_t lo_exp_ = 0;
+    std::uint8_t bits_[kWindow] = {}, shift_[kWindow] = {};
+    std::uint32_t offset_[kWindow + 1] = {};
     double zeros_ = 0;
-    std::vector<double> fine_, coarse_;
+    std::vector<std::uint32_t> fine_;
+    std::vector<double> coarse_;
 };
 
 }  // namespace impulse

@@ -8,6 +8,19 @@
 
 namespace impulse {
 
+namespace {
+
+int bin_in(const Bins& b, double x) {
+    if (!(x >= b.lo) || !(x < b.hi)) return -1;
+    const double f = b.log ? std::log(x / b.lo) / std::log(b.hi / b.lo) : (x - b.lo) / (b.hi - b.lo);
+    return std::min(b.count - 1, static_cast<int>(f * b.count));
+}
+
+constexpr Bins kSpeedUnits{false, 0, 8, 200};  // speeds in units of the provisional mean speed
+constexpr int kPerBin = 512;                   // fine bins (at least) in each reported bin of P(I)
+
+}  // namespace
+
 Measurements::Measurements(const MeasureConfig& c, std::size_t disks)
     : cfg_(c), disks_(disks), frequent_(disks, 0), cluster_count_(2, 0), window_sums_(4 * kBlocks, 0.0) {
     // Everything of a fixed size is allocated (and touched) here: the memory a run uses does not
@@ -22,10 +35,13 @@ Measurements::Measurements(const MeasureConfig& c, std::size_t disks)
         off_mixed_ = off_speed_ + kSpeedBins;
         off_wall_ = off_mixed_ + kSpeedBins;
         count_width_ = off_wall_ + b;
-        for (auto& h : part_) h = FineHistogram(13);
-        speed_all_ = FineHistogram(11);
-        speed_mixed_ = FineHistogram(11);
-        wall_ = FineHistogram(12);
+        // Fine bins: kPerBin in each reported bin (P(I) and the ratio's peak-search bins of 0.02
+        // <I>; speeds; wall impulses in their own units), at least 2^-13 (impulses) of the value.
+        const Bins ratio_bins{false, 0, RatioBuilder::kBins * RatioBuilder::kWidth, RatioBuilder::kBins};
+        for (auto& h : part_) h = FineHistogram(13, {cfg_.bins, ratio_bins}, kPerBin);
+        speed_all_ = FineHistogram(11, {kSpeedUnits}, kPerBin / 2);
+        speed_mixed_ = FineHistogram(11, {kSpeedUnits}, kPerBin / 2);
+        wall_ = FineHistogram(12, {cfg_.bins}, kPerBin / 2);
         block_sums_.assign(2 * kBlocks * kDoubles, 0.0);
         block_counts_.assign(2 * kBlocks * count_width_, 0);
     }
@@ -341,7 +357,7 @@ void Measurements::save(CheckpointWriter& out) const {
     out.pod(sum_speed_);
     out.pod(sum_wall_);
     for (const FineHistogram* h : {&part_[0], &part_[1], &part_[2], &speed_all_, &speed_mixed_, &wall_}) {
-        out.pod(h->lo_exp());
+        out.pod(h->scale());
         out.pod(h->zeros());
         out.vec(h->fine());
         out.vec(h->coarse());
@@ -395,8 +411,10 @@ void Measurements::load(CheckpointReader& in) {
     in.pod(sum_speed_);
     in.pod(sum_wall_);
     for (FineHistogram* h : {&part_[0], &part_[1], &part_[2], &speed_all_, &speed_mixed_, &wall_}) {
+        double scale = 0;
+        in.pod(scale);
+        if (streaming_) h->place(scale);  // the layout the counts were made in
         const std::size_t fine = h->fine().size(), coarse = h->coarse().size();
-        in.pod(h->lo_exp());
         in.pod(h->zeros());
         in.vec(h->fine());
         in.vec(h->coarse());
@@ -430,17 +448,6 @@ std::uint64_t Measurements::accumulator_bytes() const {
     return b;
 }
 
-namespace {
-
-int bin_in(const Bins& b, double x) {
-    if (!(x >= b.lo) || !(x < b.hi)) return -1;
-    const double f = b.log ? std::log(x / b.lo) / std::log(b.hi / b.lo) : (x - b.lo) / (b.hi - b.lo);
-    return std::min(b.count - 1, static_cast<int>(f * b.count));
-}
-
-constexpr Bins kSpeedUnits{false, 0, 8, 200};  // speeds in units of the provisional mean speed
-
-}  // namespace
 
 void Measurements::end_warmup() {
     streaming_ = true;
@@ -570,14 +577,66 @@ std::vector<double> rebin(const Bins& bins, double unit, std::initializer_list<c
     return count;
 }
 
+// blocked_jackknife(sums, 2, sum c / sum m) with (c, m) interleaved, n rows, written out for a
+// histogram's many bins (no std::function, no allocation but `theta`): the relative error.
+double blocked_ratio_relative_error(const std::vector<double>& cm, std::size_t n, std::vector<double>& theta) {
+    double c = 0, m = 0;
+    for (std::size_t k = 0; k < n; ++k) {
+        c += cm[2 * k];
+        m += cm[2 * k + 1];
+    }
+    if (!(m > 0) || !(c > 0)) return 0;
+    const double value = c / m;
+    struct Level {
+        double error;
+        std::size_t blocks;
+    };
+    Level levels[64];
+    std::size_t nl = 0;
+    for (std::size_t length = 1; n / length >= 16; length *= 2) {
+        const std::size_t blocks = n / length;
+        theta.resize(blocks);
+        bool finite = true;
+        for (std::size_t b = 0; b < blocks && finite; ++b) {
+            const std::size_t lo = b * length, hi = b + 1 == blocks ? n : lo + length;
+            double rc = c, rm = m;
+            for (std::size_t k = lo; k < hi; ++k) {
+                rc -= cm[2 * k];
+                rm -= cm[2 * k + 1];
+            }
+            theta[b] = rm > 0 ? rc / rm : std::nan("");
+            finite = std::isfinite(theta[b]);
+        }
+        if (!finite) continue;
+        double mean = 0;
+        for (double t : theta) mean += t;
+        mean /= static_cast<double>(blocks);
+        double ss = 0;
+        for (double t : theta) ss += (t - mean) * (t - mean);
+        levels[nl++] = {std::sqrt(ss * static_cast<double>(blocks - 1) / static_cast<double>(blocks)), blocks};
+    }
+    if (nl == 0) return 0;
+    // The first level of the plateau, as blocked_jackknife chooses it.
+    std::size_t chosen = nl - 1;
+    for (std::size_t l = 0; l + 1 < nl; ++l) {
+        bool flat = true;
+        for (std::size_t k = l + 1; k < nl && flat; ++k)
+            flat = levels[k].error <= levels[l].error + levels[k].error / std::sqrt(2.0 * static_cast<double>(levels[k].blocks - 1));
+        if (flat) {
+            chosen = l;
+            break;
+        }
+    }
+    return levels[chosen].error / value;
+}
+
 // Blocked errors of a histogram whose values were rebinned: per bin, the blocked relative error
 // of (its count / m) over the base blocks, counted in provisional units (count_s(b, k)), scaled
 // by sqrt(provisional count / final count). Only with at least min_samples samples (as before).
 template <class C>
 void block_errors(Histogram& h, std::size_t rows, C count_s, const std::vector<double>& m, double min_samples) {
     if (static_cast<double>(h.samples) < min_samples) return;
-    std::vector<double> sums(2 * rows);
-    const auto ratio = [](std::span<const double> s) { return s[1] > 0 ? s[0] / s[1] : std::nan(""); };
+    std::vector<double> sums(2 * rows), theta;
     for (int k = 0; k < h.bins.count; ++k) {
         if (!(h.count[k] > 0)) continue;
         double cs = 0;
@@ -586,15 +645,11 @@ void block_errors(Histogram& h, std::size_t rows, C count_s, const std::vector<d
             sums[2 * b + 1] = m[b];
             cs += sums[2 * b];
         }
-        const double w = h.bins.edge(k + 1) - h.bins.edge(k);
-        const double poisson = h.density[k] / std::sqrt(h.count[k]);
         if (!(cs > 0)) {
-            h.error[k] = poisson;
+            h.error[k] = h.density[k] / std::sqrt(h.count[k]);  // counting error: nothing in s units
             continue;
         }
-        (void)w;
-        const BlockedEstimate e = blocked_jackknife(sums, 2, ratio);
-        const double rel = e.value > 0 ? e.error / e.value : 0;
+        const double rel = blocked_ratio_relative_error(sums, rows, theta);
         h.error[k] = std::isfinite(rel) ? h.density[k] * rel * std::sqrt(cs / h.count[k]) : 0;
     }
 }
