@@ -10,19 +10,14 @@ namespace impulse {
 
 namespace {
 
-int bin_in(const Bins& b, double x) {
-    if (!(x >= b.lo) || !(x < b.hi)) return -1;
-    const double f = b.log ? std::log(x / b.lo) / std::log(b.hi / b.lo) : (x - b.lo) / (b.hi - b.lo);
-    return std::min(b.count - 1, static_cast<int>(f * b.count));
-}
-
 constexpr Bins kSpeedUnits{false, 0, 8, 200};  // speeds in units of the provisional mean speed
 constexpr int kPerBin = 512;                   // fine bins (at least) in each reported bin of P(I)
 
 }  // namespace
 
 Measurements::Measurements(const MeasureConfig& c, std::size_t disks)
-    : cfg_(c), disks_(disks), frequent_(disks, 0), cluster_count_(2, 0), window_sums_(4 * kBlocks, 0.0) {
+    : cfg_(c), disks_(disks), ratio_lo_(c.i_min * 2.0 / 3.0), ratio_hi_(c.i_min * 4.0 / 3.0), frequent_(disks, 0),
+      cluster_count_(2, 0), window_sums_(4 * kBlocks, 0.0) {
     // Everything of a fixed size is allocated (and touched) here: the memory a run uses does not
     // depend on its length, and nothing is allocated while it runs.
     if (cfg_.impulses) {
@@ -42,6 +37,10 @@ Measurements::Measurements(const MeasureConfig& c, std::size_t disks)
         speed_all_ = FineHistogram(11, {kSpeedUnits}, kPerBin / 2);
         speed_mixed_ = FineHistogram(11, {kSpeedUnits}, kPerBin / 2);
         wall_ = FineHistogram(12, {cfg_.bins}, kPerBin / 2);
+        const Bins& pb = cfg_.bins;
+        p_index_ = {pb.log, pb.lo, pb.hi, pb.log ? pb.count / std::log(pb.hi / pb.lo) : pb.count / (pb.hi - pb.lo), pb.count - 1};
+        speed_index_ = {false, kSpeedUnits.lo, kSpeedUnits.hi, kSpeedUnits.count / (kSpeedUnits.hi - kSpeedUnits.lo),
+                        kSpeedUnits.count - 1};
         block_sums_.assign(2 * kBlocks * kDoubles, 0.0);
         block_counts_.assign(2 * kBlocks * count_width_, 0);
     }
@@ -498,16 +497,16 @@ void Measurements::stream_disk(double impulse, double speed, Attribution a) {
     const double i = impulse * inv_scale_;
     if (i >= 1e-12) {
         d[kNonzero0 + p] += 1;
-        const int k = bin_in(cfg_.bins, i);
+        const int k = p_index_(i);
         if (k >= 0) ++c[p * static_cast<std::size_t>(cfg_.bins.count) + static_cast<std::size_t>(k)];
         std::uint32_t* ratio = c + off_ratio_ + p * (RatioBuilder::kBins + 1);
-        if (i >= cfg_.i_min * 2.0 / 3.0 && i < cfg_.i_min * 4.0 / 3.0) ++ratio[0];
+        if (i >= ratio_lo_ && i < ratio_hi_) ++ratio[0];
         if (i < RatioBuilder::kBins * RatioBuilder::kWidth) {
-            const int q = static_cast<int>(i / RatioBuilder::kWidth);
+            const int q = static_cast<int>(i * (1 / RatioBuilder::kWidth));
             if (q < RatioBuilder::kBins) ++ratio[1 + q];
         }
     }
-    const int v = bin_in(kSpeedUnits, speed * inv_speed_scale_);
+    const int v = speed_index_(speed * inv_speed_scale_);
     if (v >= 0) ++c[off_speed_ + static_cast<std::size_t>(v)];
     if (a == Attribution::Mixed) {
         speed_mixed_.add(speed);
@@ -522,7 +521,7 @@ void Measurements::stream_wall(double impulse) {
     double* d = &block_sums_[block_ * kDoubles];
     d[kWalls] += 1;
     d[kSumW] += impulse;
-    const int k = bin_in(cfg_.bins, impulse * inv_wall_scale_);
+    const int k = p_index_(impulse * inv_wall_scale_);
     if (k >= 0) ++block_counts_[block_ * count_width_ + off_wall_ + static_cast<std::size_t>(k)];
 }
 

@@ -6,7 +6,7 @@
 // first kWarmup disk-disk collisions are kept as samples, and a run that ends within them is
 // computed from them exactly (as every earlier version did). Then the warm-up's means fix a
 // provisional scale s, and every collision goes (a) into fine histograms of the raw value
-// (FineHistogram: relative bin width <= 2^-13 for impulses), from which the distributions are
+// (FineHistogram: at least 512 fine bins in each reported P(I) bin), from which the distributions are
 // rebinned in units of the final <I> (and mean speed, mean wall impulse) at the end, and (b) into
 // base blocks in time order of L disk-disk collisions each: exact sums, and counts in the
 // reported bins in units of s, for the blocked errors. When 2 kBlocks blocks are full, neighbours
@@ -15,6 +15,7 @@
 // root of the ratio of their counts (a bin's statistical inefficiency varies smoothly along the
 // distribution; docs/statistics.md, "Streamed statistics").
 #pragma once
+#include <cmath>
 #include <cstdint>
 #include <vector>
 
@@ -33,7 +34,7 @@ struct MeasureConfig {
     double frequent_factor = 50;
     double i_min = 0.0075;
     Bins bins;  // for P(I), in units of <I>
-    std::int64_t expected_collisions = 0;  // reserve room up front (0: grow as needed)
+    std::int64_t expected_collisions = 0;  // unused: the memory is fixed whatever the length
 };
 
 struct MeasureResults {
@@ -91,12 +92,13 @@ public:
 private:
     MeasureConfig cfg_;
     std::size_t disks_;
+    double ratio_lo_, ratio_hi_;  // the I_min bin, in units of <I>
     double time_ = 0;
     std::int64_t collisions_ = 0, windows_ = 0;
     double frequent_sum_ = 0;
     std::vector<std::uint8_t> frequent_;
-    // 12 bytes a collision: float keeps 7 digits, plenty for histograms (sums are in double),
-    // and halves the memory a long run touches (page faults were a measurable cost here).
+    // The warm-up's samples, 12 bytes each: float keeps 7 digits, plenty for histograms (the
+    // exact sums n_disk_, sum_impulse_, ... are kept apart, in double).
     struct Sample {
         float impulse, speed;
         Attribution attribution;
@@ -121,6 +123,19 @@ private:
     // Base blocks: kDoubles sums and count_width_ counts per block, 2 kBlocks blocks.
     enum : std::size_t { kN, kSumI, kSumV, kNonzero0, kNonzero1, kNonzero2, kMixed, kWalls, kSumW, kDoubles };
     static constexpr std::size_t kSpeedBins = 200;  // [0, 8 <v>)
+    // The bin of a value as Bins has it, by a multiplication (the hot path's).
+    struct BinIndex {
+        bool log = false;
+        double lo = 0, hi = 0, mul = 0;
+        int last = 0;
+        int operator()(double x) const {
+            if (!(x >= lo) || !(x < hi)) return -1;
+            const double f = log ? std::log(x / lo) * mul : (x - lo) * mul;
+            const int k = static_cast<int>(f);
+            return k < last ? k : last;
+        }
+    };
+    BinIndex p_index_, speed_index_;
     std::size_t count_width_ = 0, off_ratio_ = 0, off_speed_ = 0, off_mixed_ = 0, off_wall_ = 0;
     std::int64_t block_length_ = 0, in_block_ = 0;
     std::uint64_t block_ = 0;  // the block being filled
