@@ -41,6 +41,8 @@ Child run_child(const std::vector<std::string>& args, const std::string& input, 
     int in[2];
     if (pipe(in) != 0) return c;
     const auto t0 = std::chrono::steady_clock::now();
+    std::cout.flush();  // else the child's copy of the buffer is written too
+    std::fflush(nullptr);
     const pid_t pid = fork();
     if (pid < 0) return c;
     if (pid == 0) {

@@ -2,6 +2,8 @@
 
 #include <cmath>
 
+#include "checkpoint.h"
+
 namespace impulse {
 
 namespace {
@@ -92,6 +94,48 @@ HalfComparison compare_halves(std::span<const double> sums, std::size_t width, c
     const double e = std::hypot(h.first.error, h.second.error);
     h.z = e > 0 ? (h.second.value - h.first.value) / e : 0;
     return h;
+}
+
+}  // namespace impulse
+
+namespace impulse {
+
+void DoublingSeries::add(double wx, double w) {
+    sums_[2 * rows_] += wx;
+    sums_[2 * rows_ + 1] += w;
+    if (++in_row_ < per_row_) return;
+    in_row_ = 0;
+    if (++rows_ < 2 * kBlocks) return;
+    for (std::size_t k = 0; k < 2 * kBlocks; ++k) sums_[k] = sums_[2 * k - k % 2] + sums_[2 * k - k % 2 + 2];
+    std::fill(sums_.begin() + static_cast<std::ptrdiff_t>(2 * kBlocks), sums_.end(), 0.0);
+    rows_ = kBlocks;
+    per_row_ *= 2;
+}
+
+namespace {
+double ratio_of(std::span<const double> s) { return s[1] > 0 ? s[0] / s[1] : std::nan(""); }
+}  // namespace
+
+BlockedEstimate DoublingSeries::mean(int min_blocks) const { return blocked_jackknife(sums(), 2, ratio_of, min_blocks); }
+
+HalfComparison DoublingSeries::halves() const { return compare_halves(sums(), 2, ratio_of); }
+
+void DoublingSeries::save(CheckpointWriter& out) const {
+    out.vec(sums_);
+    out.pod(static_cast<std::uint64_t>(rows_));
+    out.pod(per_row_);
+    out.pod(in_row_);
+}
+
+void DoublingSeries::load(CheckpointReader& in) {
+    in.vec(sums_);
+    std::uint64_t rows = 0;
+    in.pod(rows);
+    in.pod(per_row_);
+    in.pod(in_row_);
+    rows_ = static_cast<std::size_t>(rows);
+    if (sums_.size() != 4 * kBlocks || rows_ >= 2 * kBlocks || per_row_ < 1 || in_row_ < 0 || in_row_ >= per_row_)
+        throw CheckpointError("checkpoint: a blocked series of another size");
 }
 
 }  // namespace impulse

@@ -51,4 +51,29 @@ struct HalfComparison {
 HalfComparison compare_halves(std::span<const double> sums, std::size_t width,
                               const Estimator& estimator, int min_blocks = 16);
 
+class CheckpointWriter;
+class CheckpointReader;
+
+// A weighted series (w x, w) in time order kept in a fixed 8 KB however long it runs: one sample a
+// base block up to 2 kBlocks samples (the same as keeping the series), then, whenever 2 kBlocks
+// blocks are full, neighbours merge pairwise, so 256 to 512 equal blocks of 2^k samples remain,
+// plus the one being filled (the last base sample). The blocking above starts from these blocks.
+class DoublingSeries {
+public:
+    static constexpr std::size_t kBlocks = 256;
+    DoublingSeries() : sums_(4 * kBlocks, 0.0) {}
+    void add(double wx, double w);
+    // Rows of (sum w x, sum w), the last one possibly partial.
+    std::span<const double> sums() const { return {sums_.data(), 2 * (rows_ + (in_row_ > 0))}; }
+    BlockedEstimate mean(int min_blocks = 16) const;  // as blocked_mean of the series
+    HalfComparison halves() const;
+    void save(CheckpointWriter& out) const;
+    void load(CheckpointReader& in);
+
+private:
+    std::vector<double> sums_;
+    std::size_t rows_ = 0;
+    std::int64_t per_row_ = 1, in_row_ = 0;
+};
+
 }  // namespace impulse

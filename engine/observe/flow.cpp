@@ -6,15 +6,7 @@
 
 namespace impulse {
 
-HalfComparison FlowObserver::flow_velocity_halves() const {
-    std::vector<double> sums;
-    sums.reserve(2 * v_.size());
-    for (std::size_t k = 0; k < v_.size(); ++k) {
-        sums.push_back(dt_[k] * v_[k]);
-        sums.push_back(dt_[k]);
-    }
-    return compare_halves(sums, 2, [](std::span<const double> s) { return s[1] > 0 ? s[0] / s[1] : std::nan(""); });
-}
+HalfComparison FlowObserver::flow_velocity_halves() const { return series_.halves(); }
 
 void FlowObserver::on_window(const Window& w) {
     for (const auto& rec : w.records)
@@ -34,8 +26,7 @@ void FlowObserver::on_window(const Window& w) {
         }
     }
     if (n == 0) return;  // band empty in this window: no sample (the band is set inside the pile)
-    v_.push_back(sum / n);
-    dt_.push_back(dt);
+    series_.add(dt * (sum / n), dt);
 }
 
 }  // namespace impulse
@@ -43,17 +34,15 @@ void FlowObserver::on_window(const Window& w) {
 namespace impulse {
 
 void FlowObserver::save(CheckpointWriter& out) const {
-    out.section("flow.v1");
-    out.vec(v_);
-    out.vec(dt_);
+    out.section("flow.v2");
+    series_.save(out);
     out.pod(time_);
     out.pod(exits_);
 }
 
 void FlowObserver::load(CheckpointReader& in) {
-    in.section("flow.v1");
-    in.vec(v_);
-    in.vec(dt_);
+    in.section("flow.v2");
+    series_.load(in);
     in.pod(time_);
     in.pod(exits_);
 }

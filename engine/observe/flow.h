@@ -3,7 +3,8 @@
 // of the vertical section (analysis.flow_window_bottom..top above the funnel top): the state is
 // sampled at the end of every window and weighted by the window's duration, so busy periods
 // (many collisions per unit time) are not over-counted. The error is blocked over the windows,
-// the block length chosen from the data (observe/blocking.h). The discharge rate Q is disks
+// the block length chosen from the data (observe/blocking.h); the windows are kept as a
+// DoublingSeries, so memory and checkpoints do not grow with the run. The discharge rate Q is disks
 // leaving through the sieve per unit time.
 #pragma once
 #include <vector>
@@ -20,7 +21,7 @@ public:
     void save(CheckpointWriter& out) const override;
     void load(CheckpointReader& in) override;
 
-    BlockedEstimate flow_velocity() const { return blocked_mean(v_, dt_); }
+    BlockedEstimate flow_velocity() const { return series_.mean(); }
     // First against second half of the measured windows (the run's stationarity check).
     HalfComparison flow_velocity_halves() const;
     double discharge_rate() const { return time_ > 0 ? static_cast<double>(exits_) / time_ : 0; }
@@ -28,7 +29,7 @@ public:
 
 private:
     double y_lo_, y_hi_;
-    std::vector<double> v_, dt_;
+    DoublingSeries series_;  // (dt v, dt) per window with disks in the band
     double time_ = 0;
     long long exits_ = 0;
 };

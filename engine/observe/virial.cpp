@@ -23,12 +23,11 @@ void VirialObserver::on_window(const Window& w) {
     time_ += dt;
     sum_tdt_ += T * dt;
     // Per-window estimate of Z - 1, weighted by the window's duration.
-    z_.push_back(sigma_ * si / (2.0 * n_disks_ * T * dt));
-    dt_.push_back(dt);
+    z_.add(dt * (sigma_ * si / (2.0 * n_disks_ * T * dt)), dt);
 }
 
 BlockedEstimate VirialObserver::compressibility() const {
-    BlockedEstimate b = blocked_mean(z_, dt_);
+    BlockedEstimate b = z_.mean();
     b.value = time_ > 0 ? 1.0 + sigma_ * sum_i_ / (2.0 * n_disks_ * temperature() * time_) : 0;
     return b;
 }
@@ -42,27 +41,25 @@ double VirialObserver::collision_rate() const {
 namespace impulse {
 
 void VirialObserver::save(CheckpointWriter& out) const {
-    out.section("virial.v1");
+    out.section("virial.v2");
     out.pod(sigma_);
     out.pod(n_disks_);
     out.pod(sum_i_);
     out.pod(time_);
     out.pod(sum_tdt_);
     out.pod(n_);
-    out.vec(z_);
-    out.vec(dt_);
+    z_.save(out);
 }
 
 void VirialObserver::load(CheckpointReader& in) {
-    in.section("virial.v1");
+    in.section("virial.v2");
     in.pod(sigma_);
     in.pod(n_disks_);
     in.pod(sum_i_);
     in.pod(time_);
     in.pod(sum_tdt_);
     in.pod(n_);
-    in.vec(z_);
-    in.vec(dt_);
+    z_.load(in);
 }
 
 }  // namespace impulse

@@ -28,7 +28,7 @@ private:
     double n_disks_ = 0;
     double sum_i_ = 0, time_ = 0, sum_tdt_ = 0;
     long long n_ = 0;
-    std::vector<double> z_, dt_;  // per-window virial sums for blocked errors
+    DoublingSeries z_;  // (dt (Z - 1), dt) per window, for blocked errors
 };
 
 }  // namespace impulse
