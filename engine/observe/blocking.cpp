@@ -116,7 +116,11 @@ namespace {
 double ratio_of(std::span<const double> s) { return s[1] > 0 ? s[0] / s[1] : std::nan(""); }
 }  // namespace
 
-BlockedEstimate DoublingSeries::mean(int min_blocks) const { return blocked_jackknife(sums(), 2, ratio_of, min_blocks); }
+BlockedEstimate DoublingSeries::mean(int min_blocks) const {
+    BlockedEstimate e = blocked_jackknife(sums(), 2, ratio_of, min_blocks);
+    e.block_length *= per_row_;  // in samples of the series, as blocked_mean counts them
+    return e;
+}
 
 HalfComparison DoublingSeries::halves() const { return compare_halves(sums(), 2, ratio_of); }
 

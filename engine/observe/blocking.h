@@ -65,7 +65,7 @@ public:
     void add(double wx, double w);
     // Rows of (sum w x, sum w), the last one possibly partial.
     std::span<const double> sums() const { return {sums_.data(), 2 * (rows_ + (in_row_ > 0))}; }
-    BlockedEstimate mean(int min_blocks = 16) const;  // as blocked_mean of the series
+    BlockedEstimate mean(int min_blocks = 16) const;  // as blocked_mean of the series (block_length in samples)
     HalfComparison halves() const;
     void save(CheckpointWriter& out) const;
     void load(CheckpointReader& in);

@@ -486,42 +486,42 @@ void Measurements::end_warmup() {
 
 void Measurements::stream_disk(double impulse, double speed, Attribution a) {
     const auto p = static_cast<std::size_t>(a);
+    // Everything read from members first: the stores through d and c below could alias them, and
+    // they would be loaded again after each.
+    const double i = impulse * inv_scale_, vs = speed * inv_speed_scale_, r_lo = ratio_lo_, r_hi = ratio_hi_;
+    const int k = i >= 1e-12 ? p_index_(i) : -1, v = speed_index_(vs);
+    const std::size_t nb = static_cast<std::size_t>(cfg_.bins.count), off_ratio = off_ratio_,
+                      off_speed = off_speed_, off_mixed = off_mixed_;
+    double* d = &block_sums_[block_ * kDoubles];
+    std::uint32_t* c = &block_counts_[block_ * count_width_];
     part_[p].add(impulse);
     speed_all_.add(speed);
     ++n_part_[p];
-    double* d = &block_sums_[block_ * kDoubles];
-    std::uint32_t* c = &block_counts_[block_ * count_width_];
     d[kN] += 1;
     d[kSumI] += impulse;
-    d[kSumV] += speed;
-    const double i = impulse * inv_scale_;
     if (i >= 1e-12) {
         d[kNonzero0 + p] += 1;
-        const int k = p_index_(i);
-        if (k >= 0) ++c[p * static_cast<std::size_t>(cfg_.bins.count) + static_cast<std::size_t>(k)];
-        std::uint32_t* ratio = c + off_ratio_ + p * (RatioBuilder::kBins + 1);
-        if (i >= ratio_lo_ && i < ratio_hi_) ++ratio[0];
+        if (k >= 0) ++c[p * nb + static_cast<std::size_t>(k)];
+        std::uint32_t* ratio = c + off_ratio + p * (RatioBuilder::kBins + 1);
+        if (i >= r_lo && i < r_hi) ++ratio[0];
         if (i < RatioBuilder::kBins * RatioBuilder::kWidth) {
             const int q = static_cast<int>(i * (1 / RatioBuilder::kWidth));
             if (q < RatioBuilder::kBins) ++ratio[1 + q];
         }
     }
-    const int v = speed_index_(speed * inv_speed_scale_);
-    if (v >= 0) ++c[off_speed_ + static_cast<std::size_t>(v)];
+    if (v >= 0) ++c[off_speed + static_cast<std::size_t>(v)];
     if (a == Attribution::Mixed) {
         speed_mixed_.add(speed);
         d[kMixed] += 1;
-        if (v >= 0) ++c[off_mixed_ + static_cast<std::size_t>(v)];
+        if (v >= 0) ++c[off_mixed + static_cast<std::size_t>(v)];
     }
     if (++in_block_ == block_length_) next_block();
 }
 
 void Measurements::stream_wall(double impulse) {
-    wall_.add(impulse);
-    double* d = &block_sums_[block_ * kDoubles];
-    d[kWalls] += 1;
-    d[kSumW] += impulse;
     const int k = p_index_(impulse * inv_wall_scale_);
+    wall_.add(impulse);
+    block_sums_[block_ * kDoubles + kWalls] += 1;
     if (k >= 0) ++block_counts_[block_ * count_width_ + off_wall_ + static_cast<std::size_t>(k)];
 }
 

@@ -121,6 +121,7 @@ private:
     FineHistogram part_[3];  // disk-disk impulses by attribution
     FineHistogram speed_all_, speed_mixed_, wall_;
     // Base blocks: kDoubles sums and count_width_ counts per block, 2 kBlocks blocks.
+    // (kSumV and kSumW are not kept: nothing reports an error of the mean speed or wall impulse.)
     enum : std::size_t { kN, kSumI, kSumV, kNonzero0, kNonzero1, kNonzero2, kMixed, kWalls, kSumW, kDoubles };
     static constexpr std::size_t kSpeedBins = 200;  // [0, 8 <v>)
     // The bin of a value as Bins has it, by a multiplication (the hot path's).

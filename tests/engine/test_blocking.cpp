@@ -123,3 +123,33 @@ TEST_CASE("the discard ends when every criterion is met", "[blocking]") {
     CHECK(discard_complete(r, true, 1000, 5, 750, 500));
     CHECK(discard_complete(r, false, 1000, 5, 0, 500));  // nothing leaves: replacements do not apply
 }
+
+TEST_CASE("blocking: a DoublingSeries is the series itself up to 512 samples, then blocks of 2^k with the same error") {
+    // An AR(1) series of 4096 samples: as a DoublingSeries it ends as 256 blocks of 16, so its
+    // levels are blocked_mean's from 16 samples up, the same partitions: the error agrees where
+    // the plateau lies at 16 or more (the correlation time here is about 19 samples).
+    Random rng(3);
+    std::vector<double> x, w;
+    impulse::DoublingSeries d, e;
+    double y = 0;
+    for (int k = 0; k < 4096; ++k) {
+        y = 0.9 * y + rng.normal();
+        x.push_back(y);
+        w.push_back(1.0);
+        d.add(y, 1.0);
+        if (k < 500) e.add(y, 1.0);
+    }
+    const BlockedEstimate whole = blocked_mean(x, w), blocked = d.mean();
+    CHECK(blocked.value == Approx(whole.value).epsilon(1e-12));
+    CHECK(blocked.block_length % 16 == 0);
+    CHECK(whole.block_length >= 16);
+    if (whole.block_length >= 16) {
+        CHECK(blocked.error == Approx(whole.error).epsilon(1e-9));
+        CHECK(blocked.block_length == whole.block_length);
+    }
+    const std::vector<double> x500(x.begin(), x.begin() + 500), w500(500, 1.0);
+    const BlockedEstimate a = blocked_mean(x500, w500), b = e.mean();
+    CHECK(a.error == b.error);
+    CHECK(a.value == b.value);
+    CHECK(a.block_length == b.block_length);
+}
