@@ -2,6 +2,7 @@
 // Pure functions of recorded samples: testable alone, and the run's CSV files are written from
 // their results by the CLI.
 #pragma once
+#include <bit>
 #include <cstdint>
 #include <vector>
 
@@ -66,21 +67,85 @@ Ratio ratio_peak_min(const std::vector<double>& i, double i_min);
 class RatioBuilder {
 public:
     RatioBuilder(double i_min, std::int64_t expected);
+    // From base blocks already summed: rows of kWidthSums (samples, samples in the I_min bin,
+    // then kBins peak-search bins of width kWidth), in time order, any number of rows.
+    RatioBuilder(double i_min, std::vector<double> rows);
+    static constexpr int kBins = 400;
+    static constexpr double kWidth = 0.02;
+    static constexpr std::size_t kWidthSums = 2 + kBins;
     void add(double i);
     Ratio finish() const;
     // The ratio of the first and of the second half of the samples, each with its own error.
     HalfComparison halves() const;
 
 private:
-    static constexpr int kBlocks = 256, kBins = 400;
-    static constexpr double kWidth = 0.02;
-    // Per base block: samples, samples in the I_min bin, then kBins peak-search bins.
-    static constexpr std::size_t kWidthSums = 2 + kBins;
+    static constexpr int kBlocks = 256;
     int peak_bin(std::span<const double> sums) const;  // -1 when there is none
     double ratio_at(std::span<const double> sums, int peak) const;
     double i_min_, lo_, hi_;
     std::int64_t expected_, seen_ = 0;
-    std::vector<double> sums_;  // kBlocks rows of kWidthSums
+    std::size_t blocks_ = kBlocks;
+    std::vector<double> sums_;  // blocks_ rows of kWidthSums
+};
+
+// A histogram of raw positive values whose scale is not known yet (impulses, to be reported in
+// units of a mean known only at the end), for rebinning into any bins later. Bins come from the
+// bits of the double, so adding costs a shift, a table look-up and an increment (no log, no
+// division). Values whose binary exponent lies in a window of kWindow octaves around `scale`
+// get fine bins: each octave as many bits of mantissa as it needs for per_bin fine bins in each
+// bin of `resolve` (the bins the values will be reported in, in units of about `scale`), at
+// least floor_bits (relative width 2^-floor_bits), at most kMaxBits; every other positive double
+// (down to subnormals, up to infinity) coarse bins of relative width 2^-kCoarseBits. Values <= 0
+// (and NaN) are counted apart, as zeros. Fine counts are 32-bit: a fine bin holds < 2^32 values.
+class FineHistogram {
+public:
+    static constexpr int kWindow = 32, kBelow = 24, kCoarseBits = 4, kMaxBits = 20;
+    FineHistogram() = default;
+    FineHistogram(int floor_bits, std::vector<Bins> resolve, int per_bin);
+    // Lays out (and allocates) the fine bins around scale: kBelow octaves below its own, the rest
+    // from it up. Once, before the first add.
+    void place(double scale);
+    void add(double x) {
+        if (!(x > 0)) {
+            zeros_ += 1;
+            return;
+        }
+        const std::uint64_t b = std::bit_cast<std::uint64_t>(x);
+        const std::uint64_t r = (b >> 52) - lo_exp_;
+        if (r < kWindow)
+            ++fine_[offset_[r] + ((b & kMantissa) >> shift_[r])];
+        else
+            coarse_[b >> (52 - kCoarseBits)] += 1;
+    }
+    // For each x of an ascending list: the number of values below x (zeros included for x > 0;
+    // 0 for x <= 0), counting a bin that x splits in proportion to the part below x.
+    std::vector<double> below(const std::vector<double>& xs) const;
+    // Sum of ln x over the values in [a, b), each bin's part at the log-centre of that part.
+    double sum_log(double a, double b) const;
+    double total() const;
+    std::uint64_t bytes() const { return fine_.size() * sizeof(std::uint32_t) + coarse_.size() * sizeof(double); }
+    // The counts as stored (for checkpoints: the layout follows from the constructor and scale).
+    double scale() const { return scale_; }
+    double& zeros() { return zeros_; }
+    double zeros() const { return zeros_; }
+    std::vector<std::uint32_t>& fine() { return fine_; }
+    const std::vector<std::uint32_t>& fine() const { return fine_; }
+    std::vector<double>& coarse() { return coarse_; }
+    const std::vector<double>& coarse() const { return coarse_; }
+
+private:
+    static constexpr std::uint64_t kMantissa = (std::uint64_t{1} << 52) - 1;
+    template <class F>
+    void sweep(F&& f) const;  // f(lo, hi, count) for every non-empty bin, in ascending order
+    int floor_bits_ = 0, per_bin_ = 1;
+    std::vector<Bins> resolve_;
+    double scale_ = 0;
+    std::uint64_t lo_exp_ = 0;
+    std::uint8_t bits_[kWindow] = {}, shift_[kWindow] = {};
+    std::uint32_t offset_[kWindow + 1] = {};
+    double zeros_ = 0;
+    std::vector<std::uint32_t> fine_;
+    std::vector<double> coarse_;
 };
 
 }  // namespace impulse
