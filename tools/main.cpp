@@ -1,5 +1,6 @@
 // impulse: event-driven simulation of dense granular flow through a 2D hopper.
 // Exit codes: 0 success, 1 runtime failure, 2 bad usage or bad scene .
+#include <csignal>
 #include <cstring>
 #include <iostream>
 
@@ -16,6 +17,9 @@ int main(int argc, char** argv) {
     if (argc > 1)
         for (const char* c : {"run", "sweep", "paper", "live"})
             if (std::strcmp(argv[1], c) == 0) impulse::cli::install_interrupt_handlers();
+    // A file size limit (ulimit -f) makes a write fail with EFBIG, reported like a full disk,
+    // instead of killing the process before it can write its summary.
+    std::signal(SIGXFSZ, SIG_IGN);
     CLI::App app{
         "impulse: exact event-driven simulation of inelastic hard disks flowing through a 2D "
         "hopper (Ferguson, Fisher & Chakraborty, EPL 66, 277 (2004)). Units: disk diameter = "

@@ -13,14 +13,20 @@ namespace impulse::cli {
 void write_file_atomic(const std::filesystem::path& path, const std::string& content) {
     std::filesystem::path tmp = path;
     tmp += ".tmp";
+    std::error_code ec;
     {
         std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
         if (!out) throw std::runtime_error(tmp.string() + ": cannot open for writing");
         out.write(content.data(), static_cast<std::streamsize>(content.size()));
         out.flush();
-        if (!out) throw std::runtime_error(tmp.string() + ": write failed (disk full?)");
+        if (out) out.close();
+        if (!out) {
+            // A disk full or a file size limit: the temporary goes, as it never completes.
+            out.close();
+            std::filesystem::remove(tmp, ec);
+            throw std::runtime_error(path.string() + ": write failed (disk full or a file size limit)");
+        }
     }
-    std::error_code ec;
     std::filesystem::rename(tmp, path, ec);
     if (ec) {
         std::filesystem::remove(tmp, ec);
@@ -89,6 +95,13 @@ Json& Json::add(const std::string& k, const std::vector<std::string>& v) {
     std::string a = "[";
     for (std::size_t i = 0; i < v.size(); ++i) a += (i ? ", " : "") + json_quote(v[i]);
     fields_.emplace_back(k, a + "]");
+    return *this;
+}
+Json& Json::append(const Json& other) {
+    for (const auto& [k, v] : other.fields_) {
+        if (!v.empty() && v[0] == '\x01') add(k, other.children_[std::stoul(v.substr(1))]);
+        else fields_.emplace_back(k, v);
+    }
     return *this;
 }
 Json& Json::add(const std::string& k, const Json& object) {

@@ -27,6 +27,8 @@ public:
     Json& add(const std::string& key, const char* v) { return add(key, std::string(v)); }
     Json& add(const std::string& key, const std::vector<std::string>& v);
     Json& add(const std::string& key, const Json& object);
+    // Appends every field of `other`, in its order.
+    Json& append(const Json& other);
     std::string str(int indent = 0) const;
 
 private:

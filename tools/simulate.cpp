@@ -24,6 +24,7 @@
 #include "video.h"
 #include "checkpoint.h"
 #include "observe/snapshots.h"
+#include "run_state.h"
 #include "scene_keys.h"
 
 namespace impulse::cli {
@@ -208,25 +209,81 @@ std::string plot_title(const SceneDef& scene) {
 
 }  // namespace
 
-MeasureConfig measure_config(const SceneDef& s) {
-    MeasureConfig c;
-    c.impulses = s.analysis.impulses;
-    c.clusters = s.analysis.clusters;
-    c.link_by_contact = s.analysis.cluster_link == ClusterLink::Contact;
-    c.contact_distance = s.analysis.contact_distance;
-    c.frequent_factor = s.analysis.frequent_factor;
-    c.i_min = s.analysis.i_min;
-    c.expected_collisions = s.run.events - s.run.discard;
-    const bool log = s.analysis.bins == BinScale::Log;
-    c.bins = Bins{log, log ? 1e-4 : 0.0, s.analysis.i_max, static_cast<int>(s.analysis.bin_count)};
-    return c;
+namespace {
+
+// The resolved scene as written beside the results.
+std::string resolved_toml(const SceneDef& scene) {
+    return "# impulse: every parameter of this run as used; `impulse run` on this file reproduces it.\n" +
+           scene_to_toml(scene);
 }
+
+std::string read_small_file(const std::filesystem::path& p, bool& ok) {
+    std::error_code ec;
+    ok = false;
+    if (!std::filesystem::is_regular_file(p, ec) || std::filesystem::file_size(p, ec) > (1u << 20) || ec) return {};
+    std::ifstream in(p, std::ios::binary);
+    std::string s((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    ok = !in.bad();
+    return s;
+}
+
+// A checkpoint resumes only in the folder of the run that wrote it: the folder's run.id, its
+// scene.resolved.toml (the scene and seed) and its movie parts must be what the checkpoint says.
+std::string check_run_folder(const std::filesystem::path& dir, const SceneDef& scene, const RunProgress& p) {
+    const std::string where = (dir / "checkpoint.bin").string() + ": ";
+    bool ok = false;
+    std::string id = read_small_file(dir / kRunIdFile, ok);
+    while (!id.empty() && (id.back() == '\n' || id.back() == '\r')) id.pop_back();
+    if (!ok)
+        return where + "this folder has no " + kRunIdFile + ": the checkpoint is not of a run made here";
+    if (id != run_id_text(p.run_id))
+        return where + "written by run " + run_id_text(p.run_id) + ", but this folder holds run " +
+               (id.size() == 16 ? id : std::string("(unreadable run.id)")) +
+               ": a checkpoint resumes only in the folder of its own run";
+    if (read_small_file(dir / "scene.resolved.toml", ok) != resolved_toml(scene) || !ok)
+        return where + "its scene (size, seed or another key) differs from this folder's scene.resolved.toml: "
+                       "not this folder's run";
+    for (std::size_t k = 0; k < p.parts.size(); ++k) {
+        const PartDigest d = file_digest(dir / movie_part_name(static_cast<std::int32_t>(k)));
+        if (d.size != p.parts[k].size || d.hash != p.parts[k].hash)
+            return where + movie_part_name(static_cast<std::int32_t>(k)) +
+                   " is missing or not the part this run wrote: the movie cannot be resumed";
+    }
+    return {};
+}
+
+// A reserve of disk space for summary.json, taken before the run and given back just before the
+// summary is written: a disk that filled up during the run still takes the summary.
+constexpr std::size_t kSummaryReserve = 64 << 10;
+constexpr const char* kReserveFile = ".summary.reserve";
+
+void take_reserve(const std::filesystem::path& dir) {
+    std::error_code ec;
+    {
+        std::ofstream f(dir / kReserveFile, std::ios::binary | std::ios::trunc);
+        const std::string zeros(kSummaryReserve, '\0');
+        f.write(zeros.data(), static_cast<std::streamsize>(zeros.size()));
+        f.flush();
+        if (f) return;
+    }
+    std::filesystem::remove(dir / kReserveFile, ec);  // best effort: no reserve, then
+}
+
+}  // namespace
 
 int simulate(const SceneDef& scene, const SimulateOptions& opt) {
     const auto t_start = std::chrono::steady_clock::now();
     // First of all: a signal during set-up (the GL context and the encoder take a while,
     // under the sanitizers most of a second) must still end in a summary marked interrupted.
     install_interrupt_handlers();
+    // Everything that can refuse the run is checked before the output folder is created or
+    // anything in it is touched: the scene, the options, and a checkpoint to resume from.
+    const bool resuming = !opt.resume.empty();
+    if ((opt.checkpoint_every > 0 || resuming) && scene.output.trajectory != "none") {
+        std::cerr << "impulse: output.trajectory cannot be combined with checkpoints yet (the "
+                     "trajectory file is not resumable)\n";
+        return 2;
+    }
     std::unique_ptr<Engine> engine;
     try {
         engine = std::make_unique<Engine>(scene);
@@ -234,71 +291,72 @@ int simulate(const SceneDef& scene, const SimulateOptions& opt) {
         std::cerr << "impulse: " << f.error.message() << "\n";
         return 2;
     }
-    if (auto err = make_output_dir(opt.out); !err.empty()) {
-        std::cerr << "impulse: " << err << "\n";
-        return 2;
-    }
-    if ((opt.checkpoint_every > 0 || !opt.resume.empty()) && scene.output.trajectory != "none") {
-        std::cerr << "impulse: output.trajectory cannot be combined with checkpoints yet (the "
-                     "trajectory file is not resumable)\n";
-        return 2;
-    }
-    write_file_atomic(opt.out / "scene.resolved.toml",
-                      "# impulse: every parameter of this run as used; `impulse run` on this file "
-                      "reproduces it.\n" + scene_to_toml(scene));
-
     Engine& eng = *engine;
-    std::vector<Observer*> observers;
-    std::unique_ptr<FlowObserver> flow;
-    std::unique_ptr<VirialObserver> virial;
-    if (scene.scene.kind == SceneKind::Hopper && scene.analysis.flow) {
-        const double top = eng.geometry().funnel_top;
-        flow = std::make_unique<FlowObserver>(top + scene.analysis.flow_window_bottom,
-                                              top + scene.analysis.flow_window_top);
-        observers.push_back(flow.get());
-    }
-    if (scene.scene.kind == SceneKind::Box) {
-        virial = std::make_unique<VirialObserver>();
-        observers.push_back(virial.get());
-    }
-    std::unique_ptr<Measurements> measure;
-    if (scene.analysis.impulses || scene.analysis.clusters) {
-        measure = std::make_unique<Measurements>(measure_config(scene), eng.size());
-        observers.push_back(measure.get());
-    }
     // Snapshots only when something consumes them (what a scene does not ask for costs nothing):
     // the renderer (movie, frames) and the trajectory writer, each through its own bounded queue.
     BoundedQueue<Snapshot> frame_queue(16), trajectory_queue(16);
     std::vector<BoundedQueue<Snapshot>*> queues;
-    std::unique_ptr<render::FrameSink> sink;
     const bool renders = scene.output.movie || scene.output.frames;
+    if (renders) queues.push_back(&frame_queue);
+    if (scene.output.trajectory == "xyz") queues.push_back(&trajectory_queue);
+    RunObservers obs = make_observers(scene, eng, queues);
+    std::vector<Observer*>& observers = obs.list;
+    FlowObserver* flow = obs.flow.get();
+    VirialObserver* virial = obs.virial.get();
+    Measurements* measure = obs.measure.get();
+    SnapshotObserver* snapper = obs.snapper.get();
+
     // With checkpoints the movie is made in parts, one per checkpoint interval, joined at the end:
-    // a resumed run then rebuilds exactly the parts an uninterrupted one makes.
-    std::int64_t checkpoint_every = opt.checkpoint_every;
-    if (!opt.resume.empty()) {  // the interval is part of the run (it splits the movie): keep it
-        CheckpointReader peek(opt.resume);
+    // a resumed run then rebuilds exactly the parts an uninterrupted one makes. The interval is
+    // part of the run (it splits the movie): a resumed run keeps its own.
+    RunProgress progress_state;
+    RunProgress& st = progress_state;
+    st.checkpoint_every = opt.checkpoint_every;
+    st.energy = eng.kinetic_energy() + eng.potential_energy();
+    if (resuming) {
         try {
-            peek.str();
-            peek.str();
-            peek.section("simulate.v2");
-            peek.pod(checkpoint_every);
+            CheckpointReader in(opt.resume);
+            read_checkpoint_state(in, scene, scene.output.movie, st, eng, observers);
         } catch (const CheckpointError& e) {
             std::cerr << "impulse: " << (opt.out / "checkpoint.bin").string() << ": " << e.what() << "\n";
             return 2;
         }
+        if (auto err = check_run_folder(opt.out, scene, st); !err.empty()) {
+            std::cerr << "impulse: " << err << "\n";
+            return 2;
+        }
     }
+    if (auto err = make_output_dir(opt.out); !err.empty()) {
+        std::cerr << "impulse: " << err << "\n";
+        return 2;
+    }
+    const std::int64_t checkpoint_every = st.checkpoint_every;
+    std::int64_t& done = st.done;
+    std::int64_t& discarded = st.discarded;
+    double& energy = st.energy;
+    std::int64_t& frames_before = st.frames_before;
+    std::int64_t& pngs_before = st.pngs_before;
+    std::int32_t& movie_part = st.movie_part;
+    std::int64_t snapshot_waits = 0;
     const bool movie_parts = scene.output.movie && checkpoint_every > 0;
-    std::int64_t frames_before = 0, pngs_before = 0, snapshot_waits = 0;
-    std::int32_t movie_part = 0;
-    auto part_name = [](std::int32_t k) {
-        char b[32];
-        std::snprintf(b, sizeof b, "movie.part%03d.mp4", static_cast<int>(k));
-        return std::string(b);
-    };
+    try {
+        // A new run that makes checkpoints gets its identity, which its checkpoints carry.
+        if (!resuming && checkpoint_every > 0) {
+            st.run_id = new_run_id();
+            write_file_atomic(opt.out / kRunIdFile, run_id_text(st.run_id) + "\n");
+        }
+        if (!resuming) write_file_atomic(opt.out / "scene.resolved.toml", resolved_toml(scene));
+    } catch (const std::exception& e) {
+        std::cerr << "impulse: " << e.what() << "\n";
+        return 1;
+    }
+    take_reserve(opt.out);
+
+    std::unique_ptr<render::FrameSink> sink;
     auto start_sink = [&] {
         render::SinkOptions so;
         so.style = frame_style(scene.output);
-        if (scene.output.movie) so.movie = opt.out / (movie_parts ? part_name(movie_part) : "movie.mp4");
+        if (scene.output.movie) so.movie = opt.out / (movie_parts ? movie_part_name(movie_part) : "movie.mp4");
         if (scene.output.frames) so.frames_dir = opt.out / "frames";
         so.frame_every = static_cast<int>(scene.output.frame_every);
         so.first_index = frames_before;
@@ -308,10 +366,10 @@ int simulate(const SceneDef& scene, const SimulateOptions& opt) {
         frame_queue.reopen();
         sink = std::make_unique<render::FrameSink>(scene_view(scene, eng.geometry()), so, frame_queue);
     };
-    // Finishes the sink's part (all frames written, the movie part closed). Returns an error.
     int frame_width = 0, frame_height = 0;
     double render_seconds = 0;
-    // Finishes the current sink and counts what it did, once (the sink is gone afterwards).
+    // Finishes the current sink (all frames written, the movie part closed) and counts what it
+    // did, once (the sink is gone afterwards). Returns an error.
     auto finish_sink = [&]() -> std::string {
         if (!sink) return {};
         std::string err = sink->finish();
@@ -324,83 +382,31 @@ int simulate(const SceneDef& scene, const SimulateOptions& opt) {
         sink.reset();
         return err;
     };
-
-    // Resuming: the state saved by a checkpoint of this scene, after the engine was built.
-    CheckpointReader resume(opt.resume);
-    std::int64_t done = 0;
-    std::int64_t discarded = -1;  // collisions discarded, once the discard is over
-    double energy = eng.kinetic_energy() + eng.potential_energy();
-    if (!opt.resume.empty()) {
-        try {
-            resume.str();  // magic, already checked by read_checkpoint
-            resume.str();  // the scene, already parsed by the caller
-            resume.section("simulate.v2");
-            resume.pod(checkpoint_every);
-            resume.pod(done);
-            resume.pod(discarded);
-            resume.pod(energy);
-            resume.pod(frames_before);
-            resume.pod(pngs_before);
-            resume.pod(movie_part);
-            eng.load(resume);
-        } catch (const CheckpointError& e) {
-            std::cerr << "impulse: " << (opt.out / "checkpoint.bin").string() << ": " << e.what() << "\n";
-            return 2;
-        }
-    }
     if (renders) {
         try {
             start_sink();
         } catch (const std::exception& e) {
+            std::error_code ec;
+            std::filesystem::remove(opt.out / kReserveFile, ec);
             std::cerr << "impulse: cannot render frames: " << e.what()
                       << " (set output.movie = false and output.frames = false to run without)\n";
             return 1;
         }
-        queues.push_back(&frame_queue);
     }
     std::unique_ptr<TrajectoryWriter> trajectory;
-    if (scene.output.trajectory == "xyz") {
+    if (scene.output.trajectory == "xyz")
         trajectory = std::make_unique<TrajectoryWriter>(opt.out / "trajectory.xyz", eng.geometry(),
                                                         trajectory_queue);
-        queues.push_back(&trajectory_queue);
-    }
-    std::unique_ptr<SnapshotObserver> snapper;
-    if (!queues.empty()) {
-        snapper = std::make_unique<SnapshotObserver>(
-            scene.output.snapshot_every, queues, measure.get(),
-            scene.output.colour_by == FrameColour::Impulse);
-        observers.push_back(snapper.get());  // after the measurements: classes are fresh
-    }
-    if (!opt.resume.empty()) {
-        try {
-            for (Observer* o : observers) o->load(resume);
-            resume.end();
-        } catch (const CheckpointError& e) {
-            std::cerr << "impulse: " << (opt.out / "checkpoint.bin").string() << ": " << e.what() << "\n";
-            return 2;
-        }
-    }
     // Writes checkpoint.bin at a chunk boundary: the render pipeline is drained first (frames
-    // written, the movie part closed) and a new part started after.
+    // written, the movie part closed, its digest taken) and a new part started after.
     auto write_checkpoint = [&] {
         const bool had_sink = sink != nullptr;
         if (auto err = finish_sink(); !err.empty()) throw InvariantError("rendering: " + err);
-        if (had_sink) ++movie_part;
-        CheckpointWriter w;
-        w.str(kCheckpointMagic);
-        w.str(scene_to_toml(scene));
-        w.section("simulate.v2");
-        w.pod(checkpoint_every);
-        w.pod(done);
-        w.pod(discarded);
-        w.pod(energy);
-        w.pod(frames_before);
-        w.pod(pngs_before);
-        w.pod(movie_part);
-        eng.save(w);
-        for (const Observer* o : observers) o->save(w);
-        w.section("end");
-        write_file_atomic(opt.out / "checkpoint.bin", w.bytes());
+        if (had_sink) {
+            if (movie_parts) st.parts.push_back(file_digest(opt.out / movie_part_name(movie_part)));
+            ++movie_part;
+        }
+        write_file_atomic(opt.out / "checkpoint.bin", checkpoint_bytes(scene_to_toml(scene), st, eng, observers));
         if (renders) start_sink();
     };
     std::int64_t next_checkpoint = checkpoint_every > 0 ? (done / checkpoint_every + 1) * checkpoint_every : -1;
@@ -469,11 +475,17 @@ int simulate(const SceneDef& scene, const SimulateOptions& opt) {
 
     const EventCounts& c = eng.counts();
     const std::int64_t collisions = c.collisions();
-    Json s;
-    s.add("completed", error.empty() && signal == 0);
-    if (!error.empty()) s.add("error", error);
-    s.add("interrupted", signal != 0);
-    if (signal != 0) s.add("signal", signal);
+    // Every output after the run is written even when one fails (a full disk, a file size
+    // limit): the first failure becomes the run's error, and summary.json, written last into the
+    // space reserved for it, says so.
+    auto attempt = [&](const char* what, auto&& f) {
+        try {
+            f();
+        } catch (const std::exception& e) {
+            if (error.empty()) error = std::string(what) + e.what();
+        }
+    };
+    Json s;  // the summary's fields after the status ones (completed, error, interrupted, signal)
     s
         .add("events", collisions)
         .add("discarded_events", discarded < 0 ? collisions : discarded)
@@ -504,7 +516,7 @@ int simulate(const SceneDef& scene, const SimulateOptions& opt) {
     std::optional<MeasureResults> measured;
     if (measure) {
         measured = measure->results();
-        write_measurements(*measured, scene, opt.out, s);
+        attempt("", [&] { write_measurements(*measured, scene, opt.out, s); });
     }
     // Tested where a steady state is the point (a hopper flow, an elastic box; not a cooling
     // box) and the measured run has at least kStationarityWindows windows.
@@ -512,7 +524,7 @@ int simulate(const SceneDef& scene, const SimulateOptions& opt) {
     const bool steady_scene = scene.scene.kind == SceneKind::Hopper || !dissipative(scene);
     if ((flow || measure) && steady_scene && measured_windows >= kStationarityWindows) {
         std::string unsteady;
-        s.add("stationarity", stationarity_json(flow.get(), measured ? &*measured : nullptr, unsteady));
+        s.add("stationarity", stationarity_json(flow, measured ? &*measured : nullptr, unsteady));
         s.add("stationary", unsteady.empty());
         if (!unsteady.empty() && error.empty() && signal == 0)
             std::cerr << "impulse: warning: the measured run is not stationary (first against second half: "
@@ -523,7 +535,7 @@ int simulate(const SceneDef& scene, const SimulateOptions& opt) {
         if (auto err = finish_sink(); !err.empty() && error.empty()) error = "rendering: " + err;
         if (movie_parts && error.empty()) {
             std::vector<std::filesystem::path> parts;
-            for (std::int32_t k = 0; k <= movie_part; ++k) parts.push_back(opt.out / part_name(k));
+            for (std::int32_t k = 0; k <= movie_part; ++k) parts.push_back(opt.out / movie_part_name(k));
             try {
                 render::concat_movies(parts, opt.out / "movie.mp4");
                 if (signal == 0)
@@ -549,7 +561,7 @@ int simulate(const SceneDef& scene, const SimulateOptions& opt) {
     if (measure && scene.output.plots) {
         const MeasureResults& m = *measured;
         std::vector<std::pair<render::PlotSpec, std::filesystem::path>> plots;
-        try {
+        attempt("plots: ", [&] {
             if (scene.analysis.impulses && !m.p_all.centre.empty() && m.disk_collisions > 0)
                 plots.emplace_back(impulse_plot(m, scene.analysis.i_min, "P(I), " + plot_title(scene)),
                                    opt.out / "impulse.png");
@@ -557,20 +569,38 @@ int simulate(const SceneDef& scene, const SimulateOptions& opt) {
                 plots.emplace_back(cluster_plot(m, "clusters of frequent colliders, " + plot_title(scene)),
                                    opt.out / "clusters.png");
             write_plots(plots);
-        } catch (const std::exception& e) {
-            if (error.empty()) error = std::string("plots: ") + e.what();
-        }
+        });
     }
     s.add("max_overlap", std::max(eng.max_overlap(), eng.measure_overlap()))
         .add("kinetic_energy", eng.kinetic_energy())
         .add("temperature", eng.temperature())
         .add("state_hash", hex64(eng.state_hash()));
-    write_file_atomic(opt.out / "summary.json", s.str() + "\n");
+    // The status goes first, and is decided last: after every output above was written.
+    Json summary;
+    summary.add("completed", error.empty() && signal == 0);
+    if (!error.empty()) summary.add("error", error);
+    summary.add("interrupted", signal != 0);
+    if (signal != 0) summary.add("signal", signal);
+    summary.append(s);
+    std::error_code ec;
+    std::filesystem::remove(opt.out / kReserveFile, ec);
+    std::string summary_error;
+    try {
+        write_file_atomic(opt.out / "summary.json", summary.str() + "\n");
+    } catch (const std::exception& e) {
+        summary_error = e.what();
+    }
     // A finished run needs its checkpoint no more; an interrupted one resumes from it.
-    if (error.empty() && signal == 0 && checkpoint_every > 0) std::filesystem::remove(opt.out / "checkpoint.bin");
+    if (error.empty() && summary_error.empty() && signal == 0 && checkpoint_every > 0) {
+        std::filesystem::remove(opt.out / "checkpoint.bin", ec);
+        std::filesystem::remove(opt.out / kRunIdFile, ec);
+    }
 
-    if (!error.empty()) {
-        std::cerr << "impulse: " << error << " (partial results in " << opt.out.string() << ")\n";
+    if (!error.empty() || !summary_error.empty()) {
+        std::cerr << "impulse: " << (error.empty() ? summary_error : error);
+        if (summary_error.empty()) std::cerr << " (partial results in " << opt.out.string() << ")\n";
+        else if (!error.empty()) std::cerr << "; and no summary: " << summary_error << "\n";
+        else std::cerr << "\n";
         return 1;
     }
     if (signal != 0) {

@@ -6,6 +6,7 @@
 #include <string>
 
 #include "observe/measurements.h"
+#include "run_state.h"
 #include "scene.h"
 
 namespace impulse::cli {
@@ -21,18 +22,13 @@ struct SimulateOptions {
     std::string resume;
 };
 
-// The magic line that starts every checkpoint file.
-inline constexpr const char* kCheckpointMagic = "IMPULSE-CHECKPOINT-1\n";
-
 // Reads DIR/checkpoint.bin: the scene it embeds (as TOML) and the whole file. Returns an error
 // message, empty on success.
 std::string read_checkpoint(const std::filesystem::path& dir, std::string& scene_toml, std::string& bytes);
 
-// The impulse and cluster observer's configuration for a scene, as `impulse run` uses it.
-MeasureConfig measure_config(const SceneDef& scene);
-
-// Exit code: 0 success, 1 runtime failure (summary.json still written, with "error"), 2 a scene
-// the geometry cannot hold (nothing written).
+// Exit code: 0 success, 1 runtime failure (summary.json still written, with "error"), 2 bad input:
+// a scene the geometry cannot hold, options that do not go together, or a checkpoint that is
+// damaged or not of the run in its folder (all checked before the folder is created or touched).
 int simulate(const SceneDef& scene, const SimulateOptions& options);
 
 }  // namespace impulse::cli

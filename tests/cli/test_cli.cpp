@@ -758,6 +758,76 @@ TEST_CASE("checkpoint: a damaged checkpoint or a scene beside --resume is refuse
     CHECK(r.err.find("not a regular file") != std::string::npos);
 }
 
+namespace {
+// Starts `impulse run ARGS --out DIR` and stops it with SIGTERM once its first checkpoint exists.
+void interrupted_run(const std::string& args, const fs::path& dir) {
+    const std::string start = std::string("set -m; ") + IMPULSE_BIN + " run " + args + " --out " + dir.string() +
+                              " 2>/dev/null & pid=$!; while [ ! -f " + (dir / "checkpoint.bin").string() +
+                              " ] && kill -0 $pid 2>/dev/null; do sleep 0.02; done; kill -TERM $pid; wait $pid";
+    std::system(("timeout 120 bash -c '" + start + "'").c_str());
+    REQUIRE(fs::exists(dir / "checkpoint.bin"));
+}
+// Every file under a folder with its bytes: what a refusal must leave as it was.
+std::map<std::string, std::string> contents(const fs::path& dir) {
+    std::map<std::string, std::string> m;
+    for (const auto& e : fs::recursive_directory_iterator(dir))
+        if (e.is_regular_file()) m[fs::relative(e.path(), dir).string()] = slurp(e.path());
+    return m;
+}
+}  // namespace
+
+TEST_CASE("checkpoint: one of another run (size, seed, scene kind, opening) is refused in one line, the folder untouched", "[cli]") {
+    // Windows of 100 collisions make checkpoints every 1e4 collisions, so each run is quick to stop.
+    const std::string base = "--events 100000000 --set run.discard=1000 --set run.discard_replacements=0 "
+                             "--set analysis.window=100 --set output.height=64 --checkpoint-every 10000 -q";
+    const fs::path own = scratch("foreign-own");
+    interrupted_run(base, own);
+    REQUIRE(fs::exists(own / "run.id"));
+    REQUIRE(fs::exists(own / "movie.part000.mp4"));
+    struct Foreign {
+        std::string name, set;
+    };
+    const std::vector<Foreign> foreign = {
+        {"300 disks", "--set particles.count=300"},
+        {"another seed", "--seed 2"},
+        {"a box", "--set scene.kind=box --set particles.count=100 --set physics.gravity=0"},
+        {"another opening", "--set hopper.opening=12"},
+    };
+    for (const Foreign& f : foreign) {
+        INFO(f.name);
+        const fs::path other = scratch("foreign-other");
+        interrupted_run(base + " " + f.set, other);
+        // Copied in alone, then with the other run's run.id, then with its resolved scene too:
+        // the run identity, the scene and the movie parts each refuse it.
+        const std::vector<std::pair<std::vector<std::string>, std::string>> copies = {
+            {{"checkpoint.bin"}, "a checkpoint resumes only in the folder of its own run"},
+            {{"checkpoint.bin", "run.id"}, "differs from this folder's scene.resolved.toml"},
+            {{"checkpoint.bin", "run.id", "scene.resolved.toml"}, "movie.part000.mp4 is missing or not the part"},
+        };
+        for (const auto& [files, says] : copies) {
+            INFO(files.size() << " files copied");
+            const fs::path victim = scratch("foreign-victim");
+            fs::copy(own, victim, fs::copy_options::recursive);
+            for (const auto& file : files) fs::copy_file(other / file, victim / file, fs::copy_options::overwrite_existing);
+            const auto before = contents(victim);
+            const Result r = impulse("run --resume " + victim.string() + " -q");
+            CHECK(r.code == 2);
+            CHECK(lines(r.err) == 1);
+            CHECK(r.err.find(says) != std::string::npos);
+            CHECK(contents(victim) == before);
+            fs::remove_all(victim);
+        }
+    }
+    // A folder without run.id (a run made without checkpoints, or a finished one) takes none.
+    const fs::path plain = scratch("foreign-plain");
+    REQUIRE(impulse("run " + kShort + " --set output.movie=false --out " + plain.string()).code == 0);
+    CHECK_FALSE(fs::exists(plain / "run.id"));
+    fs::copy_file(own / "checkpoint.bin", plain / "checkpoint.bin");
+    const Result r = impulse("run --resume " + plain.string() + " -q");
+    CHECK(r.code == 2);
+    CHECK(r.err.find("no run.id") != std::string::npos);
+}
+
 TEST_CASE("live driven from a pipe: run, steer, stats, frame, plot, save and load, with live.png kept", "[cli]") {
     const fs::path out = scratch("live");
     fs::create_directories(out);

@@ -1,0 +1,78 @@
+// What `impulse run` keeps beside the engine, shared with the checkpoint fuzzer
+// (tests/fuzz/fuzz_checkpoint.cpp): the observers a scene asks for, and the checkpoint's own
+// section (simulate.v3): the run's identity, where the run stands, and a digest of every movie
+// part written so far, so a checkpoint resumes only in the folder of the run that wrote it.
+#pragma once
+#include <cstdint>
+#include <filesystem>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "checkpoint.h"
+#include "engine.h"
+#include "observe/flow.h"
+#include "observe/measurements.h"
+#include "observe/snapshots.h"
+#include "observe/virial.h"
+
+namespace impulse::cli {
+
+// The magic line that starts every checkpoint file (2: the run identity and movie part digests).
+inline constexpr const char* kCheckpointMagic = "IMPULSE-CHECKPOINT-2\n";
+
+// The run identity file written into the output folder of a run that makes checkpoints.
+inline constexpr const char* kRunIdFile = "run.id";
+
+struct RunObservers {
+    std::unique_ptr<FlowObserver> flow;
+    std::unique_ptr<VirialObserver> virial;
+    std::unique_ptr<Measurements> measure;
+    std::unique_ptr<SnapshotObserver> snapper;
+    std::vector<Observer*> list;  // in the order they observe, save and load
+};
+
+// The impulse and cluster observer's configuration for a scene, as `impulse run` uses it.
+MeasureConfig measure_config(const SceneDef& scene);
+
+// The observers of `impulse run` for this scene; a snapshot observer only when `queues` is not empty.
+RunObservers make_observers(const SceneDef& scene, const Engine& engine,
+                            std::vector<BoundedQueue<Snapshot>*> queues);
+
+struct PartDigest {
+    std::uint64_t size = 0, hash = 0;
+};
+
+struct RunProgress {
+    std::uint64_t run_id = 0;          // the output folder's run.id
+    std::int64_t checkpoint_every = 0;
+    std::int64_t done = 0;             // collisions simulated
+    std::int64_t discarded = -1;       // collisions discarded, once the discard is over
+    double energy = 0;                 // the energy watchdog's reference
+    std::int64_t frames_before = 0, pngs_before = 0;
+    std::int32_t movie_part = 0;
+    std::vector<PartDigest> parts;     // movie.part000.mp4 .. as they were at the checkpoint
+};
+
+// The checkpoint file: magic, the scene as TOML, the progress, the engine, the observers, end,
+// sealed by its checksum.
+std::string checkpoint_bytes(const std::string& scene_toml, const RunProgress& progress, const Engine& engine,
+                             const std::vector<Observer*>& observers);
+
+// Reads a whole checkpoint into `engine` (built from its scene) and `observers`: the magic and
+// the scene are skipped (read_checkpoint checked them), every later field is checked for sense.
+// `movie_parts`: the scene writes the movie in parts (one digest per part expected). Throws
+// CheckpointError with a one-line reason.
+void read_checkpoint_state(CheckpointReader& in, const SceneDef& scene, bool movie_parts, RunProgress& progress,
+                           Engine& engine, const std::vector<Observer*>& observers);
+
+// Size and checksum of a file; size UINT64_MAX if it cannot be read.
+PartDigest file_digest(const std::filesystem::path& path);
+
+// A new random run identity, and its text form (16 hex digits).
+std::uint64_t new_run_id();
+std::string run_id_text(std::uint64_t id);
+
+std::string movie_part_name(std::int32_t k);
+
+}  // namespace impulse::cli
