@@ -7,10 +7,18 @@
 
 namespace impulse {
 
+double grid_cells(const Vec2& lo, const Vec2& hi, double min_side) {
+    const Vec2 size = hi - lo;
+    const double nx = std::max(1.0, std::floor(size.x() / min_side)), ny = std::max(1.0, std::floor(size.y() / min_side));
+    if (!std::isfinite(nx) || !std::isfinite(ny)) return INFINITY;
+    return nx * ny;
+}
+
 CellGrid::CellGrid(const Vec2& lo, const Vec2& hi, double min_side, bool periodic,
                    std::size_t particles)
     : periodic_(periodic) {
     const Vec2 size = hi - lo;
+    IMPULSE_CHECK_OP(grid_cells(lo, hi, min_side), <=, kMaxCells);
     nx_ = std::max(1, static_cast<int>(std::floor(size.x() / min_side)));
     ny_ = std::max(1, static_cast<int>(std::floor(size.y() / min_side)));
     if (periodic) {

@@ -14,6 +14,16 @@
 
 namespace impulse {
 
+// The most cells a grid may have: about 32 bytes each while it is built (the heads, the wall
+// offsets and a wall list per cell), so 1e7 cells take some 320 MB. Checked by validate() for a
+// scene and by Engine::load for a checkpoint, before anything is allocated.
+inline constexpr double kMaxCells = 1e7;
+inline constexpr double kBytesPerCell = 32;
+
+// The cells of a grid over [lo, hi] with sides of at least min_side (as CellGrid makes it), as a
+// double so that no extent overflows it; infinity when the extent is not finite.
+double grid_cells(const Vec2& lo, const Vec2& hi, double min_side);
+
 class CellGrid {
 public:
     CellGrid() = default;

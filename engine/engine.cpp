@@ -389,6 +389,11 @@ void Engine::load(CheckpointReader& in) {
     double grid[4];
     in.pod(grid);
     const Vec2 glo(grid[0], grid[1]), ghi(grid[2], grid[3]);
+    // A grid moved by roundoff or a steered opening, never one of another size: its cells are
+    // bounded before anything is allocated.
+    if (!((glo - grid_lo_).cwiseAbs().maxCoeff() <= p_.sigma && (ghi - grid_hi_).cwiseAbs().maxCoeff() <= p_.sigma) ||
+        !(grid_cells(glo, ghi, p_.sigma) <= kMaxCells) || (geometry_.periodic && !(ghi.x() - glo.x() >= 3 * p_.sigma && ghi.y() - glo.y() >= 3 * p_.sigma)))
+        throw CheckpointError("checkpoint: its cell grid is not this scene's");
     if (glo != grid_lo_ || ghi != grid_hi_) {
         grid_lo_ = glo;
         grid_hi_ = ghi;
@@ -398,7 +403,7 @@ void Engine::load(CheckpointReader& in) {
     cells_.serialize_lists(in);
     if (!cells_.lists_fit(disk_.size())) throw CheckpointError("checkpoint: cell lists do not fit the grid");
     for (const DiskState& d : disk_)
-        if (d.cell >= cells_.nx() * cells_.ny()) throw CheckpointError("checkpoint: a disk in a cell outside the grid");
+        if (d.cell < 0 || d.cell >= cells_.nx() * cells_.ny()) throw CheckpointError("checkpoint: a disk in a cell outside the grid");
     std::uint64_t rng[4];
     in.pod(rng);
     rng_.set_state(rng);

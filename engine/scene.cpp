@@ -1,6 +1,9 @@
 #include "scene.h"
 
 #include <cmath>
+#include <cstdio>
+
+#include "cells.h"
 
 namespace impulse {
 
@@ -9,6 +12,17 @@ std::optional<ValidationError> fail(const char* key, std::string reason) {
     return ValidationError{key, std::move(reason)};
 }
 bool finite_positive(double x) { return std::isfinite(x) && x > 0; }
+
+// The cell grid the engine builds for this extent (one diameter a side, a margin of one diameter
+// round a hopper), checked against kMaxCells before anything is allocated.
+std::optional<ValidationError> check_cells(const char* key, double width, double height, double d, const char* advice) {
+    const double cells = grid_cells(Vec2(0, 0), Vec2(width, height), d);
+    if (cells <= kMaxCells) return std::nullopt;
+    char b[200];
+    std::snprintf(b, sizeof b, "the cell grid would have %.3g cells (about %.2g GB); at most 1e7 cells (%.2g GB): %s",
+                  cells, cells * kBytesPerCell / 1e9, kMaxCells * kBytesPerCell / 1e9, advice);
+    return fail(key, b);
+}
 }  // namespace
 
 bool discard_complete(const RunDef& run, bool leaves, std::int64_t collisions, double time, std::int64_t exits,
@@ -107,6 +121,9 @@ std::optional<ValidationError> validate(const SceneDef& s) {
             return fail("particles.temperature", "must be positive");
         if (p.count < 2) return fail("particles.count", "a box needs at least 2 disks");
         const double L = box_side(s);
+        if (auto err = check_cells("particles.packing_fraction", L, L, p.diameter,
+                                   "fewer or denser disks (a larger particles.packing_fraction)"))
+            return err;
         if (L < 3.0 * p.diameter)
             return fail("particles.count",
                         "box side " + std::to_string(L) +
@@ -123,13 +140,25 @@ std::optional<ValidationError> validate(const SceneDef& s) {
     const double d = p.diameter;
     if (!finite_positive(h.width)) return fail("hopper.width", "must be positive");
     if (h.width < 3 * d) return fail("hopper.width", "must be at least 3 disk diameters");
+    if (h.width > 1e4 * d) return fail("hopper.width", "must be at most 1e4 disk diameters");
     if (!finite_positive(h.height)) return fail("hopper.height", "must be positive");
+    if (h.height > 1e5 * d) return fail("hopper.height", "must be at most 1e5 disk diameters");
     if (!(h.funnel_angle > 0 && h.funnel_angle < 90))
         return fail("hopper.funnel_angle", "must lie strictly between 0 and 90 degrees");
     if (!finite_positive(h.opening)) return fail("hopper.opening", "must be positive");
     if (h.opening > h.width)
         return fail("hopper.opening", "is wider than the hopper (hopper.width)");
     if (h.opening < d) return fail("hopper.opening", "is narrower than one disk diameter");
+    {
+        // The extent as build_hopper makes it, with the engine's margin of one diameter.
+        const double funnel = 0.5 * (h.width - h.opening) * std::tan(h.funnel_angle * M_PI / 180.0);
+        const char* key = h.width > funnel + h.height ? "hopper.width"
+                          : funnel > h.height         ? "hopper.funnel_angle"
+                                                      : "hopper.height";
+        if (auto err = check_cells(key, h.width + 2 * d, funnel + h.height + 2 * d, d,
+                                   "a smaller hopper (hopper.width, hopper.height, a flatter hopper.funnel_angle)"))
+            return err;
+    }
     if (!(h.sieve_reflect >= 0 && h.sieve_reflect <= 1))
         return fail("hopper.sieve_reflect", "is a probability: must lie in [0, 1]");
     if (!(h.sieve_restitution > 0 && h.sieve_restitution <= 1))

@@ -58,6 +58,31 @@ std::string printable(const std::string& text) {
 SceneResult load_text(const std::string& text, const std::string& file,
                       const std::vector<std::string>& sets);
 
+// A scene key is section.key: a table header or a dotted key nested deeper than kMaxNesting is
+// refused before the TOML reader sees it (a header nested 20 000 deep took it 3 GB and 39 s).
+constexpr int kMaxNesting = 8;
+
+// "LINE: ..." for the first line nested too deep, empty if none is.
+std::string check_nesting(const std::string& text) {
+    std::istringstream in(text);
+    std::string line;
+    int n = 0;
+    while (std::getline(in, line)) {
+        ++n;
+        const auto b = line.find_first_not_of(" \t");
+        if (b == std::string::npos || line[b] == '#') continue;
+        // The name: inside [..] or [[..]] for a header, before '=' for a key.
+        std::size_t end = line[b] == '[' ? line.find(']', b) : line.find('=', b);
+        if (end == std::string::npos) end = line.size();
+        const auto dots = std::count(line.begin() + static_cast<std::ptrdiff_t>(b),
+                                     line.begin() + static_cast<std::ptrdiff_t>(end), '.');
+        if (dots + 1 > kMaxNesting)
+            return std::to_string(n) + ": a name nested " + std::to_string(dots + 1) + " deep; at most " +
+                   std::to_string(kMaxNesting) + " levels (scene keys are section.key)";
+    }
+    return {};
+}
+
 }  // namespace
 
 // The scene file's text, or an error. Only a regular file is read, and at most kMaxSceneBytes of
@@ -114,6 +139,10 @@ SceneResult load_text(const std::string& text, const std::string& file,
     SceneResult res;
     const SceneSource src{file, sets};
     if (!src.file.empty()) {
+        if (auto err = check_nesting(text); !err.empty()) {
+            res.error = src.file + ":" + err;
+            return res;
+        }
         std::vector<CLI::ConfigItem> items;
         try {
             std::istringstream is(text);
