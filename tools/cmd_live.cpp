@@ -66,10 +66,15 @@ void add_live_command(CLI::App& app, int& exit_code) {
             return;
         }
         res.scene.run.discard = 0;
-        if (auto err = make_output_dir(a->out); !err.empty()) {
-            std::cerr << "impulse: " << err << "\n";
-            exit_code = 2;
-            return;
+        // Everything that can refuse the session is checked before the folder is created.
+        if (serve->count()) {
+            std::string host;
+            int port = 0;
+            if (auto err = parse_serve_address(a->serve, host, port); !err.empty()) {
+                std::cerr << "impulse: " << err << "\n";
+                exit_code = 2;
+                return;
+            }
         }
         std::unique_ptr<LiveSession> session;
         try {
@@ -81,6 +86,11 @@ void add_live_command(CLI::App& app, int& exit_code) {
         } catch (const std::exception& e) {
             std::cerr << "impulse: " << e.what() << "\n";
             exit_code = 1;
+            return;
+        }
+        if (auto err = make_output_dir(a->out); !err.empty()) {
+            std::cerr << "impulse: " << err << "\n";
+            exit_code = 2;
             return;
         }
         if (serve->count()) {

@@ -1,3 +1,5 @@
+#include <arpa/inet.h>
+#include <cerrno>
 #include "live_server.h"
 
 #include <httplib.h>
@@ -155,23 +157,47 @@ private:
 
 }  // namespace
 
+std::string parse_serve_address(const std::string& address, std::string& host, int& port) {
+    host = "127.0.0.1";
+    port = 8765;
+    if (address.empty()) return {};
+    const std::string shown = address.size() > 100 ? address.substr(0, 100) + "..." : address;
+    const auto colon = address.rfind(':');
+    const bool v6 = address.front() == '[';
+    std::string h = colon == std::string::npos ? address : address.substr(0, colon);
+    const std::string p = colon == std::string::npos ? "" : address.substr(colon + 1);
+    if (v6) {
+        if (h.size() < 2 || h.back() != ']') return "--serve " + shown + ": expected HOST:PORT ([ADDRESS]:PORT for IPv6)";
+        h = h.substr(1, h.size() - 2);
+    }
+    if (!h.empty()) {
+        // A numeric address must be one (999.1.1.1 is not); a name is letters, digits, '-' and '.'.
+        unsigned char buf[sizeof(struct in6_addr)];
+        const bool numeric_v4 = h.find_first_not_of("0123456789.") == std::string::npos;
+        const bool ok = v6 ? inet_pton(AF_INET6, h.c_str(), buf) == 1
+                        : numeric_v4 ? inet_pton(AF_INET, h.c_str(), buf) == 1
+                                     : h.find_first_not_of("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789-.") ==
+                                               std::string::npos && h.size() <= 253;
+        if (!ok) return "--serve " + shown + ": '" + h.substr(0, 100) + "' is not an IP address or a host name";
+        host = h;
+    }
+    if (!p.empty() || colon != std::string::npos) {
+        char* e = nullptr;
+        errno = 0;
+        const long v = std::strtol(p.c_str(), &e, 10);
+        if (p.empty() || *e || errno || v < 1 || v > 65535)
+            return "--serve " + shown + ": the port must be a number in [1, 65535]";
+        port = static_cast<int>(v);
+    }
+    return {};
+}
+
 int serve_live(LiveSession& session, const std::string& address, const fs::path& out, bool quiet) {
-    std::string host = "127.0.0.1";
-    int port = 8765;
-    if (!address.empty()) {
-        const auto colon = address.rfind(':');
-        const std::string h = colon == std::string::npos ? address : address.substr(0, colon);
-        const std::string p = colon == std::string::npos ? "" : address.substr(colon + 1);
-        if (!h.empty()) host = h;
-        if (!p.empty()) {
-            char* e = nullptr;
-            const long v = std::strtol(p.c_str(), &e, 10);
-            if (*e || v < 1 || v > 65535) {
-                std::cerr << "impulse: --serve " << address << ": the port must be a number in [1, 65535]\n";
-                return 2;
-            }
-            port = static_cast<int>(v);
-        }
+    std::string host;
+    int port = 0;
+    if (auto err = parse_serve_address(address, host, port); !err.empty()) {
+        std::cerr << "impulse: " << err << "\n";
+        return 2;
     }
     JobQueue jobs;
     bool running = true, quit = false;  // simulation thread only

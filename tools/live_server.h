@@ -24,6 +24,10 @@ namespace impulse::cli {
 // 127.0.0.1, PORT to 8765). Returns the exit code (1 when the address cannot be bound).
 int serve_live(LiveSession& session, const std::string& address, const fs::path& out, bool quiet);
 
+// Checks `address` ("HOST:PORT", "[IPv6]:PORT", "HOST" or ":PORT") and splits it; returns a
+// one-line error (empty when it is good). cmd_live checks it before the output folder exists.
+std::string parse_serve_address(const std::string& address, std::string& host, int& port);
+
 // Parses a flat JSON object of strings, numbers and booleans (what the API accepts). Throws
 // std::runtime_error with a one-line reason for anything else.
 struct JsonValue {

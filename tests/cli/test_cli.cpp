@@ -104,10 +104,24 @@ TEST_CASE("bad input: one line naming the key or path, exit 2, no output folder"
         {"run --set particles.count=100000", "particles.count"},
         {"run --events -5", "run.events"},
         {"run --nonsense", "--nonsense"},
+        // Options that refuse each other, and addresses: refused before the folder is created.
+        {"run --trajectory xyz --checkpoint-every 100000", "cannot be combined with checkpoints"},
+        {"live --serve 999.1.1.1:99999", "'999.1.1.1' is not an IP address"},
+        {"live --serve 127.0.0.1:abc", "the port must be a number in [1, 65535]"},
+        {"live --serve 127.0.0.1:99999", "the port must be a number in [1, 65535]"},
+        {"live --set hopper.width=5000", "at most 1e7 cells"},
+        // Geometry bounded before anything is allocated (1e9 hung, 1e12 grew past 1.3 GB).
+        {"run --set hopper.width=1e9", "hopper.width: must be at most 1e4 disk diameters"},
+        {"run --set hopper.height=1e12", "hopper.height: must be at most 1e5 disk diameters"},
+        {"run --set hopper.width=5000", "the cell grid would have 2.18e+07 cells (about 0.7 GB); at most 1e7 cells"},
+        {"run --set hopper.funnel_angle=89.9999", "hopper.funnel_angle: the cell grid would have"},
+        {"run --set scene.kind=box --set particles.packing_fraction=1e-9", "particles.packing_fraction: the cell grid"},
     };
     for (const auto& c : cases) {
         INFO(c.args);
+        const auto t0 = std::chrono::steady_clock::now();
         const Result r = impulse(c.args + " --out " + out.string());
+        CHECK(std::chrono::steady_clock::now() - t0 < std::chrono::seconds(5));  // refused, not attempted
         CHECK(r.code == 2);
         CHECK(lines(r.err) == 1);
         CHECK(r.err.find(c.needle) != std::string::npos);
@@ -519,7 +533,7 @@ TEST_CASE("malformed scene corpus: each is exit 2 with one printable line naming
         CHECK_FALSE(fs::exists(out));
         ++n;
     }
-    CHECK(n >= 20);
+    CHECK(n >= 26);
 }
 
 namespace {
