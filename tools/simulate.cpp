@@ -75,19 +75,28 @@ std::string histogram_csv(const std::string& x_name, const std::vector<std::stri
 }
 
 // impulse.csv, impulse_wall.csv, velocity.csv, clusters.csv and the summary keys.
+// A file that cannot be written (a full disk) does not stop the others: the first failure goes
+// into `error`.
 void write_measurements(const MeasureResults& m, const SceneDef& scene,
-                        const std::filesystem::path& out, Json& s) {
+                        const std::filesystem::path& out, Json& s, std::string& error) {
+    auto write_file = [&](const std::filesystem::path& path, const std::string& content) {
+        try {
+            write_file_atomic(path, content);
+        } catch (const std::exception& e) {
+            if (error.empty()) error = e.what();
+        }
+    };
     if (scene.analysis.impulses) {
         if (!m.p_all.centre.empty())
-            write_file_atomic(out / "impulse.csv",
+            write_file(out / "impulse.csv",
                               histogram_csv("i", {"all", "frequent", "rare", "mixed"},
                                             {&m.p_all, &m.p_frequent, &m.p_rare, &m.p_mixed}));
         if (!m.p_wall.centre.empty())
-            write_file_atomic(out / "impulse_wall.csv", histogram_csv("i", {"wall"}, {&m.p_wall}));
+            write_file(out / "impulse_wall.csv", histogram_csv("i", {"wall"}, {&m.p_wall}));
         if (!m.p_every.centre.empty())
-            write_file_atomic(out / "impulse_every.csv", histogram_csv("i", {"every"}, {&m.p_every}));
+            write_file(out / "impulse_every.csv", histogram_csv("i", {"every"}, {&m.p_every}));
         if (!m.speed_all.centre.empty())
-            write_file_atomic(out / "velocity.csv",
+            write_file(out / "velocity.csv",
                               histogram_csv("v", {"all", "rare_on_frequent"},
                                             {&m.speed_all, &m.speed_rare_on_frequent}));
         s.add("mean_impulse", m.mean_impulse)
@@ -122,7 +131,7 @@ void write_measurements(const MeasureResults& m, const SceneDef& scene,
         for (std::size_t k = 1; k < m.cluster_count.size(); ++k)
             csv += std::to_string(k) + "," + std::to_string(m.cluster_count[k]) + "," +
                    format_double(n > 0 ? static_cast<double>(m.cluster_count[k]) / n : 0.0) + "\n";
-        write_file_atomic(out / "clusters.csv", csv);
+        write_file(out / "clusters.csv", csv);
         s.add("mean_cluster_size", m.mean_cluster)
             .add("s_max", m.s_max)
             .add("s_max_error", m.s_max_error)
@@ -516,7 +525,7 @@ int simulate(const SceneDef& scene, const SimulateOptions& opt) {
     std::optional<MeasureResults> measured;
     if (measure) {
         measured = measure->results();
-        attempt("", [&] { write_measurements(*measured, scene, opt.out, s); });
+        write_measurements(*measured, scene, opt.out, s, error);
     }
     // Tested where a steady state is the point (a hopper flow, an elastic box; not a cooling
     // box) and the measured run has at least kStationarityWindows windows.

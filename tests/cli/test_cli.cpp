@@ -842,6 +842,39 @@ TEST_CASE("checkpoint: one of another run (size, seed, scene kind, opening) is r
     CHECK(r.err.find("no run.id") != std::string::npos);
 }
 
+TEST_CASE("a write that fails (file size limit) leaves no temporary, the other files and a summary saying which", "[cli]") {
+    // ulimit -f 20: no file over 20 KiB (impulse.csv is about 48 KiB, summary.json 2 KiB). impulse
+    // ignores SIGXFSZ, so the write fails with EFBIG as on a full disk; no root needed.
+    const fs::path out = scratch("write-fail"), base = scratch("write-fail-io");
+    fs::create_directories(base);
+    if (std::system("bash -c 'ulimit -f 20' 2>/dev/null") != 0) {
+        WARN("ulimit -f is not available here: the write-failure test is skipped");
+        return;
+    }
+    const std::string cmd = "bash -c 'ulimit -f 20; " + std::string(IMPULSE_BIN) + " run " + kShort +
+                            " --set output.movie=false --out " + out.string() + "' 2> " + (base / "err").string();
+    const int status = std::system(cmd.c_str());
+    const std::string err = slurp(base / "err");
+    INFO(err);
+    REQUIRE(WIFEXITED(status));
+    CHECK(WEXITSTATUS(status) == 1);
+    CHECK(lines(err) == 1);
+    CHECK(err.find("impulse.csv: write failed") != std::string::npos);
+    // The summary says what failed, and every file that fits was still written.
+    const std::string summary = slurp(out / "summary.json");
+    CHECK(summary.find("\"completed\": false") != std::string::npos);
+    CHECK(summary.find("impulse.csv: write failed") != std::string::npos);
+    CHECK(summary.find("\"state_hash\"") != std::string::npos);  // complete, not cut short
+    CHECK(fs::exists(out / "clusters.csv"));
+    CHECK(fs::exists(out / "scene.resolved.toml"));
+    CHECK_FALSE(fs::exists(out / "impulse.csv"));
+    for (const auto& e : fs::directory_iterator(out)) {
+        INFO(e.path().filename());
+        CHECK(e.path().extension() != ".tmp");
+        CHECK(e.path().filename() != ".summary.reserve");
+    }
+}
+
 TEST_CASE("live driven from a pipe: run, steer, stats, frame, plot, save and load, with live.png kept", "[cli]") {
     const fs::path out = scratch("live");
     fs::create_directories(out);
