@@ -25,6 +25,10 @@ endif()
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(Threads REQUIRED)
 
+if(IMPULSE_FUZZ)
+    # The engine and the readers instrumented too: coverage guides the fuzzers into the parsers.
+    add_compile_options(-fsanitize=fuzzer-no-link,address,undefined)
+endif()
 add_subdirectory(engine)
 if(NOT IMPULSE_FUZZ)
     add_subdirectory(render)
