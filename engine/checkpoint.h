@@ -97,7 +97,8 @@ public:
     }
     void section(const char* name) {
         const std::string got = str();
-        if (got != name) throw CheckpointError("checkpoint: expected section '" + std::string(name) + "', found '" + got + "'");
+        if (got != name)
+            throw CheckpointError("checkpoint: expected section '" + std::string(name) + "', found '" + shown(got) + "'");
     }
     bool done() const { return at_ == in_.size(); }
     // After the last section: nothing may follow it.
@@ -107,6 +108,24 @@ public:
     }
 
 private:
+    // What a message quotes of a label read from the file: one line of at most 40 printable
+    // characters (a damaged label can hold newlines, binary bytes or megabytes).
+    static std::string shown(const std::string& s) {
+        std::string o;
+        for (std::size_t k = 0; k < s.size() && k < 40; ++k) {
+            const unsigned char c = static_cast<unsigned char>(s[k]);
+            if (c >= 0x20 && c < 0x7f) {
+                o += static_cast<char>(c);
+            } else {
+                static const char hex[] = "0123456789abcdef";
+                o += "\\x";
+                o += hex[c >> 4];
+                o += hex[c & 15];
+            }
+        }
+        if (s.size() > 40) o += "... (" + std::to_string(s.size()) + " bytes)";
+        return o;
+    }
     void raw(void* p, std::size_t n) {
         if (!sealed_)
             throw CheckpointError("checkpoint damaged, cut short or from another version (its checksum does not match)");

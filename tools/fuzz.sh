@@ -61,7 +61,13 @@ seed_run hopper --set particles.count=40
 max_len=$(( $(stat -c %s "$ckpt_corpus"/*.bin | sort -n | tail -1) + 4096 ))
 
 cd build-fuzz
-echo "fuzz: scene reader, ${each} s"
-./tests/fuzz/fuzz_scene -max_total_time="$each" -max_len=4096 -timeout=10 corpus 2>&1 | tail -n 5
-echo "fuzz: checkpoint reader, ${each} s"
-./tests/fuzz/fuzz_checkpoint -max_total_time="$each" -max_len="$max_len" -timeout=10 corpus-checkpoint 2>&1 | tail -n 5
+fuzz() {  # TARGET CORPUS MAX_LEN: a short tail when it passes, the whole report when it fails
+    echo "fuzz: ${1#fuzz_} reader, ${each} s"
+    if ! ./tests/fuzz/"$1" -max_total_time="$each" -max_len="$3" -timeout=10 "$2" > "$1.log" 2>&1; then
+        grep -v '^INFO\|^#[0-9]' "$1.log" | tail -n 60
+        return 1
+    fi
+    tail -n 1 "$1.log"
+}
+fuzz fuzz_scene corpus 4096
+fuzz fuzz_checkpoint corpus-checkpoint "$max_len"

@@ -95,3 +95,19 @@ TEST_CASE("a checkpoint of another scene size or a cut one is refused") {
     Engine e2(scene);
     CHECK_THROWS_AS(e2.load(cut), CheckpointError);
 }
+
+TEST_CASE("a damaged section label is quoted in one short printable line (a fuzzer finding)") {
+    CheckpointWriter w;
+    w.section(("engine.v1\n" + std::string(100000, 'x')).c_str());
+    CheckpointReader r(w.bytes());
+    try {
+        r.section("engine.v1");
+        FAIL("a wrong label was accepted");
+    } catch (const CheckpointError& e) {
+        const std::string m = e.what();
+        CHECK(m.find('\n') == std::string::npos);
+        CHECK(m.size() < 200);
+        CHECK(m.find("engine.v1\\x0axxx") != std::string::npos);
+        CHECK(m.find("(100010 bytes)") != std::string::npos);
+    }
+}
