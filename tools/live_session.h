@@ -27,7 +27,7 @@
 #include "results_io.h"
 #include "scene_file.h"
 #include "scene_keys.h"
-#include "simulate.h"
+#include "run_state.h"
 
 namespace impulse::cli {
 

@@ -104,10 +104,24 @@ TEST_CASE("bad input: one line naming the key or path, exit 2, no output folder"
         {"run --set particles.count=100000", "particles.count"},
         {"run --events -5", "run.events"},
         {"run --nonsense", "--nonsense"},
+        // Options that refuse each other, and addresses: refused before the folder is created.
+        {"run --trajectory xyz --checkpoint-every 100000", "cannot be combined with checkpoints"},
+        {"live --serve 999.1.1.1:99999", "'999.1.1.1' is not an IP address"},
+        {"live --serve 127.0.0.1:abc", "the port must be a number in [1, 65535]"},
+        {"live --serve 127.0.0.1:99999", "the port must be a number in [1, 65535]"},
+        {"live --set hopper.width=5000", "at most 1e7 cells"},
+        // Geometry bounded before anything is allocated (1e9 hung, 1e12 grew past 1.3 GB).
+        {"run --set hopper.width=1e9", "hopper.width: must be at most 1e4 disk diameters"},
+        {"run --set hopper.height=1e12", "hopper.height: must be at most 1e5 disk diameters"},
+        {"run --set hopper.width=5000", "the cell grid would have 2.18e+07 cells (about 0.7 GB); at most 1e7 cells"},
+        {"run --set hopper.funnel_angle=89.9999", "hopper.funnel_angle: the cell grid would have"},
+        {"run --set scene.kind=box --set particles.packing_fraction=1e-9", "particles.packing_fraction: the cell grid"},
     };
     for (const auto& c : cases) {
         INFO(c.args);
+        const auto t0 = std::chrono::steady_clock::now();
         const Result r = impulse(c.args + " --out " + out.string());
+        CHECK(std::chrono::steady_clock::now() - t0 < std::chrono::seconds(5));  // refused, not attempted
         CHECK(r.code == 2);
         CHECK(lines(r.err) == 1);
         CHECK(r.err.find(c.needle) != std::string::npos);
@@ -519,7 +533,7 @@ TEST_CASE("malformed scene corpus: each is exit 2 with one printable line naming
         CHECK_FALSE(fs::exists(out));
         ++n;
     }
-    CHECK(n >= 20);
+    CHECK(n >= 26);
 }
 
 namespace {
@@ -782,6 +796,109 @@ TEST_CASE("checkpoint: a damaged checkpoint or a scene beside --resume is refuse
     CHECK(r.code == 2);
     CHECK(lines(r.err) == 1);
     CHECK(r.err.find("not a regular file") != std::string::npos);
+}
+
+namespace {
+// Starts `impulse run ARGS --out DIR` and stops it with SIGTERM once its first checkpoint exists.
+void interrupted_run(const std::string& args, const fs::path& dir) {
+    const std::string start = std::string("set -m; ") + IMPULSE_BIN + " run " + args + " --out " + dir.string() +
+                              " 2>/dev/null & pid=$!; while [ ! -f " + (dir / "checkpoint.bin").string() +
+                              " ] && kill -0 $pid 2>/dev/null; do sleep 0.02; done; kill -TERM $pid; wait $pid";
+    std::system(("timeout 120 bash -c '" + start + "'").c_str());
+    REQUIRE(fs::exists(dir / "checkpoint.bin"));
+}
+// Every file under a folder with its bytes: what a refusal must leave as it was.
+std::map<std::string, std::string> contents(const fs::path& dir) {
+    std::map<std::string, std::string> m;
+    for (const auto& e : fs::recursive_directory_iterator(dir))
+        if (e.is_regular_file()) m[fs::relative(e.path(), dir).string()] = slurp(e.path());
+    return m;
+}
+}  // namespace
+
+TEST_CASE("checkpoint: one of another run (size, seed, scene kind, opening) is refused in one line, the folder untouched", "[cli]") {
+    // Windows of 100 collisions make checkpoints every 1e4 collisions, so each run is quick to stop.
+    const std::string base = "--events 100000000 --set run.discard=1000 --set run.discard_replacements=0 "
+                             "--set analysis.window=100 --set output.height=64 --checkpoint-every 10000 -q";
+    const fs::path own = scratch("foreign-own");
+    interrupted_run(base, own);
+    REQUIRE(fs::exists(own / "run.id"));
+    REQUIRE(fs::exists(own / "movie.part000.mp4"));
+    struct Foreign {
+        std::string name, set;
+    };
+    const std::vector<Foreign> foreign = {
+        {"300 disks", "--set particles.count=300"},
+        {"another seed", "--seed 2"},
+        {"a box", "--set scene.kind=box --set particles.count=100 --set physics.gravity=0"},
+        {"another opening", "--set hopper.opening=12"},
+    };
+    for (const Foreign& f : foreign) {
+        INFO(f.name);
+        const fs::path other = scratch("foreign-other");
+        interrupted_run(base + " " + f.set, other);
+        // Copied in alone, then with the other run's run.id, then with its resolved scene too:
+        // the run identity, the scene and the movie parts each refuse it.
+        const std::vector<std::pair<std::vector<std::string>, std::string>> copies = {
+            {{"checkpoint.bin"}, "a checkpoint resumes only in the folder of its own run"},
+            {{"checkpoint.bin", "run.id"}, "differs from this folder's scene.resolved.toml"},
+            {{"checkpoint.bin", "run.id", "scene.resolved.toml"}, "movie.part000.mp4 is missing or not the part"},
+        };
+        for (const auto& [files, says] : copies) {
+            INFO(files.size() << " files copied");
+            const fs::path victim = scratch("foreign-victim");
+            fs::copy(own, victim, fs::copy_options::recursive);
+            for (const auto& file : files) fs::copy_file(other / file, victim / file, fs::copy_options::overwrite_existing);
+            const auto before = contents(victim);
+            const Result r = impulse("run --resume " + victim.string() + " -q");
+            CHECK(r.code == 2);
+            CHECK(lines(r.err) == 1);
+            CHECK(r.err.find(says) != std::string::npos);
+            CHECK(contents(victim) == before);
+            fs::remove_all(victim);
+        }
+    }
+    // A folder without run.id (a run made without checkpoints, or a finished one) takes none.
+    const fs::path plain = scratch("foreign-plain");
+    REQUIRE(impulse("run " + kShort + " --set output.movie=false --out " + plain.string()).code == 0);
+    CHECK_FALSE(fs::exists(plain / "run.id"));
+    fs::copy_file(own / "checkpoint.bin", plain / "checkpoint.bin");
+    const Result r = impulse("run --resume " + plain.string() + " -q");
+    CHECK(r.code == 2);
+    CHECK(r.err.find("no run.id") != std::string::npos);
+}
+
+TEST_CASE("a write that fails (file size limit) leaves no temporary, the other files and a summary saying which", "[cli]") {
+    // ulimit -f 20: no file over 20 KiB (impulse.csv is about 48 KiB, summary.json 2 KiB). impulse
+    // ignores SIGXFSZ, so the write fails with EFBIG as on a full disk; no root needed.
+    const fs::path out = scratch("write-fail"), base = scratch("write-fail-io");
+    fs::create_directories(base);
+    if (std::system("bash -c 'ulimit -f 20' 2>/dev/null") != 0) {
+        WARN("ulimit -f is not available here: the write-failure test is skipped");
+        return;
+    }
+    const std::string cmd = "bash -c 'ulimit -f 20; " + std::string(IMPULSE_BIN) + " run " + kShort +
+                            " --set output.movie=false --out " + out.string() + "' 2> " + (base / "err").string();
+    const int status = std::system(cmd.c_str());
+    const std::string err = slurp(base / "err");
+    INFO(err);
+    REQUIRE(WIFEXITED(status));
+    CHECK(WEXITSTATUS(status) == 1);
+    CHECK(lines(err) == 1);
+    CHECK(err.find("impulse.csv: write failed") != std::string::npos);
+    // The summary says what failed, and every file that fits was still written.
+    const std::string summary = slurp(out / "summary.json");
+    CHECK(summary.find("\"completed\": false") != std::string::npos);
+    CHECK(summary.find("impulse.csv: write failed") != std::string::npos);
+    CHECK(summary.find("\"state_hash\"") != std::string::npos);  // complete, not cut short
+    CHECK(fs::exists(out / "clusters.csv"));
+    CHECK(fs::exists(out / "scene.resolved.toml"));
+    CHECK_FALSE(fs::exists(out / "impulse.csv"));
+    for (const auto& e : fs::directory_iterator(out)) {
+        INFO(e.path().filename());
+        CHECK(e.path().extension() != ".tmp");
+        CHECK(e.path().filename() != ".summary.reserve");
+    }
 }
 
 TEST_CASE("live driven from a pipe: run, steer, stats, frame, plot, save and load, with live.png kept", "[cli]") {
