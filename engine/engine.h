@@ -52,6 +52,11 @@ struct EngineParams {
     double stall_span = 1e-10;
     // ... or this many consecutive events of any kind without the clock moving at all.
     std::int64_t stall_events = 1000000;
+    // ... or this many consecutive events with no collision among them: the disks no longer
+    // meet (in a periodic box, groups moving in parallel lanes), and only cell crossings are
+    // left, for ever. A gas dilute enough to need this many crossings per collision would have
+    // a packing fraction near 1e-6.
+    std::int64_t idle_events = 10000000;
     double rebase_after = 1024;  // shift all clocks back once engine time passes this
 };
 

@@ -48,7 +48,15 @@ public:
         Engine& e = e_;
         const std::int64_t target = e.collisions_done_ + collisions;
         double window_begin = e.time();
+        std::int64_t idle = 0;  // events since the last collision
         while (e.collisions_done_ < target) {
+            if (++idle > e.p_.idle_events) {
+                std::ostringstream os;
+                os << "no collision in the last " << e.p_.idle_events << " events (cell crossings only) up to t = "
+                   << e.time() << ": the disks no longer meet (in a periodic box, for instance, groups moving in "
+                      "parallel lanes), so the run cannot reach its collisions";
+                throw StallError(os.str());
+            }
             const std::uint32_t i = e.queue_.top();
             const double t = e.queue_.key(i);
             if (!(t < kInf)) {
@@ -103,6 +111,7 @@ public:
             if (!collided) continue;
 
             ++e.collisions_done_;
+            idle = 0;
             {
                 // Collapse or Zeno: the last `stall_block` collisions span a vanishing time.
                 double& oldest = e.stall_ring_[e.collisions_done_ % e.stall_ring_.size()];

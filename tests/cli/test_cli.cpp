@@ -687,10 +687,12 @@ TEST_CASE("paper --study choices --quick: a choice of analysis leaves the dynami
     const auto& v = c.at("flow_velocity");
     const auto& ratio = c.at("ratio_peak_min");
     const auto& smax = c.at("s_max");
-    // Counting frequent colliders differently measures the same runs: v_f and the ratio are
-    // identical bit for bit, S_max is not (busy windows are shorter than average).
+    // Counting frequent colliders differently measures the same runs: v_f is identical bit for
+    // bit, the ratio to rounding (P(I) is summed from the frequent, mixed and rare parts, which
+    // the rule splits differently), and S_max is not the same (busy windows are shorter than
+    // average, so the rate rule finds more frequent disks in them).
     CHECK(v[2] == v[0]);
-    CHECK(ratio[2] == ratio[0]);
+    CHECK(ratio[2] == Approx(ratio[0]).epsilon(1e-12));
     CHECK(smax[2] != smax[0]);
     // Smooth walls change the dynamics: another flow velocity.
     CHECK(v[1] != v[0]);

@@ -46,6 +46,26 @@ TEST_CASE("collapse below r_c without regularisation is reported, never an infin
     CHECK_THROWS_AS(eng.run(1000000), StallError);
 }
 
+TEST_CASE("disks that no longer meet stop the run with a stall error, never an endless loop",
+          "[collapse]") {
+    // Two disks in a periodic box moving in parallel lanes at the same velocity never collide:
+    // only cell crossings are left. (Seen in a freely cooling 16-disk box, whose run asked for
+    // 1e4 collisions and crossed cells for ever, deaf to SIGTERM, which acts between windows.)
+    SceneDef s = scene_with(0.0, 0.9, Regularise::TC);
+    s.scene.kind = SceneKind::Box;
+    Engine eng(s, periodic_square(10), {{1, 1}, {1, 5}}, {{1, 0.001}, {1, 0.001}});
+    const auto t0 = eng.time();
+    try {
+        eng.run(10);
+        FAIL("ran to 10 collisions");
+    } catch (const StallError& e) {
+        INFO(e.what());
+        CHECK(std::string(e.what()).find("no collision in the last 10000000 events") != std::string::npos);
+    }
+    CHECK(eng.counts().collisions() == 0);
+    CHECK(eng.time() > t0);  // the clock moved: this is not the stopped-clock stall
+}
+
 TEST_CASE("collapse below r_c with the TC model: events complete, clock advances", "[collapse]") {
     for (double tc : {1e-5, 1e-4, 1e-3}) {
         SceneDef s = scene_with(0.0, 0.03, Regularise::TC, tc);
