@@ -629,6 +629,12 @@ std::string read_checkpoint(const std::filesystem::path& dir, std::string& scene
     // Only a regular file, and only as many bytes as it has: /dev/zero would be read for ever.
     if (!std::filesystem::is_regular_file(st)) return f.string() + ": not a regular file";
     const std::uintmax_t size = std::filesystem::file_size(f, ec);
+    // It is read whole (the checksum covers all of it): a bound first. A checkpoint holds the
+    // disks (about 100 bytes each), the fixed-size statistics (about 20 MB) and a line per movie
+    // part, so 4 GiB is room for some 4e7 disks.
+    constexpr std::uintmax_t kMaxCheckpoint = std::uintmax_t{4} << 30;
+    if (!ec && size > kMaxCheckpoint)
+        return f.string() + ": " + std::to_string(size) + " bytes; a checkpoint is at most 4 GiB (this is not one)";
     std::ifstream in(f, std::ios::binary);
     if (ec || !in) return f.string() + ": cannot read the checkpoint";
     bytes.assign(static_cast<std::size_t>(size), '\0');

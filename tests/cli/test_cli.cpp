@@ -798,6 +798,18 @@ TEST_CASE("checkpoint: a damaged checkpoint or a scene beside --resume is refuse
     CHECK(r.code == 2);
     CHECK(lines(r.err) == 1);
     CHECK(r.err.find("not a regular file") != std::string::npos);
+    // A huge regular file (sparse: 5 GiB of nothing) is refused by its size, not read whole.
+    fs::remove(run / "checkpoint.bin");
+    { std::ofstream(run / "checkpoint.bin", std::ios::binary) << "x"; }
+    std::error_code ec;
+    fs::resize_file(run / "checkpoint.bin", std::uintmax_t{5} << 30, ec);
+    if (!ec) {
+        r = impulse("run --resume " + run.string());
+        CHECK(r.code == 2);
+        CHECK(lines(r.err) == 1);
+        CHECK(r.err.find("at most 4 GiB") != std::string::npos);
+    }
+    fs::remove(run / "checkpoint.bin");
 }
 
 namespace {
