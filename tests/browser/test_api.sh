@@ -4,26 +4,9 @@
 # and on SIGINT. Usage: tests/browser/test_api.sh path/to/impulse
 set -euo pipefail
 impulse=$(readlink -f "$1")
-work=$(mktemp -d /tmp/impulse-api.XXXXXX)
-port=$((20000 + RANDOM % 20000))
-server=""
-cleanup() {
-    [ -n "$server" ] && kill "$server" 2>/dev/null || true
-    rm -rf "$work"
-}
-trap cleanup EXIT
+. "$(dirname "$0")/serve.sh"
 fail() { echo "test_api: $*" >&2; exit 1; }
-start() {
-    # Job control on: a non-interactive shell starts background jobs with SIGINT ignored, and
-    # impulse keeps a signal ignored on entry ignored (as nohup expects), so the SIGINT test
-    # below needs the server started with the default action.
-    set -m
-    "$impulse" live --serve "127.0.0.1:$port" --out "$work/live" -q --set output.height=300 &
-    set +m
-    server=$!
-    for _ in $(seq 50); do curl -sf "http://127.0.0.1:$port/api/stats" >/dev/null 2>&1 && return; sleep 0.1; done
-    fail "the server did not come up"
-}
+start() { serve_start "$impulse" --set output.height=300 || fail "the server did not come up"; }
 # post BODY EXPECTED_STATUS: prints the reply.
 post() {
     local out status

@@ -13,17 +13,8 @@ if ! command -v chromium >/dev/null; then
     export DEBIAN_FRONTEND=noninteractive
     apt-get update -qq && apt-get install -y -qq --no-install-recommends chromium >/dev/null
 fi
-work=$(mktemp -d /tmp/impulse-browser.XXXXXX)
-port=$((20000 + RANDOM % 20000))
-server=""
-cleanup() {
-    [ -n "$server" ] && kill "$server" 2>/dev/null || true
-    rm -rf "$work"
-}
-trap cleanup EXIT
-"$impulse" live --serve "127.0.0.1:$port" --out "$work/live" -q --set output.height=400 &
-server=$!
-for _ in $(seq 50); do curl -sf "http://127.0.0.1:$port/api/stats" >/dev/null 2>&1 && break; sleep 0.1; done
+. "$(dirname "$0")/serve.sh"
+serve_start "$impulse" --set output.height=400 || { echo "test_browser: the server did not come up" >&2; exit 1; }
 api() { local path=$1; shift; curl -sf "http://127.0.0.1:$port$path" "$@"; }
 api /api/command -X POST -d '{"command":"pause"}' >/dev/null
 api /frame.png > "$work/before.png"

@@ -10,19 +10,9 @@ set -euo pipefail
 impulse=$(readlink -f "$1")
 load=$(readlink -f "$2")
 shift 2
-work=$(mktemp -d /tmp/impulse-load.XXXXXX)
-port=$((20000 + RANDOM % 20000))
-server=""
-cleanup() {
-    [ -n "$server" ] && kill "$server" 2>/dev/null || true
-    rm -rf "$work"
-}
-trap cleanup EXIT
+. "$(dirname "$0")/serve.sh"
 fail() { echo "test_load: $*" >&2; exit 1; }
-"$impulse" live --serve "127.0.0.1:$port" --out "$work/live" -q --set output.height=300 &
-server=$!
-for _ in $(seq 100); do curl -sf -o /dev/null "http://127.0.0.1:$port/api/stats" 2>/dev/null && break; sleep 0.1; done
-curl -sf -o /dev/null "http://127.0.0.1:$port/api/stats" || fail "the server did not come up"
+serve_start "$impulse" --set output.height=300 || fail "the server did not come up"
 # Warm-up of the engine itself (the first collisions of a fresh hopper are not typical).
 sleep 2
 # One more round when the first fails: the machine is shared (CI runs other work beside it), and
