@@ -13,6 +13,30 @@ namespace {
 constexpr Bins kSpeedUnits{false, 0, 8, 200};  // speeds in units of the provisional mean speed
 constexpr int kPerBin = 512;                   // fine bins (at least) in each reported bin of P(I)
 
+// Maximum-likelihood exponent a of P(i) ~ i^a on [lo, hi] from n samples whose mean ln i is
+// mean_ln: E_a[ln i] = d ln Z / da with Z = (hi^u - lo^u) / u, u = a + 1, rising in a; the
+// likelihood equation is E_a[ln i] = mean_ln, solved by bisection on (-0.999, 10); the error is
+// 1 / sqrt(n Var_a[ln i]). Leaves slope and error alone when n < 10 or there is no root.
+void power_law_fit(double lo, double hi, double n, double mean_ln, double& slope, double& error) {
+    if (n < 10) return;
+    auto mean_log = [&](double a) {
+        const double u = a + 1, la = std::log(lo), lb = std::log(hi);
+        if (std::fabs(u) < 1e-9) return 0.5 * (la + lb);
+        const double pa = std::pow(lo, u), pb = std::pow(hi, u);
+        return (pb * (u * lb - 1) - pa * (u * la - 1)) / (u * (pb - pa));
+    };
+    double a0 = -0.999, a1 = 10;
+    if (!(mean_log(a0) < mean_ln && mean_log(a1) > mean_ln)) return;
+    for (int it = 0; it < 200; ++it) {
+        const double m = 0.5 * (a0 + a1);
+        (mean_log(m) < mean_ln ? a0 : a1) = m;
+    }
+    slope = 0.5 * (a0 + a1);
+    const double h = 1e-4;
+    const double var = (mean_log(slope + h) - mean_log(slope - h)) / (2 * h);
+    error = var > 0 ? 1 / std::sqrt(n * var) : 0;
+}
+
 }  // namespace
 
 Measurements::Measurements(const MeasureConfig& c, std::size_t disks)
@@ -207,11 +231,8 @@ void Measurements::results_exact(MeasureResults& r) const {
         r.zero_impulses = r.disk_collisions - nonzero;
         {
             // Small impulses: the threshold fractions, and the exponent a of P(i) ~ i^a on
-            // [lo, hi] by maximum likelihood on the raw samples (a fit to binned log densities
-            // is biased where bins are sparse: empty ones must be dropped). For a power law on
-            // [lo, hi], E_a[ln i] = d ln Z / da with Z = (hi^u - lo^u) / u, u = a + 1: the
-            // likelihood equation is E_a[ln i] = mean ln i, E_a rising in a; its error is
-            // 1 / sqrt(n Var_a[ln i]).
+            // [lo, hi] by maximum likelihood on the raw samples (power_law_fit; a fit to binned
+            // log densities is biased where bins are sparse: empty ones must be dropped).
             const double lo = 1e-3, hi = 3e-2;
             std::int64_t below[4] = {0, 0, 0, 0}, n_in = 0;
             double sum_log = 0;
@@ -224,26 +245,9 @@ void Measurements::results_exact(MeasureResults& r) const {
                 }
             }
             for (int k = 0; k < 4; ++k) r.fraction_below[k] = static_cast<double>(below[k]) / static_cast<double>(r.disk_collisions);
-            auto mean_log = [&](double a) {
-                const double u = a + 1, la = std::log(lo), lb = std::log(hi);
-                if (std::fabs(u) < 1e-9) return 0.5 * (la + lb);
-                const double pa = std::pow(lo, u), pb = std::pow(hi, u);
-                return (pb * (u * lb - 1) - pa * (u * la - 1)) / (u * (pb - pa));
-            };
-            if (n_in >= 10) {
-                const double target = sum_log / static_cast<double>(n_in);
-                double a0 = -0.999, a1 = 10;
-                if (mean_log(a0) < target && mean_log(a1) > target) {
-                    for (int it = 0; it < 200; ++it) {
-                        const double m = 0.5 * (a0 + a1);
-                        (mean_log(m) < target ? a0 : a1) = m;
-                    }
-                    r.small_slope = 0.5 * (a0 + a1);
-                    const double h = 1e-4;
-                    const double var = (mean_log(r.small_slope + h) - mean_log(r.small_slope - h)) / (2 * h);
-                    r.small_slope_error = var > 0 ? 1 / std::sqrt(static_cast<double>(n_in) * var) : 0;
-                }
-            }
+            if (n_in > 0)
+                power_law_fit(lo, hi, static_cast<double>(n_in), sum_log / static_cast<double>(n_in), r.small_slope,
+                              r.small_slope_error);
         }
         HistogramBuilder all(cfg_.bins, nonzero);
         std::vector<HistogramBuilder> parts;
@@ -732,25 +736,7 @@ void Measurements::results_streamed(MeasureResults& r) const {
         {
             const double n_in = below[4] - below[3];
             const double mean_ln = n_in > 0 ? sum_log / n_in - std::log(I) : 0;
-            auto mean_log = [&](double a) {
-                const double u = a + 1, la = std::log(lo), lb = std::log(hi);
-                if (std::fabs(u) < 1e-9) return 0.5 * (la + lb);
-                const double pa = std::pow(lo, u), pb = std::pow(hi, u);
-                return (pb * (u * lb - 1) - pa * (u * la - 1)) / (u * (pb - pa));
-            };
-            if (n_in >= 10) {
-                double a0 = -0.999, a1 = 10;
-                if (mean_log(a0) < mean_ln && mean_log(a1) > mean_ln) {
-                    for (int it = 0; it < 200; ++it) {
-                        const double m = 0.5 * (a0 + a1);
-                        (mean_log(m) < mean_ln ? a0 : a1) = m;
-                    }
-                    r.small_slope = 0.5 * (a0 + a1);
-                    const double h = 1e-4;
-                    const double var = (mean_log(r.small_slope + h) - mean_log(r.small_slope - h)) / (2 * h);
-                    r.small_slope_error = var > 0 ? 1 / std::sqrt(n_in * var) : 0;
-                }
-            }
+            power_law_fit(lo, hi, n_in, mean_ln, r.small_slope, r.small_slope_error);
         }
         // P(I): each part rebinned in units of <I>, errors blocked in units of the provisional s.
         std::vector<double> nonzero_s(rows, 0.0), part_s[3];
