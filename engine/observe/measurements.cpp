@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
+#include <string>
 
 #include "engine.h"
 #include "model.h"
@@ -35,6 +37,38 @@ void power_law_fit(double lo, double hi, double n, double mean_ln, double& slope
     const double h = 1e-4;
     const double var = (mean_log(slope + h) - mean_log(slope - h)) / (2 * h);
     error = var > 0 ? 1 / std::sqrt(n * var) : 0;
+}
+
+// The fixed-size arrays (fine histograms, base blocks) are all zeros during the warm-up: a
+// checkpoint then holds each as its size and the slice between its first and last non-zero
+// element (bit patterns, so a -0.0 would be kept), so that a short run's checkpoint is small.
+// Once streaming, they are written whole, so that the checkpoint's size stays the same however
+// long the run.
+template <class T>
+bool is_zero(const T& x) {
+    static const T zero{};
+    return std::memcmp(&x, &zero, sizeof(T)) == 0;
+}
+template <class T>
+void save_trimmed(CheckpointWriter& out, const std::vector<T>& v, bool trim) {
+    std::size_t lo = 0, hi = v.size();
+    while (trim && lo < hi && is_zero(v[lo])) ++lo;
+    while (trim && hi > lo && is_zero(v[hi - 1])) --hi;
+    out.pod(static_cast<std::uint64_t>(v.size()));
+    out.pod(static_cast<std::uint64_t>(lo));
+    out.vec(std::vector<T>(v.begin() + static_cast<std::ptrdiff_t>(lo), v.begin() + static_cast<std::ptrdiff_t>(hi)));
+}
+template <class T>
+void load_trimmed(CheckpointReader& in, std::vector<T>& v, const char* what) {
+    std::uint64_t size = 0, lo = 0;
+    in.pod(size);
+    in.pod(lo);
+    std::vector<T> slice;
+    in.vec(slice);
+    if (size != v.size() || lo > size || slice.size() > size - lo)
+        throw CheckpointError(std::string("checkpoint: measurements with other ") + what);
+    std::fill(v.begin(), v.end(), T{});
+    std::copy(slice.begin(), slice.end(), v.begin() + static_cast<std::ptrdiff_t>(lo));
 }
 
 }  // namespace
@@ -342,7 +376,7 @@ void Measurements::classify(Snapshot& s) const {
 namespace impulse {
 
 void Measurements::save(CheckpointWriter& out) const {
-    out.section("measurements.v2");
+    out.section("measurements.v3");
     out.pod(static_cast<std::uint64_t>(disks_));
     out.pod(time_);
     out.pod(collisions_);
@@ -365,14 +399,14 @@ void Measurements::save(CheckpointWriter& out) const {
     for (const FineHistogram* h : {&part_[0], &part_[1], &part_[2], &speed_all_, &speed_mixed_, &wall_}) {
         out.pod(h->scale());
         out.pod(h->zeros());
-        out.vec(h->fine());
-        out.vec(h->coarse());
+        save_trimmed(out, h->fine(), !streaming_);
+        save_trimmed(out, h->coarse(), !streaming_);
     }
     out.pod(block_length_);
     out.pod(in_block_);
     out.pod(block_);
-    out.vec(block_sums_);
-    out.vec(block_counts_);
+    save_trimmed(out, block_sums_, !streaming_);
+    save_trimmed(out, block_counts_, !streaming_);
     out.vec(cluster_count_);
     out.pod(windows_per_block_);
     out.pod(windows_in_block_);
@@ -383,7 +417,7 @@ void Measurements::save(CheckpointWriter& out) const {
 }
 
 void Measurements::load(CheckpointReader& in) {
-    in.section("measurements.v2");
+    in.section("measurements.v3");
     std::uint64_t n = 0;
     in.pod(n);
     if (n != disks_) throw CheckpointError("checkpoint: measurements for another number of disks");
@@ -420,19 +454,16 @@ void Measurements::load(CheckpointReader& in) {
         double scale = 0;
         in.pod(scale);
         if (streaming_) h->place(scale);  // the layout the counts were made in
-        const std::size_t fine = h->fine().size(), coarse = h->coarse().size();
         in.pod(h->zeros());
-        in.vec(h->fine());
-        in.vec(h->coarse());
-        if (h->fine().size() != fine || h->coarse().size() != coarse)
-            throw CheckpointError("checkpoint: measurements with other histograms");
+        load_trimmed(in, h->fine(), "histograms");
+        load_trimmed(in, h->coarse(), "histograms");
     }
     const std::size_t sums = block_sums_.size(), counts = block_counts_.size(), windows = window_sums_.size();
     in.pod(block_length_);
     in.pod(in_block_);
     in.pod(block_);
-    in.vec(block_sums_);
-    in.vec(block_counts_);
+    load_trimmed(in, block_sums_, "blocks");
+    load_trimmed(in, block_counts_, "blocks");
     in.vec(cluster_count_);
     in.pod(windows_per_block_);
     in.pod(windows_in_block_);
