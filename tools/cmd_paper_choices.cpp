@@ -18,6 +18,7 @@
 #include <thread>
 #include <vector>
 
+#include "bench_measure.h"
 #include "commands.h"
 #include "figures.h"
 #include "interrupt.h"
@@ -80,26 +81,12 @@ double read_quantity(const std::string& summary, const std::string& key) {
     return summary_number(summary, key);
 }
 
-struct Stat {
-    double mean = std::nan(""), se = std::nan("");
-    int n = 0;
-};
-Stat stat(const std::vector<double>& x) {
-    Stat s;
+// A quantity's seed statistics over the runs that reported it (NaN where one did not).
+SeedStats stat(const std::vector<double>& x) {
     std::vector<double> v;
     for (double e : x)
         if (std::isfinite(e)) v.push_back(e);
-    s.n = static_cast<int>(v.size());
-    if (v.empty()) return s;
-    double m = 0;
-    for (double e : v) m += e / static_cast<double>(v.size());
-    s.mean = m;
-    if (v.size() > 1) {
-        double ss = 0;
-        for (double e : v) ss += (e - m) * (e - m);
-        s.se = std::sqrt(ss / static_cast<double>(v.size() - 1) / static_cast<double>(v.size()));
-    }
-    return s;
+    return seed_stats(v);
 }
 
 }  // namespace
@@ -150,7 +137,7 @@ int paper_choices_command(const fs::path& out, bool quick, int jobs, bool quiet)
     const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
 
     // Per choice: every quantity's seed mean and standard error, and the seed-pooled P(I).
-    std::vector<std::array<Stat, kQ>> stats(choices.size());
+    std::vector<std::array<SeedStats, kQ>> stats(choices.size());
     std::vector<int> unsteady(choices.size(), 0);  // runs that failed their stationarity test
     std::vector<ImpulseCurve> curves;
     std::string failed;
@@ -187,7 +174,7 @@ int paper_choices_command(const fs::path& out, bool quick, int jobs, bool quiet)
         return 1;
     }
     auto z_of = [&](std::size_t c, std::size_t q) {
-        const Stat &a = stats[c][q], &b = stats[0][q];
+        const SeedStats &a = stats[c][q], &b = stats[0][q];
         const double e = std::hypot(a.se, b.se);
         return e > 0 ? (a.mean - b.mean) / e : std::nan("");
     };
