@@ -1,17 +1,37 @@
+# The application layer: everything above the engine and the renderer, one folder per role.
+# Each role is a library, so what a folder may use is written here and checked by the linker:
+#   run/    one run and its outputs (pipeline, summary, plots, checkpoints, sweeps): engine, render
+#   live/   the interactive session and its web server and page: run
+#   paper/  the paper's plan, figures and report (`impulse paper`): run, bench (seed statistics)
+#   bench/  the measured tables (`impulse bench`): run
+#   cli/    main() and the thin subcommands that parse options and call the parts above
+# The shell scripts (setup, demo, test, fuzz, benchmarks, Slurm) stay in tools/ itself.
 find_package(CLI11 REQUIRED)
-
-# The plots built from results: a library so the golden-image tests draw exactly what impulse does.
-add_library(impulse_figures figures.cpp)
-target_include_directories(impulse_figures PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(impulse_figures PUBLIC impulse_engine impulse_render)
-
-add_executable(impulse main.cpp cmd_diff.cpp cmd_run.cpp cmd_bench.cpp cmd_bench_render.cpp cmd_bench_memory.cpp cmd_bench_accuracy.cpp cmd_bench_convergence.cpp bench_measure.cpp cmd_model.cpp cmd_sweep.cpp cmd_paper.cpp cmd_paper_study.cpp cmd_paper_choices.cpp cmd_live.cpp live_server.cpp sweep.cpp results_io.cpp scene_file.cpp simulate.cpp run_state.cpp output.cpp interrupt.cpp trajectory.cpp)
-target_link_libraries(impulse PRIVATE impulse_engine impulse_render impulse_figures CLI11::CLI11)
-target_compile_definitions(impulse PRIVATE IMPULSE_VERSION="${PROJECT_VERSION}")
-# The browser view's HTTP server: Debian's cpp-httplib (a compiled library there, with its flags).
 find_package(PkgConfig REQUIRED)
+# Debian's cpp-httplib (a compiled library there, with its flags) serves the browser view.
 pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
-target_link_libraries(impulse PRIVATE PkgConfig::HTTPLIB)
-# Its JSON API is read by Debian's nlohmann-json (header-only): strict RFC 8259.
+# Debian's nlohmann-json (header-only): strict RFC 8259 for the live API.
 find_package(nlohmann_json 3 REQUIRED)
-target_link_libraries(impulse PRIVATE nlohmann_json::nlohmann_json)
+
+add_library(impulse_run STATIC
+    run/simulate.cpp run/run_state.cpp run/output.cpp run/results_io.cpp run/trajectory.cpp
+    run/sweep.cpp run/scene_file.cpp run/interrupt.cpp run/figures.cpp)
+target_include_directories(impulse_run PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(impulse_run PUBLIC impulse_engine impulse_render CLI11::CLI11)
+
+add_library(impulse_live STATIC live/live_server.cpp)
+target_link_libraries(impulse_live PUBLIC impulse_run PkgConfig::HTTPLIB nlohmann_json::nlohmann_json)
+
+add_library(impulse_paper STATIC paper/cmd_paper.cpp paper/cmd_paper_study.cpp paper/cmd_paper_choices.cpp)
+target_link_libraries(impulse_paper PUBLIC impulse_run impulse_bench)
+
+add_library(impulse_bench STATIC
+    bench/cmd_bench.cpp bench/cmd_bench_render.cpp bench/cmd_bench_memory.cpp
+    bench/cmd_bench_accuracy.cpp bench/cmd_bench_convergence.cpp bench/bench_measure.cpp)
+target_link_libraries(impulse_bench PUBLIC impulse_run)
+
+add_executable(impulse
+    cli/main.cpp cli/cmd_run.cpp cli/cmd_diff.cpp cli/cmd_sweep.cpp cli/cmd_model.cpp cli/cmd_live.cpp)
+target_link_libraries(impulse PRIVATE impulse_run impulse_live impulse_paper impulse_bench
+    PkgConfig::HTTPLIB nlohmann_json::nlohmann_json)
+target_compile_definitions(impulse PRIVATE IMPULSE_VERSION="${PROJECT_VERSION}")

@@ -13,8 +13,8 @@
 
 #include "checkpoint.h"
 #include "engine.h"
-#include "run_state.h"
-#include "scene_file.h"
+#include "run/run_state.h"
+#include "run/scene_file.h"
 
 namespace {
 void one_line(const std::string& message) {

@@ -6,7 +6,7 @@
 #include <cstdlib>
 #include <string>
 
-#include "scene_file.h"
+#include "run/scene_file.h"
 #include "scene_keys.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {

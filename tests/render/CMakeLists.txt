@@ -1,6 +1,6 @@
 # Render tests: real OSMesa contexts (CPU), golden images in media/golden/.
 add_executable(render_tests test_image.cpp test_canvas.cpp test_golden.cpp test_video.cpp test_sink.cpp)
-target_link_libraries(render_tests PRIVATE test_main impulse_render impulse_figures)
+target_link_libraries(render_tests PRIVATE test_main impulse_render impulse_run)
 target_compile_definitions(render_tests PRIVATE
     IMPULSE_SOURCE_DIR="${PROJECT_SOURCE_DIR}" IMPULSE_BINARY_DIR="${PROJECT_BINARY_DIR}")
 catch_discover_tests(render_tests TEST_PREFIX "render: " EXTRA_ARGS --warn NoTests

@@ -10,7 +10,7 @@
 #include "canvas.h"
 #include "disk_renderer.h"
 #include "engine.h"
-#include "figures.h"
+#include "run/figures.h"
 #include "gl_context.h"
 #include "golden.h"
 #include "hopper.h"

@@ -14,13 +14,13 @@
 #include <regex>
 #include <sstream>
 
-#include "commands.h"
-#include "interrupt.h"
-#include "output.h"
-#include "scene_file.h"
+#include "cli/commands.h"
+#include "run/interrupt.h"
+#include "run/output.h"
+#include "run/scene_file.h"
 #include "scene_keys.h"
-#include "simulate.h"
-#include "sweep.h"
+#include "run/simulate.h"
+#include "run/sweep.h"
 
 namespace impulse::cli {
 

@@ -1,4 +1,4 @@
-#include "simulate.h"
+#include "run/simulate.h"
 
 #include <chrono>
 #include <cmath>
@@ -15,16 +15,16 @@
 #include "observe/flow.h"
 #include "observe/measurements.h"
 #include "observe/virial.h"
-#include "output.h"
-#include "interrupt.h"
-#include "progress.h"
-#include "trajectory.h"
-#include "figures.h"
+#include "run/output.h"
+#include "run/interrupt.h"
+#include "run/progress.h"
+#include "run/trajectory.h"
+#include "run/figures.h"
 #include "frame_sink.h"
 #include "video.h"
 #include "checkpoint.h"
 #include "observe/snapshots.h"
-#include "run_state.h"
+#include "run/run_state.h"
 #include "scene_keys.h"
 
 namespace impulse::cli {

@@ -9,13 +9,13 @@
 #include <filesystem>
 #include <iostream>
 
-#include "bench_table.h"
-#include "commands.h"
+#include "bench/bench_table.h"
+#include "cli/commands.h"
 #include "engine.h"
 #include "frame_sink.h"
 #include "gl_context.h"
 #include "observe/measurements.h"
-#include "output.h"
+#include "run/output.h"
 
 namespace impulse::cli {
 

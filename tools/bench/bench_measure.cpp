@@ -1,4 +1,4 @@
-#include "bench_measure.h"
+#include "bench/bench_measure.h"
 
 #include <algorithm>
 #include <atomic>
@@ -9,7 +9,7 @@
 #include <thread>
 
 #include "engine.h"
-#include "simulate.h"
+#include "run/simulate.h"
 
 namespace impulse::cli {
 

@@ -5,7 +5,7 @@
 #include <cstdio>
 #include <iostream>
 
-#include "commands.h"
+#include "cli/commands.h"
 #include "image.h"
 
 namespace impulse::cli {

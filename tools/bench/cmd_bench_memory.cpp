@@ -18,8 +18,8 @@
 #include <thread>
 #include <vector>
 
-#include "commands.h"
-#include "output.h"
+#include "cli/commands.h"
+#include "run/output.h"
 
 namespace fs = std::filesystem;
 

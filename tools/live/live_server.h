@@ -23,7 +23,7 @@
 #include <utility>
 #include <vector>
 
-#include "live_session.h"
+#include "live/live_session.h"
 
 namespace impulse::cli {
 

@@ -1,6 +1,6 @@
 #include <arpa/inet.h>
 #include <cerrno>
-#include "live_server.h"
+#include "live/live_server.h"
 
 #include <httplib.h>
 #include <sys/resource.h>
@@ -20,7 +20,7 @@
 #include <set>
 #include <thread>
 
-#include "live_page.h"
+#include "live/live_page.h"
 
 namespace impulse::cli {
 

@@ -22,11 +22,11 @@
 #include <mutex>
 #include <thread>
 
-#include "bench_measure.h"
-#include "bench_table.h"
-#include "commands.h"
+#include "bench/bench_measure.h"
+#include "bench/bench_table.h"
+#include "cli/commands.h"
 #include "engine.h"
-#include "output.h"
+#include "run/output.h"
 
 namespace impulse::cli {
 

@@ -19,11 +19,11 @@
 #include <sstream>
 #include <stdexcept>
 
-#include "commands.h"
+#include "cli/commands.h"
 #include "model.h"
-#include "output.h"
-#include "results_io.h"
-#include "scene_file.h"
+#include "run/output.h"
+#include "run/results_io.h"
+#include "run/scene_file.h"
 #include "scene_keys.h"
 
 namespace impulse::cli {

@@ -1,4 +1,4 @@
-#include "sweep.h"
+#include "run/sweep.h"
 
 #include <fstream>
 #include <iostream>
@@ -11,11 +11,11 @@
 #include <mutex>
 #include <thread>
 
-#include "figures.h"
-#include "interrupt.h"
-#include "simulate.h"
-#include "output.h"
-#include "results_io.h"
+#include "run/figures.h"
+#include "run/interrupt.h"
+#include "run/simulate.h"
+#include "run/output.h"
+#include "run/results_io.h"
 #include "scene_keys.h"
 
 namespace impulse::cli {

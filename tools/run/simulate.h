@@ -6,7 +6,7 @@
 #include <string>
 
 #include "observe/measurements.h"
-#include "run_state.h"
+#include "run/run_state.h"
 #include "scene.h"
 
 namespace impulse::cli {

@@ -13,15 +13,15 @@
 #include <iostream>
 #include <memory>
 
-#include "bench_table.h"
-#include "commands.h"
+#include "bench/bench_table.h"
+#include "cli/commands.h"
 #include "engine.h"
 #include "observe/flow.h"
 #include "observe/measurements.h"
 #include "observe/snapshots.h"
 #include "frame_sink.h"
 #include <thread>
-#include "output.h"
+#include "run/output.h"
 
 namespace impulse::cli {
 

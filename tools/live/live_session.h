@@ -18,16 +18,16 @@
 #include "checkpoint.h"
 #include "disk_renderer.h"
 #include "engine.h"
-#include "figures.h"
+#include "run/figures.h"
 #include "gl_context.h"
-#include "interrupt.h"
+#include "run/interrupt.h"
 #include "observe/flow.h"
 #include "observe/measurements.h"
-#include "output.h"
-#include "results_io.h"
-#include "scene_file.h"
+#include "run/output.h"
+#include "run/results_io.h"
+#include "run/scene_file.h"
 #include "scene_keys.h"
-#include "run_state.h"
+#include "run/run_state.h"
 
 namespace impulse::cli {
 

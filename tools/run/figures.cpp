@@ -1,4 +1,4 @@
-#include "figures.h"
+#include "run/figures.h"
 
 #include <cmath>
 #include <cstdio>

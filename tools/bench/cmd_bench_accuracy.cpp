@@ -15,15 +15,15 @@
 #include <filesystem>
 #include <iostream>
 
-#include "bench_measure.h"
-#include "bench_table.h"
+#include "bench/bench_measure.h"
+#include "bench/bench_table.h"
 #include "canvas.h"
-#include "commands.h"
+#include "cli/commands.h"
 #include "disk_renderer.h"
 #include "engine.h"
 #include "gl_context.h"
 #include "observe/measurements.h"
-#include "output.h"
+#include "run/output.h"
 
 namespace impulse::cli {
 

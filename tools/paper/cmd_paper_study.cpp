@@ -16,15 +16,15 @@
 #include <iostream>
 #include <thread>
 
-#include "commands.h"
-#include "figures.h"
-#include "interrupt.h"
-#include "output.h"
-#include "results_io.h"
-#include "scene_file.h"
+#include "cli/commands.h"
+#include "run/figures.h"
+#include "run/interrupt.h"
+#include "run/output.h"
+#include "run/results_io.h"
+#include "run/scene_file.h"
 #include "scene_keys.h"
-#include "simulate.h"
-#include "sweep.h"
+#include "run/simulate.h"
+#include "run/sweep.h"
 
 namespace impulse::cli {
 

@@ -18,15 +18,15 @@
 #include <thread>
 #include <vector>
 
-#include "bench_measure.h"
-#include "commands.h"
-#include "figures.h"
-#include "interrupt.h"
-#include "output.h"
-#include "results_io.h"
-#include "scene_file.h"
+#include "bench/bench_measure.h"
+#include "cli/commands.h"
+#include "run/figures.h"
+#include "run/interrupt.h"
+#include "run/output.h"
+#include "run/results_io.h"
+#include "run/scene_file.h"
 #include "scene_keys.h"
-#include "sweep.h"
+#include "run/sweep.h"
 
 namespace impulse::cli {
 

@@ -1,4 +1,4 @@
-#include "scene_file.h"
+#include "run/scene_file.h"
 
 #include <CLI/CLI.hpp>
 #include <algorithm>

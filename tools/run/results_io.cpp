@@ -1,4 +1,4 @@
-#include "results_io.h"
+#include "run/results_io.h"
 
 #include <algorithm>
 #include <cmath>

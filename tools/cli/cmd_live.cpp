@@ -15,22 +15,22 @@
 #include <memory>
 #include <sstream>
 
-#include "live_session.h"
-#include "live_server.h"
+#include "live/live_session.h"
+#include "live/live_server.h"
 #include "canvas.h"
 #include "check.h"
 #include "checkpoint.h"
-#include "commands.h"
+#include "cli/commands.h"
 #include "disk_renderer.h"
 #include "engine.h"
-#include "figures.h"
+#include "run/figures.h"
 #include "gl_context.h"
-#include "interrupt.h"
+#include "run/interrupt.h"
 #include "observe/flow.h"
 #include "observe/measurements.h"
-#include "output.h"
-#include "results_io.h"
-#include "scene_file.h"
+#include "run/output.h"
+#include "run/results_io.h"
+#include "run/scene_file.h"
 #include "scene_keys.h"
 
 namespace impulse::cli {

@@ -4,8 +4,8 @@
 #include <cstring>
 #include <iostream>
 
-#include "commands.h"
-#include "interrupt.h"
+#include "cli/commands.h"
+#include "run/interrupt.h"
 
 #ifndef IMPULSE_VERSION
 #define IMPULSE_VERSION "dev"

@@ -1,4 +1,4 @@
-#include "trajectory.h"
+#include "run/trajectory.h"
 
 #include <cstdio>
 

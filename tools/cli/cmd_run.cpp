@@ -3,10 +3,10 @@
 
 #include <iostream>
 
-#include "commands.h"
-#include "scene_file.h"
+#include "cli/commands.h"
+#include "run/scene_file.h"
 #include "scene_keys.h"
-#include "simulate.h"
+#include "run/simulate.h"
 
 namespace impulse::cli {
 

@@ -1,4 +1,4 @@
-#include "output.h"
+#include "run/output.h"
 
 #include <cmath>
 #include <cstdio>
