@@ -8,10 +8,7 @@ namespace impulse {
 
 namespace {
 
-struct Level {
-    double error;
-    std::int64_t length, blocks;
-};
+
 
 // Jackknife error with blocks of `length` base samples (the remainder joins the last block);
 // NaN when a replica is not finite (e.g. a ratio whose denominator vanished without a block).
@@ -37,6 +34,26 @@ double jackknife_error(std::span<const double> sums, std::size_t width, std::siz
 
 }  // namespace
 
+BlockChoice choose_level(std::span<const BlockLevel> levels) {
+    BlockChoice c;
+    if (levels.empty()) return c;
+    // The uncertainty of a level's error estimate (Flyvbjerg & Petersen eq. 28).
+    auto spread = [](const BlockLevel& l) { return l.error / std::sqrt(2.0 * static_cast<double>(l.blocks - 1)); };
+    // Whether it levelled off is judged on the levels with kPlateauBlocks blocks or more: those of
+    // 8 to 15 blocks scatter so much that a curve still rising would often pass as flat.
+    std::size_t judged = 0;
+    while (judged < levels.size() && levels[judged].blocks >= kPlateauBlocks) ++judged;
+    for (std::size_t l = 0; l + 1 < judged && !c.plateau; ++l) {
+        bool flat = true;
+        for (std::size_t m = l + 1; m < judged && flat; ++m)
+            flat = levels[m].error <= levels[l].error + spread(levels[m]);
+        c.plateau = flat;
+    }
+    for (std::size_t l = 1; l < levels.size(); ++l)
+        if (levels[l].error > levels[c.index].error) c.index = l;
+    return c;
+}
+
 BlockedEstimate blocked_jackknife(std::span<const double> sums, std::size_t width,
                                   const Estimator& est, int min_blocks) {
     BlockedEstimate r;
@@ -46,7 +63,7 @@ BlockedEstimate blocked_jackknife(std::span<const double> sums, std::size_t widt
     for (std::size_t k = 0; k < n; ++k)
         for (std::size_t c = 0; c < width; ++c) total[c] += sums[k * width + c];
     r.value = n > 0 ? est(total) : 0;
-    std::vector<Level> levels;
+    std::vector<BlockLevel> levels;
     const auto min_b = static_cast<std::size_t>(std::max(min_blocks, 2));
     for (std::size_t length = 1; n / length >= min_b; length *= 2) {
         const double e = jackknife_error(sums, width, n, length, est, total);
@@ -54,19 +71,9 @@ BlockedEstimate blocked_jackknife(std::span<const double> sums, std::size_t widt
             levels.push_back({e, static_cast<std::int64_t>(length), static_cast<std::int64_t>(n / length)});
     }
     if (levels.empty()) return r;
-    // The uncertainty of a level's error estimate (Flyvbjerg & Petersen eq. 28).
-    auto spread = [](const Level& l) { return l.error / std::sqrt(2.0 * static_cast<double>(l.blocks - 1)); };
-    std::size_t chosen = levels.size() - 1;
-    for (std::size_t l = 0; l + 1 < levels.size(); ++l) {
-        bool flat = true;
-        for (std::size_t m = l + 1; m < levels.size() && flat; ++m)
-            flat = levels[m].error <= levels[l].error + spread(levels[m]);
-        if (flat) {
-            chosen = l;
-            r.plateau = true;
-            break;
-        }
-    }
+    const BlockChoice c = choose_level(levels);
+    r.plateau = c.plateau;
+    const std::size_t chosen = c.index;
     r.error = levels[chosen].error;
     r.block_length = levels[chosen].length;
     r.blocks = levels[chosen].blocks;

@@ -1,16 +1,19 @@
 // Error bars for time-correlated measurements, with the block length chosen from the data.
 //
 // Successive windows of a flowing pile are correlated (a cluster or an arch lives for many
-// windows), so the scatter of short batches underestimates the error of a run's mean. Blocking
-// (Flyvbjerg & Petersen, J. Chem. Phys. 91, 461 (1989)) groups the time series into blocks of
-// 1, 2, 4, ... base samples; the estimated error grows with the block length until the blocks
-// are longer than the correlation time, then stays flat. The error reported is the first level
-// of that plateau: the first level that no longer block length (with at least `min_blocks`
-// blocks) exceeds by more than that level's own uncertainty, sigma / sqrt(2 (n_blocks - 1)).
-// When no shorter level qualifies, the longest usable blocks give the error and `plateau` is
-// false: the run is too short to bound its error, and the value is then a lower bound. (A
-// looser test, within twice the uncertainty, took the hopper's S_max at v_f = 1 as levelled off
-// while its error was still rising; across 8 seeds its scatter was then 2.5 times the error.)
+// windows), so the scatter of short batches underestimates the error of a run's mean.
+// Blocking (Flyvbjerg & Petersen, J. Chem. Phys. 91, 461 (1989)) groups the time series into
+// blocks of 1, 2, 4, ... base samples; the estimated error grows with the block length until the
+// blocks are longer than the correlation time, then scatters about a plateau. The error reported
+// is the largest of the levels with at least `min_blocks` (8) blocks. On a plateau that is an
+// upper estimate (9% above sigma / sqrt(n) on average for independent samples in 384 base
+// blocks); where the curve still rises, as for the hopper's slowest modes, it is the closest to
+// the real error that the run can give. `plateau` says whether the curve levelled off, judged on
+// the levels with at least 16 blocks: some level before the last that no later level exceeds by
+// more than that level's own uncertainty, sigma / sqrt(2 (n_blocks - 1)). When it did not, the error is a lower bound. Measured across 16
+// seeds (docs/statistics.md), this rule came closest to honest of those tried: the first level of
+// the plateau with 16 or 8 blocks at least, the largest level with 16, the longest level, an
+// extrapolation of the curve, and a fit of an exponential correlation to it.
 //
 // The estimator need not be a mean: each base sample is a fixed-width vector of additive sums
 // (for a weighted mean: sum w x and sum w; for a ratio of histogram bins: the bin counts), and
@@ -34,13 +37,26 @@ struct BlockedEstimate {
 
 using Estimator = std::function<double(std::span<const double>)>;
 
+// One level of the blocking curve, and the rule above applied to a curve (levels in order of
+// growing block length, each with at least min_blocks blocks): the level whose error is reported.
+struct BlockLevel {
+    double error;
+    std::int64_t length, blocks;
+};
+struct BlockChoice {
+    std::size_t index = 0;
+    bool plateau = false;
+};
+BlockChoice choose_level(std::span<const BlockLevel> levels);
+inline constexpr int kMinBlocks = 8, kPlateauBlocks = 16;
+
 // `sums`: n base samples of `width` additive sums each, row-major (n * width values).
 BlockedEstimate blocked_jackknife(std::span<const double> sums, std::size_t width,
-                                  const Estimator& estimator, int min_blocks = 16);
+                                  const Estimator& estimator, int min_blocks = kMinBlocks);
 
 // The weighted mean sum(w x) / sum(w) of a series and its blocked error.
 BlockedEstimate blocked_mean(std::span<const double> x, std::span<const double> w,
-                             int min_blocks = 16);
+                             int min_blocks = kMinBlocks);
 
 // First half against second half of a measured run: is it stationary? z = (second - first) /
 // sqrt(e_first^2 + e_second^2), each half with its own blocked error.
@@ -49,7 +65,7 @@ struct HalfComparison {
     double z = 0;  // 0 when either half has no error estimate
 };
 HalfComparison compare_halves(std::span<const double> sums, std::size_t width,
-                              const Estimator& estimator, int min_blocks = 16);
+                              const Estimator& estimator, int min_blocks = kMinBlocks);
 
 class CheckpointWriter;
 class CheckpointReader;
@@ -65,7 +81,7 @@ public:
     void add(double wx, double w);
     // Rows of (sum w x, sum w), the last one possibly partial.
     std::span<const double> sums() const { return {sums_.data(), 2 * (rows_ + (in_row_ > 0))}; }
-    BlockedEstimate mean(int min_blocks = 16) const;  // as blocked_mean of the series (block_length in samples)
+    BlockedEstimate mean(int min_blocks = kMinBlocks) const;  // as blocked_mean of the series (block_length in samples)
     HalfComparison halves() const;
     void save(CheckpointWriter& out) const;
     void load(CheckpointReader& in);

@@ -630,13 +630,9 @@ double blocked_ratio_relative_error(const std::vector<double>& cm, std::size_t n
     }
     if (!(m > 0) || !(c > 0)) return 0;
     const double value = c / m;
-    struct Level {
-        double error;
-        std::size_t blocks;
-    };
-    Level levels[64];
+    BlockLevel levels[64];
     std::size_t nl = 0;
-    for (std::size_t length = 1; n / length >= 16; length *= 2) {
+    for (std::size_t length = 1; n / length >= static_cast<std::size_t>(kMinBlocks); length *= 2) {
         const std::size_t blocks = n / length;
         theta.resize(blocks);
         bool finite = true;
@@ -656,20 +652,12 @@ double blocked_ratio_relative_error(const std::vector<double>& cm, std::size_t n
         mean /= static_cast<double>(blocks);
         double ss = 0;
         for (double t : theta) ss += (t - mean) * (t - mean);
-        levels[nl++] = {std::sqrt(ss * static_cast<double>(blocks - 1) / static_cast<double>(blocks)), blocks};
+        levels[nl++] = {std::sqrt(ss * static_cast<double>(blocks - 1) / static_cast<double>(blocks)),
+                        static_cast<std::int64_t>(length), static_cast<std::int64_t>(blocks)};
     }
     if (nl == 0) return 0;
-    // The first level of the plateau, as blocked_jackknife chooses it.
-    std::size_t chosen = nl - 1;
-    for (std::size_t l = 0; l + 1 < nl; ++l) {
-        bool flat = true;
-        for (std::size_t k = l + 1; k < nl && flat; ++k)
-            flat = levels[k].error <= levels[l].error + levels[k].error / std::sqrt(2.0 * static_cast<double>(levels[k].blocks - 1));
-        if (flat) {
-            chosen = l;
-            break;
-        }
-    }
+    // The level blocked_jackknife would choose (observe/blocking.h).
+    const std::size_t chosen = choose_level(std::span<const BlockLevel>(levels, nl)).index;
     return levels[chosen].error / value;
 }
 

@@ -1,7 +1,10 @@
 // Blocked errors (observe/blocking.h) against closed forms: the standard error of the mean of
 // independent samples, and of an AR(1) series x_k = rho x_{k-1} + e_k, whose mean has variance
 // sigma_x^2 (1 + rho) / ((1 - rho) n) for n >> 1/(1 - rho). Each case is checked over many
-// independent series, so the tolerance is on the average, not on one noisy estimate.
+// independent series, so the tolerance is on the average, not on one noisy estimate. The error
+// reported is the largest level of the blocking curve with 8 blocks or more, an upper estimate on
+// a plateau: on average between the exact error and a quarter above it (the more levels, the
+// more above), never the naive error of correlated samples.
 #include <catch2/catch.hpp>
 #include <cmath>
 #include <vector>
@@ -40,8 +43,26 @@ TEST_CASE("blocking: independent samples give sigma / sqrt(n) at the first level
         plateaus += e.plateau;
     }
     // sigma = 1: the error of the mean of 4096 samples is 1/64.
-    CHECK(sum / 50 == Approx(1.0 / 64).epsilon(0.05));
+    CHECK(sum / 50 >= 1.0 / 64);
+    CHECK(sum / 50 <= 1.25 / 64);
     CHECK(plateaus >= 45);
+}
+
+TEST_CASE("blocking: in a run's 384 base blocks, independent samples give 9% above sigma / sqrt(n) on average", "[blocking]") {
+    // The size the observers' blocks have (256 to 512): levels of 384 down to 12 blocks. The
+    // largest of 6 noisy levels lies above the exact error by 9% on average (a Monte Carlo of the
+    // rule with 400 series; 6% with only the levels of 16 blocks or more).
+    Random rng(21);
+    const std::size_t n = 384;
+    const std::vector<double> w(n, 1.0);
+    double sum = 0;
+    for (int rep = 0; rep < 400; ++rep) {
+        std::vector<double> x(n);
+        for (auto& v : x) v = rng.normal();
+        sum += blocked_mean(x, w).error;
+    }
+    const double mean_ratio = sum / 400 * std::sqrt(static_cast<double>(n));
+    CHECK(mean_ratio == Approx(1.09).margin(0.04));
 }
 
 TEST_CASE("blocking: an AR(1) series gets the correlated error, not the naive one", "[blocking]") {
@@ -61,7 +82,8 @@ TEST_CASE("blocking: an AR(1) series gets the correlated error, not the naive on
         CHECK(e.block_length >= 16);  // blocks longer than the correlation time (~19 samples)
     }
     INFO("exact " << exact << " naive " << naive << " blocked " << sum / 30);
-    CHECK(sum / 30 == Approx(exact).epsilon(0.1));
+    CHECK(sum / 30 >= 0.95 * exact);
+    CHECK(sum / 30 <= 1.25 * exact);
     CHECK(plateaus >= 25);
 }
 
@@ -92,7 +114,8 @@ TEST_CASE("blocking: the jackknife carries a nonlinear estimator (a ratio of mea
         sum += e.error;
     }
     const double exact = 0.5 * std::sqrt(0.25 + 0.0625) / std::sqrt(static_cast<double>(n));
-    CHECK(sum / 40 == Approx(exact).epsilon(0.05));
+    CHECK(sum / 40 >= exact);
+    CHECK(sum / 40 <= 1.25 * exact);
 }
 
 TEST_CASE("stationarity: halves agree for a stationary series and not across a step", "[blocking]") {

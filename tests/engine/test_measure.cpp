@@ -306,7 +306,8 @@ TEST_CASE("streamed statistics against the exact per-sample computation and the 
         return static_cast<double>(std::upper_bound(sorted.begin(), sorted.end(), x * (1 + edge_window)) -
                                    std::lower_bound(sorted.begin(), sorted.end(), x * (1 - edge_window)));
     };
-    double worst = 0, worst_closed = 0;
+    double worst = 0, worst_closed = 0, error_ratio_sum = 0;
+    int error_bins = 0;
     for (int k = 0; k < mc.bins.count; ++k) {
         const double a = mc.bins.edge(k), b = mc.bins.edge(k + 1), w = b - a;
         const double tol = (near(a) + near(b)) / (nonzero * w) + 1e-12;
@@ -318,12 +319,23 @@ TEST_CASE("streamed statistics against the exact per-sample computation and the 
             const double sigma = std::sqrt(exact.count[k]) / (nonzero * w);
             CHECK(std::fabs(res.p_all.density[k] - closed) < 5 * sigma + 2e-3 * closed);
             worst_closed = std::max(worst_closed, std::fabs(res.p_all.density[k] - closed) / sigma);
-            // Independent samples: the blocked error is the counting error (within its own spread).
-            if (exact.count[k] >= 1000) CHECK(res.p_all.error[k] == Approx(sigma).epsilon(0.4));
+            // Independent samples: the blocked error is the counting error, from above (the largest
+            // level of the blocking curve, observe/blocking.h): within its own spread per bin, and
+            // on average over the bins between the counting error and a quarter above it.
+            if (exact.count[k] >= 1000) {
+                CHECK(res.p_all.error[k] / sigma >= 0.6);
+                CHECK(res.p_all.error[k] / sigma <= 1.8);
+                error_ratio_sum += res.p_all.error[k] / sigma;
+                ++error_bins;
+            }
         }
     }
     INFO("largest count difference " << worst << ", largest |P - closed form| / sigma " << worst_closed);
     CHECK(worst <= 20);
+    REQUIRE(error_bins >= 10);
+    INFO("mean blocked error / counting error over " << error_bins << " bins: " << error_ratio_sum / error_bins);
+    CHECK(error_ratio_sum / error_bins >= 0.95);
+    CHECK(error_ratio_sum / error_bins <= 1.25);
     // The ratio: P(I_peak) at [0, 0.02) (the largest density above I_min), P(I_min) on [0.005, 0.01).
     const Ratio r = ratio_peak_min(i, mc.i_min);
     const double tol = r.value * ((near(0.005) + near(0.01)) / (r.p_min * nonzero * 0.005) +
