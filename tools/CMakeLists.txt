@@ -15,7 +15,8 @@ find_package(nlohmann_json 3 REQUIRED)
 
 add_library(impulse_run STATIC
     run/simulate.cpp run/run_state.cpp run/output.cpp run/results_io.cpp run/trajectory.cpp
-    run/sweep.cpp run/scene_file.cpp run/interrupt.cpp run/figures.cpp)
+    run/sweep.cpp run/scene_file.cpp run/interrupt.cpp run/figures.cpp
+    run/stage.cpp run/stage_measure.cpp run/stage_frames.cpp)
 target_include_directories(impulse_run PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(impulse_run PUBLIC impulse_engine impulse_render CLI11::CLI11)
 

@@ -6,6 +6,8 @@
 #include <random>
 #include <unistd.h>
 
+#include "scene_keys.h"
+
 namespace impulse::cli {
 
 MeasureConfig measure_config(const SceneDef& s) {
@@ -117,6 +119,63 @@ std::string movie_part_name(std::int32_t k) {
     char b[32];
     std::snprintf(b, sizeof b, "movie.part%03d.mp4", static_cast<int>(k));
     return b;
+}
+
+// The resolved scene as written beside the results.
+std::string resolved_toml(const SceneDef& scene) {
+    return "# impulse: every parameter of this run as used; `impulse run` on this file reproduces it.\n" +
+           scene_to_toml(scene);
+}
+
+static std::string read_small_file(const std::filesystem::path& p, bool& ok) {
+    std::error_code ec;
+    ok = false;
+    if (!std::filesystem::is_regular_file(p, ec) || std::filesystem::file_size(p, ec) > (1u << 20) || ec) return {};
+    std::ifstream in(p, std::ios::binary);
+    std::string s((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    ok = !in.bad();
+    return s;
+}
+
+// A checkpoint resumes only in the folder of the run that wrote it: the folder's run.id, its
+// scene.resolved.toml (the scene and seed) and its movie parts must be what the checkpoint says.
+std::string check_run_folder(const std::filesystem::path& dir, const SceneDef& scene, const RunProgress& p) {
+    const std::string where = (dir / "checkpoint.bin").string() + ": ";
+    bool ok = false;
+    std::string id = read_small_file(dir / kRunIdFile, ok);
+    while (!id.empty() && (id.back() == '\n' || id.back() == '\r')) id.pop_back();
+    if (!ok)
+        return where + "this folder has no " + kRunIdFile + ": the checkpoint is not of a run made here";
+    if (id != run_id_text(p.run_id))
+        return where + "written by run " + run_id_text(p.run_id) + ", but this folder holds run " +
+               (id.size() == 16 ? id : std::string("(unreadable run.id)")) +
+               ": a checkpoint resumes only in the folder of its own run";
+    if (read_small_file(dir / "scene.resolved.toml", ok) != resolved_toml(scene) || !ok)
+        return where + "its scene (size, seed or another key) differs from this folder's scene.resolved.toml: "
+                       "not this folder's run";
+    for (std::size_t k = 0; k < p.parts.size(); ++k) {
+        const PartDigest d = file_digest(dir / movie_part_name(static_cast<std::int32_t>(k)));
+        if (d.size != p.parts[k].size || d.hash != p.parts[k].hash)
+            return where + movie_part_name(static_cast<std::int32_t>(k)) +
+                   " is missing or not the part this run wrote: the movie cannot be resumed";
+    }
+    return {};
+}
+
+// A reserve of disk space for summary.json, taken before the run and given back just before the
+// summary is written: a disk that filled up during the run still takes the summary.
+constexpr std::size_t kSummaryReserve = 64 << 10;
+
+void take_reserve(const std::filesystem::path& dir) {
+    std::error_code ec;
+    {
+        std::ofstream f(dir / kReserveFile, std::ios::binary | std::ios::trunc);
+        const std::string zeros(kSummaryReserve, '\0');
+        f.write(zeros.data(), static_cast<std::streamsize>(zeros.size()));
+        f.flush();
+        if (f) return;
+    }
+    std::filesystem::remove(dir / kReserveFile, ec);  // best effort: no reserve, then
 }
 
 }  // namespace impulse::cli

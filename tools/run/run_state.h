@@ -75,4 +75,18 @@ std::string run_id_text(std::uint64_t id);
 
 std::string movie_part_name(std::int32_t k);
 
+// The resolved scene as written beside the results (scene.resolved.toml).
+std::string resolved_toml(const SceneDef& scene);
+
+// A checkpoint resumes only in the folder of the run that wrote it: the folder's run.id, its
+// scene.resolved.toml (the scene and seed) and its movie parts must be what the checkpoint says.
+// Returns an error message, empty when the folder is the checkpoint's.
+std::string check_run_folder(const std::filesystem::path& dir, const SceneDef& scene, const RunProgress& p);
+
+// A reserve of disk space for summary.json, taken before the run and given back (the file
+// removed) just before the summary is written: a disk that filled up during the run still takes
+// the summary.
+inline constexpr const char* kReserveFile = ".summary.reserve";
+void take_reserve(const std::filesystem::path& dir);
+
 }  // namespace impulse::cli

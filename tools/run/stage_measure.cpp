@@ -1,0 +1,142 @@
+#include "run/stages.h"
+
+#include <cmath>
+#include <cstdio>
+
+namespace impulse::cli {
+
+// CSV of one or more histograms sharing bins: a header row, then one row per bin.
+std::string histogram_csv(const std::string& x_name, const std::vector<std::string>& names,
+                          const std::vector<const Histogram*>& h) {
+    std::string out = x_name;
+    for (const auto& n : names) out += ",count_" + n + ",p_" + n + ",err_" + n;
+    out += "\n";
+    const std::size_t bins = h.front()->centre.size();
+    for (std::size_t k = 0; k < bins; ++k) {
+        out += format_double(h.front()->centre[k]);
+        for (const Histogram* x : h) {
+            const bool have = k < x->count.size();
+            out += "," + (have ? format_double(x->count[k]) : std::string("0")) + "," +
+                   (have ? format_double(x->density[k]) : std::string("0")) + "," +
+                   (have ? format_double(x->error[k]) : std::string("0"));
+        }
+        out += "\n";
+    }
+    return out;
+}
+
+// impulse.csv, impulse_wall.csv, velocity.csv, clusters.csv and the summary keys.
+// A file that cannot be written (a full disk) does not stop the others: the first failure goes
+// into `error`.
+void write_measurements(const MeasureResults& m, const SceneDef& scene,
+                        const std::filesystem::path& out, Json& s, std::string& error) {
+    auto write_file = [&](const std::filesystem::path& path, const std::string& content) {
+        try {
+            write_file_atomic(path, content);
+        } catch (const std::exception& e) {
+            if (error.empty()) error = e.what();
+        }
+    };
+    if (scene.analysis.impulses) {
+        if (!m.p_all.centre.empty())
+            write_file(out / "impulse.csv",
+                              histogram_csv("i", {"all", "frequent", "rare", "mixed"},
+                                            {&m.p_all, &m.p_frequent, &m.p_rare, &m.p_mixed}));
+        if (!m.p_wall.centre.empty())
+            write_file(out / "impulse_wall.csv", histogram_csv("i", {"wall"}, {&m.p_wall}));
+        if (!m.p_every.centre.empty())
+            write_file(out / "impulse_every.csv", histogram_csv("i", {"every"}, {&m.p_every}));
+        if (!m.speed_all.centre.empty())
+            write_file(out / "velocity.csv",
+                              histogram_csv("v", {"all", "rare_on_frequent"},
+                                            {&m.speed_all, &m.speed_rare_on_frequent}));
+        s.add("mean_impulse", m.mean_impulse)
+            .add("mean_impulse_error", m.mean_impulse_error)
+            .add("impulse_collisions", m.disk_collisions)
+            .add("zero_impulses", m.zero_impulses)
+            .add("ratio_peak_min", m.ratio.value)
+            .add("ratio_error", m.ratio.error)
+            .add("ratio_error_converged", m.ratio.error_plateau)
+            .add("ratio_error_block", m.ratio.error_block)
+            .add("i_peak", m.ratio.i_peak)
+            .add("small_impulse_slope", m.small_slope)
+            .add("small_impulse_slope_error", m.small_slope_error)
+            .add("ratio_peak_min_frequent", m.ratio_frequent.value)
+            .add("ratio_peak_min_rare", m.ratio_rare.value)
+            .add("mean_wall_impulse", m.mean_wall_impulse)
+            .add("mean_approach_speed", m.mean_speed);
+        Json below;
+        const char* names[4] = {"1e-3", "1e-6", "1e-9", "1e-12"};
+        for (int k = 0; k < 4; ++k) below.add(names[k], m.fraction_below[k]);
+        s.add("impulse_fraction_below", below);
+        Json fit;
+        fit.add("v0", m.fit_v0).add("s", m.fit_s).add("v_star", m.fit_v_star)
+            .add("data", m.fit_on_rare_on_frequent ? "rare_on_frequent" : "all");
+        s.add("speed_fit", fit);
+    }
+    s.add("tau_bar", m.tau_bar).add("frequent_fraction", m.frequent_fraction);
+    if (scene.analysis.clusters) {
+        std::string csv = "s,count,p\n";
+        double n = 0;
+        for (std::size_t k = 1; k < m.cluster_count.size(); ++k) n += static_cast<double>(m.cluster_count[k]);
+        for (std::size_t k = 1; k < m.cluster_count.size(); ++k)
+            csv += std::to_string(k) + "," + std::to_string(m.cluster_count[k]) + "," +
+                   format_double(n > 0 ? static_cast<double>(m.cluster_count[k]) / n : 0.0) + "\n";
+        write_file(out / "clusters.csv", csv);
+        s.add("mean_cluster_size", m.mean_cluster)
+            .add("s_max", m.s_max)
+            .add("s_max_error", m.s_max_error)
+            .add("s_max_error_converged", m.s_max_error_plateau)
+            .add("cluster_aspect", m.cluster_aspect)
+            .add("aspect_clusters", m.aspect_clusters);
+    }
+}
+
+// The run's own stationarity check: first against second half of the measured run for v_f, <I>,
+// the ratio and S_max, each half with its own blocked error. |z| above kStationarityZ for any of
+// them marks the run as not stationary: a transient was measured. With four quantities at
+// |z| < 3, a stationary run raises a false alarm about once in a hundred runs.
+extern const double kStationarityZ = 3.0;
+extern const std::int64_t kStationarityWindows = 100;
+
+Json stationarity_json(const FlowObserver* flow, const MeasureResults* m, std::string& unsteady) {
+    Json j;
+    auto item = [&](const char* name, const HalfComparison& h) {
+        if (h.first.error <= 0 || h.second.error <= 0) return;  // too short to compare
+        Json x;
+        x.add("first_half", h.first.value)
+            .add("first_half_error", h.first.error)
+            .add("second_half", h.second.value)
+            .add("second_half_error", h.second.error)
+            .add("z", h.z);
+        j.add(name, x);
+        if (std::fabs(h.z) > kStationarityZ) {
+            char b[160];
+            std::snprintf(b, sizeof b, "%s%s %.4g -> %.4g, z = %+.1f", unsteady.empty() ? "" : "; ", name,
+                          h.first.value, h.second.value, h.z);
+            unsteady += b;
+        }
+    };
+    j.add("threshold_z", kStationarityZ);
+    if (flow) item("flow_velocity", flow->flow_velocity_halves());
+    if (m) {
+        item("mean_impulse", m->mean_impulse_halves);
+        item("ratio_peak_min", m->ratio_halves);
+        item("s_max", m->s_max_halves);
+    }
+    return j;
+}
+
+std::string plot_title(const SceneDef& scene) {
+    char buf[160];
+    if (scene.scene.kind == SceneKind::Hopper)
+        std::snprintf(buf, sizeof buf, "hopper opening %.4g d, μ = %.3g, p = %.3g", scene.hopper.opening,
+                      scene.physics.restitution, scene.hopper.sieve_reflect);
+    else
+        std::snprintf(buf, sizeof buf, "box N = %lld, η = %.3g, μ = %.3g",
+                      static_cast<long long>(scene.particles.count), scene.particles.packing_fraction,
+                      scene.physics.restitution);
+    return buf;
+}
+
+}  // namespace impulse::cli
