@@ -1,46 +1,176 @@
 #include "run/simulate.h"
 
 #include <chrono>
-#include <cmath>
-#include <cstdio>
-#include <sstream>
+#include <fstream>
 #include <iostream>
 #include <memory>
-#include <optional>
-#include <fstream>
 
 #include "check.h"
+#include "checkpoint.h"
 #include "engine.h"
 #include "observe/energy_watchdog.h"
-#include "observe/flow.h"
-#include "observe/measurements.h"
-#include "observe/virial.h"
-#include "run/output.h"
 #include "run/interrupt.h"
+#include "run/output.h"
 #include "run/progress.h"
-#include "run/trajectory.h"
-#include "run/figures.h"
-#include "frame_sink.h"
-#include "video.h"
-#include "checkpoint.h"
-#include "observe/snapshots.h"
 #include "run/run_state.h"
-#include "run/stages.h"
+#include "run/stage.h"
 #include "scene_keys.h"
 
 namespace impulse::cli {
 
+namespace {
+
+// Continues from the checkpoint's bytes (engine, observers, progress), once the folder is found
+// to be that run's. Returns an error message, empty on success.
+std::string resume(const SimulateOptions& opt, const RunContext& ctx, const Pipeline& pipe) {
+    try {
+        CheckpointReader in(opt.resume);
+        read_checkpoint_state(in, ctx.scene, ctx.scene.output.movie, ctx.progress, ctx.engine, pipe.observers());
+    } catch (const CheckpointError& e) {
+        return (opt.out / "checkpoint.bin").string() + ": " + e.what();
+    }
+    return check_run_folder(opt.out, ctx.scene, ctx.progress);
+}
+
+// The folder's own files, written before the run. Throws on failure.
+void prepare_folder(const RunContext& ctx, bool resuming) {
+    // A new run that makes checkpoints gets its identity, which its checkpoints carry.
+    if (!resuming && ctx.progress.checkpoint_every > 0) {
+        ctx.progress.run_id = new_run_id();
+        write_file_atomic(ctx.out / kRunIdFile, run_id_text(ctx.progress.run_id) + "\n");
+    }
+    if (!resuming) write_file_atomic(ctx.out / "scene.resolved.toml", resolved_toml(ctx.scene));
+}
+
+// The event loop, in chunks of whole windows (so the split into progress chunks never changes a
+// result): the discard, then the measured run with the observers. Between chunks: the energy
+// watchdog, the progress line and the checkpoints. Sets the end's error, signal and sim_seconds.
+void run_events(const RunContext& ctx, Pipeline& pipe, bool progress_line, RunEnd& end) {
+    const SceneDef& scene = ctx.scene;
+    Engine& eng = ctx.engine;
+    RunProgress& st = ctx.progress;
+    const std::int64_t checkpoint_every = st.checkpoint_every;
+    std::int64_t next_checkpoint = checkpoint_every > 0 ? (st.done / checkpoint_every + 1) * checkpoint_every : -1;
+    // Writes checkpoint.bin at a chunk boundary, each stage's output brought to a resumable state.
+    auto write_checkpoint = [&] {
+        pipe.before_checkpoint(ctx);
+        write_file_atomic(ctx.out / "checkpoint.bin", checkpoint_bytes(scene_to_toml(scene), st, eng, pipe.observers()));
+        pipe.after_checkpoint(ctx);
+    };
+    const std::int64_t chunk = scene.analysis.window * 100;
+    Progress progress(progress_line, "[run]", scene.run.events);
+    const auto t_sim = std::chrono::steady_clock::now();
+    // The energy watchdog, where nothing is re-injected (engine/observe/energy_watchdog.h).
+    const bool injects = scene.scene.kind == SceneKind::Hopper && scene.hopper.sieve_reflect < 1;
+    EnergyWatchdog watchdog(st.energy, dissipative(scene),
+                            static_cast<double>(eng.size()) * scene.particles.mass * scene.particles.diameter *
+                                scene.physics.gravity);
+    auto check_energy = [&] {
+        if (injects) return;
+        watchdog.check(eng.kinetic_energy() + eng.potential_energy(), eng.kinetic_energy(), eng.time(),
+                       eng.counts().collisions());
+        st.energy = watchdog.energy();
+    };
+    try {
+        auto after_chunk = [&] {
+            check_energy();
+            progress.update(st.done, eng.time());
+            if (next_checkpoint > 0 && st.done >= next_checkpoint && st.done < scene.run.events && !interrupt_signal()) {
+                write_checkpoint();
+                while (next_checkpoint <= st.done) next_checkpoint += checkpoint_every;
+            }
+        };
+        // The discard: whole chunks up to run.discard, then window by window until the time and
+        // replacement criteria are met too (a window is the finest step that leaves results
+        // unchanged by where the steps fall).
+        auto discarding = [&] {
+            return !discard_complete(scene.run, disks_leave(scene), st.done, eng.time(), eng.counts().sieve_exit, eng.size());
+        };
+        while (st.discarded < 0 && discarding() && st.done < scene.run.events && !interrupt_signal()) {
+            const std::int64_t n = st.done < scene.run.discard ? std::min(chunk, scene.run.discard - st.done)
+                                                               : scene.analysis.window;
+            eng.run(n);
+            st.done += n;
+            after_chunk();
+        }
+        if (st.discarded < 0 && !interrupt_signal()) {
+            if (discarding())
+                throw InvariantError("the discard (run.discard, discard_time, discard_replacements) was not over after "
+                                     "all run.events = " + std::to_string(scene.run.events) +
+                                     " collisions, at simulated time " + format_double(eng.time()) +
+                                     ": nothing was measured; raise run.events");
+            st.discarded = st.done;
+        }
+        while (st.done < scene.run.events && !interrupt_signal()) {
+            const std::int64_t n = std::min(chunk, scene.run.events - st.done);
+            eng.run(n, pipe.observers());
+            st.done += n;
+            after_chunk();
+        }
+    } catch (const InvariantError& e) {  // StallError included
+        end.error = e.what();
+    } catch (const std::exception& e) {  // a checkpoint or movie part that cannot be written
+        end.error = e.what();
+    }
+    end.signal = interrupt_signal();
+    progress.finish();
+    end.sim_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_sim).count();
+}
+
+// summary.json, its status first and decided last (after every output was written, `fields`
+// holding the stages' fields), into the space reserved for it; then the checkpoint's clean-up
+// and the exit code.
+int end_run(const RunContext& ctx, const RunEnd& end, const Json& fields) {
+    const std::string& error = end.error;
+    const int signal = end.signal;
+    Json summary;
+    summary.add("completed", error.empty() && signal == 0);
+    if (!error.empty()) summary.add("error", error);
+    summary.add("interrupted", signal != 0);
+    if (signal != 0) summary.add("signal", signal);
+    summary.append(fields);
+    std::error_code ec;
+    std::filesystem::remove(ctx.out / kReserveFile, ec);
+    std::string summary_error;
+    try {
+        write_file_atomic(ctx.out / "summary.json", summary.str() + "\n");
+    } catch (const std::exception& e) {
+        summary_error = e.what();
+    }
+    // A finished run needs its checkpoint no more; an interrupted one resumes from it.
+    if (error.empty() && summary_error.empty() && signal == 0 && ctx.progress.checkpoint_every > 0) {
+        std::filesystem::remove(ctx.out / "checkpoint.bin", ec);
+        std::filesystem::remove(ctx.out / kRunIdFile, ec);
+    }
+    if (!error.empty() || !summary_error.empty()) {
+        std::cerr << "impulse: " << (error.empty() ? summary_error : error);
+        if (summary_error.empty()) std::cerr << " (partial results in " << ctx.out.string() << ")\n";
+        else if (!error.empty()) std::cerr << "; and no summary: " << summary_error << "\n";
+        else std::cerr << "\n";
+        return 1;
+    }
+    if (signal != 0) {
+        std::cerr << "impulse: interrupted by signal " << signal << " after " << ctx.engine.counts().collisions()
+                  << " events; results so far in " << ctx.out.string() << "\n";
+        return 128 + signal;
+    }
+    return 0;
+}
+
+}  // namespace
+
+// The driver: build (engine and pipeline), resume, set up the stages, loop, finish.
 int simulate(const SceneDef& scene, const SimulateOptions& opt) {
-    const auto t_start = std::chrono::steady_clock::now();
+    RunEnd end;
+    end.start = std::chrono::steady_clock::now();
     // First of all: a signal during set-up (the GL context and the encoder take a while,
     // under the sanitizers most of a second) must still end in a summary marked interrupted.
     install_interrupt_handlers();
     // Everything that can refuse the run is checked before the output folder is created or
     // anything in it is touched: the scene, the options, and a checkpoint to resume from.
     const bool resuming = !opt.resume.empty();
-    if ((opt.checkpoint_every > 0 || resuming) && scene.output.trajectory != "none") {
-        std::cerr << "impulse: output.trajectory cannot be combined with checkpoints yet (the "
-                     "trajectory file is not resumable)\n";
+    if (auto err = Pipeline::refuse(scene, opt); !err.empty()) {
+        std::cerr << "impulse: " << err << "\n";
         return 2;
     }
     std::unique_ptr<Engine> engine;
@@ -50,37 +180,13 @@ int simulate(const SceneDef& scene, const SimulateOptions& opt) {
         std::cerr << "impulse: " << f.error.message() << "\n";
         return 2;
     }
-    Engine& eng = *engine;
-    // Snapshots only when something consumes them (what a scene does not ask for costs nothing):
-    // the renderer (movie, frames) and the trajectory writer, each through its own bounded queue.
-    BoundedQueue<Snapshot> frame_queue(16), trajectory_queue(16);
-    std::vector<BoundedQueue<Snapshot>*> queues;
-    const bool renders = scene.output.movie || scene.output.frames;
-    if (renders) queues.push_back(&frame_queue);
-    if (scene.output.trajectory == "xyz") queues.push_back(&trajectory_queue);
-    RunObservers obs = make_observers(scene, eng, queues);
-    std::vector<Observer*>& observers = obs.list;
-    FlowObserver* flow = obs.flow.get();
-    VirialObserver* virial = obs.virial.get();
-    Measurements* measure = obs.measure.get();
-    SnapshotObserver* snapper = obs.snapper.get();
-
-    // With checkpoints the movie is made in parts, one per checkpoint interval, joined at the end:
-    // a resumed run then rebuilds exactly the parts an uninterrupted one makes. The interval is
-    // part of the run (it splits the movie): a resumed run keeps its own.
-    RunProgress progress_state;
-    RunProgress& st = progress_state;
-    st.checkpoint_every = opt.checkpoint_every;
-    st.energy = eng.kinetic_energy() + eng.potential_energy();
+    Pipeline pipe = assemble_pipeline(scene, *engine);
+    RunProgress progress;
+    progress.checkpoint_every = opt.checkpoint_every;  // a resumed run keeps its own
+    progress.energy = engine->kinetic_energy() + engine->potential_energy();
+    const RunContext ctx{scene, opt.out, *engine, progress};
     if (resuming) {
-        try {
-            CheckpointReader in(opt.resume);
-            read_checkpoint_state(in, scene, scene.output.movie, st, eng, observers);
-        } catch (const CheckpointError& e) {
-            std::cerr << "impulse: " << (opt.out / "checkpoint.bin").string() << ": " << e.what() << "\n";
-            return 2;
-        }
-        if (auto err = check_run_folder(opt.out, scene, st); !err.empty()) {
+        if (auto err = resume(opt, ctx, pipe); !err.empty()) {
             std::cerr << "impulse: " << err << "\n";
             return 2;
         }
@@ -89,285 +195,25 @@ int simulate(const SceneDef& scene, const SimulateOptions& opt) {
         std::cerr << "impulse: " << err << "\n";
         return 2;
     }
-    const std::int64_t checkpoint_every = st.checkpoint_every;
-    std::int64_t& done = st.done;
-    std::int64_t& discarded = st.discarded;
-    double& energy = st.energy;
-    std::int64_t& frames_before = st.frames_before;
-    std::int64_t& pngs_before = st.pngs_before;
-    std::int32_t& movie_part = st.movie_part;
-    std::int64_t snapshot_waits = 0;
-    const bool movie_parts = scene.output.movie && checkpoint_every > 0;
     try {
-        // A new run that makes checkpoints gets its identity, which its checkpoints carry.
-        if (!resuming && checkpoint_every > 0) {
-            st.run_id = new_run_id();
-            write_file_atomic(opt.out / kRunIdFile, run_id_text(st.run_id) + "\n");
-        }
-        if (!resuming) write_file_atomic(opt.out / "scene.resolved.toml", resolved_toml(scene));
+        prepare_folder(ctx, resuming);
     } catch (const std::exception& e) {
         std::cerr << "impulse: " << e.what() << "\n";
         return 1;
     }
     take_reserve(opt.out);
-
-    std::unique_ptr<render::FrameSink> sink;
-    auto start_sink = [&] {
-        render::SinkOptions so;
-        so.style = frame_style(scene.output);
-        if (scene.output.movie) so.movie = opt.out / (movie_parts ? movie_part_name(movie_part) : "movie.mp4");
-        if (scene.output.frames) so.frames_dir = opt.out / "frames";
-        so.frame_every = static_cast<int>(scene.output.frame_every);
-        so.first_index = frames_before;
-        so.video.fps = static_cast<int>(scene.output.fps);
-        so.video.preset = scene.output.video_preset.c_str();  // scene outlives the sink
-        so.video.crf = static_cast<int>(scene.output.video_crf);
-        frame_queue.reopen();
-        sink = std::make_unique<render::FrameSink>(scene_view(scene, eng.geometry()), so, frame_queue);
-    };
-    int frame_width = 0, frame_height = 0;
-    double render_seconds = 0;
-    // Finishes the current sink (all frames written, the movie part closed) and counts what it
-    // did, once (the sink is gone afterwards). Returns an error.
-    auto finish_sink = [&]() -> std::string {
-        if (!sink) return {};
-        std::string err = sink->finish();
-        frames_before += sink->frames();
-        pngs_before += sink->png_frames();
-        snapshot_waits += frame_queue.waits();
-        render_seconds += sink->render_seconds();
-        frame_width = sink->width();
-        frame_height = sink->height();
-        sink.reset();
-        return err;
-    };
-    if (renders) {
-        try {
-            start_sink();
-        } catch (const std::exception& e) {
-            std::error_code ec;
-            std::filesystem::remove(opt.out / kReserveFile, ec);
-            std::cerr << "impulse: cannot render frames: " << e.what()
-                      << " (set output.movie = false and output.frames = false to run without)\n";
-            return 1;
-        }
-    }
-    std::unique_ptr<TrajectoryWriter> trajectory;
-    if (scene.output.trajectory == "xyz")
-        trajectory = std::make_unique<TrajectoryWriter>(opt.out / "trajectory.xyz", eng.geometry(),
-                                                        trajectory_queue);
-    // Writes checkpoint.bin at a chunk boundary: the render pipeline is drained first (frames
-    // written, the movie part closed, its digest taken) and a new part started after.
-    auto write_checkpoint = [&] {
-        const bool had_sink = sink != nullptr;
-        if (auto err = finish_sink(); !err.empty()) throw InvariantError("rendering: " + err);
-        if (had_sink) {
-            if (movie_parts) st.parts.push_back(file_digest(opt.out / movie_part_name(movie_part)));
-            ++movie_part;
-        }
-        write_file_atomic(opt.out / "checkpoint.bin", checkpoint_bytes(scene_to_toml(scene), st, eng, observers));
-        if (renders) start_sink();
-    };
-    std::int64_t next_checkpoint = checkpoint_every > 0 ? (done / checkpoint_every + 1) * checkpoint_every : -1;
-
-    // Chunks of whole windows, so the split into progress chunks never changes a result.
-    const std::int64_t chunk = scene.analysis.window * 100;
-    std::string error;
-    Progress progress(opt.progress, "[run]", scene.run.events);
-    const auto t_sim = std::chrono::steady_clock::now();
-    // The energy watchdog, where nothing is re-injected (engine/observe/energy_watchdog.h).
-    const bool injects = scene.scene.kind == SceneKind::Hopper && scene.hopper.sieve_reflect < 1;
-    EnergyWatchdog watchdog(energy, dissipative(scene),
-                            static_cast<double>(eng.size()) * scene.particles.mass * scene.particles.diameter *
-                                scene.physics.gravity);
-    auto check_energy = [&] {
-        if (injects) return;
-        watchdog.check(eng.kinetic_energy() + eng.potential_energy(), eng.kinetic_energy(), eng.time(),
-                       eng.counts().collisions());
-        energy = watchdog.energy();
-    };
-    try {
-        auto after_chunk = [&] {
-            check_energy();
-            progress.update(done, eng.time());
-            if (next_checkpoint > 0 && done >= next_checkpoint && done < scene.run.events && !interrupt_signal()) {
-                write_checkpoint();
-                while (next_checkpoint <= done) next_checkpoint += checkpoint_every;
-            }
-        };
-        // The discard: whole chunks up to run.discard, then window by window until the time and
-        // replacement criteria are met too (a window is the finest step that leaves results
-        // unchanged by where the steps fall).
-        auto discarding = [&] {
-            return !discard_complete(scene.run, disks_leave(scene), done, eng.time(), eng.counts().sieve_exit, eng.size());
-        };
-        while (discarded < 0 && discarding() && done < scene.run.events && !interrupt_signal()) {
-            const std::int64_t n = done < scene.run.discard ? std::min(chunk, scene.run.discard - done)
-                                                            : scene.analysis.window;
-            eng.run(n);
-            done += n;
-            after_chunk();
-        }
-        if (discarded < 0 && !interrupt_signal()) {
-            if (discarding())
-                throw InvariantError("the discard (run.discard, discard_time, discard_replacements) was not over after "
-                                     "all run.events = " + std::to_string(scene.run.events) +
-                                     " collisions, at simulated time " + format_double(eng.time()) +
-                                     ": nothing was measured; raise run.events");
-            discarded = done;
-        }
-        while (done < scene.run.events && !interrupt_signal()) {
-            const std::int64_t n = std::min(chunk, scene.run.events - done);
-            eng.run(n, observers);
-            done += n;
-            after_chunk();
-        }
-    } catch (const InvariantError& e) {  // StallError included
-        error = e.what();
-    } catch (const std::exception& e) {  // a checkpoint or movie part that cannot be written
-        error = e.what();
-    }
-    const int signal = interrupt_signal();
-    progress.finish();
-    const double sim_seconds =
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - t_sim).count();
-
-    const EventCounts& c = eng.counts();
-    const std::int64_t collisions = c.collisions();
-    // Every output after the run is written even when one fails (a full disk, a file size
-    // limit): the first failure becomes the run's error, and summary.json, written last into the
-    // space reserved for it, says so.
-    auto attempt = [&](const char* what, auto&& f) {
-        try {
-            f();
-        } catch (const std::exception& e) {
-            if (error.empty()) error = std::string(what) + e.what();
-        }
-    };
-    Json s;  // the summary's fields after the status ones (completed, error, interrupted, signal)
-    s
-        .add("events", collisions)
-        .add("discarded_events", discarded < 0 ? collisions : discarded)
-        .add("sim_time", eng.time())
-        .add("wall_seconds",
-             std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count())
-        .add("events_per_second", sim_seconds > 0 ? static_cast<double>(collisions) / sim_seconds : 0.0)
-        .add("seed", scene.run.seed)
-        .add("effects", eng.effects())
-        .add("counts", counts_json(c))
-        .add("regularised_fraction",
-             collisions > 0 ? static_cast<double>(c.regularised) / static_cast<double>(collisions) : 0.0);
-    if (flow) {
-        const BlockedEstimate v = flow->flow_velocity();
-        s.add("flow_velocity", v.value)
-            .add("flow_velocity_error", v.error)
-            .add("flow_velocity_error_converged", v.plateau)
-            .add("flow_velocity_error_block", v.block_length * scene.analysis.window)
-            .add("discharge_rate", flow->discharge_rate());
-    }
-    if (virial) {
-        const BlockedEstimate z = virial->compressibility();
-        s.add("compressibility", z.value)
-            .add("compressibility_error", z.error)
-            .add("collision_rate", virial->collision_rate())
-            .add("virial_mean_impulse", virial->mean_impulse());
-    }
-    std::optional<MeasureResults> measured;
-    if (measure) {
-        measured = measure->results();
-        write_measurements(*measured, scene, opt.out, s, error);
-    }
-    // Tested where a steady state is the point (a hopper flow, an elastic box; not a cooling
-    // box) and the measured run has at least kStationarityWindows windows.
-    const std::int64_t measured_windows = (collisions - (discarded < 0 ? collisions : discarded)) / scene.analysis.window;
-    const bool steady_scene = scene.scene.kind == SceneKind::Hopper || !dissipative(scene);
-    if ((flow || measure) && steady_scene && measured_windows >= kStationarityWindows) {
-        std::string unsteady;
-        s.add("stationarity", stationarity_json(flow, measured ? &*measured : nullptr, unsteady));
-        s.add("stationary", unsteady.empty());
-        if (!unsteady.empty() && error.empty() && signal == 0)
-            std::cerr << "impulse: warning: the measured run is not stationary (first against second half: "
-                      << unsteady << "); discard more (run.discard_replacements) or run longer\n";
-    }
-    if (snapper) s.add("snapshots", snapper->taken());
-    if (renders) {
-        if (auto err = finish_sink(); !err.empty() && error.empty()) error = "rendering: " + err;
-        if (movie_parts && error.empty()) {
-            std::vector<std::filesystem::path> parts;
-            for (std::int32_t k = 0; k <= movie_part; ++k) parts.push_back(opt.out / movie_part_name(k));
-            try {
-                render::concat_movies(parts, opt.out / "movie.mp4");
-                if (signal == 0)
-                    for (const auto& part : parts) std::filesystem::remove(part);
-            } catch (const std::exception& e) {
-                error = std::string("joining the movie parts: ") + e.what();
-            }
-        }
-        s.add("frames", frames_before)
-            .add("frame_width", frame_width)
-            .add("frame_height", frame_height)
-            .add("snapshot_waits", snapshot_waits)
-            .add("render_seconds", render_seconds);
-        if (scene.output.movie) s.add("movie", "movie.mp4");
-        if (scene.output.frames) s.add("png_frames", pngs_before);
-    } else {
-        s.add("frames", std::int64_t{0});
-    }
-    if (trajectory) {
-        if (auto err = trajectory->finish(); !err.empty() && error.empty()) error = err;
-        s.add("trajectory_waits", trajectory_queue.waits()).add("trajectory", "trajectory.xyz");
-    }
-    if (measure && scene.output.plots) {
-        const MeasureResults& m = *measured;
-        std::vector<std::pair<render::PlotSpec, std::filesystem::path>> plots;
-        attempt("plots: ", [&] {
-            if (scene.analysis.impulses && !m.p_all.centre.empty() && m.disk_collisions > 0)
-                plots.emplace_back(impulse_plot(m, scene.analysis.i_min, "P(I), " + plot_title(scene)),
-                                   opt.out / "impulse.png");
-            if (scene.analysis.clusters && m.s_max > 0)
-                plots.emplace_back(cluster_plot(m, "clusters of frequent colliders, " + plot_title(scene)),
-                                   opt.out / "clusters.png");
-            write_plots(plots);
-        });
-    }
-    s.add("max_overlap", std::max(eng.max_overlap(), eng.measure_overlap()))
-        .add("kinetic_energy", eng.kinetic_energy())
-        .add("temperature", eng.temperature())
-        .add("state_hash", hex64(eng.state_hash()));
-    // The status goes first, and is decided last: after every output above was written.
-    Json summary;
-    summary.add("completed", error.empty() && signal == 0);
-    if (!error.empty()) summary.add("error", error);
-    summary.add("interrupted", signal != 0);
-    if (signal != 0) summary.add("signal", signal);
-    summary.append(s);
-    std::error_code ec;
-    std::filesystem::remove(opt.out / kReserveFile, ec);
-    std::string summary_error;
-    try {
-        write_file_atomic(opt.out / "summary.json", summary.str() + "\n");
-    } catch (const std::exception& e) {
-        summary_error = e.what();
-    }
-    // A finished run needs its checkpoint no more; an interrupted one resumes from it.
-    if (error.empty() && summary_error.empty() && signal == 0 && checkpoint_every > 0) {
-        std::filesystem::remove(opt.out / "checkpoint.bin", ec);
-        std::filesystem::remove(opt.out / kRunIdFile, ec);
-    }
-
-    if (!error.empty() || !summary_error.empty()) {
-        std::cerr << "impulse: " << (error.empty() ? summary_error : error);
-        if (summary_error.empty()) std::cerr << " (partial results in " << opt.out.string() << ")\n";
-        else if (!error.empty()) std::cerr << "; and no summary: " << summary_error << "\n";
-        else std::cerr << "\n";
+    if (auto err = pipe.start(ctx); !err.empty()) {
+        std::error_code ec;
+        std::filesystem::remove(opt.out / kReserveFile, ec);
+        std::cerr << "impulse: " << err << "\n";
         return 1;
     }
-    if (signal != 0) {
-        std::cerr << "impulse: interrupted by signal " << signal << " after " << collisions
-                  << " events; results so far in " << opt.out.string() << "\n";
-        return 128 + signal;
-    }
-    return 0;
+    run_events(ctx, pipe, opt.progress, end);
+    // Every output after the run is written even when one fails (a full disk, a file size
+    // limit): the first failure becomes the run's error, and summary.json says so.
+    Json fields;
+    pipe.finish(ctx, end, fields);
+    return end_run(ctx, end, fields);
 }
 
 std::string read_checkpoint(const std::filesystem::path& dir, std::string& scene_toml, std::string& bytes) {

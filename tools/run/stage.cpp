@@ -4,6 +4,85 @@
 
 namespace impulse::cli {
 
+// The one place that maps a scene to stages. Their order is the order they start and finish,
+// so the order of summary.json's fields; the observers are made by make_observers (shared with
+// the checkpoint fuzzer) in the order they observe and are checkpointed.
+Pipeline assemble_pipeline(const SceneDef& scene, const Engine& eng) {
+    Pipeline p;
+    // Snapshots only when something consumes them (what a scene does not ask for costs nothing):
+    // the renderer (movie, frames) and the trajectory writer, each through its own bounded queue.
+    auto frames = std::make_unique<FrameStage>(scene.output.movie || scene.output.frames);
+    std::unique_ptr<TrajectoryStage> trajectory;
+    if (scene.output.trajectory == "xyz") trajectory = std::make_unique<TrajectoryStage>();
+    std::vector<BoundedQueue<Snapshot>*> queues;
+    if (scene.output.movie || scene.output.frames) queues.push_back(&frames->queue());
+    if (trajectory) queues.push_back(&trajectory->queue());
+    p.observers_ = make_observers(scene, eng, queues);
+    const RunObservers& o = p.observers_;
+
+    p.add(std::make_unique<RunStage>());
+    const FlowStage* flow = o.flow ? p.add(std::make_unique<FlowStage>(*o.flow)) : nullptr;
+    if (o.virial) p.add(std::make_unique<VirialStage>(*o.virial));
+    const MeasureStage* measure = o.measure ? p.add(std::make_unique<MeasureStage>(*o.measure)) : nullptr;
+    if (flow || measure) p.add(std::make_unique<StationarityStage>(flow, measure));
+    if (o.snapper) p.add(std::make_unique<SnapshotStage>(*o.snapper));
+    p.add(std::move(frames));
+    if (trajectory) p.add(std::move(trajectory));
+    if (measure && scene.output.plots) p.add(std::make_unique<PlotStage>(*measure));
+    p.add(std::make_unique<EndStateStage>());
+    return p;
+}
+
+std::string Pipeline::refuse(const SceneDef& scene, const SimulateOptions& opt) {
+    return TrajectoryStage::refuse(scene, opt);
+}
+
+std::string Pipeline::start(const RunContext& ctx) {
+    for (auto& s : stages_)
+        if (auto err = s->start(ctx); !err.empty()) return err;
+    return {};
+}
+
+void Pipeline::before_checkpoint(const RunContext& ctx) {
+    for (auto& s : stages_) s->before_checkpoint(ctx);
+}
+
+void Pipeline::after_checkpoint(const RunContext& ctx) {
+    for (auto& s : stages_) s->after_checkpoint(ctx);
+}
+
+void Pipeline::finish(const RunContext& ctx, RunEnd& end, Json& summary) {
+    for (auto& s : stages_) s->finish(ctx, end, summary);
+}
+
+void RunStage::finish(const RunContext& ctx, RunEnd& end, Json& s) {
+    const Engine& eng = ctx.engine;
+    const EventCounts& c = eng.counts();
+    const std::int64_t collisions = c.collisions();
+    const std::int64_t discarded = ctx.progress.discarded;
+    s.add("events", collisions)
+        .add("discarded_events", discarded < 0 ? collisions : discarded)
+        .add("sim_time", eng.time())
+        .add("wall_seconds",
+             std::chrono::duration<double>(std::chrono::steady_clock::now() - end.start).count())
+        .add("events_per_second", end.sim_seconds > 0 ? static_cast<double>(collisions) / end.sim_seconds : 0.0)
+        .add("seed", ctx.scene.run.seed)
+        .add("effects", eng.effects())
+        .add("counts", counts_json(c))
+        .add("regularised_fraction",
+             collisions > 0 ? static_cast<double>(c.regularised) / static_cast<double>(collisions) : 0.0);
+}
+
+void EndStateStage::finish(const RunContext& ctx, RunEnd&, Json& s) {
+    const Engine& eng = ctx.engine;
+    s.add("max_overlap", std::max(eng.max_overlap(), eng.measure_overlap()))
+        .add("kinetic_energy", eng.kinetic_energy())
+        .add("temperature", eng.temperature())
+        .add("state_hash", hex64(eng.state_hash()));
+}
+
+void SnapshotStage::finish(const RunContext&, RunEnd&, Json& s) { s.add("snapshots", snapper_.taken()); }
+
 Json counts_json(const EventCounts& c) {
     Json v;
     v.add("cell", c.cell)

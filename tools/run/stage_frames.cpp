@@ -2,6 +2,10 @@
 
 #include <cmath>
 
+#include "check.h"
+#include "run/run_state.h"
+#include "video.h"
+
 namespace impulse::cli {
 
 render::FrameStyle frame_style(const OutputDef& o) {
@@ -30,6 +34,111 @@ render::SceneView scene_view(const SceneDef& scene, const Geometry& g) {
                         ? std::sqrt(scene.physics.gravity * scene.particles.diameter)
                         : std::sqrt(scene.particles.temperature / scene.particles.mass);
     return v;
+}
+
+// With checkpoints the movie is made in parts, one per checkpoint interval, joined at the end:
+// a resumed run then rebuilds exactly the parts an uninterrupted one makes. The interval is part
+// of the run (it splits the movie): a resumed run keeps its own, in the progress.
+std::string FrameStage::start(const RunContext& ctx) {
+    if (!renders_) return {};
+    movie_parts_ = ctx.scene.output.movie && ctx.progress.checkpoint_every > 0;
+    try {
+        start_sink(ctx);
+    } catch (const std::exception& e) {
+        return std::string("cannot render frames: ") + e.what() +
+               " (set output.movie = false and output.frames = false to run without)";
+    }
+    return {};
+}
+
+void FrameStage::start_sink(const RunContext& ctx) {
+    const OutputDef& o = ctx.scene.output;
+    const RunProgress& st = ctx.progress;
+    render::SinkOptions so;
+    so.style = frame_style(o);
+    if (o.movie) so.movie = ctx.out / (movie_parts_ ? movie_part_name(st.movie_part) : "movie.mp4");
+    if (o.frames) so.frames_dir = ctx.out / "frames";
+    so.frame_every = static_cast<int>(o.frame_every);
+    so.first_index = st.frames_before;
+    so.video.fps = static_cast<int>(o.fps);
+    so.video.preset = o.video_preset.c_str();  // the scene outlives the sink
+    so.video.crf = static_cast<int>(o.video_crf);
+    queue_.reopen();
+    sink_ = std::make_unique<render::FrameSink>(scene_view(ctx.scene, ctx.engine.geometry()), so, queue_);
+}
+
+// Finishes the current sink (all frames written, the movie part closed) and counts what it did,
+// once (the sink is gone afterwards). Returns an error.
+std::string FrameStage::finish_sink(RunProgress& st) {
+    if (!sink_) return {};
+    std::string err = sink_->finish();
+    st.frames_before += sink_->frames();
+    st.pngs_before += sink_->png_frames();
+    snapshot_waits_ += queue_.waits();
+    render_seconds_ += sink_->render_seconds();
+    width_ = sink_->width();
+    height_ = sink_->height();
+    sink_.reset();
+    return err;
+}
+
+// At a checkpoint the render pipeline is drained (frames written, the movie part closed, its
+// digest taken) and a new part started after.
+void FrameStage::before_checkpoint(const RunContext& ctx) {
+    RunProgress& st = ctx.progress;
+    const bool had_sink = sink_ != nullptr;
+    if (auto err = finish_sink(st); !err.empty()) throw InvariantError("rendering: " + err);
+    if (had_sink) {
+        if (movie_parts_) st.parts.push_back(file_digest(ctx.out / movie_part_name(st.movie_part)));
+        ++st.movie_part;
+    }
+}
+
+void FrameStage::after_checkpoint(const RunContext& ctx) {
+    if (renders_) start_sink(ctx);
+}
+
+void FrameStage::finish(const RunContext& ctx, RunEnd& end, Json& s) {
+    if (!renders_) {
+        s.add("frames", std::int64_t{0});
+        return;
+    }
+    RunProgress& st = ctx.progress;
+    if (auto err = finish_sink(st); !err.empty()) end.fail("rendering: " + err);
+    if (movie_parts_ && end.error.empty()) {
+        std::vector<std::filesystem::path> parts;
+        for (std::int32_t k = 0; k <= st.movie_part; ++k) parts.push_back(ctx.out / movie_part_name(k));
+        try {
+            render::concat_movies(parts, ctx.out / "movie.mp4");
+            if (end.signal == 0)
+                for (const auto& part : parts) std::filesystem::remove(part);
+        } catch (const std::exception& e) {
+            end.fail(std::string("joining the movie parts: ") + e.what());
+        }
+    }
+    s.add("frames", st.frames_before)
+        .add("frame_width", width_)
+        .add("frame_height", height_)
+        .add("snapshot_waits", snapshot_waits_)
+        .add("render_seconds", render_seconds_);
+    if (ctx.scene.output.movie) s.add("movie", "movie.mp4");
+    if (ctx.scene.output.frames) s.add("png_frames", st.pngs_before);
+}
+
+std::string TrajectoryStage::refuse(const SceneDef& scene, const SimulateOptions& opt) {
+    if ((opt.checkpoint_every > 0 || !opt.resume.empty()) && scene.output.trajectory != "none")
+        return "output.trajectory cannot be combined with checkpoints yet (the trajectory file is not resumable)";
+    return {};
+}
+
+std::string TrajectoryStage::start(const RunContext& ctx) {
+    writer_ = std::make_unique<TrajectoryWriter>(ctx.out / "trajectory.xyz", ctx.engine.geometry(), queue_);
+    return {};
+}
+
+void TrajectoryStage::finish(const RunContext&, RunEnd& end, Json& s) {
+    if (auto err = writer_->finish(); !err.empty()) end.fail(err);
+    s.add("trajectory_waits", queue_.waits()).add("trajectory", "trajectory.xyz");
 }
 
 }  // namespace impulse::cli

@@ -2,6 +2,9 @@
 
 #include <cmath>
 #include <cstdio>
+#include <iostream>
+
+#include "run/figures.h"
 
 namespace impulse::cli {
 
@@ -96,8 +99,8 @@ void write_measurements(const MeasureResults& m, const SceneDef& scene,
 // the ratio and S_max, each half with its own blocked error. |z| above kStationarityZ for any of
 // them marks the run as not stationary: a transient was measured. With four quantities at
 // |z| < 3, a stationary run raises a false alarm about once in a hundred runs.
-extern const double kStationarityZ = 3.0;
-extern const std::int64_t kStationarityWindows = 100;
+constexpr double kStationarityZ = 3.0;
+constexpr std::int64_t kStationarityWindows = 100;
 
 Json stationarity_json(const FlowObserver* flow, const MeasureResults* m, std::string& unsteady) {
     Json j;
@@ -137,6 +140,63 @@ std::string plot_title(const SceneDef& scene) {
                       static_cast<long long>(scene.particles.count), scene.particles.packing_fraction,
                       scene.physics.restitution);
     return buf;
+}
+
+void FlowStage::finish(const RunContext& ctx, RunEnd&, Json& s) {
+    const BlockedEstimate v = flow_.flow_velocity();
+    s.add("flow_velocity", v.value)
+        .add("flow_velocity_error", v.error)
+        .add("flow_velocity_error_converged", v.plateau)
+        .add("flow_velocity_error_block", v.block_length * ctx.scene.analysis.window)
+        .add("discharge_rate", flow_.discharge_rate());
+}
+
+void VirialStage::finish(const RunContext&, RunEnd&, Json& s) {
+    const BlockedEstimate z = virial_.compressibility();
+    s.add("compressibility", z.value)
+        .add("compressibility_error", z.error)
+        .add("collision_rate", virial_.collision_rate())
+        .add("virial_mean_impulse", virial_.mean_impulse());
+}
+
+void MeasureStage::finish(const RunContext& ctx, RunEnd& end, Json& s) {
+    results_ = measure_.results();
+    write_measurements(*results_, ctx.scene, ctx.out, s, end.error);
+}
+
+// Tested where a steady state is the point (a hopper flow, an elastic box; not a cooling box)
+// and the measured run has at least kStationarityWindows windows.
+void StationarityStage::finish(const RunContext& ctx, RunEnd& end, Json& s) {
+    const SceneDef& scene = ctx.scene;
+    const std::int64_t collisions = ctx.engine.counts().collisions();
+    const std::int64_t discarded = ctx.progress.discarded;
+    const std::int64_t measured_windows = (collisions - (discarded < 0 ? collisions : discarded)) / scene.analysis.window;
+    const bool steady_scene = scene.scene.kind == SceneKind::Hopper || !dissipative(scene);
+    if (!steady_scene || measured_windows < kStationarityWindows) return;
+    std::string unsteady;
+    s.add("stationarity", stationarity_json(flow_ ? &flow_->observer() : nullptr,
+                                            measure_ ? measure_->results() : nullptr, unsteady));
+    s.add("stationary", unsteady.empty());
+    if (!unsteady.empty() && end.error.empty() && end.signal == 0)
+        std::cerr << "impulse: warning: the measured run is not stationary (first against second half: "
+                  << unsteady << "); discard more (run.discard_replacements) or run longer\n";
+}
+
+void PlotStage::finish(const RunContext& ctx, RunEnd& end, Json&) {
+    const SceneDef& scene = ctx.scene;
+    const MeasureResults& m = *measure_.results();
+    std::vector<std::pair<render::PlotSpec, std::filesystem::path>> plots;
+    try {
+        if (scene.analysis.impulses && !m.p_all.centre.empty() && m.disk_collisions > 0)
+            plots.emplace_back(impulse_plot(m, scene.analysis.i_min, "P(I), " + plot_title(scene)),
+                               ctx.out / "impulse.png");
+        if (scene.analysis.clusters && m.s_max > 0)
+            plots.emplace_back(cluster_plot(m, "clusters of frequent colliders, " + plot_title(scene)),
+                               ctx.out / "clusters.png");
+        write_plots(plots);
+    } catch (const std::exception& e) {
+        end.fail(std::string("plots: ") + e.what());
+    }
 }
 
 }  // namespace impulse::cli

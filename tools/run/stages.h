@@ -1,7 +1,10 @@
-// The pieces of a run's outputs: the summary's parts, the measurement files, the frame style.
+// The stages of `impulse run` (run/stage.h), one class per output or analysis, and the helpers
+// that format their files and summary fields. Only assemble_pipeline (stage.cpp) builds them.
 #pragma once
 #include <cstdint>
 #include <filesystem>
+#include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -9,11 +12,138 @@
 #include "frame_sink.h"
 #include "observe/flow.h"
 #include "observe/measurements.h"
+#include "observe/snapshots.h"
+#include "observe/virial.h"
 #include "run/output.h"
+#include "run/stage.h"
+#include "run/trajectory.h"
 #include "scene.h"
 #include "scene_keys.h"
 
 namespace impulse::cli {
+
+// --- the summary's head and tail: the engine's own account (stage.cpp) ---
+
+// events, discarded_events, times and rates, seed, effects, counts, regularised_fraction.
+class RunStage final : public Stage {
+public:
+    void finish(const RunContext& ctx, RunEnd& end, Json& s) override;
+};
+
+// The state the run ended in: max_overlap, kinetic_energy, temperature, state_hash.
+class EndStateStage final : public Stage {
+public:
+    void finish(const RunContext& ctx, RunEnd& end, Json& s) override;
+};
+
+// The snapshot observer that feeds the frame and trajectory stages: the count taken.
+class SnapshotStage final : public Stage {
+public:
+    explicit SnapshotStage(const SnapshotObserver& o) : snapper_(o) {}
+    void finish(const RunContext& ctx, RunEnd& end, Json& s) override;
+
+private:
+    const SnapshotObserver& snapper_;
+};
+
+// --- the analyses (stage_measure.cpp); each observer checkpoints itself ---
+
+// The hopper's flow window: flow velocity and discharge rate.
+class FlowStage final : public Stage {
+public:
+    explicit FlowStage(const FlowObserver& o) : flow_(o) {}
+    void finish(const RunContext& ctx, RunEnd& end, Json& s) override;
+    const FlowObserver& observer() const { return flow_; }
+
+private:
+    const FlowObserver& flow_;
+};
+
+// The box's virial pressure: compressibility and collision rate.
+class VirialStage final : public Stage {
+public:
+    explicit VirialStage(const VirialObserver& o) : virial_(o) {}
+    void finish(const RunContext& ctx, RunEnd& end, Json& s) override;
+
+private:
+    const VirialObserver& virial_;
+};
+
+// The impulse and cluster measurements: impulse*.csv, velocity.csv, clusters.csv and their keys.
+// Its results, once finished, are what the stationarity and plot stages read.
+class MeasureStage final : public Stage {
+public:
+    explicit MeasureStage(const Measurements& o) : measure_(o) {}
+    void finish(const RunContext& ctx, RunEnd& end, Json& s) override;
+    const MeasureResults* results() const { return results_ ? &*results_ : nullptr; }
+
+private:
+    const Measurements& measure_;
+    std::optional<MeasureResults> results_;
+};
+
+// The run's own stationarity check over the flow and the measurements (first against second
+// half), where a steady state is the point and the measured run is long enough.
+class StationarityStage final : public Stage {
+public:
+    StationarityStage(const FlowStage* flow, const MeasureStage* measure) : flow_(flow), measure_(measure) {}
+    void finish(const RunContext& ctx, RunEnd& end, Json& s) override;
+
+private:
+    const FlowStage* flow_;
+    const MeasureStage* measure_;
+};
+
+// impulse.png and clusters.png from the measurements (output.plots).
+class PlotStage final : public Stage {
+public:
+    explicit PlotStage(const MeasureStage& m) : measure_(m) {}
+    void finish(const RunContext& ctx, RunEnd& end, Json& s) override;
+
+private:
+    const MeasureStage& measure_;
+};
+
+// --- the snapshot consumers (stage_frames.cpp), each with its own bounded queue ---
+
+// The renderer: movie.mp4 (in parts joined at the end when the run makes checkpoints) and PNG
+// frames. Its checkpoint part is the progress's frame counts, movie part and part digests.
+// Without output.movie or output.frames it only reports "frames": 0.
+class FrameStage final : public Stage {
+public:
+    explicit FrameStage(bool renders) : renders_(renders) {}
+    BoundedQueue<Snapshot>& queue() { return queue_; }
+    std::string start(const RunContext& ctx) override;
+    void before_checkpoint(const RunContext& ctx) override;
+    void after_checkpoint(const RunContext& ctx) override;
+    void finish(const RunContext& ctx, RunEnd& end, Json& s) override;
+
+private:
+    void start_sink(const RunContext& ctx);
+    std::string finish_sink(RunProgress& progress);
+    const bool renders_;
+    bool movie_parts_ = false;
+    BoundedQueue<Snapshot> queue_{16};
+    std::unique_ptr<render::FrameSink> sink_;
+    int width_ = 0, height_ = 0;
+    double render_seconds_ = 0;
+    std::int64_t snapshot_waits_ = 0;
+};
+
+// trajectory.xyz (output.trajectory = "xyz"). Not resumable: refuses runs with checkpoints.
+class TrajectoryStage final : public Stage {
+public:
+    static std::string refuse(const SceneDef& scene, const SimulateOptions& options);
+    BoundedQueue<Snapshot>& queue() { return queue_; }
+    std::string start(const RunContext& ctx) override;
+    void finish(const RunContext& ctx, RunEnd& end, Json& s) override;
+
+private:
+    BoundedQueue<Snapshot> queue_{16};
+    std::unique_ptr<TrajectoryWriter> writer_;
+};
+
+// --- helpers ---
 
 Json counts_json(const EventCounts& c);
 
@@ -30,9 +160,7 @@ std::string histogram_csv(const std::string& x_name, const std::vector<std::stri
 void write_measurements(const MeasureResults& m, const SceneDef& scene,
                         const std::filesystem::path& out, Json& s, std::string& error);
 
-// The run's own stationarity check: first against second half of the measured run (below).
-extern const double kStationarityZ;
-extern const std::int64_t kStationarityWindows;
+// The stationarity check's fields; `unsteady` collects the quantities beyond kStationarityZ.
 Json stationarity_json(const FlowObserver* flow, const MeasureResults* m, std::string& unsteady);
 
 render::FrameStyle frame_style(const OutputDef& o);
