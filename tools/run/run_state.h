@@ -1,7 +1,9 @@
 // What `impulse run` keeps beside the engine, shared with the checkpoint fuzzer
 // (tests/fuzz/fuzz_checkpoint.cpp): the observers a scene asks for, and the checkpoint's own
 // section (simulate.v3): the run's identity, where the run stands, and a digest of every movie
-// part written so far, so a checkpoint resumes only in the folder of the run that wrote it.
+// part written so far, so a checkpoint resumes only in the folder of the run that wrote it; and
+// the run folder's own files (run.id, scene.resolved.toml, the summary's reserve) with the check
+// that a folder is the checkpoint's.
 #pragma once
 #include <cstdint>
 #include <filesystem>

@@ -1,6 +1,7 @@
-// One simulation run from a validated scene into an output folder: the engine, the observers the
-// scene asks for, progress, and the result files (summary.json, scene.resolved.toml). Shared by
-// `impulse run` and (later) `sweep` and `paper`.
+// One simulation run from a validated scene into an output folder: the engine and the pipeline
+// of stages the scene asks for (run/stage.h: observers, frames, trajectory, plots, summary),
+// progress, checkpoints, and the result files (summary.json, scene.resolved.toml). Shared by
+// `impulse run` and `sweep` (so `paper` and the bench tables).
 #pragma once
 #include <filesystem>
 #include <string>
