@@ -7,3 +7,11 @@ target_include_directories(impulse_engine PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(impulse_engine PUBLIC Eigen3::Eigen)
 find_package(Threads REQUIRED)
 target_link_libraries(impulse_engine PUBLIC Threads::Threads)
+# The same promise at configure time: a library added to the engine's link line above, beyond
+# Eigen and Threads, stops the configuration (the include rule is the tests' design label).
+get_target_property(engine_links impulse_engine LINK_LIBRARIES)
+foreach(lib IN LISTS engine_links)
+    if(NOT lib MATCHES "^(Eigen3::Eigen|Threads::Threads)$")
+        message(FATAL_ERROR "impulse_engine may link only Eigen and Threads, not ${lib}")
+    endif()
+endforeach()

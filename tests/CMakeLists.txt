@@ -55,3 +55,14 @@ add_test(NAME "browser: headless Chromium changes the opening through the page, 
     COMMAND bash ${PROJECT_SOURCE_DIR}/tests/browser/test_browser.sh $<TARGET_FILE:impulse>)
 set_tests_properties("browser: headless Chromium changes the opening through the page, the API and the frame agree"
     PROPERTIES LABELS browser TIMEOUT 600 RUN_SERIAL TRUE SKIP_RETURN_CODE 77 ENVIRONMENT "${IMPULSE_TEST_ENV}")
+
+# The layering on the sources: engine/ includes only the standard library, Eigen and its own
+# headers; render/ never the application layer, CLI11, cpp-httplib or nlohmann-json
+# (cmake/check_includes.cmake names each offending include as file:line). The second test runs
+# the check on a fixture tree with known bad includes, so the check itself can be seen to fail.
+add_test(NAME "design: engine/ and render/ include only what their layer allows"
+    COMMAND ${CMAKE_COMMAND} -DROOT=${PROJECT_SOURCE_DIR} -P ${PROJECT_SOURCE_DIR}/cmake/check_includes.cmake)
+add_test(NAME "design: the include check names each bad include of a fixture tree as file:line"
+    COMMAND ${CMAKE_COMMAND} -DSOURCE=${PROJECT_SOURCE_DIR} -P ${CMAKE_CURRENT_SOURCE_DIR}/design/expect_bad.cmake)
+set_tests_properties("design: engine/ and render/ include only what their layer allows"
+    "design: the include check names each bad include of a fixture tree as file:line" PROPERTIES LABELS design)
