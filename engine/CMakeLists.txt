@@ -2,7 +2,7 @@
 add_library(impulse_engine
     scene.cpp scene_keys.cpp walls.cpp hopper.cpp cells.cpp engine.cpp
     observe/blocking.cpp observe/flow.cpp observe/virial.cpp observe/histogram.cpp observe/frequent.cpp
-    observe/measurements.cpp observe/snapshots.cpp model.cpp)
+    observe/measurements.cpp observe/snapshots.cpp)
 target_include_directories(impulse_engine PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(impulse_engine PUBLIC Eigen3::Eigen)
 find_package(Threads REQUIRED)

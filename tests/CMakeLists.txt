@@ -11,7 +11,7 @@ target_link_libraries(test_main PUBLIC Catch2::Catch2)
 add_executable(engine_tests
     engine/test_predict.cpp engine/test_collide.cpp engine/test_walls.cpp
     engine/test_collapse.cpp engine/test_gas.cpp engine/test_hopper.cpp engine/test_scene.cpp
-    engine/test_measure.cpp engine/test_model.cpp engine/test_checkpoint.cpp engine/test_stress.cpp
+    engine/test_measure.cpp engine/test_checkpoint.cpp engine/test_stress.cpp
     engine/test_blocking.cpp)
 target_include_directories(engine_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(engine_tests PRIVATE test_main impulse_engine)
@@ -22,6 +22,14 @@ catch_discover_tests(engine_tests TEST_PREFIX "engine: " TEST_SPEC "~[stress-lon
 # build and leaves it out under the sanitizers (ctest -LE stress-long).
 catch_discover_tests(engine_tests TEST_PREFIX "stress-long: " TEST_SPEC "[stress-long]" EXTRA_ARGS --warn NoTests
     PROPERTIES LABELS stress-long ENVIRONMENT "${IMPULSE_TEST_ENV}")
+
+# The post-processing of results (tools/analysis: the P(I) model, the P(v) fit), apart from the
+# engine as its library is.
+add_executable(analysis_tests analysis/test_model.cpp analysis/test_speed_fit.cpp)
+target_include_directories(analysis_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(analysis_tests PRIVATE test_main impulse_analysis)
+catch_discover_tests(analysis_tests TEST_PREFIX "analysis: " EXTRA_ARGS --warn NoTests
+    PROPERTIES LABELS analysis ENVIRONMENT "${IMPULSE_TEST_ENV}")
 
 add_subdirectory(cli)
 add_subdirectory(render)

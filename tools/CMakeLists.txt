@@ -1,6 +1,9 @@
 # The application layer: everything above the engine and the renderer, one folder per role.
 # Each role is a library, so what a folder may use is written here and checked by the linker:
-#   run/    one run and its outputs (pipeline, summary, plots, checkpoints, sweeps): engine, render
+#   analysis/ post-processing of results the engine does not see (the paper's P(I) model, the
+#           P(v) fit): engine's result structs only
+#   run/    one run and its outputs (pipeline, summary, plots, checkpoints, sweeps): engine, render,
+#           analysis
 #   live/   the interactive session and its web server and page: run
 #   paper/  the paper's plan, figures and report (`impulse paper`): run, bench (seed statistics)
 #   bench/  the measured tables (`impulse bench`): run
@@ -13,11 +16,15 @@ pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
 # Debian's nlohmann-json (header-only): strict RFC 8259 for the live API.
 find_package(nlohmann_json 3 REQUIRED)
 
+add_library(impulse_analysis STATIC analysis/model.cpp analysis/speed_fit.cpp)
+target_include_directories(impulse_analysis PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(impulse_analysis PUBLIC impulse_engine)
+
 add_library(impulse_run STATIC
     run/simulate.cpp run/run_state.cpp run/output.cpp run/results_io.cpp run/trajectory.cpp
     run/sweep.cpp run/scene_file.cpp run/interrupt.cpp run/figures.cpp)
 target_include_directories(impulse_run PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(impulse_run PUBLIC impulse_engine impulse_render CLI11::CLI11)
+target_link_libraries(impulse_run PUBLIC impulse_engine impulse_render impulse_analysis CLI11::CLI11)
 
 add_library(impulse_live STATIC live/live_server.cpp)
 target_link_libraries(impulse_live PUBLIC impulse_run PkgConfig::HTTPLIB nlohmann_json::nlohmann_json)

@@ -6,7 +6,6 @@
 #include <string>
 
 #include "engine.h"
-#include "model.h"
 
 namespace impulse {
 
@@ -39,16 +38,10 @@ void power_law_fit(double lo, double hi, double n, double mean_ln, double& slope
     error = var > 0 ? 1 / std::sqrt(n * var) : 0;
 }
 
-// The model's P(v) fitted to the rare-on-frequent approach speeds, or to all of them when
-// fewer than 1000 rare disks hit a frequent one.
-void fit_speeds(MeasureResults& r, double n_mixed) {
-    r.fit_on_rare_on_frequent = n_mixed >= 1000;
-    const Histogram& h = r.fit_on_rare_on_frequent ? r.speed_rare_on_frequent : r.speed_all;
-    const SpeedDistribution fit = fit_speed_distribution(h.centre, h.count);
-    r.fit_v0 = fit.v0;
-    r.fit_s = fit.s;
-    r.fit_v_star = fit.v_star;
-}
+// Which approach speeds the model's P(v) is to be fitted to (by the application, see
+// fit_on_rare_on_frequent): the rare-on-frequent ones, or all of them when fewer than 1000 rare
+// disks hit a frequent one.
+void choose_speed_fit(MeasureResults& r, double n_mixed) { r.fit_on_rare_on_frequent = n_mixed >= 1000; }
 
 // The fixed-size arrays (fine histograms, base blocks) are all zeros during the warm-up: a
 // checkpoint then holds each as its size and the slice between its first and last non-zero
@@ -331,7 +324,7 @@ void Measurements::results_exact(MeasureResults& r) const {
         r.ratio_frequent = part_ratio[2].finish();
         r.speed_all = speed.finish(static_cast<double>(r.disk_collisions));
         r.speed_rare_on_frequent = mixed.finish(static_cast<double>(n_mixed));
-        fit_speeds(r, static_cast<double>(n_mixed));
+        choose_speed_fit(r, static_cast<double>(n_mixed));
     }
     if (r.mean_impulse > 0) {
         // Every collision's impulse in units of the disk-disk <I>.
@@ -830,7 +823,7 @@ void Measurements::results_streamed(MeasureResults& r) const {
             make_histogram(vb, rebin(vb, 1.0, {&speed_mixed_}), n_mixed, static_cast<std::int64_t>(n_mixed));
         block_errors(r.speed_rare_on_frequent, rows, [&](std::size_t b, int k) { return count_at(b, off_mixed_ + k); },
                      mixed_m, min_samples);
-        fit_speeds(r, static_cast<double>(n_mixed));
+        choose_speed_fit(r, static_cast<double>(n_mixed));
     }
     if (r.mean_impulse > 0) {
         // Every collision's impulse in units of the disk-disk <I>: counting errors only.

@@ -69,8 +69,10 @@ struct MeasureResults {
     // Approach speeds |g_n| of disk-disk collisions: all, and a rare disk hitting a frequent one.
     Histogram speed_all, speed_rare_on_frequent;
     double mean_speed = 0;
-    // Gaussian core + exponential tail fitted to speed_rare_on_frequent (or to all speeds when
-    // fewer than 1000 rare-on-frequent collisions were seen): the model's P(v).
+    // The model's P(v), a Gaussian core + exponential tail, fitted to speed_rare_on_frequent (or
+    // to all speeds when fewer than 1000 rare-on-frequent collisions were seen, as the flag
+    // says). The engine only chooses the histogram; the fit is the application's
+    // (analysis::fit_speed_model), and the three numbers stay 0 until it runs.
     double fit_v0 = 0, fit_s = 0, fit_v_star = 0;
     bool fit_on_rare_on_frequent = false;
 };

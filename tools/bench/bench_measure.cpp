@@ -8,6 +8,7 @@
 #include <memory>
 #include <thread>
 
+#include "analysis/speed_fit.h"
 #include "engine.h"
 #include "run/simulate.h"
 
@@ -40,6 +41,7 @@ Measured measure(const SceneDef& s, std::int64_t events, std::int64_t discard, M
     e.run(events, observers);
     Measured r;
     r.m = m.results();
+    analysis::fit_speed_model(r.m);
     if (flow) r.flow = flow->flow_velocity();
     r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     r.sim_time = e.time() - t_start;

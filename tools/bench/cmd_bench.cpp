@@ -13,6 +13,7 @@
 #include <iostream>
 #include <memory>
 
+#include "analysis/speed_fit.h"
 #include "bench/bench_table.h"
 #include "cli/commands.h"
 #include "engine.h"
@@ -53,7 +54,10 @@ double time_case(const Case& c) {
     eng.run(c.warmup);
     const auto t0 = std::chrono::steady_clock::now();
     eng.run(c.timed, obs);
-    if (impulses) (void)impulses->results();  // histograms and ratio: part of the cost
+    if (impulses) {  // histograms, ratio and the P(v) fit: part of the cost
+        MeasureResults m = impulses->results();
+        analysis::fit_speed_model(m);
+    }
     const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     return static_cast<double>(c.timed) / s;
 }
@@ -167,7 +171,10 @@ int bench_effects(const std::filesystem::path& out, int repeats, bool quick) {
                 sink->finish();
                 std::filesystem::remove(out / "bench-effects-movie.mp4");
             }
-            if (cases[c].impulses || cases[c].clusters) (void)meas.results();  // the end-of-run work
+            if (cases[c].impulses || cases[c].clusters) {  // the end-of-run work
+                MeasureResults m = meas.results();
+                analysis::fit_speed_model(m);
+            }
             const double sec = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
             rates[c].push_back(static_cast<double>(timed) / sec);
         }

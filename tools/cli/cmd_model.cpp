@@ -1,6 +1,6 @@
 // impulse model [--smax S1,S2,...] [--from RUN_DIR [--pv measured|fit|fit-flux]]
 //               [--v0 V --s S --vstar V] [--restitution MU] [--i-min I] [--out DIR]
-// The paper's P(I) model (engine/model.h) for a list of S_max: variants A and B (discrete comb)
+// The paper's P(I) model (analysis/model.h) for a list of S_max: variants A and B (discrete comb)
 // and C (flat bar). P(v) is given (parametric), or taken from a run's approach speeds (--from:
 // velocity.csv, the speeds of rare disks hitting frequent ones when there are enough, else all),
 // whose restitution and measured S_max are then used too. With --from, P(v) is by default the
@@ -20,7 +20,7 @@
 #include <stdexcept>
 
 #include "cli/commands.h"
-#include "model.h"
+#include "analysis/model.h"
 #include "run/output.h"
 #include "run/results_io.h"
 #include "run/scene_file.h"

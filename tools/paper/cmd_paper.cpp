@@ -23,7 +23,7 @@
 #include "cli/commands.h"
 #include "run/figures.h"
 #include "run/interrupt.h"
-#include "model.h"
+#include "analysis/model.h"
 #include "run/output.h"
 #include "run/results_io.h"
 #include "run/scene_file.h"

@@ -9,6 +9,7 @@
 #include <optional>
 #include <fstream>
 
+#include "analysis/speed_fit.h"
 #include "check.h"
 #include "engine.h"
 #include "observe/energy_watchdog.h"
@@ -525,6 +526,7 @@ int simulate(const SceneDef& scene, const SimulateOptions& opt) {
     std::optional<MeasureResults> measured;
     if (measure) {
         measured = measure->results();
+        analysis::fit_speed_model(*measured);
         write_measurements(*measured, scene, opt.out, s, error);
     }
     // Tested where a steady state is the point (a hopper flow, an elastic box; not a cooling

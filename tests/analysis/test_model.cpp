@@ -5,7 +5,7 @@
 #include <stdexcept>
 #include <vector>
 
-#include "model.h"
+#include "analysis/model.h"
 
 using namespace impulse;
 
