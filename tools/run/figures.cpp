@@ -19,19 +19,12 @@ std::string fmt(const char* f, double a, double b = 0) {
     return buf;
 }
 Series histogram_series(const Histogram& h, const std::string& label, int colour) {
-    Series s;
-    s.label = label;
+    Series s = impulse_series({label, h.centre, h.density});
     s.colour = render::series_colour(colour);
-    for (std::size_t k = 0; k < h.centre.size() && k < h.density.size(); ++k) {
-        // Empty bins break the curve (NaN) rather than being bridged by a line.
-        s.x.push_back(h.centre[k]);
-        s.y.push_back(h.density[k] > 0 ? h.density[k] : std::nan(""));
-    }
     return s;
 }
-}  // namespace
-
-PlotSpec impulse_plot(const MeasureResults& m, double i_min, const std::string& title) {
+// P(I) against I/<I> in [0, 6], semi-log.
+PlotSpec impulse_axes(const std::string& title) {
     PlotSpec p;
     p.title = title;
     p.x.title = "I / ⟨I⟩";
@@ -39,6 +32,22 @@ PlotSpec impulse_plot(const MeasureResults& m, double i_min, const std::string& 
     p.y.log = true;
     p.x.lo = 0;
     p.x.hi = 6;
+    return p;
+}
+}  // namespace
+
+Series impulse_series(const ImpulseCurve& c) {
+    Series s;
+    s.label = c.label;
+    for (std::size_t k = 0; k < c.i.size() && k < c.p.size(); ++k) {
+        s.x.push_back(c.i[k]);
+        s.y.push_back(c.p[k] > 0 ? c.p[k] : std::nan(""));
+    }
+    return s;
+}
+
+PlotSpec impulse_plot(const MeasureResults& m, double i_min, const std::string& title) {
+    PlotSpec p = impulse_axes(title);
     p.series.push_back(histogram_series(m.p_all, "all", 0));
     p.series.push_back(histogram_series(m.p_frequent, "frequent", 1));
     p.series.push_back(histogram_series(m.p_rare, "rare", 7));
@@ -70,28 +79,12 @@ PlotSpec cluster_family_plot(const std::vector<ClusterCurve>& curves, const std:
         s.line = false;
         s.markers = true;
         s.colour = render::series_colour(colour);
-        double n = 0;
-        for (std::size_t k = 1; k < cc.count.size(); ++k) n += static_cast<double>(cc.count[k]);
-        // Single sizes up to 10, then bins widening with S (2 to 20, 5 to 50, 10 beyond): large
-        // clusters are rare, and single-count sizes would scatter the tail.
         double x_top = 0;
-        const auto last = static_cast<std::int64_t>(cc.count.size()) - 1;
-        for (std::int64_t a0 = 1; a0 <= last && n > 0;) {
-            const std::int64_t w = a0 < 10 ? 1 : a0 < 20 ? 2 : a0 < 50 ? 5 : 10;
-            double count = 0, s_sum = 0;
-            for (std::int64_t k = a0; k < a0 + w && k <= last; ++k) {
-                count += static_cast<double>(cc.count[k]);
-                s_sum += static_cast<double>(k * cc.count[k]);
-            }
-            if (count > 0) {
-                const double centre = s_sum / count;
-                const double sp = centre * count / (n * static_cast<double>(w));
-                s.x.push_back(centre);
-                s.y.push_back(sp);
-                s.y_error.push_back(sp / std::sqrt(count));  // Poisson error of the count
-                x_top = centre;
-            }
-            a0 += w;
+        for (const ClusterBin& b : cluster_bins(cc.count)) {
+            s.x.push_back(b.centre);
+            s.y.push_back(b.sp);
+            s.y_error.push_back(b.sp / std::sqrt(b.count));  // Poisson error of the count
+            x_top = b.centre;
         }
         const bool have = !s.x.empty();
         p.series.push_back(s);
@@ -113,23 +106,33 @@ PlotSpec cluster_family_plot(const std::vector<ClusterCurve>& curves, const std:
     return p;
 }
 
+std::vector<ClusterBin> cluster_bins(const std::vector<std::int64_t>& count) {
+    std::vector<ClusterBin> bins;
+    double n = 0;
+    for (std::size_t k = 1; k < count.size(); ++k) n += static_cast<double>(count[k]);
+    const auto last = static_cast<std::int64_t>(count.size()) - 1;
+    for (std::int64_t a0 = 1; a0 <= last && n > 0;) {
+        const std::int64_t w = a0 < 10 ? 1 : a0 < 20 ? 2 : a0 < 50 ? 5 : 10;
+        double c = 0, s_sum = 0;
+        for (std::int64_t k = a0; k < a0 + w && k <= last; ++k) {
+            c += static_cast<double>(count[k]);
+            s_sum += static_cast<double>(k * count[k]);
+        }
+        if (c > 0) {
+            const double centre = s_sum / c;
+            bins.push_back({centre, centre * c / (n * static_cast<double>(w)), c});
+        }
+        a0 += w;
+    }
+    return bins;
+}
+
 PlotSpec impulse_family_plot(const std::vector<ImpulseCurve>& curves, const std::string& title) {
-    PlotSpec p;
-    p.title = title;
-    p.x.title = "I / ⟨I⟩";
-    p.y.title = "P(I)";
-    p.y.log = true;
-    p.x.lo = 0;
-    p.x.hi = 6;
+    PlotSpec p = impulse_axes(title);
     for (std::size_t c = 0; c < curves.size(); ++c) {
-        Series s;
-        s.label = curves[c].label;
+        Series s = impulse_series(curves[c]);
         s.colour = render::series_colour(static_cast<int>(c));
         s.width = 2.0f;
-        for (std::size_t k = 0; k < curves[c].i.size() && k < curves[c].p.size(); ++k) {
-            s.x.push_back(curves[c].i[k]);
-            s.y.push_back(curves[c].p[k] > 0 ? curves[c].p[k] : std::nan(""));
-        }
         p.series.push_back(s);
     }
     return p;

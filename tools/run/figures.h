@@ -39,6 +39,9 @@ struct ImpulseCurve {
     std::vector<double> i, p;  // bin centres in units of <I>, density
 };
 render::PlotSpec impulse_family_plot(const std::vector<ImpulseCurve>& curves, const std::string& title);
+// One curve as a series (label and points; colour and width left at their defaults). Empty bins
+// break the curve (NaN) rather than being bridged by a line.
+render::Series impulse_series(const ImpulseCurve& curve);
 
 // S P(S) of several runs, each with its fitted exp(-S/S_max).
 struct ClusterCurve {
@@ -47,6 +50,15 @@ struct ClusterCurve {
     double s_max = 0, s_max_error = 0;
 };
 render::PlotSpec cluster_family_plot(const std::vector<ClusterCurve>& curves, const std::string& title);
+// The bins S P(S) is shown in: single sizes up to 10, then bins widening with S (2 to 20, 5 to 50,
+// 10 beyond): large clusters are rare, and single-count sizes would scatter the tail. Bins
+// without clusters are left out.
+struct ClusterBin {
+    double centre = 0;  // the mean S of the bin's clusters
+    double sp = 0;      // S P(S) there
+    double count = 0;   // clusters in the bin
+};
+std::vector<ClusterBin> cluster_bins(const std::vector<std::int64_t>& count);
 
 // Renders specs into PNG files in a fresh GL context on the calling thread. Throws RenderError.
 void write_plots(const std::vector<std::pair<render::PlotSpec, std::filesystem::path>>& plots);
