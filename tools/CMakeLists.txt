@@ -29,7 +29,8 @@ target_link_libraries(impulse_run PUBLIC impulse_engine impulse_render impulse_a
 add_library(impulse_live STATIC live/live_server.cpp)
 target_link_libraries(impulse_live PUBLIC impulse_run PkgConfig::HTTPLIB nlohmann_json::nlohmann_json)
 
-add_library(impulse_paper STATIC paper/cmd_paper.cpp paper/cmd_paper_study.cpp paper/cmd_paper_choices.cpp)
+add_library(impulse_paper STATIC
+    paper/cmd_paper.cpp paper/cmd_paper_study.cpp paper/cmd_paper_choices.cpp paper/paper_points.cpp)
 target_link_libraries(impulse_paper PUBLIC impulse_run impulse_bench)
 
 add_library(impulse_bench STATIC

@@ -15,18 +15,16 @@
 #include <filesystem>
 #include <iostream>
 #include <string>
-#include <thread>
 #include <vector>
 
 #include "bench/bench_measure.h"
 #include "cli/commands.h"
+#include "paper/paper_points.h"
 #include "run/figures.h"
 #include "run/interrupt.h"
 #include "run/output.h"
-#include "run/results_io.h"
-#include "run/scene_file.h"
-#include "scene_keys.h"
 #include "run/sweep.h"
+#include "scene_keys.h"
 
 namespace impulse::cli {
 
@@ -89,188 +87,215 @@ SeedStats stat(const std::vector<double>& x) {
     return seed_stats(v);
 }
 
-}  // namespace
 
-int paper_choices_command(const fs::path& out, bool quick, int jobs, bool quiet) {
-    const auto t_start = std::chrono::steady_clock::now();
-    std::vector<Choice> choices = all_choices();
-    if (quick) choices = {choices[0], choices[2], choices[5]};
-    const int seeds = quick ? 2 : 4;
-    const std::vector<std::string> base = quick
-        ? std::vector<std::string>{"run.events=200000", "run.discard=30000", "run.discard_replacements=0", "output.movie=false"}
-        : std::vector<std::string>{"output.movie=false"};
-    std::vector<SceneDef> scenes;
-    std::vector<fs::path> dirs;
-    std::vector<std::string> labels;
-    for (const auto& c : choices)
-        for (int seed = 1; seed <= seeds; ++seed) {
-            SceneSource src;
-            src.sets = base;
-            src.sets.insert(src.sets.end(), c.sets.begin(), c.sets.end());
-            src.sets.push_back("run.seed=" + std::to_string(seed));
-            SceneResult r = load_scene(src);
-            if (!r.error.empty()) {
-                std::cerr << "impulse: choice " << c.name << ": " << r.error << "\n";
-                return 1;
-            }
-            scenes.push_back(r.scene);
-            dirs.push_back(out / c.name / ("seed=" + std::to_string(seed)));
-            labels.push_back(c.name + ", seed " + std::to_string(seed));
-        }
-    if (auto err = make_output_dir(out); !err.empty()) {
-        std::cerr << "impulse: " << err << "\n";
-        return 2;
-    }
-    std::vector<std::size_t> todo;
-    for (std::size_t k = 0; k < scenes.size(); ++k)
-        if (!completed(dirs[k])) {
-            std::error_code ec;
-            fs::create_directories(dirs[k].parent_path(), ec);
-            todo.push_back(k);
-        }
-    if (!quiet)
-        std::cout << "impulse paper --study choices: " << choices.size() << " choices x " << seeds << " seeds; "
-                  << todo.size() << " runs to do\n";
-    run_points(scenes, dirs, labels, todo, jobs, quiet);
-    if (int sig = interrupt_signal()) return 128 + sig;
-    const int j = jobs > 0 ? jobs : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-    const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
-
-    // Per choice: every quantity's seed mean and standard error, and the seed-pooled P(I).
-    std::vector<std::array<SeedStats, kQ>> stats(choices.size());
-    std::vector<int> unsteady(choices.size(), 0);  // runs that failed their stationarity test
+// The runs: every choice over the same seeds.
+struct Choices {
+    std::vector<Choice> choices;
+    int seeds = 0;
+    bool quick = false;
+    PlannedRuns runs;  // choice c, seed s at c * seeds + (s - 1)
+    // Per choice: every quantity's seed mean and standard error, the seed-pooled P(I) and the
+    // runs that failed their stationarity test.
+    std::vector<std::array<SeedStats, kQ>> stats;
+    std::vector<int> unsteady;
     std::vector<ImpulseCurve> curves;
-    std::string failed;
-    for (std::size_t c = 0; c < choices.size(); ++c) {
-        std::array<std::vector<double>, kQ> values;
-        ImpulseCurve curve{choices[c].name, {}, {}};
-        int pooled = 0, not_stationary = 0;
-        for (int seed = 1; seed <= seeds; ++seed) {
-            const fs::path dir = dirs[c * static_cast<std::size_t>(seeds) + static_cast<std::size_t>(seed - 1)];
-            if (!completed(dir)) {
-                failed += "- " + choices[c].name + ", seed " + std::to_string(seed) + ": " +
-                          summary_field(slurp(dir / "summary.json"), "error") + "\n";
-                continue;
-            }
-            const std::string s = slurp(dir / "summary.json");
-            not_stationary += summary_field(s, "stationary") == "false";
-            for (std::size_t q = 0; q < kQ; ++q) values[q].push_back(read_quantity(s, kQuantities[q].key));
-            const Columns p = read_csv(dir / "impulse.csv");
-            if (!p.count("i") || !p.count("p_all")) continue;
-            if (curve.i.empty()) {
-                curve.i = p.at("i");
-                curve.p.assign(curve.i.size(), 0);
-            }
-            for (std::size_t k = 0; k < curve.p.size() && k < p.at("p_all").size(); ++k) curve.p[k] += p.at("p_all")[k];
-            ++pooled;
-        }
-        for (auto& v : curve.p) v /= std::max(pooled, 1);
-        for (std::size_t q = 0; q < kQ; ++q) stats[c][q] = stat(values[q]);
-        unsteady[c] = not_stationary;
-        if (pooled > 0) curves.push_back(curve);
-    }
-    if (stats.empty() || stats[0][0].n < 2) {
-        std::cerr << "impulse: the defaults did not finish in at least 2 seeds; nothing to compare\n";
-        return 1;
-    }
-    auto z_of = [&](std::size_t c, std::size_t q) {
+    std::string failed;  // the runs that did not finish, as report lines
+    double seconds = 0;
+    int jobs = 0;
+    // z of choice c against the defaults for quantity q (NaN without errors).
+    double z(std::size_t c, std::size_t q) const {
         const SeedStats &a = stats[c][q], &b = stats[0][q];
         const double e = std::hypot(a.se, b.se);
         return e > 0 ? (a.mean - b.mean) / e : std::nan("");
-    };
+    }
+};
 
-    // (The --set values of each choice are listed in report.md: they hold quotes.)
+bool plan_choices(Choices& d, const fs::path& out) {
+    const std::vector<std::string> base = d.quick
+        ? std::vector<std::string>{"run.events=200000", "run.discard=30000", "run.discard_replacements=0", "output.movie=false"}
+        : std::vector<std::string>{"output.movie=false"};
+    for (const auto& c : d.choices)
+        for (int seed = 1; seed <= d.seeds; ++seed) {
+            std::vector<std::string> sets = base;
+            sets.insert(sets.end(), c.sets.begin(), c.sets.end());
+            sets.push_back("run.seed=" + std::to_string(seed));
+            if (!plan_run(d.runs, sets, out / c.name / ("seed=" + std::to_string(seed)),
+                          c.name + ", seed " + std::to_string(seed), "choice " + c.name))
+                return false;
+        }
+    return true;
+}
+
+// One choice's runs read back: the quantities' seed statistics and the pooled P(I).
+void collect(Choices& d, std::size_t c) {
+    std::array<std::vector<double>, kQ> values;
+    ImpulseCurve curve{d.choices[c].name, {}, {}};
+    int pooled = 0, not_stationary = 0;
+    for (int seed = 1; seed <= d.seeds; ++seed) {
+        const fs::path dir = d.runs.dirs[c * static_cast<std::size_t>(d.seeds) + static_cast<std::size_t>(seed - 1)];
+        if (!completed(dir)) {
+            d.failed += "- " + d.choices[c].name + ", seed " + std::to_string(seed) + ": " +
+                        summary_field(slurp(dir / "summary.json"), "error") + "\n";
+            continue;
+        }
+        const std::string s = slurp(dir / "summary.json");
+        not_stationary += summary_field(s, "stationary") == "false";
+        for (std::size_t q = 0; q < kQ; ++q) values[q].push_back(read_quantity(s, kQuantities[q].key));
+        const Columns p = read_csv(dir / "impulse.csv");
+        if (!p.count("i") || !p.count("p_all")) continue;
+        if (curve.i.empty()) {
+            curve.i = p.at("i");
+            curve.p.assign(curve.i.size(), 0);
+        }
+        for (std::size_t k = 0; k < curve.p.size() && k < p.at("p_all").size(); ++k) curve.p[k] += p.at("p_all")[k];
+        ++pooled;
+    }
+    for (auto& v : curve.p) v /= std::max(pooled, 1);
+    for (std::size_t q = 0; q < kQ; ++q) d.stats[c][q] = stat(values[q]);
+    d.unsteady[c] = not_stationary;
+    if (pooled > 0) d.curves.push_back(curve);
+}
+
+// (The --set values of each choice are listed in report.md: they hold quotes.)
+std::string choices_csv(const Choices& d) {
     std::string csv = "choice,seeds";
     for (const auto& q : kQuantities) csv += std::string(",") + q.key + "," + q.key + "_error," + q.key + "_z";
     csv += "\n";
-    for (std::size_t c = 0; c < choices.size(); ++c) {
-        csv += choices[c].name + "," + std::to_string(stats[c][0].n);
+    for (std::size_t c = 0; c < d.choices.size(); ++c) {
+        csv += d.choices[c].name + "," + std::to_string(d.stats[c][0].n);
         for (std::size_t q = 0; q < kQ; ++q)
-            csv += "," + format_double(stats[c][q].mean) + "," + format_double(stats[c][q].se) + "," +
-                   (c == 0 ? std::string() : format_double(z_of(c, q)));
+            csv += "," + format_double(d.stats[c][q].mean) + "," + format_double(d.stats[c][q].se) + "," +
+                   (c == 0 ? std::string() : format_double(d.z(c, q)));
         csv += "\n";
     }
-    write_file_atomic(out / "choices.csv", csv);
-    try {
-        render::PlotSpec f = impulse_family_plot(curves, "P(I/⟨I⟩) for each modelling choice at 9 d, " +
-                                                             std::to_string(seeds) + " seeds pooled, log-log");
-        f.x.log = true;
-        f.x.lo = 1e-3;
-        f.x.hi = 10;
-        f.legend = render::Corner::BottomLeft;
-        write_plots({{f, out / "choices_impulse.png"}});
-    } catch (const std::exception& e) {
-        std::cerr << "impulse: figures: " << e.what() << "\n";
-        return 1;
-    }
+    return csv;
+}
 
+std::string report_header(const Choices& d) {
     std::string r = "# Modelling choices the paper leaves open, side by side\n\n";
-    r += "Made by `impulse paper --study choices" + std::string(quick ? " --quick" : "") + "`: " +
-         std::to_string(choices.size()) + " choices at the default opening (9 d), seeds 1.." + std::to_string(seeds) +
-         " each, " + (quick ? std::string("2e5 collisions") : std::string("the default run (2e6 collisions, discarded "
-                                                                           "until one replacement)")) +
-         "; " + fmt("%.0f", seconds) + " s of wall time, " + std::to_string(j) + " runs at a time. ± is the standard "
+    r += "Made by `impulse paper --study choices" + std::string(d.quick ? " --quick" : "") + "`: " +
+         std::to_string(d.choices.size()) + " choices at the default opening (9 d), seeds 1.." + std::to_string(d.seeds) +
+         " each, " + (d.quick ? std::string("2e5 collisions") : std::string("the default run (2e6 collisions, discarded "
+                                                                             "until one replacement)")) +
+         "; " + fmt("%.0f", d.seconds) + " s of wall time, " + std::to_string(d.jobs) + " runs at a time. ± is the standard "
          "error of the seed mean; z = (choice − defaults) / combined error. The exponent a of P(I) ∝ I^a is fitted "
          "on [1e-3, 3e-2] <I> (a plateau would be a = 0).";
     std::string analysis_only;
-    for (const auto& c : choices)
+    for (const auto& c : d.choices)
         if (!c.dynamics) analysis_only += (analysis_only.empty() ? "" : ", ") + c.name;
     if (!analysis_only.empty())
         r += " " + analysis_only + " change only the analysis, not the dynamics: the same runs, so their v_f, "
              "ratio and exponent equal the defaults'.";
-    if (quick) r += " **Quick run for CI: the numbers are noise, not a result.**";
+    if (d.quick) r += " **Quick run for CI: the numbers are noise, not a result.**";
     r += "\n\n";
-    if (!failed.empty()) r += "Runs that did not finish, left out:\n\n" + failed + "\n";
-    r += "| choice |";
+    if (!d.failed.empty()) r += "Runs that did not finish, left out:\n\n" + d.failed + "\n";
+    return r;
+}
+
+std::string report_table(const Choices& d) {
+    std::string r = "| choice |";
     for (const auto& q : kQuantities) r += std::string(" ") + q.words + " | z |";
     r += "\n|---|";
     for (std::size_t q = 0; q < kQ; ++q) r += "---|---|";
     r += "\n";
-    for (std::size_t c = 0; c < choices.size(); ++c) {
-        r += "| " + choices[c].name + " |";
+    for (std::size_t c = 0; c < d.choices.size(); ++c) {
+        r += "| " + d.choices[c].name + " |";
         for (std::size_t q = 0; q < kQ; ++q) {
-            r += " " + fmt(kQuantities[q].format, stats[c][q].mean) + " ± " + fmt(kQuantities[q].format, stats[c][q].se) +
-                 " | " + (c == 0 ? std::string("") : fmt("%+.1f", z_of(c, q))) + " |";
+            r += " " + fmt(kQuantities[q].format, d.stats[c][q].mean) + " ± " + fmt(kQuantities[q].format, d.stats[c][q].se) +
+                 " | " + (c == 0 ? std::string("") : fmt("%+.1f", d.z(c, q))) + " |";
         }
         r += "\n";
     }
     r += "\n## What each choice is\n\n";
-    for (const auto& c : choices) {
+    for (const auto& c : d.choices) {
         std::string sets;
         for (const auto& s : c.sets) sets += (sets.empty() ? "" : " ") + ("`--set " + s + "`");
         r += "- **" + c.name + "**: " + c.words + (sets.empty() ? "" : " (" + sets + ")") + ".\n";
     }
-    r += "\n## Does a choice change the answer?\n\n";
-    r += "A choice changes a number when |z| > 3 (with " + std::to_string(seeds) +
-         " seeds a chance |z| > 3 is rare, but not impossible over the " + std::to_string(kQ * (choices.size() - 1)) +
+    return r;
+}
+
+// A choice changes a number when |z| > 3; a plateau is an exponent within 2 sigma + 0.1 of 0.
+std::string report_verdicts(const Choices& d) {
+    std::string r = "\n## Does a choice change the answer?\n\n";
+    r += "A choice changes a number when |z| > 3 (with " + std::to_string(d.seeds) +
+         " seeds a chance |z| > 3 is rare, but not impossible over the " + std::to_string(kQ * (d.choices.size() - 1)) +
          " comparisons).\n\n";
-    for (std::size_t c = 1; c < choices.size(); ++c) {
+    for (std::size_t c = 1; c < d.choices.size(); ++c) {
         std::string changed;
         for (std::size_t q = 0; q < kQ; ++q) {
-            const double z = z_of(c, q);
+            const double z = d.z(c, q);
             if (std::isfinite(z) && std::fabs(z) > 3)
                 changed += (changed.empty() ? "" : ", ") + std::string(kQuantities[q].words) + " " +
-                           fmt(kQuantities[q].format, stats[0][q].mean) + " → " + fmt(kQuantities[q].format, stats[c][q].mean) +
-                           " (z = " + fmt("%+.1f", z) + ")";
+                           fmt(kQuantities[q].format, d.stats[0][q].mean) + " → " +
+                           fmt(kQuantities[q].format, d.stats[c][q].mean) + " (z = " + fmt("%+.1f", z) + ")";
         }
-        const double a = stats[c][2].mean, ae = stats[c][2].se;
+        const double a = d.stats[c][2].mean, ae = d.stats[c][2].se;
         const bool plateau = std::isfinite(a) && std::isfinite(ae) && std::fabs(a) < 2 * ae + 0.1;
-        r += "- **" + choices[c].name + "**: " + (changed.empty() ? "changes none of them" : "changes " + changed) +
+        r += "- **" + d.choices[c].name + "**: " + (changed.empty() ? "changes none of them" : "changes " + changed) +
              "; small-I exponent " + fmt("%.2f", a) + " ± " + fmt("%.2f", ae) +
              (plateau ? ", a plateau as the paper describes" : ", no plateau (P(I) still falls towards I = 0)") + ".";
         // A result the collapse remedy shapes, or one that drifts, is not a property of the choice.
-        const double reg = stats[c][kQ - 1].mean;
+        const double reg = d.stats[c][kQ - 1].mean;
         if (std::isfinite(reg) && reg > 0.01)
             r += " **Caution:** " + fmt("%.0f", 100 * reg) + "% of its collisions were made elastic by the collapse "
-                 "remedy (defaults: " + fmt("%.2f", 100 * stats[0][kQ - 1].mean) + "%), so these numbers are shaped by "
+                 "remedy (defaults: " + fmt("%.2f", 100 * d.stats[0][kQ - 1].mean) + "%), so these numbers are shaped by "
                  "the remedy rather than by the choice alone.";
-        if (unsteady[c] > 0)
-            r += " " + std::to_string(unsteady[c]) + " of its " + std::to_string(stats[c][0].n) +
+        if (d.unsteady[c] > 0)
+            r += " " + std::to_string(d.unsteady[c]) + " of its " + std::to_string(d.stats[c][0].n) +
                  " runs failed their own stationarity test.";
         r += "\n";
     }
     r += "\n![P(I) for each choice](choices_impulse.png)\n";
-    write_file_atomic(out / "report.md", r);
+    return r;
+}
+
+render::PlotSpec choices_figure(const Choices& d) {
+    render::PlotSpec f = impulse_family_plot(d.curves, "P(I/⟨I⟩) for each modelling choice at 9 d, " +
+                                                           std::to_string(d.seeds) + " seeds pooled, log-log");
+    f.x.log = true;
+    f.x.lo = 1e-3;
+    f.x.hi = 10;
+    f.legend = render::Corner::BottomLeft;
+    return f;
+}
+
+}  // namespace
+
+int paper_choices_command(const fs::path& out, bool quick, int jobs, bool quiet) {
+    const auto t_start = std::chrono::steady_clock::now();
+    Choices d;
+    d.choices = all_choices();
+    if (quick) d.choices = {d.choices[0], d.choices[2], d.choices[5]};
+    d.seeds = quick ? 2 : 4;
+    d.quick = quick;
+    if (!plan_choices(d, out)) return 1;
+    if (auto err = make_output_dir(out); !err.empty()) {
+        std::cerr << "impulse: " << err << "\n";
+        return 2;
+    }
+    const auto todo = runs_to_do(d.runs);
+    for (std::size_t k : todo) {
+        std::error_code ec;
+        fs::create_directories(d.runs.dirs[k].parent_path(), ec);
+    }
+    if (!quiet)
+        std::cout << "impulse paper --study choices: " << d.choices.size() << " choices x " << d.seeds << " seeds; "
+                  << todo.size() << " runs to do\n";
+    run_points(d.runs.scenes, d.runs.dirs, d.runs.labels, todo, jobs, quiet);
+    if (int sig = interrupt_signal()) return 128 + sig;
+    d.jobs = jobs_used(jobs);
+    d.seconds = seconds_since(t_start);
+    d.stats.resize(d.choices.size());
+    d.unsteady.assign(d.choices.size(), 0);
+    for (std::size_t c = 0; c < d.choices.size(); ++c) collect(d, c);
+    if (d.stats.empty() || d.stats[0][0].n < 2) {
+        std::cerr << "impulse: the defaults did not finish in at least 2 seeds; nothing to compare\n";
+        return 1;
+    }
+    write_file_atomic(out / "choices.csv", choices_csv(d));
+    if (!write_figures({{choices_figure(d), out / "choices_impulse.png"}})) return 1;
+    write_file_atomic(out / "report.md", report_header(d) + report_table(d) + report_verdicts(d));
     if (!quiet) std::cout << "wrote " << (out / "report.md").string() << ", choices.csv, choices_impulse.png\n";
     return 0;
 }
