@@ -11,7 +11,7 @@ target_link_libraries(test_main PUBLIC Catch2::Catch2)
 add_executable(engine_tests
     engine/test_predict.cpp engine/test_collide.cpp engine/test_walls.cpp
     engine/test_collapse.cpp engine/test_gas.cpp engine/test_hopper.cpp engine/test_scene.cpp
-    engine/test_measure.cpp engine/test_model.cpp engine/test_checkpoint.cpp engine/test_stress.cpp
+    engine/test_measure.cpp engine/test_checkpoint.cpp engine/test_stress.cpp
     engine/test_blocking.cpp)
 target_include_directories(engine_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(engine_tests PRIVATE test_main impulse_engine)
@@ -22,6 +22,14 @@ catch_discover_tests(engine_tests TEST_PREFIX "engine: " TEST_SPEC "~[stress-lon
 # build and leaves it out under the sanitizers (ctest -LE stress-long).
 catch_discover_tests(engine_tests TEST_PREFIX "stress-long: " TEST_SPEC "[stress-long]" EXTRA_ARGS --warn NoTests
     PROPERTIES LABELS stress-long ENVIRONMENT "${IMPULSE_TEST_ENV}")
+
+# The post-processing of results (tools/analysis: the P(I) model, the P(v) fit), apart from the
+# engine as its library is.
+add_executable(analysis_tests analysis/test_model.cpp analysis/test_speed_fit.cpp)
+target_include_directories(analysis_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(analysis_tests PRIVATE test_main impulse_analysis)
+catch_discover_tests(analysis_tests TEST_PREFIX "analysis: " EXTRA_ARGS --warn NoTests
+    PROPERTIES LABELS analysis ENVIRONMENT "${IMPULSE_TEST_ENV}")
 
 add_subdirectory(cli)
 add_subdirectory(render)
@@ -55,3 +63,14 @@ add_test(NAME "browser: headless Chromium changes the opening through the page, 
     COMMAND bash ${PROJECT_SOURCE_DIR}/tests/browser/test_browser.sh $<TARGET_FILE:impulse>)
 set_tests_properties("browser: headless Chromium changes the opening through the page, the API and the frame agree"
     PROPERTIES LABELS browser TIMEOUT 600 RUN_SERIAL TRUE SKIP_RETURN_CODE 77 ENVIRONMENT "${IMPULSE_TEST_ENV}")
+
+# The layering on the sources: engine/ includes only the standard library, Eigen and its own
+# headers; render/ never the application layer, CLI11, cpp-httplib or nlohmann-json
+# (cmake/check_includes.cmake names each offending include as file:line). The second test runs
+# the check on a fixture tree with known bad includes, so the check itself can be seen to fail.
+add_test(NAME "design: engine/ and render/ include only what their layer allows"
+    COMMAND ${CMAKE_COMMAND} -DROOT=${PROJECT_SOURCE_DIR} -P ${PROJECT_SOURCE_DIR}/cmake/check_includes.cmake)
+add_test(NAME "design: the include check names each bad include of a fixture tree as file:line"
+    COMMAND ${CMAKE_COMMAND} -DSOURCE=${PROJECT_SOURCE_DIR} -P ${CMAKE_CURRENT_SOURCE_DIR}/design/expect_bad.cmake)
+set_tests_properties("design: engine/ and render/ include only what their layer allows"
+    "design: the include check names each bad include of a fixture tree as file:line" PROPERTIES LABELS design)

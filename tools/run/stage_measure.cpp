@@ -4,6 +4,7 @@
 #include <cstdio>
 #include <iostream>
 
+#include "analysis/speed_fit.h"
 #include "run/figures.h"
 
 namespace impulse::cli {
@@ -161,6 +162,7 @@ void VirialStage::finish(const RunContext&, RunEnd&, Json& s) {
 
 void MeasureStage::finish(const RunContext& ctx, RunEnd& end, Json& s) {
     results_ = measure_.results();
+    analysis::fit_speed_model(*results_);
     write_measurements(*results_, ctx.scene, ctx.out, s, end.error);
 }
 
