@@ -58,9 +58,12 @@ std::string read_run(const fs::path& dir, FromRun& r) {
     SceneResult scene = load_scene(src);
     if (!scene.error.empty()) return scene.error;
     r.restitution = scene.scene.physics.restitution;
-    const std::string text = slurp(dir / "summary.json");
-    std::smatch m;
-    if (std::regex_search(text, m, std::regex("\"s_max\": ([0-9.eE+-]+)"))) r.s_max = std::stod(m[1]);
+    try {
+        const double s_max = summary_number(slurp(dir / "summary.json"), "s_max");
+        if (std::isfinite(s_max)) r.s_max = s_max;  // null: not measured
+    } catch (const std::runtime_error& e) {
+        return (dir / "summary.json").string() + ": " + e.what();
+    }
     return {};
 }
 

@@ -75,8 +75,7 @@ struct HttpError : std::runtime_error {
 };
 
 std::string json_reply(bool ok, const std::string& text) {
-    return std::string("{\"ok\": ") + (ok ? "true" : "false") + ", \"" + (ok ? "message" : "error") +
-           "\": " + json_quote(text) + "}";
+    return json_line({{"ok", ok}, {ok ? "message" : "error", text}});
 }
 
 // Jobs for the simulation thread: handlers queue them and wait; the loop runs them between
@@ -380,21 +379,18 @@ int serve_live(LiveSession& session, const std::string& address, const fs::path&
     // The engine's progress, from what the simulation thread publishes: never waits for it.
     svr.Get("/api/progress", [&](const httplib::Request&, httplib::Response& res) {
         res.set_header("Cache-Control", "no-store");
-        res.set_content("{\"event\": " + std::to_string(state.event.load()) +
-                            ", \"running\": " + (state.running.load() ? "true" : "false") + "}",
+        res.set_content(json_line({{"event", state.event.load()}, {"running", state.running.load()}}),
                         "application/json");
     });
     svr.Get("/api/stats", [&](const httplib::Request&, httplib::Response& res) {
         try {
             const SharedReply::Ptr j = stats_reply.get(jobs, state, [&session, &running, &rate_cap, &flow_history] {
-                std::string s = session.stats_json();
-                s.pop_back();  // the closing brace: the server's own fields follow
-                s += ", \"running\": " + std::string(running ? "true" : "false") +
-                     ", \"rate_cap\": " + format_double(rate_cap) + ", \"flow_history\": [";
-                for (std::size_t k = 0; k < flow_history.size(); ++k)
-                    s += (k ? ", [" : "[") + format_double(flow_history[k].first) + ", " +
-                         (std::isfinite(flow_history[k].second) ? format_double(flow_history[k].second) : "null") + "]";
-                return s + "]}";
+                Json s = session.stats_json();  // then the server's own fields
+                nlohmann::ordered_json history = nlohmann::ordered_json::array();
+                for (const auto& [t, v] : flow_history)
+                    history.push_back({t, std::isfinite(v) ? nlohmann::ordered_json(v) : nlohmann::ordered_json(nullptr)});
+                s.add("running", running).add("rate_cap", rate_cap).add("flow_history", history);
+                return json_line(s.value());
             }, std::chrono::seconds(20));
             res.set_header("Cache-Control", "no-store");
             res.set_content(j->body, "application/json");

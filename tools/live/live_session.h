@@ -13,6 +13,8 @@
 #include <string>
 #include <vector>
 
+#include <nlohmann/json.hpp>
+
 #include "canvas.h"
 #include "check.h"
 #include "checkpoint.h"
@@ -136,22 +138,28 @@ public:
         return img;
     }
     // Statistics and parameters as one JSON object, with P(I) (since the last change) on 120 bins.
-    std::string stats_json() {
+    Json stats_json() {
         const Engine& e = *engine_;
         const SceneDef& s = e.scene();
         const MeasureResults m = measure_->results();
         const BlockedEstimate v = flow_->flow_velocity();
-        auto num = [](double x) { return std::isfinite(x) ? format_double(x) : std::string("null"); };
-        std::string j = "{\"event\": " + std::to_string(e.counts().collisions()) + ", \"time\": " + num(e.time()) +
-                        ", \"since_change\": " + std::to_string(e.counts().collisions() - since_) +
-                        ", \"opening\": " + num(s.hopper.opening) + ", \"sieve_reflect\": " + num(s.hopper.sieve_reflect) +
-                        ", \"restitution\": " + num(s.physics.restitution) + ", \"gravity\": " + num(s.physics.gravity) +
-                        ", \"wall_tangential\": " + num(s.physics.wall_tangential) +
-                        ", \"flow_velocity\": " + num(v.value) + ", \"flow_velocity_error\": " + num(v.error) +
-                        ", \"mean_impulse\": " + num(m.mean_impulse) + ", \"ratio_peak_min\": " + num(m.ratio.value) +
-                        ", \"ratio_error\": " + num(m.ratio.error) + ", \"s_max\": " + num(m.s_max) +
-                        ", \"frequent_fraction\": " + num(m.frequent_fraction) +
-                        ", \"kinetic_energy\": " + num(e.kinetic_energy()) + ", \"p_i\": [";
+        Json j;  // a number that is not finite is null
+        j.add("event", e.counts().collisions())
+            .add("time", e.time())
+            .add("since_change", e.counts().collisions() - since_)
+            .add("opening", s.hopper.opening)
+            .add("sieve_reflect", s.hopper.sieve_reflect)
+            .add("restitution", s.physics.restitution)
+            .add("gravity", s.physics.gravity)
+            .add("wall_tangential", s.physics.wall_tangential)
+            .add("flow_velocity", v.value)
+            .add("flow_velocity_error", v.error)
+            .add("mean_impulse", m.mean_impulse)
+            .add("ratio_peak_min", m.ratio.value)
+            .add("ratio_error", m.ratio.error)
+            .add("s_max", m.s_max)
+            .add("frequent_fraction", m.frequent_fraction)
+            .add("kinetic_energy", e.kinetic_energy());
         // P(I) merged into 120 bins of I/<I> in [0, 6] for the page's plot.
         std::vector<double> p(120, 0.0);
         std::vector<int> n(120, 0);
@@ -162,8 +170,13 @@ public:
                 ++n[b];
             }
         }
-        for (int b = 0; b < 120; ++b) j += (b ? ", " : "") + num(n[b] ? p[b] / n[b] : 0.0);
-        return j + "]}";
+        nlohmann::ordered_json p_i = nlohmann::ordered_json::array();
+        for (int b = 0; b < 120; ++b) {
+            const double x = n[b] ? p[b] / n[b] : 0.0;
+            p_i.push_back(std::isfinite(x) ? nlohmann::ordered_json(x) : nlohmann::ordered_json(nullptr));
+        }
+        j.add("p_i", p_i);
+        return j;
     }
     bool hopper() const { return engine_->scene().scene.kind == SceneKind::Hopper; }
     std::int64_t event() const { return engine_->counts().collisions(); }

@@ -6,7 +6,8 @@
 #include <stdexcept>
 #include <system_error>
 
-#include "scene_keys.h"
+#include <nlohmann/json.hpp>
+
 
 namespace impulse::cli {
 
@@ -49,78 +50,101 @@ std::string make_output_dir(const std::filesystem::path& dir) {
     return {};
 }
 
-std::string json_quote(const std::string& s) {
-    std::string o = "\"";
-    for (char c : s) {
-        switch (c) {
-            case '"': o += "\\\""; break;
-            case '\\': o += "\\\\"; break;
-            case '\n': o += "\\n"; break;
-            case '\t': o += "\\t"; break;
-            default:
-                if (static_cast<unsigned char>(c) < 0x20) {
-                    char buf[8];
-                    std::snprintf(buf, sizeof buf, "\\u%04x", c);
-                    o += buf;
-                } else {
-                    o += c;
-                }
+namespace {
+using nlohmann::ordered_json;
+constexpr auto kReplace = ordered_json::error_handler_t::replace;
+}  // namespace
+
+std::string json_quote(const std::string& s) { return ordered_json(s).dump(-1, ' ', false, kReplace); }
+
+std::string json_line(const ordered_json& v) {
+    // nlohmann's compact form has no spaces; this one keeps ": " and ", " between fields.
+    if (v.is_object()) {
+        std::string o = "{";
+        bool first = true;
+        for (const auto& [k, x] : v.items()) {
+            o += (first ? "" : ", ") + json_quote(k) + ": " + json_line(x);
+            first = false;
         }
+        return o + "}";
     }
-    return o + "\"";
+    if (v.is_array()) {
+        std::string o = "[";
+        for (std::size_t i = 0; i < v.size(); ++i) o += (i ? ", " : "") + json_line(v[i]);
+        return o + "]";
+    }
+    return v.dump(-1, ' ', false, kReplace);
 }
+
+std::string json_pretty(const ordered_json& v) { return v.dump(2, ' ', false, kReplace); }
+
+Json::Json() : j_(std::make_unique<ordered_json>(ordered_json::object())) {}
+Json::Json(const Json& other) : j_(std::make_unique<ordered_json>(*other.j_)) {}
+Json& Json::operator=(const Json& other) {
+    *j_ = *other.j_;
+    return *this;
+}
+Json::~Json() = default;
 
 Json& Json::add(const std::string& k, double v) {
     // JSON has no inf/nan: null says "not available".
-    fields_.emplace_back(k, std::isfinite(v) ? format_double(v) : "null");
+    if (std::isfinite(v)) (*j_)[k] = v;
+    else (*j_)[k] = nullptr;
     return *this;
 }
 Json& Json::add(const std::string& k, std::int64_t v) {
-    fields_.emplace_back(k, std::to_string(v));
+    (*j_)[k] = v;
     return *this;
 }
 Json& Json::add(const std::string& k, std::uint64_t v) {
-    fields_.emplace_back(k, std::to_string(v));
+    (*j_)[k] = v;
     return *this;
 }
 Json& Json::add(const std::string& k, bool v) {
-    fields_.emplace_back(k, v ? "true" : "false");
+    (*j_)[k] = v;
     return *this;
 }
 Json& Json::add(const std::string& k, const std::string& v) {
-    fields_.emplace_back(k, json_quote(v));
+    (*j_)[k] = v;
     return *this;
 }
 Json& Json::add(const std::string& k, const std::vector<std::string>& v) {
-    std::string a = "[";
-    for (std::size_t i = 0; i < v.size(); ++i) a += (i ? ", " : "") + json_quote(v[i]);
-    fields_.emplace_back(k, a + "]");
-    return *this;
-}
-Json& Json::append(const Json& other) {
-    for (const auto& [k, v] : other.fields_) {
-        if (!v.empty() && v[0] == '\x01') add(k, other.children_[std::stoul(v.substr(1))]);
-        else fields_.emplace_back(k, v);
-    }
+    (*j_)[k] = v;
     return *this;
 }
 Json& Json::add(const std::string& k, const Json& object) {
-    fields_.emplace_back(k, "\x01" + std::to_string(children_.size()));
-    children_.push_back(object);
+    (*j_)[k] = *object.j_;
+    return *this;
+}
+Json& Json::add(const std::string& k, const ordered_json& value) {
+    (*j_)[k] = value;
+    return *this;
+}
+Json& Json::add_null(const std::string& k) {
+    (*j_)[k] = nullptr;
+    return *this;
+}
+Json& Json::set_null(const std::vector<std::string>& keys) {
+    for (const auto& k : keys)
+        if (j_->contains(k)) (*j_)[k] = nullptr;
+    return *this;
+}
+Json& Json::append(const Json& other) {
+    for (const auto& [k, v] : other.j_->items()) (*j_)[k] = v;
     return *this;
 }
 
 std::string Json::str(int indent) const {
-    const std::string pad(static_cast<std::size_t>(indent + 2), ' ');
-    std::string o = "{\n";
-    for (std::size_t i = 0; i < fields_.size(); ++i) {
-        const auto& [k, v] = fields_[i];
-        o += pad + json_quote(k) + ": ";
-        if (!v.empty() && v[0] == '\x01') o += children_[std::stoul(v.substr(1))].str(indent + 2);
-        else o += v;
-        o += i + 1 < fields_.size() ? ",\n" : "\n";
+    std::string o = json_pretty(*j_);
+    if (indent <= 0) return o;
+    // Nested at `indent`: every line after the first shifted right.
+    const std::string pad(static_cast<std::size_t>(indent), ' ');
+    std::string shifted;
+    for (char c : o) {
+        shifted += c;
+        if (c == '\n') shifted += pad;
     }
-    return o + std::string(static_cast<std::size_t>(indent), ' ') + "}";
+    return shifted;
 }
 
 std::string fmt(const char* format, double v) {

@@ -7,6 +7,11 @@
 #include <fstream>
 #include <regex>
 #include <sstream>
+#include <stdexcept>
+
+#include <nlohmann/json.hpp>
+
+#include "scene_keys.h"
 
 namespace impulse::cli {
 
@@ -17,29 +22,79 @@ std::string slurp(const std::filesystem::path& p) {
     return s.str();
 }
 
-std::string summary_field(const std::string& json, const std::string& key) {
-    std::smatch m;
-    if (std::regex_search(json, m, std::regex("\n  \"" + key + "\": ([^,\n]*)"))) return m[1];
-    return "";
-}
-
 namespace {
+
+using nlohmann::ordered_json;
+
 double number(const std::string& t) {
     if (t.empty()) return std::nan("");
     char* end = nullptr;
     const double v = std::strtod(t.c_str(), &end);
     return end == t.c_str() ? std::nan("") : v;
 }
+
+// The parsed summary. The readers ask for one field at a time, a dozen per summary: the last
+// text parsed is kept (per thread: sweeps and studies read from several).
+const ordered_json& parsed(const std::string& text) {
+    thread_local std::string last_text;
+    thread_local ordered_json last = ordered_json::object();
+    if (text == last_text) return last;
+    ordered_json doc = ordered_json::object();
+    if (!text.empty()) {
+        try {
+            doc = ordered_json::parse(text);
+        } catch (const ordered_json::exception& e) {
+            std::string what = e.what();  // "[json.exception.parse_error.101] parse error at ..."
+            if (const auto b = what.find("] "); b != std::string::npos) what.erase(0, b + 2);
+            throw std::runtime_error("summary.json is damaged: " + what);
+        }
+        if (!doc.is_object()) throw std::runtime_error("summary.json is damaged: not a JSON object");
+    }
+    last = std::move(doc);
+    last_text = text;
+    return last;
+}
+
+const ordered_json* field(const ordered_json& o, const std::string& key) {
+    if (!o.is_object()) return nullptr;
+    const auto it = o.find(key);
+    return it == o.end() ? nullptr : &*it;
+}
+
+std::string scalar_text(const ordered_json* v) {
+    if (!v) return "";
+    if (v->is_string()) return v->get<std::string>();
+    if (v->is_boolean()) return v->get<bool>() ? "true" : "false";
+    // As the summary's writer wrote it, so that sweep.csv holds the same digits.
+    if (v->is_number_unsigned()) return std::to_string(v->get<std::uint64_t>());
+    if (v->is_number_integer()) return std::to_string(v->get<std::int64_t>());
+    if (v->is_number_float()) return format_double(v->get<double>());
+    return "";  // null (not measured), an object or an array
+}
+
+double number_of(const ordered_json* v) {
+    if (!v || !v->is_number()) return std::nan("");
+    return v->get<double>();
+}
+
 }  // namespace
 
-double summary_number(const std::string& json, const std::string& key) { return number(summary_field(json, key)); }
+std::string summary_field(const std::string& json, const std::string& key) {
+    return scalar_text(field(parsed(json), key));
+}
+
+double summary_number(const std::string& json, const std::string& key) {
+    return number_of(field(parsed(json), key));
+}
 
 double summary_nested(const std::string& json, const std::string& object, const std::string& key) {
-    std::smatch m;
-    if (!std::regex_search(json, m, std::regex("\"" + object + "\": \\{([^}]*)\\}"))) return std::nan("");
-    const std::string inner = m[1];
-    if (!std::regex_search(inner, m, std::regex("\"" + key + "\": ([^,\n}]*)"))) return std::nan("");
-    return number(m[1]);
+    const ordered_json* o = field(parsed(json), object);
+    return o ? number_of(field(*o, key)) : std::nan("");
+}
+
+std::string summary_nested_text(const std::string& json, const std::string& object, const std::string& key) {
+    const ordered_json* o = field(parsed(json), object);
+    return o ? scalar_text(field(*o, key)) : "";
 }
 
 Columns read_csv(const std::filesystem::path& p) {

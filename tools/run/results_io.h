@@ -11,12 +11,20 @@ namespace impulse::cli {
 
 std::string slurp(const std::filesystem::path& p);  // "" if unreadable
 
-// A top-level scalar of summary.json as text ("" if absent).
+// summary.json is read with nlohmann-json, strictly (RFC 8259: no hex, NaN, comments or trailing
+// commas). Empty text (no file) reads as a summary without fields; any other text that is not
+// one JSON object throws std::runtime_error ("summary.json is damaged: ..."), as nothing read
+// from it could be trusted. null is "not measured": absent, never 0.
+//
+// A top-level scalar of summary.json as text: a string's contents, true/false, a number as it
+// was written ("" if absent, null or not a scalar).
 std::string summary_field(const std::string& json, const std::string& key);
-// The same as a number (NaN if absent or not a number).
+// The same as a number (NaN if absent, null or not a number).
 double summary_number(const std::string& json, const std::string& key);
 // A field of a nested object, e.g. summary_nested(json, "speed_fit", "v0") (NaN if absent).
 double summary_nested(const std::string& json, const std::string& object, const std::string& key);
+// A nested string field, e.g. summary_nested_text(json, "provenance", "commit") ("" if absent).
+std::string summary_nested_text(const std::string& json, const std::string& object, const std::string& key);
 
 // A CSV with a header row and numeric cells: columns by name. Empty when unreadable.
 using Columns = std::map<std::string, std::vector<double>>;

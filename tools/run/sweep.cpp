@@ -2,7 +2,6 @@
 
 #include <fstream>
 #include <iostream>
-#include <regex>
 #include <sstream>
 
 #include <cmath>
@@ -10,6 +9,8 @@
 #include <atomic>
 #include <mutex>
 #include <thread>
+
+#include <nlohmann/json.hpp>
 
 #include "run/figures.h"
 #include "run/interrupt.h"
@@ -39,7 +40,11 @@ std::vector<Point> points_of(const std::vector<Vary>& vary) {
 }
 
 bool completed(const fs::path& dir) {
-    return summary_field(slurp(dir / "summary.json"), "completed") == "true";
+    try {
+        return summary_field(slurp(dir / "summary.json"), "completed") == "true";
+    } catch (const std::runtime_error& e) {  // damaged: say which one
+        throw std::runtime_error((dir / "summary.json").string() + ": " + e.what());
+    }
 }
 
 const std::vector<std::string> kSweepColumns = {
@@ -94,8 +99,14 @@ void write_seed_replicas(const fs::path& dir, const std::vector<Vary>& vary, con
         for (const auto& [name, err] : q) {
             std::vector<double> x, e;
             for (std::size_t g : group) {
-                x.push_back(std::strtod(rows[g][column(name)].c_str(), nullptr));
-                if (!err.empty()) e.push_back(std::strtod(rows[g][column(err)].c_str(), nullptr));
+                // An empty cell is a null in the summary (not measured): left out, not read as 0.
+                const std::string& cell = rows[g][column(name)];
+                if (cell.empty()) continue;
+                x.push_back(std::strtod(cell.c_str(), nullptr));
+                if (!err.empty()) {
+                    const std::string& ecell = rows[g][column(err)];
+                    e.push_back(ecell.empty() ? std::nan("") : std::strtod(ecell.c_str(), nullptr));
+                }
             }
             const double n = static_cast<double>(x.size());
             double mean = 0, ss = 0, chi2 = 0;
@@ -124,13 +135,15 @@ int merge(const fs::path& dir, bool quiet) {
         return -1;
     }
     std::vector<Vary> vary;
-    const std::regex vre("\\{\"key\": \"([^\"]+)\", \"values\": \\[([^\\]]*)\\]\\}");
-    for (std::sregex_iterator it(plan.begin(), plan.end(), vre), end; it != end; ++it) {
-        Vary v{(*it)[1], {}};
-        const std::string list = (*it)[2];
-        const std::regex sre("\"([^\"]*)\"");
-        for (std::sregex_iterator s(list.begin(), list.end(), sre); s != end; ++s) v.values.push_back((*s)[1]);
-        vary.push_back(v);
+    try {
+        const auto doc = nlohmann::ordered_json::parse(plan);
+        for (const auto& v : doc.at("vary")) vary.push_back({v.at("key").get<std::string>(),
+                                                            v.at("values").get<std::vector<std::string>>()});
+    } catch (const nlohmann::ordered_json::exception& e) {
+        std::string what = e.what();  // "[json.exception.parse_error.101] parse error at ..."
+        if (const auto b = what.find("] "); b != std::string::npos) what.erase(0, b + 2);
+        std::cerr << "impulse: " << (dir / "sweep.json").string() << ": not a sweep plan: " << what << "\n";
+        return -1;
     }
     std::string csv;
     for (const auto& v : vary) csv += v.key + ",";
@@ -176,18 +189,13 @@ int merge(const fs::path& dir, bool quiet) {
 
 void write_sweep_plan(const fs::path& out, const std::string& scene_file, const std::vector<std::string>& sets,
                       const std::vector<Vary>& vary) {
-    std::string v = "[";
-    for (std::size_t k = 0; k < vary.size(); ++k) {
-        v += (k ? ", " : "") + std::string("{\"key\": ") + json_quote(vary[k].key) + ", \"values\": [";
-        for (std::size_t i = 0; i < vary[k].values.size(); ++i)
-            v += (i ? ", " : "") + json_quote(vary[k].values[i]);
-        v += "]}";
-    }
-    v += "]";
-    std::string base = scene_file.empty() ? "(embedded default)" : scene_file;
-    std::string text = "{\n  \"scene\": " + json_quote(base) + ",\n  \"set\": [";
-    for (std::size_t k = 0; k < sets.size(); ++k) text += (k ? ", " : "") + json_quote(sets[k]);
-    text += "],\n  \"vary\": " + v + ",\n  \"points\": " + std::to_string(points_of(vary).size()) + "\n}\n";
+    nlohmann::ordered_json plan;
+    plan["scene"] = scene_file.empty() ? "(embedded default)" : scene_file;
+    plan["set"] = sets;
+    plan["vary"] = nlohmann::ordered_json::array();
+    for (const auto& v : vary) plan["vary"].push_back({{"key", v.key}, {"values", v.values}});
+    plan["points"] = points_of(vary).size();
+    const std::string text = json_pretty(plan) + "\n";
     write_file_atomic(out / "sweep.json", text);
 }
 
