@@ -10,14 +10,18 @@ find_package(CLI11 REQUIRED)
 find_package(PkgConfig REQUIRED)
 # Debian's cpp-httplib (a compiled library there, with its flags) serves the browser view.
 pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
-# Debian's nlohmann-json (header-only): strict RFC 8259 for the live API.
+# Debian's nlohmann-json (header-only): strict RFC 8259 for every JSON written or read (summaries,
+# sweep plans, model.json, the live API).
 find_package(nlohmann_json 3 REQUIRED)
 
 add_library(impulse_run STATIC
     run/simulate.cpp run/run_state.cpp run/output.cpp run/results_io.cpp run/trajectory.cpp
-    run/sweep.cpp run/scene_file.cpp run/interrupt.cpp run/figures.cpp)
+    run/sweep.cpp run/scene_file.cpp run/interrupt.cpp run/figures.cpp run/provenance.cpp)
 target_include_directories(impulse_run PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(impulse_run PUBLIC impulse_engine impulse_render CLI11::CLI11)
+target_link_libraries(impulse_run PUBLIC impulse_engine impulse_render CLI11::CLI11 nlohmann_json::nlohmann_json)
+include(${PROJECT_SOURCE_DIR}/cmake/commit.cmake)  # the commit for provenance
+add_dependencies(impulse_run impulse_commit)
+target_include_directories(impulse_run PRIVATE ${IMPULSE_COMMIT_DIR})
 
 add_library(impulse_live STATIC live/live_server.cpp)
 target_link_libraries(impulse_live PUBLIC impulse_run PkgConfig::HTTPLIB nlohmann_json::nlohmann_json)

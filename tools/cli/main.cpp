@@ -6,12 +6,15 @@
 
 #include "cli/commands.h"
 #include "run/interrupt.h"
+#include "run/provenance.h"
 
 #ifndef IMPULSE_VERSION
 #define IMPULSE_VERSION "dev"
 #endif
 
 int main(int argc, char** argv) {
+    // Once, as given: summary.json and scene.resolved.toml say which command made them.
+    impulse::cli::record_invocation(argc, argv, IMPULSE_VERSION);
     // Before anything else (parsing, the scene, the GL context): the long-running commands end
     // in outputs marked interrupted whenever SIGINT or SIGTERM comes.
     if (argc > 1)
