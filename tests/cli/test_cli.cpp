@@ -1,6 +1,8 @@
 // The `impulse` command line, exercised through the real binary: exit codes, one-line errors,
 // overrides, and reproducibility from scene.resolved.toml.
+#include <fnmatch.h>
 #include <sys/wait.h>
+#include <unistd.h>
 
 #include <catch2/catch.hpp>
 #include <algorithm>
@@ -10,6 +12,7 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <nlohmann/json.hpp>
 #include <regex>
 #include <sstream>
 
@@ -76,6 +79,106 @@ double json_number(const std::string& json, const std::string& key) {
     const std::regex re("\"" + key + "\": (-?[0-9.eE+-]+)");
     REQUIRE(std::regex_search(json, m, re));
     return std::stod(m[1]);
+}
+
+// summary.json without what differs from one run of the same scene to the next: wall-clock
+// fields and provenance (command line, start time). Parsed strictly, so a damaged file fails.
+std::string reproducible(const std::string& summary) {
+    auto j = nlohmann::ordered_json::parse(summary);
+    for (const char* k : {"wall_seconds", "events_per_second", "render_seconds", "snapshot_waits", "trajectory_waits",
+                          "provenance"})
+        j.erase(k);
+    return j.dump(2);
+}
+
+// A text without its comment lines (scene.resolved.toml's provenance).
+std::string uncommented(const std::string& text) {
+    std::stringstream in(text);
+    std::string o;
+    for (std::string line; std::getline(in, line);)
+        if (line.rfind("#", 0) != 0) o += line + "\n";
+    return o;
+}
+
+// An RGBA PNG written by hand (stored deflate blocks, CRC-32 and Adler-32 computed here), so the
+// images `impulse diff` compares do not come from the libpng code under test.
+void write_rgba_png(const fs::path& path, int w, int h, const std::vector<std::uint8_t>& rgba) {
+    auto crc = [](const std::string& bytes) {
+        std::uint32_t c = 0xffffffffu;
+        for (unsigned char b : bytes) {
+            c ^= b;
+            for (int k = 0; k < 8; ++k) c = (c >> 1) ^ (0xedb88320u & (0u - (c & 1u)));
+        }
+        return c ^ 0xffffffffu;
+    };
+    auto be32 = [](std::uint32_t v) {
+        return std::string{char(v >> 24), char(v >> 16), char(v >> 8), char(v)};
+    };
+    auto chunk = [&](const std::string& type, const std::string& data) {
+        return be32(static_cast<std::uint32_t>(data.size())) + type + data + be32(crc(type + data));
+    };
+    std::string raw;  // filter byte 0, then the row
+    for (int y = 0; y < h; ++y) {
+        raw += '\0';
+        raw.append(reinterpret_cast<const char*>(&rgba[static_cast<std::size_t>(y) * w * 4]), static_cast<std::size_t>(w) * 4);
+    }
+    std::string z = "\x78\x01";
+    for (std::size_t off = 0; off < raw.size() || off == 0; off += 65535) {
+        const std::size_t n = std::min<std::size_t>(65535, raw.size() - off);
+        z += char(off + n >= raw.size() ? 1 : 0);
+        z += {char(n & 0xff), char(n >> 8), char(~n & 0xff), char((~n >> 8) & 0xff)};
+        z.append(raw, off, n);
+        if (off + n >= raw.size()) break;
+    }
+    std::uint32_t a = 1, b = 0;
+    for (unsigned char c : raw) {
+        a = (a + c) % 65521;
+        b = (b + a) % 65521;
+    }
+    z += be32((b << 16) | a);
+    const std::string ihdr = be32(static_cast<std::uint32_t>(w)) + be32(static_cast<std::uint32_t>(h)) + std::string("\x08\x06\x00\x00\x00", 5);
+    std::ofstream(path, std::ios::binary) << "\x89PNG\r\n\x1a\n" + chunk("IHDR", ihdr) + chunk("IDAT", z) + chunk("IEND", "");
+}
+
+// README's "CSV columns and units" table: the column names (backticked, `*` a wildcard) listed
+// for the file whose cell starts with `file` (rows with an empty file cell continue the one above).
+std::vector<std::string> documented_columns(const std::string& file) {
+    std::stringstream in(slurp(fs::path(IMPULSE_SOURCE_DIR) / "README.md"));
+    std::vector<std::string> names;
+    bool table = false, mine = false;
+    for (std::string line; std::getline(in, line);) {
+        if (line == "| file | column | unit |") table = true;
+        else if (table && line.rfind("|", 0) != 0) break;
+        if (!table || line.rfind("|---", 0) == 0) continue;
+        std::vector<std::string> cells;
+        std::stringstream row(line.substr(1));
+        for (std::string c; std::getline(row, c, '|');) cells.push_back(c);
+        if (cells.size() < 3) continue;
+        const std::string f = cells[0].substr(cells[0].find_first_not_of(' ') == std::string::npos ? 0 : cells[0].find_first_not_of(' '));
+        if (!f.empty() && f != " ") mine = f.rfind(file, 0) == 0;
+        if (!mine) continue;
+        const std::regex tick("`([^`]+)`");
+        for (std::sregex_iterator it(cells[1].begin(), cells[1].end(), tick), end; it != end; ++it) names.push_back((*it)[1]);
+    }
+    return names;
+}
+
+// Every column in the header of `csv` (but those in `except`) is documented for `file`.
+void check_units(const fs::path& csv, const std::string& file, const std::vector<std::string>& except = {}) {
+    INFO(csv.string());
+    REQUIRE(fs::exists(csv));
+    const std::vector<std::string> names = documented_columns(file);
+    REQUIRE_FALSE(names.empty());
+    std::ifstream in(csv);
+    std::string header;
+    REQUIRE(std::getline(in, header));
+    CHECK(header.find('#') == std::string::npos);  // plain: a header row, no comment lines
+    std::stringstream h(header);
+    for (std::string col; std::getline(h, col, ',');) {
+        if (std::find(except.begin(), except.end(), col) != except.end()) continue;
+        INFO("column " << col);
+        CHECK(std::any_of(names.begin(), names.end(), [&](const std::string& n) { return fnmatch(n.c_str(), col.c_str(), 0) == 0; }));
+    }
 }
 
 // Short runs measure before the disks are replaced (run.discard_replacements = 0).
@@ -163,10 +266,7 @@ TEST_CASE("run writes summary.json with the contract keys and a valid resolved s
     REQUIRE(impulse("run " + (out / "scene.resolved.toml").string() + " -q --out " +
                     again.string()).code == 0);
     const std::string t = slurp(again / "summary.json");
-    auto strip = [](std::string x) {
-        return std::regex_replace(x, std::regex("\"(wall_seconds|events_per_second|render_seconds|snapshot_waits|trajectory_waits)\": [^\n]*\n"), "");
-    };
-    CHECK(strip(s) == strip(t));
+    CHECK(reproducible(s) == reproducible(t));
 }
 
 TEST_CASE("set overrides the scene file (--set, --seed), and the resolved scene says so", "[cli]") {
@@ -203,7 +303,7 @@ TEST_CASE("the paper scene file is the embedded default", "[cli]") {
     REQUIRE(impulse("run " + kShort + " --out " + a.string()).code == 0);
     REQUIRE(impulse("run " + (fs::path(IMPULSE_SOURCE_DIR) / "media/scenes/paper.toml").string() +
                     " " + kShort + " --out " + b.string()).code == 0);
-    CHECK(slurp(a / "scene.resolved.toml") == slurp(b / "scene.resolved.toml"));
+    CHECK(uncommented(slurp(a / "scene.resolved.toml")) == uncommented(slurp(b / "scene.resolved.toml")));
 }
 
 TEST_CASE("an unregularised collapse is a runtime failure with a valid partial summary", "[cli]") {
@@ -589,8 +689,8 @@ TEST_CASE("diff: exit 0 for equal images, 1 beyond the thresholds, 2 for a missi
     Result r = impulse("diff " + a + " " + a);
     CHECK(r.code == 0);
     CHECK(r.out.find("max 0 mean 0.0000 differing 0") != std::string::npos);
-    r = impulse("diff " + a + " " + b + " --max 255 --mean 255");
-    CHECK(r.code == 0);  // same size (1000x700), within the widest thresholds
+    r = impulse("diff " + a + " " + b + " --tolerance 255");
+    CHECK(r.code == 0);  // same size (1000x700): no channel differs by more than 255
     r = impulse("diff " + a + " " + b + " --out " + (out / "d.png").string());
     CHECK(r.code == 1);
     CHECK(is_png(out / "d.png"));
@@ -604,6 +704,10 @@ TEST_CASE("paper --quick writes every figure as a PNG, report.md names them and 
     const Result r = impulse("paper --quick -q --out " + out.string());
     REQUIRE(r.code == 0);
     const std::string report = slurp(out / "report.md");
+    // Its CSVs' units are in README's table.
+    check_units(out / "sweep.csv", "`sweep.csv`", {"hopper.opening"});
+    check_units(out / "model_ratio.csv", "`model_ratio.csv` (`impulse paper`)");
+    check_units(out / "model_vs_simulation.csv", "`model_vs_simulation.csv`");
     for (const char* f : {"fig1_impulse.png", "fig1_ratio.png", "fig2a_snapshot.png", "fig2b_snapshot.png",
                           "fig2c_impulse.png", "fig2d_impulse.png", "fig3a_clusters.png", "fig3b_model.png"}) {
         INFO(f);
@@ -733,10 +837,7 @@ TEST_CASE("checkpoint: a run interrupted and resumed gives the same summary, his
     CHECK(slurp(cut / "summary.json").find("\"interrupted\": true") != std::string::npos);
     const Result r = impulse("run --resume " + cut.string() + " -q");
     REQUIRE(r.code == 0);
-    auto strip = [](std::string x) {
-        return std::regex_replace(x, std::regex("\"(wall_seconds|events_per_second|render_seconds|snapshot_waits)\": [^\n]*\n"), "");
-    };
-    CHECK(strip(slurp(whole / "summary.json")) == strip(slurp(cut / "summary.json")));
+    CHECK(reproducible(slurp(whole / "summary.json")) == reproducible(slurp(cut / "summary.json")));
     for (const char* f : {"impulse.csv", "clusters.csv", "velocity.csv", "movie.mp4", "frames/frame_000000.png",
                           "frames/frame_000500.png"}) {
         INFO(f);
@@ -1145,4 +1246,205 @@ TEST_CASE("bench: --seeds, --jobs and --openings are for convergence and errors,
     CHECK(r.code == 2);
     CHECK(r.err.find("hopper.opening") != std::string::npos);
     CHECK(!fs::exists(out));
+}
+
+TEST_CASE("diff: a pixel differs beyond --tolerance; --max-pixels and --max-fraction set the exit code; --json", "[cli]") {
+    const fs::path dir = scratch("diff-known");
+    fs::create_directories(dir);
+    // 10x10 grey; B differs in three pixels of the top row: red by 10, green by 3, alpha by 200.
+    std::vector<std::uint8_t> a(10 * 10 * 4, 100), b;
+    for (std::size_t k = 3; k < a.size(); k += 4) a[k] = 255;
+    b = a;
+    b[0] += 10;
+    b[4 + 1] += 3;
+    b[8 + 3] -= 200;
+    const fs::path pa = dir / "a.png", pb = dir / "b.png", small = dir / "small.png";
+    write_rgba_png(pa, 10, 10, a);
+    write_rgba_png(pb, 10, 10, b);
+    write_rgba_png(small, 10, 9, std::vector<std::uint8_t>(a.begin(), a.begin() + 10 * 9 * 4));
+    const std::string ab = "diff " + pa.string() + " " + pb.string();
+    auto report = [&](const std::string& opts) {
+        const Result r = impulse(ab + " --json " + opts);
+        INFO(opts << ": " << r.out << r.err);
+        REQUIRE(lines(r.out) == 1);
+        auto j = nlohmann::json::parse(r.out);
+        j["exit"] = r.code;
+        return j;
+    };
+    nlohmann::json j = report("");
+    CHECK(j["same_size"] == true);
+    CHECK(j["differing_pixels"] == 3);
+    CHECK(j["pixels"] == 100);
+    CHECK(j["differing_fraction"] == 0.03);
+    CHECK(j["max_channel_difference"] == 200);
+    CHECK(j["mean_channel_difference"].get<double>() == Approx((10 + 3 + 200) / 400.0));
+    CHECK(j["max_pixels"] == 0);  // neither limit given: no pixel may differ
+    CHECK(j["max_fraction"].is_null());
+    CHECK(j["within"] == false);
+    CHECK(j["exit"] == 1);
+    // The tolerance decides which pixels differ: more than 3 leaves red and alpha, more than 10
+    // alpha only, 200 and 255 none (then exit 0, whatever the largest difference).
+    for (const auto& [tol, n] : std::vector<std::pair<int, int>>{{2, 3}, {3, 2}, {9, 2}, {10, 1}, {199, 1}, {200, 0}, {255, 0}}) {
+        INFO("tolerance " << tol);
+        j = report("--tolerance " + std::to_string(tol));
+        CHECK(j["differing_pixels"] == n);
+        CHECK(j["exit"] == (n == 0 ? 0 : 1));
+        CHECK(j["max_channel_difference"] == 200);
+    }
+    // The limits, each on its own and together (both must hold); the exit code follows them.
+    CHECK(report("--tolerance 3 --max-pixels 2")["exit"] == 0);
+    CHECK(report("--tolerance 3 --max-pixels 1")["exit"] == 1);
+    CHECK(report("--tolerance 3 --max-fraction 0.02")["exit"] == 0);
+    CHECK(report("--tolerance 3 --max-fraction 0.019")["exit"] == 1);
+    CHECK(report("--tolerance 3 --max-fraction 0.02")["max_pixels"].is_null());  // only the fraction limits
+    CHECK(report("--tolerance 3 --max-pixels 5 --max-fraction 0.01")["exit"] == 1);
+    CHECK(report("--tolerance 3 --max-pixels 1 --max-fraction 0.5")["exit"] == 1);
+    CHECK(report("--tolerance 3 --max-pixels 2 --max-fraction 0.02")["within"] == true);
+    // The line without --json says the same.
+    Result r = impulse(ab + " --tolerance 3");
+    CHECK(r.code == 1);
+    CHECK(r.out.find("max 200 mean 0.5325 differing 2 of 100 pixels (2.0000%) at tolerance 3: beyond the limits") != std::string::npos);
+    // Sizes that differ never pass; bad limits are usage errors.
+    r = impulse("diff " + pa.string() + " " + small.string() + " --json --tolerance 255 --max-fraction 1");
+    CHECK(r.code == 1);
+    j = nlohmann::json::parse(r.out);
+    CHECK(j["same_size"] == false);
+    CHECK(j["b_size"] == nlohmann::json::array({10, 9}));
+    CHECK(j["max_channel_difference"].is_null());
+    CHECK(impulse(ab + " --max-fraction 1.5").code == 2);
+    CHECK(impulse(ab + " --max-pixels -1").code == 2);
+    CHECK(impulse(ab + " --max 0").code == 2);  // the old option is gone, not silently different
+}
+
+TEST_CASE("summary.json: strict JSON with provenance; scene.resolved.toml carries it as comments and still reproduces the run", "[cli]") {
+    const fs::path out = scratch("provenance");
+    const auto before = std::chrono::system_clock::now();
+    const std::string args = "run " + kShort + " --out " + out.string();
+    REQUIRE(impulse(args).code == 0);
+    const std::string text = slurp(out / "summary.json");
+    const auto j = nlohmann::ordered_json::parse(text);  // throws on anything not RFC 8259
+    // Key order as written: the status first.
+    CHECK(j.begin().key() == "completed");
+    const auto& p = j.at("provenance");
+    CHECK(p.at("version") == "0.1.0");
+    CHECK(p.at("command_line") == std::string(IMPULSE_BIN) + " " + args);
+    char host[256] = {};
+    REQUIRE(gethostname(host, sizeof host - 1) == 0);
+    CHECK(p.at("host") == std::string(host));
+    CHECK(p.at("threads").get<unsigned>() > 0);
+    CHECK_FALSE(p.at("cpu").get<std::string>().empty());
+    // The commit: git's own answer for this source tree, when git is here.
+    const fs::path head = scratch("git-head");
+    if (std::system(("git -C " + std::string(IMPULSE_SOURCE_DIR) + " rev-parse HEAD > " + head.string() + " 2>/dev/null").c_str()) == 0) {
+        std::string sha = slurp(head);
+        sha.erase(sha.find_last_not_of("\n") + 1);
+        CHECK(p.at("commit").get<std::string>().rfind(sha, 0) == 0);
+    }
+    // The start time: UTC, to the second, within this test's run.
+    std::tm tm{};
+    const std::string start = p.at("start_time");
+    REQUIRE(strptime(start.c_str(), "%Y-%m-%dT%H:%M:%SZ", &tm) != nullptr);
+    const auto t = std::chrono::system_clock::from_time_t(timegm(&tm));
+    CHECK(t >= std::chrono::time_point_cast<std::chrono::seconds>(before));
+    CHECK(t <= std::chrono::system_clock::now());
+    // Doubles round-trip: the text of each is the shortest that reads back to the same double.
+    const double sim_time = j.at("sim_time");
+    CHECK(nlohmann::json(sim_time).dump() == std::regex_replace(
+        std::regex_replace(text, std::regex("(.|\n)*\"sim_time\": ([^,\n]*)(.|\n)*"), "$2"), std::regex("\n"), ""));
+    // scene.resolved.toml: the same provenance as leading comments.
+    const std::string toml = slurp(out / "scene.resolved.toml");
+    CHECK(toml.rfind("# impulse 0.1.0, commit " + p.at("commit").get<std::string>() + "\n# command: ", 0) == 0);
+    CHECK(toml.find("\n# started " + start + " on " + host) != std::string::npos);
+    // ... and still runs to the same results (reproducible() leaves provenance and wall clock out).
+    const fs::path again = scratch("provenance-again");
+    REQUIRE(impulse("run " + (out / "scene.resolved.toml").string() + " -q --out " + again.string()).code == 0);
+    CHECK(reproducible(slurp(again / "summary.json")) == reproducible(text));
+    CHECK(uncommented(slurp(again / "scene.resolved.toml")) == uncommented(toml));
+    CHECK(nlohmann::json::parse(slurp(again / "summary.json"))["provenance"]["command_line"] ==
+          std::string(IMPULSE_BIN) + " run " + (out / "scene.resolved.toml").string() + " -q --out " + again.string());
+}
+
+TEST_CASE("a damaged summary.json or sweep.json: merge says which file in one line, exit 1 or 2, nothing read as 0", "[cli]") {
+    const fs::path dir = scratch("damaged");
+    REQUIRE(impulse("sweep --vary hopper.opening=5,7 --set run.events=20000 --set run.discard=5000 "
+                    "--set run.discard_replacements=0 -q --out " + dir.string()).code == 0);
+    const fs::path point = dir / "hopper.opening=5" / "summary.json";
+    const std::string good = slurp(point);
+    const std::string plan = slurp(dir / "sweep.json");
+    CHECK(nlohmann::json::parse(plan)["vary"][0]["values"] == nlohmann::json::array({"5", "7"}));
+    // Hex, NaN, a trailing comma, a cut-off file: each refused, naming the file.
+    for (const std::string& bad : {std::regex_replace(good, std::regex("\"events\": [0-9]+"), "\"events\": 0x10"),
+                                   std::regex_replace(good, std::regex("\"flow_velocity\": [^,\n]+"), "\"flow_velocity\": NaN"),
+                                   std::regex_replace(good, std::regex("\n}"), ",\n}"), good.substr(0, good.size() / 2)}) {
+        std::ofstream(point) << bad;
+        const Result r = impulse("merge " + dir.string());
+        INFO(bad.substr(0, 200));
+        CHECK(r.code == 1);
+        CHECK(lines(r.err) == 1);
+        CHECK(r.err.find(point.string() + ": summary.json is damaged") != std::string::npos);
+    }
+    // null is "not measured": an empty cell in sweep.csv, not 0.
+    std::ofstream(point) << std::regex_replace(good, std::regex("\"s_max\": [^,\n]+"), "\"s_max\": null");
+    REQUIRE(impulse("merge " + dir.string() + " ").code == 0);
+    const Columns c = read_csv(dir / "sweep.csv");
+    REQUIRE(c.at("s_max").size() == 2);
+    CHECK(std::isnan(c.at("s_max")[0]));
+    CHECK(c.at("s_max")[1] > 0);
+    std::ofstream(dir / "sweep.json") << plan.substr(0, plan.size() - 3);
+    const Result r = impulse("merge " + dir.string());
+    CHECK(r.code != 0);
+    CHECK(lines(r.err) == 1);
+    CHECK(r.err.find((dir / "sweep.json").string() + ": not a sweep plan") != std::string::npos);
+}
+
+TEST_CASE("every CSV column a run, a sweep and impulse model write has its unit in README's table", "[cli]") {
+    const fs::path run = scratch("units-run"), sweep = scratch("units-sweep"), model = scratch("units-model");
+    REQUIRE(impulse("run " + kShort + " --set output.movie=false --out " + run.string()).code == 0);
+    for (const char* f : {"impulse.csv", "impulse_wall.csv", "impulse_every.csv"}) check_units(run / f, "`impulse.csv`");
+    check_units(run / "velocity.csv", "`velocity.csv`");
+    check_units(run / "clusters.csv", "`clusters.csv`");
+    REQUIRE(impulse("sweep --vary hopper.opening=5 --vary run.seed=1,2 --set run.events=20000 --set run.discard=5000 "
+                    "--set run.discard_replacements=0 --set output.movie=false -q --out " + sweep.string()).code == 0);
+    check_units(sweep / "sweep.csv", "`sweep.csv`", {"hopper.opening", "run.seed"});
+    check_units(sweep / "sweep_seeds.csv", "`sweep_seeds.csv`", {"hopper.opening"});
+    REQUIRE(impulse("model --from " + run.string() + " --smax 5,20 --out " + model.string()).code == 0);
+    check_units(model / "model_ratio.csv", "`model_ratio.csv` (`impulse model`)");
+    check_units(model / "model_ratio_comparison.csv", "`model_ratio.csv` (`impulse model`)");
+    check_units(model / "model_pi.csv", "`model_pi.csv`");
+}
+
+TEST_CASE("a run that measured nothing writes null, not 0, for what it did not measure", "[cli]") {
+    const fs::path out = scratch("unmeasured");
+    // 5000 collisions, all of them the discard (not over then: too few disks replaced): the run
+    // fails, nothing measured, but its summary is written.
+    CHECK(impulse("run --events 5000 --set run.discard=5000 --set output.movie=false -q --out " + out.string()).code == 1);
+    const auto j = nlohmann::json::parse(slurp(out / "summary.json"));
+    CHECK(j["events"] == 5000);
+    for (const char* k : {"mean_impulse", "ratio_peak_min", "small_impulse_slope", "tau_bar", "frequent_fraction",
+                          "s_max", "mean_cluster_size", "cluster_aspect", "mean_approach_speed"}) {
+        INFO(k);
+        REQUIRE(j.contains(k));
+        CHECK(j[k].is_null());
+    }
+    CHECK(j["speed_fit"].is_null());
+    CHECK(j["impulse_fraction_below"].is_null());
+    CHECK(j["flow_velocity"].is_null());
+    CHECK(j["flow_velocity_error"].is_null());
+    // What was measured stays a number: the collisions counted, and a zero that is a zero.
+    CHECK(j["impulse_collisions"] == 0);
+    CHECK(j["counts"]["disk"].is_number());
+    // 4000 measured collisions: values, but too few samples for some errors (0 before), and no
+    // impulse in the I_min bin (a ratio of 0 before): those are null, the rest numbers.
+    const fs::path brief = scratch("unmeasured-errors");
+    REQUIRE(impulse("run --events 5000 --set run.discard=1000 --set run.discard_replacements=0 --set output.movie=false -q --out " +
+                    brief.string()).code == 0);
+    const auto b = nlohmann::json::parse(slurp(brief / "summary.json"));
+    for (const char* k : {"flow_velocity", "mean_impulse", "mean_impulse_error", "s_max", "tau_bar", "frequent_fraction"}) {
+        INFO(k);
+        CHECK(b[k].get<double>() > 0);
+    }
+    for (const char* k : {"flow_velocity_error", "s_max_error", "ratio_peak_min", "ratio_error"}) {
+        INFO(k);
+        CHECK(b[k].is_null());
+    }
 }

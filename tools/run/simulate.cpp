@@ -18,6 +18,7 @@
 #include "run/output.h"
 #include "run/interrupt.h"
 #include "run/progress.h"
+#include "run/provenance.h"
 #include "run/trajectory.h"
 #include "run/figures.h"
 #include "frame_sink.h"
@@ -122,8 +123,21 @@ void write_measurements(const MeasureResults& m, const SceneDef& scene,
         fit.add("v0", m.fit_v0).add("s", m.fit_s).add("v_star", m.fit_v_star)
             .add("data", m.fit_on_rare_on_frequent ? "rare_on_frequent" : "all");
         s.add("speed_fit", fit);
+        if (m.disk_collisions == 0)  // nothing measured (a run that ended in its discard): null, not 0
+            s.set_null({"mean_impulse", "mean_impulse_error", "ratio_peak_min", "ratio_error", "i_peak", "small_impulse_slope",
+                        "small_impulse_slope_error", "ratio_peak_min_frequent", "ratio_peak_min_rare", "mean_wall_impulse",
+                        "mean_approach_speed", "impulse_fraction_below", "speed_fit"});
+        // Not measured either: an error too few samples gave none (0), a ratio without P(I_min), a
+        // slope without an impulse in its range.
+        if (!(m.mean_impulse_error > 0)) s.set_null({"mean_impulse_error"});
+        if (!(m.ratio.p_min > 0)) s.set_null({"ratio_peak_min", "ratio_error"});
+        if (!(m.ratio.error > 0)) s.set_null({"ratio_error"});
+        if (!(m.small_slope_error > 0)) s.set_null({"small_impulse_slope", "small_impulse_slope_error"});
+        if (!(m.ratio_frequent.p_min > 0)) s.set_null({"ratio_peak_min_frequent"});
+        if (!(m.ratio_rare.p_min > 0)) s.set_null({"ratio_peak_min_rare"});
     }
     s.add("tau_bar", m.tau_bar).add("frequent_fraction", m.frequent_fraction);
+    if (!(m.tau_bar > 0)) s.set_null({"tau_bar", "frequent_fraction"});  // no window measured
     if (scene.analysis.clusters) {
         std::string csv = "s,count,p\n";
         double n = 0;
@@ -138,6 +152,8 @@ void write_measurements(const MeasureResults& m, const SceneDef& scene,
             .add("s_max_error_converged", m.s_max_error_plateau)
             .add("cluster_aspect", m.cluster_aspect)
             .add("aspect_clusters", m.aspect_clusters);
+        if (n == 0) s.set_null({"mean_cluster_size", "s_max", "s_max_error", "cluster_aspect"});  // no cluster seen
+        if (!(m.s_max_error > 0)) s.set_null({"s_max_error"});  // too few samples for an error
     }
 }
 
@@ -249,7 +265,7 @@ std::string check_run_folder(const std::filesystem::path& dir, const SceneDef& s
         return where + "written by run " + run_id_text(p.run_id) + ", but this folder holds run " +
                (id.size() == 16 ? id : std::string("(unreadable run.id)")) +
                ": a checkpoint resumes only in the folder of its own run";
-    if (read_small_file(dir / "scene.resolved.toml", ok) != resolved_toml(scene) || !ok)
+    if (without_comment_lines(read_small_file(dir / "scene.resolved.toml", ok)) != without_comment_lines(resolved_toml(scene)) || !ok)
         return where + "its scene (size, seed or another key) differs from this folder's scene.resolved.toml: "
                        "not this folder's run";
     for (std::size_t k = 0; k < p.parts.size(); ++k) {
@@ -354,7 +370,7 @@ int simulate(const SceneDef& scene, const SimulateOptions& opt) {
             st.run_id = new_run_id();
             write_file_atomic(opt.out / kRunIdFile, run_id_text(st.run_id) + "\n");
         }
-        if (!resuming) write_file_atomic(opt.out / "scene.resolved.toml", resolved_toml(scene));
+        if (!resuming) write_file_atomic(opt.out / "scene.resolved.toml", provenance_comments() + resolved_toml(scene));
     } catch (const std::exception& e) {
         std::cerr << "impulse: " << e.what() << "\n";
         return 1;
@@ -510,7 +526,7 @@ int simulate(const SceneDef& scene, const SimulateOptions& opt) {
     if (flow) {
         const BlockedEstimate v = flow->flow_velocity();
         s.add("flow_velocity", v.value)
-            .add("flow_velocity_error", v.error)
+            .add_measured("flow_velocity_error", v.error, v.error > 0)  // 0: too few windows for one
             .add("flow_velocity_error_converged", v.plateau)
             .add("flow_velocity_error_block", v.block_length * scene.analysis.window)
             .add("discharge_rate", flow->discharge_rate());
@@ -518,10 +534,12 @@ int simulate(const SceneDef& scene, const SimulateOptions& opt) {
     if (virial) {
         const BlockedEstimate z = virial->compressibility();
         s.add("compressibility", z.value)
-            .add("compressibility_error", z.error)
+            .add_measured("compressibility_error", z.error, z.error > 0)
             .add("collision_rate", virial->collision_rate())
             .add("virial_mean_impulse", virial->mean_impulse());
     }
+    if (discarded < 0) s.set_null({"flow_velocity", "flow_velocity_error", "discharge_rate", "compressibility",
+                                   "compressibility_error", "collision_rate", "virial_mean_impulse"});  // nothing measured
     std::optional<MeasureResults> measured;
     if (measure) {
         measured = measure->results();
@@ -590,7 +608,7 @@ int simulate(const SceneDef& scene, const SimulateOptions& opt) {
     if (!error.empty()) summary.add("error", error);
     summary.add("interrupted", signal != 0);
     if (signal != 0) summary.add("signal", signal);
-    summary.append(s);
+    summary.append(s).add("provenance", provenance_json());
     std::error_code ec;
     std::filesystem::remove(opt.out / kReserveFile, ec);
     std::string summary_error;
