@@ -1248,7 +1248,7 @@ TEST_CASE("bench: --seeds, --jobs and --openings are for convergence and errors,
     CHECK(!fs::exists(out));
 }
 
-TEST_CASE("diff: a pixel differs beyond --tolerance; --max-pixels and --max-fraction set the exit code; --json", "[cli]") {
+TEST_CASE("diff: a pixel differs beyond --tolerance, --max-pixels and --max-fraction set the exit code, --json reports it", "[cli]") {
     const fs::path dir = scratch("diff-known");
     fs::create_directories(dir);
     // 10x10 grey; B differs in three pixels of the top row: red by 10, green by 3, alpha by 200.
@@ -1316,7 +1316,7 @@ TEST_CASE("diff: a pixel differs beyond --tolerance; --max-pixels and --max-frac
     CHECK(impulse(ab + " --max 0").code == 2);  // the old option is gone, not silently different
 }
 
-TEST_CASE("summary.json: strict JSON with provenance; scene.resolved.toml carries it as comments and still reproduces the run", "[cli]") {
+TEST_CASE("summary.json is strict JSON with provenance, and scene.resolved.toml carries it as comments and still reproduces the run", "[cli]") {
     const fs::path out = scratch("provenance");
     const auto before = std::chrono::system_clock::now();
     const std::string args = "run " + kShort + " --out " + out.string();
