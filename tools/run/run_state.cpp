@@ -1,5 +1,7 @@
 #include "run/run_state.h"
 
+#include "run/provenance.h"
+
 #include <chrono>
 #include <cstdio>
 #include <fstream>
@@ -150,7 +152,7 @@ std::string check_run_folder(const std::filesystem::path& dir, const SceneDef& s
         return where + "written by run " + run_id_text(p.run_id) + ", but this folder holds run " +
                (id.size() == 16 ? id : std::string("(unreadable run.id)")) +
                ": a checkpoint resumes only in the folder of its own run";
-    if (read_small_file(dir / "scene.resolved.toml", ok) != resolved_toml(scene) || !ok)
+    if (without_comment_lines(read_small_file(dir / "scene.resolved.toml", ok)) != without_comment_lines(resolved_toml(scene)) || !ok)
         return where + "its scene (size, seed or another key) differs from this folder's scene.resolved.toml: "
                        "not this folder's run";
     for (std::size_t k = 0; k < p.parts.size(); ++k) {

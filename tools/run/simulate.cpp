@@ -12,6 +12,7 @@
 #include "run/interrupt.h"
 #include "run/output.h"
 #include "run/progress.h"
+#include "run/provenance.h"
 #include "run/run_state.h"
 #include "run/stage.h"
 #include "scene_keys.h"
@@ -39,7 +40,7 @@ void prepare_folder(const RunContext& ctx, bool resuming) {
         ctx.progress.run_id = new_run_id();
         write_file_atomic(ctx.out / kRunIdFile, run_id_text(ctx.progress.run_id) + "\n");
     }
-    if (!resuming) write_file_atomic(ctx.out / "scene.resolved.toml", resolved_toml(ctx.scene));
+    if (!resuming) write_file_atomic(ctx.out / "scene.resolved.toml", provenance_comments() + resolved_toml(ctx.scene));
 }
 
 // The event loop, in chunks of whole windows (so the split into progress chunks never changes a
@@ -128,7 +129,7 @@ int end_run(const RunContext& ctx, const RunEnd& end, const Json& fields) {
     if (!error.empty()) summary.add("error", error);
     summary.add("interrupted", signal != 0);
     if (signal != 0) summary.add("signal", signal);
-    summary.append(fields);
+    summary.append(fields).add("provenance", provenance_json());
     std::error_code ec;
     std::filesystem::remove(ctx.out / kReserveFile, ec);
     std::string summary_error;

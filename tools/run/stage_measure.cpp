@@ -77,8 +77,21 @@ void write_measurements(const MeasureResults& m, const SceneDef& scene,
         fit.add("v0", m.fit_v0).add("s", m.fit_s).add("v_star", m.fit_v_star)
             .add("data", m.fit_on_rare_on_frequent ? "rare_on_frequent" : "all");
         s.add("speed_fit", fit);
+        if (m.disk_collisions == 0)  // nothing measured (a run that ended in its discard): null, not 0
+            s.set_null({"mean_impulse", "mean_impulse_error", "ratio_peak_min", "ratio_error", "i_peak", "small_impulse_slope",
+                        "small_impulse_slope_error", "ratio_peak_min_frequent", "ratio_peak_min_rare", "mean_wall_impulse",
+                        "mean_approach_speed", "impulse_fraction_below", "speed_fit"});
+        // Not measured either: an error too few samples gave none (0), a ratio without P(I_min), a
+        // slope without an impulse in its range.
+        if (!(m.mean_impulse_error > 0)) s.set_null({"mean_impulse_error"});
+        if (!(m.ratio.p_min > 0)) s.set_null({"ratio_peak_min", "ratio_error"});
+        if (!(m.ratio.error > 0)) s.set_null({"ratio_error"});
+        if (!(m.small_slope_error > 0)) s.set_null({"small_impulse_slope", "small_impulse_slope_error"});
+        if (!(m.ratio_frequent.p_min > 0)) s.set_null({"ratio_peak_min_frequent"});
+        if (!(m.ratio_rare.p_min > 0)) s.set_null({"ratio_peak_min_rare"});
     }
     s.add("tau_bar", m.tau_bar).add("frequent_fraction", m.frequent_fraction);
+    if (!(m.tau_bar > 0)) s.set_null({"tau_bar", "frequent_fraction"});  // no window measured
     if (scene.analysis.clusters) {
         std::string csv = "s,count,p\n";
         double n = 0;
@@ -93,6 +106,8 @@ void write_measurements(const MeasureResults& m, const SceneDef& scene,
             .add("s_max_error_converged", m.s_max_error_plateau)
             .add("cluster_aspect", m.cluster_aspect)
             .add("aspect_clusters", m.aspect_clusters);
+        if (n == 0) s.set_null({"mean_cluster_size", "s_max", "s_max_error", "cluster_aspect"});  // no cluster seen
+        if (!(m.s_max_error > 0)) s.set_null({"s_max_error"});  // too few samples for an error
     }
 }
 
@@ -146,18 +161,22 @@ std::string plot_title(const SceneDef& scene) {
 void FlowStage::finish(const RunContext& ctx, RunEnd&, Json& s) {
     const BlockedEstimate v = flow_.flow_velocity();
     s.add("flow_velocity", v.value)
-        .add("flow_velocity_error", v.error)
+        .add_measured("flow_velocity_error", v.error, v.error > 0)  // 0: too few windows for one
         .add("flow_velocity_error_converged", v.plateau)
         .add("flow_velocity_error_block", v.block_length * ctx.scene.analysis.window)
         .add("discharge_rate", flow_.discharge_rate());
+    if (ctx.progress.discarded < 0)  // the run ended in its discard: nothing measured
+        s.set_null({"flow_velocity", "flow_velocity_error", "discharge_rate"});
 }
 
-void VirialStage::finish(const RunContext&, RunEnd&, Json& s) {
+void VirialStage::finish(const RunContext& ctx, RunEnd&, Json& s) {
     const BlockedEstimate z = virial_.compressibility();
     s.add("compressibility", z.value)
-        .add("compressibility_error", z.error)
+        .add_measured("compressibility_error", z.error, z.error > 0)
         .add("collision_rate", virial_.collision_rate())
         .add("virial_mean_impulse", virial_.mean_impulse());
+    if (ctx.progress.discarded < 0)  // the run ended in its discard: nothing measured
+        s.set_null({"compressibility", "compressibility_error", "collision_rate", "virial_mean_impulse"});
 }
 
 void MeasureStage::finish(const RunContext& ctx, RunEnd& end, Json& s) {
