@@ -4,6 +4,7 @@
 #include <charconv>
 #include <cmath>
 #include <cstdlib>
+#include <limits>
 #include <map>
 #include <utility>
 
@@ -47,7 +48,12 @@ std::optional<std::string> parse_int(const std::string& text, Int& out) {
         if (c != '_') t += c;
     Int v{};
     auto [p, ec] = std::from_chars(t.data(), t.data() + t.size(), v);
+    // A TOML integer is 64-bit signed: a larger unsigned value (a seed) could not be written to
+    // scene.resolved.toml and read back, so it is refused here already.
+    constexpr auto kTomlMax = static_cast<std::uint64_t>(std::numeric_limits<std::int64_t>::max());
     if (ec == std::errc() && p == t.data() + t.size()) {
+        if (std::is_unsigned_v<Int> && static_cast<std::uint64_t>(v) > kTomlMax)
+            return "integer out of range: '" + shown(text) + "' (at most 2^63 - 1, a TOML integer)";
         out = v;
         return std::nullopt;
     }
@@ -80,6 +86,9 @@ template <class Section, class T>
 SceneKey make_key(std::string name, std::string unit, std::string help, Section SceneDef::*sec,
                   T Section::*mem) {
     SceneKey k{std::move(name), std::move(unit), std::move(help), {}, {}};
+    if constexpr (std::is_same_v<T, double>) k.type = SceneValue::Number;
+    else if constexpr (std::is_same_v<T, bool>) k.type = SceneValue::Boolean;
+    else if constexpr (std::is_integral_v<T>) k.type = SceneValue::Integer;
     k.set = [sec, mem](SceneDef& s, const std::string& text) -> std::optional<std::string> {
         T& ref = s.*sec.*mem;
         if constexpr (std::is_same_v<T, double>) return parse_double(text, ref);

@@ -12,6 +12,11 @@
 
 namespace impulse {
 
+// What a key's value is in a TOML scene: the reader checks the TOML type against it (a string
+// where a number belongs is refused naming the key). Number takes a TOML integer or float,
+// Integer a TOML integer (or a float with an integral value, so 2e6 may stand for 2000000).
+enum class SceneValue { Number, Integer, Boolean, String };
+
 struct SceneKey {
     std::string name;  // "section.key", as in the TOML file and in --set
     std::string unit;  // "d", "sqrt(g d)", "-", ...
@@ -20,6 +25,7 @@ struct SceneKey {
     std::function<std::optional<std::string>(SceneDef&, const std::string&)> set;
     // The value as TOML text (strings quoted), exact: doubles round-trip.
     std::function<std::string(const SceneDef&)> get;
+    SceneValue type = SceneValue::String;
 };
 
 const std::vector<SceneKey>& scene_keys();
