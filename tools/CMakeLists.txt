@@ -18,6 +18,9 @@ add_library(impulse_run STATIC
     run/sweep.cpp run/scene_file.cpp run/interrupt.cpp run/figures.cpp)
 target_include_directories(impulse_run PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(impulse_run PUBLIC impulse_engine impulse_render CLI11::CLI11)
+# Debian's toml++ (a shared library there; its CMake config adds TOML_HEADER_ONLY=0): scene files.
+find_package(tomlplusplus 3 REQUIRED)
+target_link_libraries(impulse_run PRIVATE tomlplusplus::tomlplusplus)
 
 add_library(impulse_live STATIC live/live_server.cpp)
 target_link_libraries(impulse_live PUBLIC impulse_run PkgConfig::HTTPLIB nlohmann_json::nlohmann_json)

@@ -21,7 +21,7 @@ if [ ${#missing[@]} -gt 0 ]; then
     "${sudo[@]}" apt-get update -qq
     "${sudo[@]}" apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
 fi
-tools/setup.sh >/dev/null  # the ordinary packages (CLI11, Eigen)
+tools/setup.sh >/dev/null  # the ordinary packages (CLI11, toml++, Eigen)
 cmake -S . -B build-fuzz -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_COMPILER=clang++-14 \
       -DIMPULSE_FUZZ=ON >/dev/null
 cmake --build build-fuzz -j "$(nproc)" --target fuzz_scene fuzz_checkpoint >/dev/null

@@ -1,43 +1,20 @@
 #include "run/scene_file.h"
 
-#include <CLI/CLI.hpp>
 #include <algorithm>
+#include <cctype>
 #include <cstdio>
 #include <filesystem>
-#include <iterator>
 #include <fstream>
-#include <sstream>
+#include <iterator>
+#include <map>
+#include <set>
+#include <toml++/toml.h>
 
 #include "scene_keys.h"
 
 namespace impulse::cli {
 
 namespace {
-
-// Line number of `section.key = ...` in the file text, 0 if not found.
-int line_of(const std::string& text, const std::string& fullname) {
-    const auto dot = fullname.find('.');
-    const std::string section = fullname.substr(0, dot), key = fullname.substr(dot + 1);
-    std::istringstream in(text);
-    std::string line, current;
-    int n = 0;
-    while (std::getline(in, line)) {
-        ++n;
-        const auto b = line.find_first_not_of(" \t");
-        if (b == std::string::npos) continue;
-        std::string t = line.substr(b);
-        if (t[0] == '[') {
-            current = t.substr(1, t.find(']') - 1);
-            continue;
-        }
-        const auto eq = t.find('=');
-        if (eq == std::string::npos) continue;
-        std::string k = t.substr(0, eq);
-        while (!k.empty() && (k.back() == ' ' || k.back() == '\t')) k.pop_back();
-        if ((current == section && k == key) || k == fullname) return n;
-    }
-    return 0;
-}
 
 // Error lines quote what the user wrote; a binary or mis-encoded file must not put raw bytes
 // (or a carriage return) on the terminal: anything outside printable ASCII becomes \xNN.
@@ -55,32 +32,135 @@ std::string printable(const std::string& text) {
     return out;
 }
 
+// What an error line quotes of a name (100 characters) or of the TOML reader's message (200):
+// toml++ names the key it refuses, and a key may be a megabyte long.
+std::string cut(std::string_view text, std::size_t kMax = 100) {
+    if (text.size() <= kMax) return std::string(text);
+    return std::string(text.substr(0, kMax)) + "... (" + std::to_string(text.size()) + " characters)";
+}
+
 SceneResult load_text(const std::string& text, const std::string& file,
                       const std::vector<std::string>& sets);
 
 // A scene key is section.key: a table header or a dotted key nested deeper than kMaxNesting is
-// refused before the TOML reader sees it (a header nested 20 000 deep took it 3 GB and 39 s).
+// refused before the TOML reader sees it. toml++ builds one table per level and frees them
+// recursively: a header 200 000 deep overflows its stack (CLI11, before it, took 3 GB and 39 s
+// for 20 000). Inline tables and arrays are bounded by toml++ itself (256 levels).
 constexpr int kMaxNesting = 8;
 
-// "LINE: ..." for the first line nested too deep, empty if none is.
+// "LINE: ..." for the first key or header nested too deep, empty if none is. A small lexer:
+// comments and string contents are skipped as TOML skips them, and a dotted name is a run of
+// bare-key characters, quoted segments, blanks and dots, wherever it stands (a header, the left
+// of '=', a key inside an inline table). A float value (1.5) counts as two levels, harmlessly.
 std::string check_nesting(const std::string& text) {
-    std::istringstream in(text);
-    std::string line;
-    int n = 0;
-    while (std::getline(in, line)) {
-        ++n;
-        const auto b = line.find_first_not_of(" \t");
-        if (b == std::string::npos || line[b] == '#') continue;
-        // The name: inside [..] or [[..]] for a header, before '=' for a key.
-        std::size_t end = line[b] == '[' ? line.find(']', b) : line.find('=', b);
-        if (end == std::string::npos) end = line.size();
-        const auto dots = std::count(line.begin() + static_cast<std::ptrdiff_t>(b),
-                                     line.begin() + static_cast<std::ptrdiff_t>(end), '.');
-        if (dots + 1 > kMaxNesting)
-            return std::to_string(n) + ": a name nested " + std::to_string(dots + 1) + " deep; at most " +
-                   std::to_string(kMaxNesting) + " levels (scene keys are section.key)";
+    int line = 1, dots = 0;
+    const std::size_t n = text.size();
+    auto too_deep = [&] {
+        return std::to_string(line) + ": a name nested deeper than " + std::to_string(kMaxNesting) +
+               " levels (scene keys are section.key)";
+    };
+    for (std::size_t i = 0; i < n; ++i) {
+        const char c = text[i];
+        if (c == '\n') {
+            ++line;
+            dots = 0;
+        } else if (c == '#') {
+            while (i + 1 < n && text[i + 1] != '\n') ++i;
+        } else if (c == '"' || c == '\'') {
+            // A string is one segment of a name (a quoted key) or a value: skip its contents,
+            // counting the lines of a multi-line one.
+            const bool multi = text.compare(i, 3, std::string(3, c)) == 0;
+            i += multi ? 3 : 1;
+            for (; i < n; ++i) {
+                if (c == '"' && text[i] == '\\') {
+                    if (i + 1 < n && text[i + 1] == '\n') ++line;
+                    ++i;
+                } else if (text[i] == '\n') {
+                    ++line;
+                    if (!multi) break;  // a single-line string ends here (toml++ refuses it)
+                } else if (text[i] == c && (!multi || text.compare(i, 3, std::string(3, c)) == 0)) {
+                    if (multi) {
+                        i += 2;
+                        while (i + 1 < n && text[i + 1] == c) ++i;  // up to two quotes may end it
+                    }
+                    break;
+                }
+            }
+            if (i < n && text[i] == '\n') dots = 0;
+        } else if (c == '.') {
+            if (++dots + 1 > kMaxNesting) return too_deep();
+        } else if (!(std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '-' || c == ' ' || c == '\t')) {
+            dots = 0;  // '=', '[', ']', '{', '}', ',' and anything else end a name
+        }
     }
     return {};
+}
+
+// A TOML value as the key table's text, or why it does not fit the key: the TOML type is
+// checked first (a string is never read as a number), then the key's own reader checks the
+// value (range, integral, one of the names).
+std::optional<std::string> value_text(const toml::node& node, SceneValue type, std::string& out) {
+    auto got = [&]() -> std::string {
+        switch (node.type()) {
+        case toml::node_type::string: return "the string '" + cut(node.as_string()->get()) + "'";
+        case toml::node_type::integer: return "the integer " + std::to_string(node.as_integer()->get());
+        case toml::node_type::floating_point: return "the float " + format_double(node.as_floating_point()->get());
+        case toml::node_type::boolean: return node.as_boolean()->get() ? "true" : "false";
+        case toml::node_type::array: return "an array";
+        case toml::node_type::table: return "a table";
+        default: return "a date or time";
+        }
+    };
+    switch (type) {
+    case SceneValue::Number:
+        if (const auto* i = node.as_integer()) out = std::to_string(i->get());
+        else if (const auto* f = node.as_floating_point()) out = format_double(f->get());
+        else return "expected a number, got " + got();
+        return std::nullopt;
+    case SceneValue::Integer:
+        if (const auto* i = node.as_integer()) out = std::to_string(i->get());
+        else if (const auto* f = node.as_floating_point()) out = format_double(f->get());  // 2e6
+        else return "expected an integer, got " + got();
+        return std::nullopt;
+    case SceneValue::Boolean:
+        if (const auto* b = node.as_boolean()) out = b->get() ? "true" : "false";
+        else return "expected true or false, got " + got();
+        return std::nullopt;
+    case SceneValue::String:
+        if (const auto* s = node.as_string()) out = s->get();
+        else return "expected a string, got " + got();
+        return std::nullopt;
+    }
+    return "unknown value type";
+}
+
+bool is_section(const std::string& name) {
+    for (const auto& k : scene_keys())
+        if (k.name.compare(0, name.size() + 1, name + ".") == 0) return true;
+    return false;
+}
+
+// One value of the file by its full name, with where its key stands.
+struct Entry {
+    std::string name;
+    const toml::node* node;  // null: an empty table that is no section
+    bool quoted_dot;         // a segment was a quoted key holding a '.': never a scene key
+    toml::source_position at;
+};
+
+// Every value of the table, by full name; tables that are sections (or unknown) are walked into.
+void flatten(const toml::table& table, const std::string& prefix, bool quoted_dot, std::vector<Entry>& out) {
+    for (const auto& [key, node] : table) {
+        const std::string name = prefix.empty() ? std::string(key.str()) : prefix + "." + std::string(key.str());
+        const bool qd = quoted_dot || key.str().find('.') != std::string_view::npos;
+        const auto* sub = node.as_table();
+        if (sub && !find_scene_key(name) && !sub->empty() && !qd) {
+            flatten(*sub, name, qd, out);
+            continue;
+        }
+        if (sub && !find_scene_key(name) && is_section(name)) continue;  // [hopper] with no keys
+        out.push_back({name, sub && !find_scene_key(name) ? nullptr : &node, qd, key.source().begin});
+    }
 }
 
 }  // namespace
@@ -133,59 +213,95 @@ SceneResult load_scene_text(const std::string& text, const std::string& name,
 
 namespace {
 
+// `where` for an error about the TOML text: "FILE:LINE:COLUMN: ".
+std::string at(const std::string& file, const toml::source_position& p) {
+    return file + ":" + std::to_string(p.line) + ":" + std::to_string(p.column) + ": ";
+}
+
+// A --set value is read as a TOML value (8, 1e6, 0x10, 1_000_000, true, "class", 'class'); when
+// it is not one, or is not of the key's type, it is the bare text (less one pair of double
+// quotes), read by the key's own reader as before toml++: --set output.colour_by=class, without
+// shell-escaped quotes, still works, as do --set output.movie=1 and --set hopper.opening="8".
+// Returns the text for set_scene_key.
+std::string set_value_text(const SceneKey& key, const std::string& value) {
+    try {
+        const toml::table t = toml::parse(std::string_view("v = " + value), std::string_view("--set"));
+        const toml::node* v = t.get("v");
+        std::string text;
+        if (t.size() == 1 && v && !value_text(*v, key.type, text)) return text;
+    } catch (const toml::parse_error&) {
+    }
+    if (value.size() >= 2 && value.front() == '"' && value.back() == '"') return value.substr(1, value.size() - 2);
+    return value;
+}
+
 // `file` empty: no scene file, defaults only.
 SceneResult load_text(const std::string& text, const std::string& file,
                       const std::vector<std::string>& sets) {
     SceneResult res;
-    const SceneSource src{file, sets};
-    if (!src.file.empty()) {
+    std::map<std::string, int> line_of;  // key -> line in the file, for validation errors
+    if (!file.empty()) {
         if (auto err = check_nesting(text); !err.empty()) {
-            res.error = src.file + ":" + err;
+            res.error = file + ":" + err;
             return res;
         }
-        std::vector<CLI::ConfigItem> items;
+        toml::table table;
         try {
-            std::istringstream is(text);
-            items = CLI::ConfigTOML().from_config(is);
-        } catch (const CLI::Error& e) {
-            res.error = src.file + ": not a valid scene file: " + e.what();
+            table = toml::parse(std::string_view(text), std::string_view(file));
+        } catch (const toml::parse_error& e) {
+            res.error = at(file, e.source().begin) + "not valid TOML: " + cut(e.description(), 200);
             return res;
         }
-        for (const auto& item : items) {
-            if (item.name == "--" || item.name == "++") continue;  // CLI11 section markers
-            const std::string name = item.fullname();
-            const int line = line_of(text, name);
-            const std::string where = src.file + (line ? ":" + std::to_string(line) : "") + ": ";
-            if (item.inputs.size() != 1) {
-                res.error = where + name + ": expected a single value";
+        std::vector<Entry> entries;
+        flatten(table, "", false, entries);
+        // toml++ keeps a table's keys sorted by name: apply them in file order, so that the error
+        // reported is the first one in the file.
+        std::stable_sort(entries.begin(), entries.end(), [](const Entry& a, const Entry& b) {
+            return a.at.line != b.at.line ? a.at.line < b.at.line : a.at.column < b.at.column;
+        });
+        for (const auto& e : entries) {
+            const std::string where = file + ":" + std::to_string(e.at.line) + ": ";
+            const SceneKey* key = e.quoted_dot ? nullptr : find_scene_key(e.name);
+            if (!key) {
+                const std::string why = is_section(e.name) ? "is a section, not a key (write [" + e.name + "] and its keys under it)"
+                                                           : "unknown key (see `impulse run --help` for the list)";
+                res.error = where + cut(e.name) + ": " + why;
                 return res;
             }
-            if (auto err = set_scene_key(res.scene, name, item.inputs[0])) {
+            std::string value;
+            if (auto why = value_text(*e.node, key->type, value)) {
+                res.error = where + e.name + ": " + *why;
+                return res;
+            }
+            if (auto err = set_scene_key(res.scene, e.name, value)) {
                 res.error = where + err->message();
                 return res;
             }
+            line_of[e.name] = static_cast<int>(e.at.line);
         }
     }
-    for (const auto& s : src.sets) {
+    std::set<std::string> from_set;
+    for (const auto& s : sets) {
         const auto eq = s.find('=');
         if (eq == std::string::npos || eq == 0) {
-            res.error = "--set " + s + ": expected KEY=VALUE";
+            res.error = "--set " + cut(s) + ": expected KEY=VALUE";
             return res;
         }
-        std::string value = s.substr(eq + 1);
-        if (value.size() >= 2 && value.front() == '"' && value.back() == '"')
-            value = value.substr(1, value.size() - 2);
-        if (auto err = set_scene_key(res.scene, s.substr(0, eq), value)) {
+        const std::string name = s.substr(0, eq);
+        const SceneKey* key = find_scene_key(name);
+        const std::string value = key ? set_value_text(*key, s.substr(eq + 1)) : s.substr(eq + 1);
+        if (auto err = set_scene_key(res.scene, name, value)) {
             res.error = "--set " + err->message();
             return res;
         }
+        line_of.erase(name);
+        from_set.insert(name);
     }
     if (auto err = validate(res.scene)) {
         std::string where;
-        if (!src.file.empty()) {
-            const int line = line_of(text, err->key);
-            where = src.file + (line ? ":" + std::to_string(line) : "") + ": ";
-        }
+        if (auto l = line_of.find(err->key); l != line_of.end()) where = file + ":" + std::to_string(l->second) + ": ";
+        else if (from_set.count(err->key)) where = "--set ";
+        else if (!file.empty()) where = file + ": ";
         res.error = where + err->message();
     }
     return res;

@@ -1,7 +1,8 @@
-// Reading a scene: a TOML file parsed by CLI11's config reader (CLI::ConfigTOML) into
-// "section.key" items, each applied through the engine's key table (engine/scene_keys.h), then
-// --set overrides, then validation. Errors come back as one line naming the file and line (when
-// the key came from a file) or the --set, the key, and the reason.
+// Reading a scene: a TOML 1.0 file parsed by toml++ (Debian's libtomlplusplus), its values
+// checked against the TOML type each key takes and applied in file order through the engine's
+// key table (engine/scene_keys.h), then --set overrides, then validation. Errors come back as one
+// line: invalid TOML as FILE:LINE:COLUMN and toml++'s reason; a bad key or value as FILE:LINE, the
+// key and the reason; a bad --set as --set, the key and the reason.
 #pragma once
 #include <optional>
 #include <string>
