@@ -89,19 +89,24 @@ TEST_CASE("bad input: one line naming the key or path, exit 2, no output folder"
     struct Case {
         std::string args, needle;
     };
-    std::ofstream(scene.string() + ".malformed") << "[hopper]\nwidth = 20\nopening = six\n";
+    std::ofstream(scene.string() + ".malformed") << "[hopper]\nwidth = 20\nopening = \"six\"\n";
     std::ofstream(scene.string() + ".unknown") << "[hopper]\nwidht = 20\n";
     std::ofstream(scene.string() + ".range") << "[physics]\n\nrestitution = 1.5\n";
     std::ofstream(scene.string() + ".geometry") << "[hopper]\nopening = 30\n";
     const std::vector<Case> cases = {
         {"run /no/such/scene.toml", "/no/such/scene.toml"},
-        {"run " + scene.string() + ".malformed", "scene.toml.malformed:3: hopper.opening"},
+        {"run " + scene.string() + ".malformed", "scene.toml.malformed:3: hopper.opening: expected a number, got the string 'six'"},
         {"run " + scene.string() + ".unknown", "hopper.widht: unknown key"},
         {"run " + scene.string() + ".range", "scene.toml.range:3: physics.restitution"},
         {"run " + scene.string() + ".geometry", "hopper.opening: is wider than the hopper"},
         {"run --set physics.tc=-1", "physics.tc"},
         {"run --set hopper.sieve_reflect", "expected KEY=VALUE"},
         {"run --set particles.count=100000", "particles.count"},
+        // --set values: a TOML value of the key's type, else the bare text read by the key.
+        {"run --set hopper.opening=six", "--set hopper.opening: expected a number, got 'six'"},
+        {"run --set run.seed=9223372036854775808", "run.seed: integer out of range"},  // not a TOML integer
+        {"run --set output.movie=maybe", "output.movie: expected true or false"},
+        {"run --set hopper.opening=inf", "hopper.opening: number out of range"},
         {"run --events -5", "run.events"},
         {"run --nonsense", "--nonsense"},
         // Options that refuse each other, and addresses: refused before the folder is created.
@@ -183,6 +188,61 @@ TEST_CASE("set overrides the scene file (--set, --seed), and the resolved scene 
     REQUIRE(impulse("run " + scene.string() + " " + kShort + " --seed 9 --out " + out2.string())
                 .code == 0);
     CHECK(slurp(out2 / "scene.resolved.toml").find("seed = 9") != std::string::npos);
+}
+
+TEST_CASE("scene files are TOML 1.0: every form a scene uses is read to its value, --set values are TOML values", "[cli]") {
+    // One key per TOML form, each set to a value that differs from its default, and two of the
+    // forms the CLI11 reader got wrong: an inline table (refused) and a multi-line string (read
+    // with its inner quotes); the third, an unquoted word it accepted, is in bad-scenes/.
+    const fs::path scene = scratch("forms.toml");
+    std::ofstream(scene) << "# a comment line\n"
+                            "hopper = { opening = 8, sieve_reflect = 0.25 }  # inline table; integer for a float\n"
+                            "physics.restitution = 0.75                      # dotted key\n"
+                            "[output]\n"
+                            "colour_by = \"\"\"class\"\"\"   # multi-line basic string\n"
+                            "antialias = \"\"\"\n"
+                            "none\"\"\"                # first newline trimmed\n"
+                            "video_preset = 'superfast'  # literal string\n"
+                            "trajectory = '''none'''     # multi-line literal string\n"
+                            "movie = false               # booleans\n"
+                            "plots = false\n"
+                            "video_crf = 0b11001         # binary integer: 25\n"
+                            "frame_every = 2e0           # an integral float where an integer belongs\n"
+                            "[analysis]\n"
+                            "bin_count = 1_200           # underscores\n"
+                            "i_max = 1.5e1               # exponent\n"
+                            "frequent_rule = \"count\"    # basic string\n"
+                            "[run]\n"
+                            "seed = 0xFF                 # hex integer: 255\n"
+                            "initial_speed = 0o7         # octal integer for a float: 7\n";
+    const fs::path out = scratch("forms");
+    const Result r = impulse("run " + scene.string() + " " + kShort + " --out " + out.string());
+    INFO(r.err);
+    REQUIRE(r.code == 0);
+    const std::string resolved = slurp(out / "scene.resolved.toml");
+    for (const char* line : {"opening = 8.0 ", "sieve_reflect = 0.25 ", "restitution = 0.75 ", "colour_by = \"class\"",
+                             "antialias = \"none\"", "video_preset = \"superfast\"", "trajectory = \"none\"",
+                             "movie = false", "plots = false", "video_crf = 25 ", "frame_every = 2 ", "bin_count = 1200 ",
+                             "i_max = 15.0 ", "frequent_rule = \"count\"", "seed = 255 ", "initial_speed = 7.0 "}) {
+        INFO(line);
+        CHECK(resolved.find(std::string("\n") + line) != std::string::npos);
+    }
+    // --set: a TOML value (hex, underscores, a quoted or literal string, an exponent) or, when
+    // the text is not one, the bare word as before (colour_by=speed, without quotes).
+    const fs::path out2 = scratch("forms-set");
+    REQUIRE(impulse("run " + scene.string() + " " + kShort + " --set hopper.opening=0x9 --set output.colour_by=speed "
+                    "--set 'output.antialias=\"msaa4\"' \"--set=analysis.bins='log'\" --set analysis.bin_count=1_000 "
+                    "--set physics.restitution=9e-1 --out " + out2.string()).code == 0);
+    const std::string set = slurp(out2 / "scene.resolved.toml");
+    for (const char* line : {"opening = 9.0 ", "colour_by = \"speed\"", "antialias = \"msaa4\"", "bins = \"log\"",
+                             "bin_count = 1000 ", "restitution = 0.9 "}) {
+        INFO(line);
+        CHECK(set.find(std::string("\n") + line) != std::string::npos);
+    }
+    // Read back, the resolved scene is itself.
+    const fs::path out3 = scratch("forms-back");
+    REQUIRE(impulse("run " + (out2 / "scene.resolved.toml").string() + " " + kShort + " --out " + out3.string()).code == 0);
+    CHECK(slurp(out3 / "scene.resolved.toml") == set);
 }
 
 TEST_CASE("shipped scenes load, run and validate", "[cli]") {
@@ -531,9 +591,17 @@ TEST_CASE("malformed scene corpus: each is exit 2 with one printable line naming
             return c == '\n' || (static_cast<unsigned char>(c) >= 0x20 && static_cast<unsigned char>(c) < 0x7f);
         }));
         CHECK_FALSE(fs::exists(out));
+        // A first line "# expect: TEXT" says what the error must contain (hand-counted
+        // line:column for invalid TOML, the key and reason for a bad value).
+        const std::string text = slurp(f.path());
+        if (text.rfind("# expect: ", 0) == 0) {
+            const std::string expect = text.substr(10, text.find('\n') - 10);
+            INFO(r.err);
+            CHECK(r.err.find(f.path().filename().string() + ":" + expect) != std::string::npos);
+        }
         ++n;
     }
-    CHECK(n >= 26);
+    CHECK(n >= 41);
 }
 
 namespace {

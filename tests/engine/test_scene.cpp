@@ -37,6 +37,10 @@ TEST_CASE("impossible scenes are rejected with the key that is wrong", "[scene]"
     CHECK(rejected_key("physics.restitution", "abc") == "physics.restitution (parse)");
     CHECK(rejected_key("run.events", "1.5") == "run.events (parse)");
     CHECK(rejected_key("no.such_key", "1") == "no.such_key (parse)");
+    // A seed is written to scene.resolved.toml as a TOML integer, which is 64-bit signed.
+    CHECK(rejected_key("run.seed", "9223372036854775807").empty());
+    CHECK(rejected_key("run.seed", "9223372036854775808") == "run.seed (parse)");
+    CHECK(rejected_key("run.seed", "18446744073709551615") == "run.seed (parse)");
     SceneDef box;
     box.scene.kind = SceneKind::Box;
     box.particles.packing_fraction = 0.8;
@@ -56,6 +60,15 @@ TEST_CASE("too many disks for the hopper is a validation failure naming the coun
     }
 }
 
+TEST_CASE("each key says the TOML type its value takes, as its field's C++ type", "[scene]") {
+    CHECK(find_scene_key("hopper.opening")->type == SceneValue::Number);
+    CHECK(find_scene_key("run.events")->type == SceneValue::Integer);
+    CHECK(find_scene_key("run.seed")->type == SceneValue::Integer);
+    CHECK(find_scene_key("output.movie")->type == SceneValue::Boolean);
+    CHECK(find_scene_key("scene.kind")->type == SceneValue::String);          // a named choice
+    CHECK(find_scene_key("output.video_preset")->type == SceneValue::String);
+}
+
 TEST_CASE("the resolved scene reads back as the same scene", "[scene]") {
     SceneDef s;
     s.hopper.opening = 4.25;
@@ -63,7 +76,8 @@ TEST_CASE("the resolved scene reads back as the same scene", "[scene]") {
     s.physics.regularise = Regularise::Cutoff;
     s.run.seed = 123456789012345ULL;
     const std::string toml = scene_to_toml(s);
-    // Parse the TOML lines back through the key table (the CLI does this through CLI11).
+    // Parse the TOML lines back through the key table (the CLI reads the file with toml++; its
+    // read-back is tested in tests/cli and by the scene fuzzer).
     SceneDef t;
     std::string section;
     std::istringstream in(toml);
