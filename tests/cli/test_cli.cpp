@@ -601,7 +601,7 @@ TEST_CASE("malformed scene corpus: each is exit 2 with one printable line naming
         }
         ++n;
     }
-    CHECK(n >= 41);
+    CHECK(n >= 43);
 }
 
 namespace {

@@ -43,26 +43,42 @@ SceneResult load_text(const std::string& text, const std::string& file,
                       const std::vector<std::string>& sets);
 
 // A scene key is section.key: a table header or a dotted key nested deeper than kMaxNesting is
-// refused before the TOML reader sees it. toml++ builds one table per level and frees them
-// recursively: a header 200 000 deep overflows its stack (CLI11, before it, took 3 GB and 39 s
-// for 20 000). Inline tables and arrays are bounded by toml++ itself (256 levels).
+// refused before the TOML reader sees it (prescan below): toml++ 3.3 overflows its stack while parsing a header
+// 200 000 deep (CLI11, before it, took 3 GB and 39 s for 20 000). Inline tables and arrays are
+// bounded by toml++ itself (256 levels).
 constexpr int kMaxNesting = 8;
 
-// "LINE: ..." for the first key or header nested too deep, empty if none is. A small lexer:
+// A non-ASCII character outside a comment is refused before toml++ sees it as well: toml++ 3.3
+// (Debian 12's) reaches __builtin_unreachable() in its Unicode whitespace table for U+00A1 to
+// U+0499 in a quoted key, after a value, or after a line-ending backslash (upstream issue 190,
+// fixed after 3.3; the scene fuzzer found it). Outside strings such a character is invalid TOML
+// anyway, and inside one it could only be refused later: every scene key and value is ASCII.
+//
+// "LINE: ..." or "LINE:COLUMN: ..." for the first thing refused, empty if none is. A small lexer:
 // comments and string contents are skipped as TOML skips them, and a dotted name is a run of
 // bare-key characters, quoted segments, blanks and dots, wherever it stands (a header, the left
 // of '=', a key inside an inline table). A float value (1.5) counts as two levels, harmlessly.
-std::string check_nesting(const std::string& text) {
+std::string prescan(const std::string& text) {
     int line = 1, dots = 0;
+    std::size_t line_start = 0;
     const std::size_t n = text.size();
     auto too_deep = [&] {
         return std::to_string(line) + ": a name nested deeper than " + std::to_string(kMaxNesting) +
                " levels (scene keys are section.key)";
     };
+    auto non_ascii = [&](std::size_t i) {
+        return std::to_string(line) + ":" + std::to_string(i - line_start + 1) +
+               ": a non-ASCII character outside a comment (scene keys and values are ASCII)";
+    };
+    auto newline = [&](std::size_t i) {
+        ++line;
+        line_start = i + 1;
+    };
     for (std::size_t i = 0; i < n; ++i) {
         const char c = text[i];
+        if (static_cast<unsigned char>(c) >= 0x80) return non_ascii(i);
         if (c == '\n') {
-            ++line;
+            newline(i);
             dots = 0;
         } else if (c == '#') {
             while (i + 1 < n && text[i + 1] != '\n') ++i;
@@ -72,16 +88,17 @@ std::string check_nesting(const std::string& text) {
             const bool multi = text.compare(i, 3, std::string(3, c)) == 0;
             i += multi ? 3 : 1;
             for (; i < n; ++i) {
+                if (static_cast<unsigned char>(text[i]) >= 0x80) return non_ascii(i);
                 if (c == '"' && text[i] == '\\') {
-                    if (i + 1 < n && text[i + 1] == '\n') ++line;
+                    if (i + 1 < n && text[i + 1] == '\n') newline(i + 1);
                     ++i;
                 } else if (text[i] == '\n') {
-                    ++line;
+                    newline(i);
                     if (!multi) break;  // a single-line string ends here (toml++ refuses it)
                 } else if (text[i] == c && (!multi || text.compare(i, 3, std::string(3, c)) == 0)) {
                     if (multi) {
                         i += 2;
-                        while (i + 1 < n && text[i + 1] == c) ++i;  // up to two quotes may end it
+                        while (i + 1 < n && text[i + 1] == c) ++i;  // """a"""" is a" (TOML allows two)
                     }
                     break;
                 }
@@ -224,6 +241,7 @@ std::string at(const std::string& file, const toml::source_position& p) {
 // shell-escaped quotes, still works, as do --set output.movie=1 and --set hopper.opening="8".
 // Returns the text for set_scene_key.
 std::string set_value_text(const SceneKey& key, const std::string& value) {
+    if (!prescan("v = " + value).empty()) return value;  // what toml++ must not see: bare text
     try {
         const toml::table t = toml::parse(std::string_view("v = " + value), std::string_view("--set"));
         const toml::node* v = t.get("v");
@@ -241,7 +259,7 @@ SceneResult load_text(const std::string& text, const std::string& file,
     SceneResult res;
     std::map<std::string, int> line_of;  // key -> line in the file, for validation errors
     if (!file.empty()) {
-        if (auto err = check_nesting(text); !err.empty()) {
+        if (auto err = prescan(text); !err.empty()) {
             res.error = file + ":" + err;
             return res;
         }
