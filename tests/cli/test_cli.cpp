@@ -107,6 +107,8 @@ TEST_CASE("bad input: one line naming the key or path, exit 2, no output folder"
         {"run --set run.seed=9223372036854775808", "run.seed: integer out of range"},  // not a TOML integer
         {"run --set output.movie=maybe", "output.movie: expected true or false"},
         {"run --set hopper.opening=inf", "hopper.opening: number out of range"},
+        // ... while the bare-text forms of before toml++ still read: the error is the width's.
+        {"run --set output.movie=1 --set 'hopper.opening=\"8\"' --set hopper.width=1e9", "--set hopper.width: must be at most"},
         {"run --events -5", "run.events"},
         {"run --nonsense", "--nonsense"},
         // Options that refuse each other, and addresses: refused before the folder is created.
