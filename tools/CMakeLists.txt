@@ -30,6 +30,9 @@ target_link_libraries(impulse_run PUBLIC impulse_engine impulse_render impulse_a
 include(${PROJECT_SOURCE_DIR}/cmake/commit.cmake)  # the commit for provenance
 add_dependencies(impulse_run impulse_commit)
 target_include_directories(impulse_run PRIVATE ${IMPULSE_COMMIT_DIR})
+# Debian's toml++ (a shared library there; its CMake config adds TOML_HEADER_ONLY=0): scene files.
+find_package(tomlplusplus 3 REQUIRED)
+target_link_libraries(impulse_run PRIVATE tomlplusplus::tomlplusplus)
 
 add_library(impulse_live STATIC live/live_server.cpp)
 target_link_libraries(impulse_live PUBLIC impulse_run PkgConfig::HTTPLIB nlohmann_json::nlohmann_json)
