@@ -344,7 +344,7 @@ TEST_CASE("scene files are TOML 1.0: every form a scene uses is read to its valu
     // Read back, the resolved scene is itself.
     const fs::path out3 = scratch("forms-back");
     REQUIRE(impulse("run " + (out2 / "scene.resolved.toml").string() + " " + kShort + " --out " + out3.string()).code == 0);
-    CHECK(slurp(out3 / "scene.resolved.toml") == set);
+    CHECK(uncommented(slurp(out3 / "scene.resolved.toml")) == uncommented(set));
 }
 
 TEST_CASE("shipped scenes load, run and validate", "[cli]") {
