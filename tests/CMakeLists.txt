@@ -48,6 +48,10 @@ add_test(NAME "cli: live --serve API: every command, every bad request a 4xx, tw
     COMMAND bash ${PROJECT_SOURCE_DIR}/tests/browser/test_api.sh $<TARGET_FILE:impulse>)
 set_tests_properties("cli: live --serve API: every command, every bad request a 4xx, two clients, quit and SIGINT"
     PROPERTIES LABELS cli TIMEOUT 300 ENVIRONMENT "${IMPULSE_TEST_ENV}")
+add_test(NAME "cli: live --serve shuts down slow clients that trickle a request past 10 s, and keeps answering others"
+    COMMAND bash ${PROJECT_SOURCE_DIR}/tests/browser/test_trickle.sh $<TARGET_FILE:impulse>)
+set_tests_properties("cli: live --serve shuts down slow clients that trickle a request past 10 s, and keeps answering others"
+    PROPERTIES LABELS cli TIMEOUT 120 ENVIRONMENT "${IMPULSE_TEST_ENV}")
 # The browser view under hostile load: 16 idle sockets and 50 polling clients (live_load, a
 # loopback client bounded in count and time). Label load, run on its own (RUN_SERIAL: its bound
 # on the engine's rate compares the engine with itself, so nothing else may run beside it).

@@ -16,6 +16,8 @@
 #include <functional>
 #include <future>
 #include <iostream>
+#include <filesystem>
+#include <map>
 #include <mutex>
 #include <set>
 #include <thread>
@@ -185,6 +187,82 @@ private:
     bool stop_ = false;
 };
 
+// Slow clients: a connection that sends a byte just inside the 2 s read timeout never times out,
+// and 128 of them would hold every connection thread for ever (httplib 0.11 has no deadline per
+// request). So every connection is watched from accept to close: it is "busy" from the moment a
+// request has been read until its answer is routed, and otherwise has kRequestDeadline to send a
+// whole request (or to be closed by the keep-alive timeout). One that takes longer is shut down.
+// A polling page sends a request well within that; a request cut into bytes cannot.
+constexpr auto kRequestDeadline = std::chrono::seconds(10);
+
+class ConnectionWatch {
+public:
+    using Clock = std::chrono::steady_clock;
+    // From the routing hooks, which know the request's peer: busy from the request read to its
+    // answer routed.
+    void busy(const std::string& addr, int port, bool busy) {
+        std::lock_guard<std::mutex> lock(m_);
+        Entry& e = open_[addr + "|" + std::to_string(port)];
+        e.busy = busy;
+        e.since = Clock::now();
+    }
+    // httplib 0.11 hands out no accepted socket (the method that gets it is private), so the
+    // connections are found the way the kernel lists them: every descriptor of this process that
+    // is a connected socket (the listening one has no peer). Each is known by its peer from the
+    // first scan that sees it; one idle in the middle of a request past the deadline is shut
+    // down (its own thread then closes it). Returns how many were.
+    int enforce(int listening) {
+        const auto now = Clock::now();
+        std::map<std::string, Entry> seen;
+        int n = 0;
+        std::error_code ec;
+        std::lock_guard<std::mutex> lock(m_);
+        for (const auto& d : std::filesystem::directory_iterator("/proc/self/fd", ec)) {
+            const int fd = std::atoi(d.path().filename().c_str());
+            if (fd == listening || std::filesystem::read_symlink(d.path(), ec).string().rfind("socket:", 0) != 0) continue;
+            const std::string peer = peer_of(fd);
+            if (peer.empty()) continue;
+            auto it = open_.find(peer);
+            Entry e = it != open_.end() ? it->second : Entry{now, false};
+            if (!e.busy && now - e.since > kRequestDeadline) {
+                ::shutdown(fd, SHUT_RDWR);
+                e.since = now;  // once; its thread closes it
+                ++n;
+            }
+            seen[peer] = e;
+        }
+        open_.swap(seen);  // peers gone are forgotten
+        return n;
+    }
+
+private:
+    struct Entry {
+        Clock::time_point since;
+        bool busy = false;
+    };
+    static std::string peer_of(int fd) {
+        sockaddr_storage a{};
+        socklen_t len = sizeof a;
+        if (::getpeername(fd, reinterpret_cast<sockaddr*>(&a), &len) != 0) return "";
+        char host[INET6_ADDRSTRLEN] = "";
+        int port = 0;
+        if (a.ss_family == AF_INET) {
+            const auto* v4 = reinterpret_cast<const sockaddr_in*>(&a);
+            ::inet_ntop(AF_INET, &v4->sin_addr, host, sizeof host);
+            port = ntohs(v4->sin_port);
+        } else if (a.ss_family == AF_INET6) {
+            const auto* v6 = reinterpret_cast<const sockaddr_in6*>(&a);
+            ::inet_ntop(AF_INET6, &v6->sin6_addr, host, sizeof host);
+            port = ntohs(v6->sin6_port);
+        } else {
+            return "";
+        }
+        return std::string(host) + "|" + std::to_string(port);
+    }
+    std::mutex m_;
+    std::map<std::string, Entry> open_;  // by peer, "address|port" as httplib's Request has them
+};
+
 // What the simulation thread publishes for the handlers, which never touch the engine.
 struct EngineState {
     std::atomic<std::uint64_t> commands{0};  // commands that changed something, run so far
@@ -330,7 +408,15 @@ int serve_live(LiveSession& session, const std::string& address, const fs::path&
     EngineState state;                  // published by the simulation thread
     SharedReply frame_reply, stats_reply;
 
+    ConnectionWatch watch;
     httplib::Server svr;
+    svr.set_pre_routing_handler([&watch](const httplib::Request& req, httplib::Response&) {
+        watch.busy(req.remote_addr, req.remote_port, true);
+        return httplib::Server::HandlerResponse::Unhandled;
+    });
+    svr.set_post_routing_handler([&watch](const httplib::Request& req, httplib::Response&) {
+        watch.busy(req.remote_addr, req.remote_port, false);
+    });
     constexpr std::size_t kMaxBody = 4096;
     svr.set_payload_max_length(kMaxBody);  // a larger Content-Length gets 413 unread
     // Idle and slow connections: 2 s without a byte (a half-open request, or keep-alive with no
@@ -530,6 +616,13 @@ int serve_live(LiveSession& session, const std::string& address, const fs::path&
         lower_priority();
         svr.listen_after_bind();
     });
+    std::atomic<bool> watching{true};
+    std::thread watchdog([&] {
+        while (watching) {
+            watch.enforce(listen_socket);
+            std::this_thread::sleep_for(std::chrono::milliseconds(500));
+        }
+    });
     // stop() does nothing until the server has started listening: wait for that first, so an
     // early quit or signal cannot leave join() waiting for ever.
     for (int k = 0; k < 5000 && !svr.is_running(); ++k) std::this_thread::sleep_for(std::chrono::milliseconds(1));
@@ -571,6 +664,8 @@ int serve_live(LiveSession& session, const std::string& address, const fs::path&
     stats_reply.close();
     svr.stop();
     server.join();
+    watching = false;
+    watchdog.join();
     if (!failure.empty()) {
         std::cerr << "impulse: " << failure << "\n";
         return 1;
