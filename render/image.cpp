@@ -27,6 +27,37 @@ using File = std::unique_ptr<std::FILE, FileCloser>;
 }
 void png_quiet(png_structp, png_const_charp) {}
 
+// One PNG being written (to a file or to memory): the libpng structs, freed however it ends, and
+// the RGBA rows of an image. `where` names it in libpng's errors and must outlive the writer.
+class PngWriter {
+public:
+    explicit PngWriter(const std::string& where) {
+        png_ = png_create_write_struct(PNG_LIBPNG_VER_STRING, const_cast<std::string*>(&where), png_throw, png_quiet);
+        info_ = png_ ? png_create_info_struct(png_) : nullptr;
+        if (!info_) {
+            png_destroy_write_struct(&png_, &info_);
+            throw RenderError("out of memory writing the PNG " + where);
+        }
+    }
+    ~PngWriter() { png_destroy_write_struct(&png_, &info_); }
+    PngWriter(const PngWriter&) = delete;
+    PngWriter& operator=(const PngWriter&) = delete;
+    png_structp png() const { return png_; }
+    void write(const Image& image, int compression, bool no_filter) {
+        png_set_compression_level(png_, compression);
+        if (no_filter) png_set_filter(png_, PNG_FILTER_TYPE_BASE, PNG_FILTER_NONE);
+        png_set_IHDR(png_, info_, static_cast<png_uint_32>(image.width), static_cast<png_uint_32>(image.height), 8,
+                     PNG_COLOR_TYPE_RGBA, PNG_INTERLACE_NONE, PNG_COMPRESSION_TYPE_BASE, PNG_FILTER_TYPE_BASE);
+        png_write_info(png_, info_);
+        for (int y = 0; y < image.height; ++y) png_write_row(png_, image.pixel(0, y));
+        png_write_end(png_, nullptr);
+    }
+
+private:
+    png_structp png_ = nullptr;
+    png_infop info_ = nullptr;
+};
+
 }  // namespace
 
 void write_png(const std::filesystem::path& path, const Image& image, const PngOptions& opt) {
@@ -36,26 +67,10 @@ void write_png(const std::filesystem::path& path, const Image& image, const PngO
     {
         File f(std::fopen(tmp.c_str(), "wb"));
         if (!f) throw RenderError("cannot write " + where);
-        png_structp png = png_create_write_struct(PNG_LIBPNG_VER_STRING,
-                                                  const_cast<std::string*>(&where), png_throw, png_quiet);
-        png_infop info = png ? png_create_info_struct(png) : nullptr;
-        struct Guard {
-            png_structp& p;
-            png_infop& i;
-            ~Guard() { png_destroy_write_struct(&p, &i); }
-        } guard{png, info};
-        if (!info) throw RenderError("out of memory writing " + where);
         try {
-            png_init_io(png, f.get());
-            png_set_compression_level(png, opt.compression);
-            if (opt.no_filter) png_set_filter(png, PNG_FILTER_TYPE_BASE, PNG_FILTER_NONE);
-            png_set_IHDR(png, info, static_cast<png_uint_32>(image.width),
-                         static_cast<png_uint_32>(image.height), 8, PNG_COLOR_TYPE_RGBA,
-                         PNG_INTERLACE_NONE, PNG_COMPRESSION_TYPE_BASE, PNG_FILTER_TYPE_BASE);
-            png_write_info(png, info);
-            for (int y = 0; y < image.height; ++y)
-                png_write_row(png, image.pixel(0, y));
-            png_write_end(png, nullptr);
+            PngWriter w(where);
+            png_init_io(w.png(), f.get());
+            w.write(image, opt.compression, opt.no_filter);
         } catch (...) {
             f.reset();
             std::filesystem::remove(tmp);
@@ -79,28 +94,14 @@ std::string encode_png(const Image& image) {
     if (image.width <= 0 || image.height <= 0) throw RenderError("cannot encode an empty image");
     std::string out;
     const std::string where = "in memory";
-    png_structp png = png_create_write_struct(PNG_LIBPNG_VER_STRING, const_cast<std::string*>(&where), png_throw,
-                                              png_quiet);
-    png_infop info = png ? png_create_info_struct(png) : nullptr;
-    struct Guard {
-        png_structp& p;
-        png_infop& i;
-        ~Guard() { png_destroy_write_struct(&p, &i); }
-    } guard{png, info};
-    if (!info) throw RenderError("out of memory encoding a PNG");
+    PngWriter w(where);
     png_set_write_fn(
-        png, &out,
+        w.png(), &out,
         [](png_structp p, png_bytep data, png_size_t n) {
             static_cast<std::string*>(png_get_io_ptr(p))->append(reinterpret_cast<const char*>(data), n);
         },
         [](png_structp) {});
-    png_set_compression_level(png, 1);
-    png_set_filter(png, PNG_FILTER_TYPE_BASE, PNG_FILTER_NONE);
-    png_set_IHDR(png, info, static_cast<png_uint_32>(image.width), static_cast<png_uint_32>(image.height), 8,
-                 PNG_COLOR_TYPE_RGBA, PNG_INTERLACE_NONE, PNG_COMPRESSION_TYPE_BASE, PNG_FILTER_TYPE_BASE);
-    png_write_info(png, info);
-    for (int y = 0; y < image.height; ++y) png_write_row(png, image.pixel(0, y));
-    png_write_end(png, nullptr);
+    w.write(image, 1, true);
     return out;
 }
 

@@ -122,6 +122,19 @@ AVRational stream_frame_rate(const AVStream* stream) {
     return AVRational{0, 1};
 }
 
+
+// Opens `tmp` for the muxer of `fmt` and writes the mp4 header with faststart, which moves the
+// index (moov) in front of the data when the trailer is written, so a browser can start playing
+// before it has the whole file.
+void open_mp4_output(AVFormatContext* fmt, const std::filesystem::path& tmp) {
+    int err = avio_open(&fmt->pb, tmp.string().c_str(), AVIO_FLAG_WRITE);
+    if (err < 0) fail(tmp, "cannot open for writing", err);
+    Dict opts;
+    av_dict_set(&opts.d, "movflags", "+faststart", 0);
+    err = avformat_write_header(fmt, &opts.d);
+    if (err < 0) fail(tmp, "cannot write the mp4 header", err);
+    if (av_dict_count(opts.d) != 0) fail(tmp, "the mp4 muxer did not accept movflags=+faststart");
+}
 }  // namespace
 
 struct VideoEncoder::Impl {
@@ -252,18 +265,8 @@ struct VideoEncoder::Impl {
             staging.resize(static_cast<std::size_t>(staging_stride) * h + kRowAlign);
         }
 
-        err = avio_open(&fmt->pb, tmp.string().c_str(), AVIO_FLAG_WRITE);
-        if (err < 0) fail(tmp, "cannot open for writing", err);
-        tmp_created = true;
-
-        Dict opts;
-        // faststart moves the index (moov) in front of the data when the trailer is written, so a
-        // browser can start playing before it has the whole file.
-        av_dict_set(&opts.d, "movflags", "+faststart", 0);
-        err = avformat_write_header(fmt.get(), &opts.d);
-        if (err < 0) fail(tmp, "cannot write the mp4 header", err);
-        if (av_dict_count(opts.d) != 0)
-            fail(tmp, "the mp4 muxer did not accept movflags=+faststart");
+        tmp_created = true;  // from here on removed if anything fails (a file not made is no harm)
+        open_mp4_output(fmt.get(), tmp);
     }
 
     void check_open(const char* what) const {
@@ -568,18 +571,7 @@ void concat_movies(const std::vector<std::filesystem::path>& parts,
     stream->avg_frame_rate = rate;
     stream->sample_aspect_ratio = first.stream->sample_aspect_ratio;
 
-    err = avio_open(&fmt->pb, tmp.string().c_str(), AVIO_FLAG_WRITE);
-    if (err < 0) fail(tmp, "cannot open for writing", err);
-    {
-        Dict opts;
-        // As in VideoEncoder: the index in front of the data, so a browser can start playing
-        // before it has the whole file.
-        av_dict_set(&opts.d, "movflags", "+faststart", 0);
-        err = avformat_write_header(fmt.get(), &opts.d);
-        if (err < 0) fail(tmp, "cannot write the mp4 header", err);
-        if (av_dict_count(opts.d) != 0)
-            fail(tmp, "the mp4 muxer did not accept movflags=+faststart");
-    }
+    open_mp4_output(fmt.get(), tmp);
     const AVRational out_tb = stream->time_base;
 
     // How far dts runs behind pts at the start of each part (its B-frame reorder delay; the
