@@ -141,8 +141,9 @@ static std::string read_small_file(const std::filesystem::path& p, bool& ok) {
 
 // A checkpoint resumes only in the folder of the run that wrote it: the folder's run.id, its
 // scene.resolved.toml (the scene and seed) and its movie parts must be what the checkpoint says.
-std::string check_run_folder(const std::filesystem::path& dir, const SceneDef& scene, const RunProgress& p) {
-    const std::string where = (dir / "checkpoint.bin").string() + ": ";
+std::string check_run_folder(const std::filesystem::path& dir, const SceneDef& scene, const RunProgress& p,
+                             const char* file) {
+    const std::string where = (dir / file).string() + ": ";
     bool ok = false;
     std::string id = read_small_file(dir / kRunIdFile, ok);
     while (!id.empty() && (id.back() == '\n' || id.back() == '\r')) id.pop_back();

@@ -26,6 +26,11 @@ inline constexpr const char* kCheckpointMagic = "IMPULSE-CHECKPOINT-2\n";
 // The run identity file written into the output folder of a run that makes checkpoints.
 inline constexpr const char* kRunIdFile = "run.id";
 
+// The final state a finished run keeps (a checkpoint at its last collision) so that
+// `impulse run --continue` can extend it; only runs with checkpoints whose end falls where a
+// longer run would write one (see RunProgress::final_state).
+inline constexpr const char* kFinalStateFile = "final.bin";
+
 struct RunObservers {
     std::unique_ptr<FlowObserver> flow;
     std::unique_ptr<VirialObserver> virial;
@@ -54,6 +59,10 @@ struct RunProgress {
     std::int64_t frames_before = 0, pngs_before = 0;
     std::int32_t movie_part = 0;
     std::vector<PartDigest> parts;     // movie.part000.mp4 .. as they were at the checkpoint
+    // Not in the checkpoint: the run ended where a longer run of the same scene writes a
+    // checkpoint, so it keeps that state as final.bin (and its movie parts, which the longer
+    // run's movie is joined from) for `--continue`. Set by the driver after the event loop.
+    bool final_state = false;
 };
 
 // The checkpoint file: magic, the scene as TOML, the progress, the engine, the observers, end,
@@ -83,7 +92,9 @@ std::string resolved_toml(const SceneDef& scene);
 // A checkpoint resumes only in the folder of the run that wrote it: the folder's run.id, its
 // scene.resolved.toml (the scene and seed) and its movie parts must be what the checkpoint says.
 // Returns an error message, empty when the folder is the checkpoint's.
-std::string check_run_folder(const std::filesystem::path& dir, const SceneDef& scene, const RunProgress& p);
+// `file`: the state file checked (checkpoint.bin, or final.bin for --continue), for the messages.
+std::string check_run_folder(const std::filesystem::path& dir, const SceneDef& scene, const RunProgress& p,
+                             const char* file = "checkpoint.bin");
 
 // A reserve of disk space for summary.json, taken before the run and given back (the file
 // removed) just before the summary is written: a disk that filled up during the run still takes

@@ -23,18 +23,39 @@ namespace {
 
 // Continues from the checkpoint's bytes (engine, observers, progress), once the folder is found
 // to be that run's. Returns an error message, empty on success.
+// With `extend` the bytes are final.bin, a finished run's state at its last collision, and the
+// scene is that run's with more run.events: the folder is checked against the finished run's
+// scene (the same with run.events = the collisions done).
 std::string resume(const SimulateOptions& opt, const RunContext& ctx, const Pipeline& pipe) {
+    const char* file = opt.extend ? kFinalStateFile : "checkpoint.bin";
     try {
         CheckpointReader in(opt.resume);
         read_checkpoint_state(in, ctx.scene, ctx.scene.output.movie, ctx.progress, ctx.engine, pipe.observers());
     } catch (const CheckpointError& e) {
-        return (opt.out / "checkpoint.bin").string() + ": " + e.what();
+        return (opt.out / file).string() + ": " + e.what();
     }
-    return check_run_folder(opt.out, ctx.scene, ctx.progress);
+    if (!opt.extend) return check_run_folder(opt.out, ctx.scene, ctx.progress);
+    if (ctx.progress.done >= ctx.scene.run.events || ctx.progress.discarded < 0)
+        return (opt.out / file).string() + ": the run did " + std::to_string(ctx.progress.done) +
+               " collisions; --events (the new total) must be more";
+    SceneDef finished = ctx.scene;
+    finished.run.events = ctx.progress.done;
+    return check_run_folder(opt.out, finished, ctx.progress, file);
 }
 
 // The folder's own files, written before the run. Throws on failure.
-void prepare_folder(const RunContext& ctx, bool resuming) {
+void prepare_folder(const RunContext& ctx, const Pipeline& pipe, bool resuming, bool extend) {
+    // An extended run turns its final state into the checkpoint a longer run writes at that
+    // collision (the scene with the new run.events), first: from here on it is that run resumed,
+    // and an interruption resumes with --resume as any other.
+    if (extend) {
+        write_file_atomic(ctx.out / "checkpoint.bin",
+                          checkpoint_bytes(scene_to_toml(ctx.scene), ctx.progress, ctx.engine, pipe.observers()));
+        write_file_atomic(ctx.out / "scene.resolved.toml", provenance_comments() + resolved_toml(ctx.scene));
+        std::error_code ec;
+        std::filesystem::remove(ctx.out / kFinalStateFile, ec);
+        return;
+    }
     // A new run that makes checkpoints gets its identity, which its checkpoints carry.
     if (!resuming && ctx.progress.checkpoint_every > 0) {
         ctx.progress.run_id = new_run_id();
@@ -102,12 +123,20 @@ void run_events(const RunContext& ctx, Pipeline& pipe, bool progress_line, RunEn
                                      ": nothing was measured; raise run.events");
             st.discarded = st.done;
         }
+        std::int64_t last = 0;  // the last measured chunk
         while (st.done < scene.run.events && !interrupt_signal()) {
             const std::int64_t n = std::min(chunk, scene.run.events - st.done);
             eng.run(n, pipe.observers());
             st.done += n;
+            last = n;
             after_chunk();
         }
+        // A longer run of this scene goes through the same chunks and writes a checkpoint here
+        // when this last chunk was a whole one and a checkpoint is due: then this end is that
+        // checkpoint's state, kept as final.bin, and --continue extends the run from it to what
+        // the longer run gives, bit for bit (the movie parts split where the longer run's do).
+        st.final_state = next_checkpoint > 0 && st.done == scene.run.events && last == chunk &&
+                         st.done >= next_checkpoint && !interrupt_signal();
     } catch (const InvariantError& e) {  // StallError included
         end.error = e.what();
     } catch (const std::exception& e) {  // a checkpoint or movie part that cannot be written
@@ -121,7 +150,7 @@ void run_events(const RunContext& ctx, Pipeline& pipe, bool progress_line, RunEn
 // summary.json, its status first and decided last (after every output was written, `fields`
 // holding the stages' fields), into the space reserved for it; then the checkpoint's clean-up
 // and the exit code.
-int end_run(const RunContext& ctx, const RunEnd& end, const Json& fields) {
+int end_run(const RunContext& ctx, const RunEnd& end, const Json& fields, const std::string& final_state) {
     const std::string& error = end.error;
     const int signal = end.signal;
     Json summary;
@@ -138,10 +167,24 @@ int end_run(const RunContext& ctx, const RunEnd& end, const Json& fields) {
     } catch (const std::exception& e) {
         summary_error = e.what();
     }
-    // A finished run needs its checkpoint no more; an interrupted one resumes from it.
+    // A finished run needs its checkpoint no more; an interrupted one resumes from it. One that
+    // ended on a checkpoint keeps that state as final.bin (and its run.id, which binds it to the
+    // folder) for --continue.
     if (error.empty() && summary_error.empty() && signal == 0 && ctx.progress.checkpoint_every > 0) {
+        bool kept = false;
+        if (!final_state.empty()) {
+            try {
+                write_file_atomic(ctx.out / kFinalStateFile, final_state);
+                kept = true;
+            } catch (const std::exception& e) {
+                std::cerr << "impulse: the final state was not kept (the run cannot be continued): " << e.what() << "\n";
+            }
+        }
         std::filesystem::remove(ctx.out / "checkpoint.bin", ec);
-        std::filesystem::remove(ctx.out / kRunIdFile, ec);
+        if (!kept) {
+            std::filesystem::remove(ctx.out / kFinalStateFile, ec);
+            std::filesystem::remove(ctx.out / kRunIdFile, ec);
+        }
     }
     if (!error.empty() || !summary_error.empty()) {
         std::cerr << "impulse: " << (error.empty() ? summary_error : error);
@@ -197,7 +240,7 @@ int simulate(const SceneDef& scene, const SimulateOptions& opt) {
         return 2;
     }
     try {
-        prepare_folder(ctx, resuming);
+        prepare_folder(ctx, pipe, resuming, opt.extend);
     } catch (const std::exception& e) {
         std::cerr << "impulse: " << e.what() << "\n";
         return 1;
@@ -210,15 +253,27 @@ int simulate(const SceneDef& scene, const SimulateOptions& opt) {
         return 1;
     }
     run_events(ctx, pipe, opt.progress, end);
+    // The final state, taken as a checkpoint is (each stage's output brought to a state a run
+    // can continue from: the frame stage closes its last movie part and records its digest).
+    std::string final_state;
+    if (progress.final_state && end.error.empty() && end.signal == 0) {
+        try {
+            pipe.before_checkpoint(ctx);
+            final_state = checkpoint_bytes(scene_to_toml(scene), progress, *engine, pipe.observers());
+        } catch (const std::exception& e) {
+            end.fail(e.what());
+        }
+    }
     // Every output after the run is written even when one fails (a full disk, a file size
     // limit): the first failure becomes the run's error, and summary.json says so.
     Json fields;
     pipe.finish(ctx, end, fields);
-    return end_run(ctx, end, fields);
+    return end_run(ctx, end, fields, final_state);
 }
 
-std::string read_checkpoint(const std::filesystem::path& dir, std::string& scene_toml, std::string& bytes) {
-    const std::filesystem::path f = dir / "checkpoint.bin";
+std::string read_checkpoint(const std::filesystem::path& dir, std::string& scene_toml, std::string& bytes,
+                            const char* file) {
+    const std::filesystem::path f = dir / file;
     std::error_code ec;
     const auto st = std::filesystem::status(f, ec);
     if (ec || !std::filesystem::exists(st))

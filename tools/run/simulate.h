@@ -21,11 +21,15 @@ struct SimulateOptions {
     std::int64_t checkpoint_every = 0;
     // Continue from this checkpoint's bytes (out/checkpoint.bin of a run of the same scene).
     std::string resume;
+    // `resume` holds out/final.bin, the final state of a finished run of this scene with fewer
+    // run.events: the run is extended to the scene's run.events (`impulse run --continue`).
+    bool extend = false;
 };
 
-// Reads DIR/checkpoint.bin: the scene it embeds (as TOML) and the whole file. Returns an error
-// message, empty on success.
-std::string read_checkpoint(const std::filesystem::path& dir, std::string& scene_toml, std::string& bytes);
+// Reads DIR/checkpoint.bin (or DIR/`file`: final.bin): the scene it embeds (as TOML) and the
+// whole file. Returns an error message, empty on success.
+std::string read_checkpoint(const std::filesystem::path& dir, std::string& scene_toml, std::string& bytes,
+                            const char* file = "checkpoint.bin");
 
 // Exit code: 0 success, 1 runtime failure (summary.json still written, with "error"), 2 bad input:
 // a scene the geometry cannot hold, options that do not go together, or a checkpoint that is

@@ -107,10 +107,13 @@ void FrameStage::finish(const RunContext& ctx, RunEnd& end, Json& s) {
     if (auto err = finish_sink(st); !err.empty()) end.fail("rendering: " + err);
     if (movie_parts_ && end.error.empty()) {
         std::vector<std::filesystem::path> parts;
-        for (std::int32_t k = 0; k <= st.movie_part; ++k) parts.push_back(ctx.out / movie_part_name(k));
+        // A run that keeps its final state closed its last part for it (before_checkpoint), and
+        // keeps the parts: a continued run's movie is joined from them.
+        const std::int32_t n = st.final_state ? st.movie_part : st.movie_part + 1;
+        for (std::int32_t k = 0; k < n; ++k) parts.push_back(ctx.out / movie_part_name(k));
         try {
             render::concat_movies(parts, ctx.out / "movie.mp4");
-            if (end.signal == 0)
+            if (end.signal == 0 && !st.final_state)
                 for (const auto& part : parts) std::filesystem::remove(part);
         } catch (const std::exception& e) {
             end.fail(std::string("joining the movie parts: ") + e.what());
