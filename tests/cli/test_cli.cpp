@@ -1053,6 +1053,100 @@ TEST_CASE("checkpoint: one of another run (size, seed, scene kind, opening) is r
     CHECK(r.err.find("no run.id") != std::string::npos);
 }
 
+TEST_CASE("continue: a finished run extended with --continue equals one longer run, bit for bit, movie and frames included", "[cli]") {
+    // Windows of 100 collisions: chunks of 1e4. Checkpoints every 2e4 fall at 2e4, 4e4, 6e4, 8e4,
+    // so a run of 6e4 ends where one of 1e5 writes a checkpoint, and keeps that state.
+    const std::string scene = "--set run.discard=10000 --set run.discard_replacements=0 --set analysis.window=100 "
+                              "--set output.frames=true --set output.frame_every=20 --set output.height=64 "
+                              "--checkpoint-every 20000 -q";
+    const fs::path a = scratch("cont-a"), b = scratch("cont-b");
+    REQUIRE(impulse("run --events 60000 " + scene + " --out " + a.string()).code == 0);
+    REQUIRE(fs::exists(a / "final.bin"));
+    CHECK_FALSE(fs::exists(a / "checkpoint.bin"));
+    CHECK(fs::exists(a / "movie.part002.mp4"));  // kept: the longer movie is joined from them
+    const Result r = impulse("run --continue " + a.string() + " --events 100000 -q");
+    INFO(r.err);
+    REQUIRE(r.code == 0);
+    REQUIRE(impulse("run --events 100000 " + scene + " --out " + b.string()).code == 0);
+    const std::string sa = slurp(a / "summary.json"), sb = slurp(b / "summary.json");
+    CHECK(json_number(sa, "events") == 100000);
+    CHECK(reproducible(sa) == reproducible(sb));  // state_hash, histograms' keys, frames, stationarity
+    CHECK(uncommented(slurp(a / "scene.resolved.toml")) == uncommented(slurp(b / "scene.resolved.toml")));
+    // The same files, with the same bytes (run.id aside: a random identity of each folder).
+    auto files_a = contents(a), files_b = contents(b);
+    REQUIRE(files_a.count("run.id"));
+    for (auto* m : {&files_a, &files_b})
+        for (const char* f : {"run.id", "summary.json", "scene.resolved.toml", "final.bin"}) m->erase(f);
+    std::vector<std::string> names_a, names_b;
+    for (const auto& [name, bytes] : files_a) names_a.push_back(name);
+    for (const auto& [name, bytes] : files_b) names_b.push_back(name);
+    CHECK(names_a == names_b);
+    for (const char* f : {"impulse.csv", "clusters.csv", "velocity.csv", "movie.mp4", "frames/frame_000000.png"}) {
+        INFO(f);
+        REQUIRE(files_b.count(f));
+        CHECK(files_a[f] == files_b[f]);
+    }
+    for (const auto& [name, bytes] : files_b) {
+        INFO(name);
+        CHECK(files_a[name] == bytes);
+    }
+    // Both end on a checkpoint again: the continued run can be continued as the longer one can.
+    CHECK(fs::exists(a / "final.bin"));
+    CHECK(fs::file_size(a / "final.bin") == fs::file_size(b / "final.bin"));
+}
+
+TEST_CASE("continue: no finished run, no final state, too few events, another scene or an interrupted run: one line, exit 2, folder untouched", "[cli]") {
+    const std::string scene = "--set run.discard=10000 --set run.discard_replacements=0 --set analysis.window=100 "
+                              "--set output.movie=false -q";
+    const fs::path done = scratch("cont-done"), plain = scratch("cont-plain"), off = scratch("cont-off"),
+                   empty = scratch("cont-empty");
+    REQUIRE(impulse("run --events 20000 " + scene + " --checkpoint-every 20000 --out " + done.string()).code == 0);
+    REQUIRE(fs::exists(done / "final.bin"));
+    REQUIRE(impulse("run --events 20000 " + scene + " --out " + plain.string()).code == 0);
+    // 25000: the last chunk is cut short, where a longer run writes no checkpoint: nothing kept.
+    REQUIRE(impulse("run --events 25000 " + scene + " --checkpoint-every 20000 --out " + off.string()).code == 0);
+    CHECK_FALSE(fs::exists(off / "final.bin"));
+    CHECK_FALSE(fs::exists(off / "run.id"));
+    fs::create_directories(empty);
+    const fs::path interrupted = scratch("cont-interrupted");
+    fs::copy(done, interrupted, fs::copy_options::recursive);
+    std::ofstream(interrupted / "checkpoint.bin") << "a checkpoint";
+    struct Refusal {
+        std::string args, says;
+        fs::path dir;
+    };
+    const std::vector<Refusal> refusals = {
+        {"--continue " + empty.string() + " --events 40000", "no finished run", empty},
+        {"--continue " + plain.string() + " --events 40000", "no final state", plain},
+        {"--continue " + off.string() + " --events 40000", "no final state", off},
+        {"--continue " + done.string() + " --events 20000", "must be more", done},
+        {"--continue " + done.string() + " --events 15000", "must be more", done},
+        {"--continue " + done.string() + " --events 40000 --set hopper.opening=5", "only --events", done},
+        {"--continue " + done.string() + " --events 40000 --seed 2", "only --events", done},
+        {"--continue " + done.string(), "needs --events", done},
+        {"--continue " + interrupted.string() + " --events 40000", "--resume", interrupted},
+    };
+    for (const Refusal& f : refusals) {
+        INFO(f.args);
+        const auto before = contents(f.dir);
+        const Result r = impulse("run " + f.args);
+        CHECK(r.code == 2);
+        CHECK(lines(r.err) == 1);
+        CHECK(r.err.find(f.says) != std::string::npos);
+        CHECK(contents(f.dir) == before);
+    }
+    // The final state of another run of another seed, copied in: not this folder's run.
+    const fs::path other = scratch("cont-other");
+    REQUIRE(impulse("run --events 20000 " + scene + " --seed 2 --checkpoint-every 20000 --out " + other.string()).code == 0);
+    fs::copy_file(other / "final.bin", done / "final.bin", fs::copy_options::overwrite_existing);
+    const auto before = contents(done);
+    const Result r = impulse("run --continue " + done.string() + " --events 40000");
+    CHECK(r.code == 2);
+    CHECK(lines(r.err) == 1);
+    CHECK(r.err.find("final.bin") != std::string::npos);
+    CHECK(contents(done) == before);
+}
+
 TEST_CASE("a write that fails (file size limit) leaves no temporary, the other files and a summary saying which", "[cli]") {
     // ulimit -f 20: no file over 20 KiB (impulse.csv is about 48 KiB, summary.json 2 KiB). impulse
     // ignores SIGXFSZ, so the write fails with EFBIG as on a full disk; no root needed.
