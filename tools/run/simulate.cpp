@@ -255,6 +255,8 @@ int simulate(const SceneDef& scene, const SimulateOptions& opt) {
     run_events(ctx, pipe, opt.progress, end);
     // The final state, taken as a checkpoint is (each stage's output brought to a state a run
     // can continue from: the frame stage closes its last movie part and records its digest).
+    // Not taken (a signal just after the loop, a failure), the run ends as one that keeps none:
+    // the frame stage then joins and removes its parts as usual.
     std::string final_state;
     if (progress.final_state && end.error.empty() && end.signal == 0) {
         try {
@@ -264,6 +266,7 @@ int simulate(const SceneDef& scene, const SimulateOptions& opt) {
             end.fail(e.what());
         }
     }
+    if (final_state.empty()) progress.final_state = false;
     // Every output after the run is written even when one fails (a full disk, a file size
     // limit): the first failure becomes the run's error, and summary.json says so.
     Json fields;
