@@ -1497,12 +1497,21 @@ TEST_CASE("summary.json is strict JSON with provenance, and scene.resolved.toml 
     CHECK(p.at("host") == std::string(host));
     CHECK(p.at("threads").get<unsigned>() > 0);
     CHECK_FALSE(p.at("cpu").get<std::string>().empty());
-    // The commit: git's own answer for this source tree, when git is here.
+    // The commit: git's own answer for this source tree, when git is here. A build is taken
+    // from HEAD (after a fresh clone, CI's case); one made before the latest commits (ctest does
+    // not rebuild) names a commit that HEAD descends from, never one git does not know.
     const fs::path head = scratch("git-head");
-    if (std::system(("git -C " + std::string(IMPULSE_SOURCE_DIR) + " rev-parse HEAD > " + head.string() + " 2>/dev/null").c_str()) == 0) {
+    const std::string git = "git -C " + std::string(IMPULSE_SOURCE_DIR);
+    if (std::system((git + " rev-parse HEAD > " + head.string() + " 2>/dev/null").c_str()) == 0) {
         std::string sha = slurp(head);
         sha.erase(sha.find_last_not_of("\n") + 1);
-        CHECK(p.at("commit").get<std::string>().rfind(sha, 0) == 0);
+        std::string built = p.at("commit").get<std::string>();
+        const bool dirty = built.size() > 6 && built.compare(built.size() - 6, 6, "-dirty") == 0;
+        if (dirty) built.resize(built.size() - 6);
+        INFO("HEAD " << sha << ", built from " << p.at("commit").get<std::string>());
+        REQUIRE(built.size() == 40);
+        CHECK((built == sha ||
+               std::system((git + " merge-base --is-ancestor " + built + " HEAD 2>/dev/null").c_str()) == 0));
     }
     // The start time: UTC, to the second, within this test's run.
     std::tm tm{};
