@@ -45,7 +45,8 @@ RunObservers make_observers(const SceneDef& scene, const Engine& eng, std::vecto
     }
     if (!queues.empty()) {
         o.snapper = std::make_unique<SnapshotObserver>(scene.output.snapshot_every, std::move(queues), o.measure.get(),
-                                                       scene.output.colour_by == FrameColour::Impulse);
+                                                       scene.output.colour_by == FrameColour::Impulse ||
+                                                           scene.output.trajectory != "none");  // a trajectory column
         o.list.push_back(o.snapper.get());  // after the measurements: classes are fresh
     }
     return o;
