@@ -24,7 +24,8 @@ target_link_libraries(impulse_analysis PUBLIC impulse_engine)
 add_library(impulse_run STATIC
     run/simulate.cpp run/run_state.cpp run/output.cpp run/results_io.cpp run/trajectory.cpp
     run/sweep.cpp run/scene_file.cpp run/interrupt.cpp run/figures.cpp run/provenance.cpp
-    run/stage.cpp run/stage_measure.cpp run/stage_frames.cpp)
+    run/stage.cpp run/stage_measure.cpp run/stage_frames.cpp
+    run/stage_trajectory_vtp.cpp)
 target_include_directories(impulse_run PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(impulse_run PUBLIC impulse_engine impulse_render impulse_analysis CLI11::CLI11 nlohmann_json::nlohmann_json)
 include(${PROJECT_SOURCE_DIR}/cmake/commit.cmake)  # the commit for provenance

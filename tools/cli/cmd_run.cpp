@@ -50,9 +50,9 @@ void add_run_command(CLI::App& app, int& exit_code) {
     run->add_option("--out", args->out, "output folder (created; default out)");
     run->add_flag("--quiet,-q", args->quiet, "no progress line on stderr");
     CLI::Option* trajectory = run->add_option("--trajectory", args->trajectory,
-                    "write snapshots as a trajectory: xyz = extended XYZ for OVITO and ASE "
-                    "(output.trajectory; default none)")
-        ->check(CLI::IsMember({"none", "xyz"}));
+                    "write snapshots as a trajectory: xyz = extended XYZ for ASE and OVITO, vtp = VTK "
+                    "PolyData series for ParaView (output.trajectory; default none)")
+        ->check(CLI::IsMember({"none", "xyz", "vtp"}));
     run->add_option("--checkpoint-every", args->checkpoint_every,
                     "write OUT/checkpoint.bin every N collisions (rounded up to 1e5-collision chunks); "
                     "an interrupted run resumes from the last one (default 0: never)")

@@ -14,9 +14,11 @@ Pipeline assemble_pipeline(const SceneDef& scene, const Engine& eng) {
     auto frames = std::make_unique<FrameStage>(scene.output.movie || scene.output.frames);
     std::unique_ptr<TrajectoryStage> trajectory;
     if (scene.output.trajectory == "xyz") trajectory = std::make_unique<TrajectoryStage>();
+    auto vtp = scene.output.trajectory == "vtp" ? std::make_unique<VtpStage>() : nullptr;
     std::vector<BoundedQueue<Snapshot>*> queues;
     if (scene.output.movie || scene.output.frames) queues.push_back(&frames->queue());
     if (trajectory) queues.push_back(&trajectory->queue());
+    if (vtp) queues.push_back(&vtp->queue());
     p.observers_ = make_observers(scene, eng, queues);
     const RunObservers& o = p.observers_;
 
@@ -28,6 +30,7 @@ Pipeline assemble_pipeline(const SceneDef& scene, const Engine& eng) {
     if (o.snapper) p.add(std::make_unique<SnapshotStage>(*o.snapper));
     p.add(std::move(frames));
     if (trajectory) p.add(std::move(trajectory));
+    if (vtp) p.add(std::move(vtp));
     if (measure && scene.output.plots) p.add(std::make_unique<PlotStage>(*measure));
     p.add(std::make_unique<EndStateStage>());
     return p;

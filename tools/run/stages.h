@@ -143,6 +143,19 @@ private:
     std::unique_ptr<TrajectoryWriter> writer_;
 };
 
+// trajectory.pvd and trajectory/frame_NNNNNN.vtp (output.trajectory = "vtp", stage_trajectory_vtp.cpp).
+// Not resumable: runs with checkpoints are refused by TrajectoryStage::refuse.
+class VtpStage final : public Stage {
+public:
+    BoundedQueue<Snapshot>& queue() { return queue_; }
+    std::string start(const RunContext& ctx) override;
+    void finish(const RunContext& ctx, RunEnd& end, Json& s) override;
+
+private:
+    BoundedQueue<Snapshot> queue_{16};
+    std::unique_ptr<VtpSeriesWriter> writer_;
+};
+
 // --- helpers ---
 
 Json counts_json(const EventCounts& c);
