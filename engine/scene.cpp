@@ -94,6 +94,13 @@ std::optional<ValidationError> validate(const SceneDef& s) {
         return fail("analysis.flow_window_top", "must lie above analysis.flow_window_bottom");
 
     if (o.snapshot_every < 1) return fail("output.snapshot_every", "must be at least 1");
+    // The observers see whole analysis windows, so a snapshot can only be taken at a window's end:
+    // any other interval would silently become the next multiple of the window (250 gave one
+    // frame per 1000 collisions). Refused, where something consumes snapshots, rather than bent.
+    if ((o.movie || o.frames || o.trajectory != "none") && o.snapshot_every % a.window != 0)
+        return fail("output.snapshot_every", "must be a multiple of analysis.window (" +
+                                                 std::to_string(a.window) +
+                                                 " collisions): snapshots are taken at window ends");
     if (o.width != 0 && (o.width < 16 || o.width > 8192))
         return fail("output.width", "must be 0 (from the aspect) or lie in [16, 8192]");
     if (o.height < 16 || o.height > 8192) return fail("output.height", "must lie in [16, 8192]");
@@ -110,8 +117,8 @@ std::optional<ValidationError> validate(const SceneDef& s) {
     if (!(std::isfinite(o.colour_max) && o.colour_max >= 0))
         return fail("output.colour_max", "must be 0 (automatic) or positive");
     if (o.fps < 1 || o.fps > 1000) return fail("output.fps", "must lie in [1, 1000]");
-    if (o.trajectory != "none" && o.trajectory != "xyz")
-        return fail("output.trajectory", "expected \"none\" or \"xyz\"");
+    if (o.trajectory != "none" && o.trajectory != "xyz" && o.trajectory != "vtp")
+        return fail("output.trajectory", "expected \"none\", \"xyz\" or \"vtp\"");
 
     if (s.scene.kind == SceneKind::Box) {
         if (!(p.packing_fraction > 0 && p.packing_fraction <= 0.65))

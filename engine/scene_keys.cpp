@@ -264,7 +264,8 @@ std::vector<SceneKey> build_keys() {
                          &AnalysisDef::flow_window_top));
 
     k.push_back(make_key("output.snapshot_every", "events",
-                         "collisions between snapshots (movie frames, PNG frames, trajectory)",
+                         "collisions between snapshots (movie frames, PNG frames, trajectory); a multiple of "
+                         "analysis.window: snapshots are taken at window ends",
                          &S::output, &OutputDef::snapshot_every));
     k.push_back(make_key("output.movie", "-", "write movie.mp4 (H.264, one frame per snapshot)",
                          &S::output, &OutputDef::movie));
@@ -300,7 +301,7 @@ std::vector<SceneKey> build_keys() {
                               {{"smooth", FrameAntialias::Smooth},
                                {"none", FrameAntialias::None},
                                {"msaa4", FrameAntialias::Msaa4}}));
-    k.push_back(make_key("output.trajectory", "-", "trajectory export: \"none\" or \"xyz\" (extended XYZ for OVITO and ASE)",
+    k.push_back(make_key("output.trajectory", "-", "trajectory export: \"none\", \"xyz\" (extended XYZ for ASE and OVITO) or \"vtp\" (VTK PolyData series for ParaView)",
                          &S::output, &OutputDef::trajectory));
     return k;
 }
