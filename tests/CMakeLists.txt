@@ -41,6 +41,13 @@ add_test(NAME "slurm: README's job-array script runs a sweep whose merge equals 
 set_tests_properties("slurm: README's job-array script runs a sweep whose merge equals the local sweep"
     PROPERTIES LABELS slurm TIMEOUT 600 RUN_SERIAL TRUE SKIP_RETURN_CODE 77 ENVIRONMENT "${IMPULSE_TEST_ENV}")
 
+# The real readers of the trajectories: ASE reads trajectory.xyz, VTK's XML reader each file of
+# trajectory.pvd (the test installs python3-ase and python3-vtk9 if missing, as root; else 77).
+add_test(NAME "readers: ASE reads trajectory.xyz and VTK reads the trajectory.pvd series"
+    COMMAND bash ${PROJECT_SOURCE_DIR}/tests/readers/test_readers.sh $<TARGET_FILE:impulse>)
+set_tests_properties("readers: ASE reads trajectory.xyz and VTK reads the trajectory.pvd series"
+    PROPERTIES LABELS readers TIMEOUT 600 SKIP_RETURN_CODE 77 ENVIRONMENT "${IMPULSE_TEST_ENV}")
+
 # The browser view: its JSON API over loopback (curl), and headless Chromium driving the page
 # (Debian's chromium; the test installs it when missing). Label browser; CI runs it in the
 # release build.

@@ -216,6 +216,12 @@ TEST_CASE("bad input: one line naming the key or path, exit 2, no output folder"
         {"run --nonsense", "--nonsense"},
         // Options that refuse each other, and addresses: refused before the folder is created.
         {"run --trajectory xyz --checkpoint-every 100000", "cannot be combined with checkpoints"},
+        {"run --trajectory vtp --checkpoint-every 100000", "cannot be combined with checkpoints"},
+        {"run --set output.trajectory=pdb", "output.trajectory: expected \"none\", \"xyz\" or \"vtp\""},
+        // Snapshots happen at window ends: 250 used to give one frame per 1000 collisions, silently.
+        {"run --set output.movie=true --set output.snapshot_every=250",
+         "output.snapshot_every: must be a multiple of analysis.window (1000 collisions)"},
+        {"run --trajectory vtp --set analysis.window=300", "output.snapshot_every: must be a multiple of analysis.window (300"},
         {"live --serve 999.1.1.1:99999", "'999.1.1.1' is not an IP address"},
         {"live --serve 127.0.0.1:abc", "the port must be a number in [1, 65535]"},
         {"live --serve 127.0.0.1:99999", "the port must be a number in [1, 65535]"},
@@ -651,30 +657,133 @@ TEST_CASE("trajectory xyz: one extended-XYZ frame per snapshot", "[cli]") {
                     "--set output.snapshot_every=2000 -q --out " + out.string()).code == 0);
     const std::string t = slurp(out / "trajectory.xyz");
     std::istringstream in(t);
-    int frames = 0, frequent = 0;
+    int frames = 0, frequent = 0, impulsive = 0;
+    double last_time = -1;
     for (std::string line; std::getline(in, line);) {
         REQUIRE(line == "500");
         std::string head;
         std::getline(in, head);
-        CHECK(head.find("Properties=species:S:1:pos:R:3:velo:R:3:radius:R:1:class:I:1") != std::string::npos);
+        // ASE 3.22 reads these names: species -> symbols, pos -> positions, momenta (its
+        // velocities are momenta / masses); velo is OVITO's, the rest are extra arrays.
+        CHECK(head.find("Properties=species:S:1:pos:R:3:velo:R:3:momenta:R:3:masses:R:1:radius:R:1:class:I:1:"
+                        "last_impulse:R:1 ") != std::string::npos);
         CHECK(head.find("Event=" + std::to_string(10000 + 2000 * (frames + 1))) != std::string::npos);
+        CHECK(head.find("pbc=\"F F F\"") != std::string::npos);  // the hopper is not periodic
+        const auto tp = head.find("Time=");
+        REQUIRE(tp != std::string::npos);
+        const double time = std::stod(head.substr(tp + 5));
+        CHECK(time > last_time);
+        last_time = time;
         for (int k = 0; k < 500; ++k) {
             std::getline(in, line);
             std::istringstream f(line);
-            std::string sp;
-            double x, y, z, vx, vy, vz, r;
+            std::string sp, rest;
+            double x, y, z, vx, vy, vz, px, py, pz, m, r, li;
             int c;
-            REQUIRE(static_cast<bool>(f >> sp >> x >> y >> z >> vx >> vy >> vz >> r >> c));
-            CHECK(sp == "D");
+            REQUIRE(static_cast<bool>(f >> sp >> x >> y >> z >> vx >> vy >> vz >> px >> py >> pz >> m >> r >> c >> li));
+            CHECK_FALSE(static_cast<bool>(f >> rest));  // no column the header does not name
+            CHECK(sp == "X");
+            CHECK((z == 0 && vz == 0 && pz == 0));
+            CHECK((px == vx && py == vy && m == 1));  // mass 1: momenta are the velocities
             CHECK(r == 0.5);
+            CHECK(li >= 0);
             frequent += c == 1;
+            impulsive += li > 0;
         }
         ++frames;
     }
     CHECK(frames == 25);  // (60000 - 10000) / 2000
     CHECK(frequent > 0);
+    CHECK(impulsive > 0);
+    const std::string s = slurp(out / "summary.json");
+    // The last snapshot is the run's end (Time has 12 significant digits).
+    CHECK(std::abs(last_time - json_number(s, "sim_time")) <= 1e-11 * last_time);
+    CHECK(json_number(s, "snapshots") == 25);
+}
+
+namespace {
+// The number after `key="` in `text` from `pos` on.
+double xml_attr(const std::string& text, const std::string& key, std::size_t pos = 0) {
+    const auto p = text.find(key + "=\"", pos);
+    REQUIRE(p != std::string::npos);
+    return std::stod(text.substr(p + key.size() + 2));
+}
+// The whitespace-separated numbers of the DataArray named `name`.
+std::vector<double> xml_array(const std::string& text, const std::string& name) {
+    const auto p = text.find("Name=\"" + name + "\"");
+    REQUIRE(p != std::string::npos);
+    const auto b = text.find('>', p) + 1, e = text.find("</DataArray>", b);
+    std::istringstream in(text.substr(b, e - b));
+    std::vector<double> v;
+    for (double x; in >> x;) v.push_back(x);
+    return v;
+}
+}  // namespace
+
+TEST_CASE("trajectory vtp: a PolyData file per snapshot, the .pvd lists them with their times", "[cli]") {
+    const std::string run = "run --events 60000 --set run.discard=10000 --set run.discard_replacements=0 "
+                            "--set output.snapshot_every=2000 -q --out ";
+    const fs::path out = scratch("vtp"), xyz = scratch("vtp-xyz");
+    REQUIRE(impulse(run + out.string() + " --trajectory vtp").code == 0);
+    REQUIRE(impulse(run + xyz.string() + " --trajectory xyz").code == 0);  // the same run, as xyz
+    CHECK_FALSE(fs::exists(out / "trajectory.tmp"));
+    CHECK_FALSE(fs::exists(out / "trajectory.pvd.tmp"));
+    const std::string pvd = slurp(out / "trajectory.pvd");
+    const std::string x = slurp(xyz / "trajectory.xyz");
+    std::size_t at = 0, xat = 0;
+    int frames = 0;
+    for (; (at = pvd.find("<DataSet ", at)) != std::string::npos; ++at, ++frames) {
+        char name[64];
+        std::snprintf(name, sizeof name, "trajectory/frame_%06d.vtp", frames);
+        CHECK(pvd.find(std::string("file=\"") + name + "\"", at) == pvd.find("file=\"", at));
+        const double t = xml_attr(pvd, "timestep", at);
+        // The xyz frame of the same snapshot: its Time and its disks.
+        xat = x.find("Time=", xat);
+        REQUIRE(xat != std::string::npos);
+        CHECK(t == std::stod(x.substr(xat + 5)));
+        const std::string f = slurp(out / name);
+        CHECK(xml_attr(f, "NumberOfPoints") == 500);
+        CHECK(xml_attr(f, "NumberOfVerts") == 500);
+        CHECK(xml_array(f, "TimeValue") == std::vector<double>{t});
+        CHECK(xml_array(f, "Event") == std::vector<double>{10000.0 + 2000 * (frames + 1)});
+        const auto points = xml_array(f, "Points"), velocity = xml_array(f, "velocity");
+        const auto radius = xml_array(f, "radius"), cls = xml_array(f, "class"), li = xml_array(f, "last_impulse");
+        REQUIRE(points.size() == 1500);
+        REQUIRE(velocity.size() == 1500);
+        REQUIRE(radius.size() == 500);
+        REQUIRE(cls.size() == 500);
+        REQUIRE(li.size() == 500);
+        std::istringstream body(x.substr(x.find('\n', xat) + 1));
+        for (int k = 0; k < 500; ++k) {
+            std::string sp;
+            double px, py, pz, vx, vy, vz, mx, my, mz, m, r, l;
+            int c;
+            REQUIRE(static_cast<bool>(body >> sp >> px >> py >> pz >> vx >> vy >> vz >> mx >> my >> mz >> m >> r >> c >> l));
+            CHECK((points[3 * k] == px && points[3 * k + 1] == py && points[3 * k + 2] == 0));
+            CHECK((velocity[3 * k] == vx && velocity[3 * k + 1] == vy && velocity[3 * k + 2] == 0));
+            CHECK((radius[k] == r && cls[k] == c && li[k] == l));
+        }
+        ++xat;
+    }
+    CHECK(frames == 25);
+    CHECK(fs::exists(out / "trajectory" / "frame_000024.vtp"));
+    CHECK_FALSE(fs::exists(out / "trajectory" / "frame_000025.vtp"));
     const std::string s = slurp(out / "summary.json");
     CHECK(json_number(s, "snapshots") == 25);
+    CHECK(s.find("\"trajectory\": \"trajectory.pvd\"") != std::string::npos);
+}
+
+TEST_CASE("trajectory vtp: a series that cannot be put in place leaves nothing half-written", "[cli]") {
+    const fs::path out = scratch("vtp-fail");
+    fs::create_directories(out / "trajectory.pvd" / "in-the-way");  // the index cannot replace a folder
+    const Result r = impulse("run --events 20000 --set run.discard=5000 --trajectory vtp -q --out " + out.string());
+    CHECK(r.code == 1);
+    CHECK_FALSE(fs::exists(out / "trajectory"));
+    CHECK_FALSE(fs::exists(out / "trajectory.tmp"));
+    CHECK_FALSE(fs::exists(out / "trajectory.pvd.tmp"));
+    const std::string s = slurp(out / "summary.json");
+    CHECK(s.find("\"completed\": false") != std::string::npos);
+    CHECK(s.find("trajectory.pvd: cannot rename into place") != std::string::npos);  // the run's error
 }
 
 TEST_CASE("malformed scene corpus: each is exit 2 with one printable line naming the file", "[cli]") {
