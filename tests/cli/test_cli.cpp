@@ -776,7 +776,8 @@ TEST_CASE("trajectory vtp: a PolyData file per snapshot, the .pvd lists them wit
 TEST_CASE("trajectory vtp: a series that cannot be put in place leaves nothing half-written", "[cli]") {
     const fs::path out = scratch("vtp-fail");
     fs::create_directories(out / "trajectory.pvd" / "in-the-way");  // the index cannot replace a folder
-    const Result r = impulse("run --events 20000 --set run.discard=5000 --trajectory vtp -q --out " + out.string());
+    const Result r = impulse("run --events 20000 --set run.discard=5000 --set run.discard_replacements=0 --set output.movie=false "
+                             "--trajectory vtp -q --out " + out.string());
     CHECK(r.code == 1);
     CHECK_FALSE(fs::exists(out / "trajectory"));
     CHECK_FALSE(fs::exists(out / "trajectory.tmp"));

@@ -194,14 +194,16 @@ std::string VtpSeriesWriter::finish() {
     std::filesystem::remove_all(dir_, ec);  // an earlier run's series in the same folder
     std::filesystem::rename(tmp_dir_, dir_, ec);
     if (ec) {
+        const std::string why = dir_.string() + ": cannot rename into place: " + ec.message();
         discard();
-        return dir_.string() + ": cannot rename into place: " + ec.message();
+        return why;
     }
     std::filesystem::rename(tmp_index_, index_, ec);
     if (ec) {
+        const std::string why = index_.string() + ": cannot rename into place: " + ec.message();
         std::filesystem::remove_all(dir_, ec);
         std::filesystem::remove(tmp_index_, ec);
-        return index_.string() + ": cannot rename into place: " + ec.message();
+        return why;
     }
     return {};
 }
