@@ -34,8 +34,11 @@ target_include_directories(impulse_run PRIVATE ${IMPULSE_COMMIT_DIR})
 find_package(tomlplusplus 3 REQUIRED)
 target_link_libraries(impulse_run PRIVATE tomlplusplus::tomlplusplus)
 
-add_library(impulse_live STATIC live/live_server.cpp)
+add_library(impulse_live STATIC live/live_server.cpp live/prompt.cpp)
 target_link_libraries(impulse_live PUBLIC impulse_run PkgConfig::HTTPLIB nlohmann_json::nlohmann_json)
+# Debian's libedit (BSD licence, readline-compatible API): the live prompt on a terminal.
+pkg_check_modules(LIBEDIT REQUIRED IMPORTED_TARGET libedit)
+target_link_libraries(impulse_live PRIVATE PkgConfig::LIBEDIT)
 
 add_library(impulse_paper STATIC
     paper/cmd_paper.cpp paper/cmd_paper_study.cpp paper/cmd_paper_choices.cpp paper/paper_points.cpp)

@@ -6,3 +6,11 @@ target_compile_definitions(cli_tests PRIVATE
     IMPULSE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(cli_tests impulse)
 catch_discover_tests(cli_tests TEST_PREFIX "cli: " EXTRA_ARGS --warn NoTests PROPERTIES LABELS cli ENVIRONMENT "${IMPULSE_TEST_ENV}")
+
+# `impulse live` on a terminal (libedit): history, completion, Ctrl-C and Ctrl-D through a
+# pseudo-terminal driven by Python's pty module.
+find_package(Python3 REQUIRED COMPONENTS Interpreter)
+add_test(NAME "cli: live on a terminal: Up recalls, Tab completes, Ctrl-C drops the line or stops the run, Ctrl-D exits 0"
+    COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/test_live_prompt.py $<TARGET_FILE:impulse>)
+set_tests_properties("cli: live on a terminal: Up recalls, Tab completes, Ctrl-C drops the line or stops the run, Ctrl-D exits 0"
+    PROPERTIES LABELS cli TIMEOUT 180 ENVIRONMENT "${IMPULSE_TEST_ENV}")

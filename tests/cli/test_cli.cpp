@@ -1142,6 +1142,31 @@ TEST_CASE("live: bad commands get one line each naming the line, the rest still 
     CHECK(r.out.find("opening 9,") != std::string::npos);  // nothing was changed
 }
 
+TEST_CASE("live: stats with nothing measured (before a run, after load) says not measured yet", "[cli]") {
+    const fs::path out = scratch("live-unmeasured");
+    fs::create_directories(out);
+    const fs::path script = out / "script.txt";
+    std::ofstream(script) << "stats\nrun 20000\nstats\nsave " << (out / "ck").string() << "\nload "
+                          << (out / "ck").string() << "\nstats\n";
+    const Result r = impulse("live -q --out " + out.string(), script.string());
+    INFO(r.out << r.err);
+    REQUIRE(r.code == 0);
+    CHECK(r.err.empty());
+    // Three stats; the first and the last had no collision to measure.
+    const std::vector<std::string> names{"flow_velocity", "discharge_rate", "mean_impulse", "ratio_peak_min",
+                                         "s_max", "frequent_fraction"};
+    for (const std::string& name : names) {
+        INFO(name);
+        const std::regex missing(name + " not measured yet\n"), number(name + " [-0-9.e+]+( \\+- [-0-9.e+]+)?\n");
+        CHECK(std::distance(std::sregex_iterator(r.out.begin(), r.out.end(), missing), std::sregex_iterator()) == 2);
+        CHECK(std::distance(std::sregex_iterator(r.out.begin(), r.out.end(), number), std::sregex_iterator()) == 1);
+    }
+    CHECK(r.out.find("0.0000 +- 0.0000") == std::string::npos);
+    // The state itself is always known.
+    const std::regex ke("kinetic_energy [0-9.e+]+\n");
+    CHECK(std::distance(std::sregex_iterator(r.out.begin(), r.out.end(), ke), std::sregex_iterator()) == 3);
+}
+
 TEST_CASE("README shows tools/slurm/sweep-array.sh as it is (the file the Slurm test submits)", "[cli]") {
     const std::string readme = slurp(fs::path(IMPULSE_SOURCE_DIR) / "README.md");
     std::ifstream script(fs::path(IMPULSE_SOURCE_DIR) / "tools/slurm/sweep-array.sh");

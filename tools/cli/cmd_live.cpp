@@ -7,6 +7,7 @@
 // always describe one set of parameters.
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -17,6 +18,7 @@
 
 #include "live/live_session.h"
 #include "live/live_server.h"
+#include "live/prompt.h"
 #include "canvas.h"
 #include "check.h"
 #include "checkpoint.h"
@@ -44,6 +46,7 @@ void add_live_command(CLI::App& app, int& exit_code) {
         bool quiet = false;
         std::string serve;
         bool serving = false;
+        bool no_history = false;
     };
     auto a = std::make_shared<Args>();
     CLI::App* live = app.add_subcommand(
@@ -51,7 +54,10 @@ void add_live_command(CLI::App& app, int& exit_code) {
     live->add_option("scene", a->src.file, "scene file (TOML); default: the paper's hopper");
     live->add_option("--set", a->src.sets, "override a scene key (repeatable)")->type_name("KEY=VALUE");
     live->add_option("--out", a->out, "folder for live.png (default live)");
-    live->add_flag("--quiet,-q", a->quiet, "no prompt or banner");
+    live->add_flag("--quiet,-q", a->quiet, "no prompt, banner or progress");
+    live->add_flag("--no-history", a->no_history,
+                   "on a terminal, keep no history file (default: $IMPULSE_HISTORY, else "
+                   "$XDG_STATE_HOME/impulse/history or ~/.local/state/impulse/history)");
     CLI::Option* serve = live->add_option("--serve", a->serve,
                     "serve the browser view on HOST:PORT instead of reading commands (default 127.0.0.1:8765; "
                     "a public address only if you name one)")
@@ -103,11 +109,37 @@ void add_live_command(CLI::App& app, int& exit_code) {
             std::cout << "impulse live: " << (fs::path(a->out) / "live.png").string()
                       << " follows the simulation; type help for the commands\n";
         install_interrupt_handlers();
+        // On a terminal: libedit, and Ctrl-C stops a run or drops the line instead of ending the
+        // session. From a pipe: std::getline, exactly as scripts have always been read.
+        std::unique_ptr<LinePrompt> prompt;
+        if (tty) {
+            install_prompt_sigint();
+            std::vector<std::string> keys;
+            for (const SceneKey& k : scene_keys())
+                if (std::find(kSteerableKeys.begin(), kSteerableKeys.end(), k.name) != kSteerableKeys.end())
+                    keys.push_back(k.name);
+            prompt = std::make_unique<LinePrompt>(a->quiet ? "" : "impulse> ", kLiveCommands, keys,
+                                                  a->no_history ? "" : default_history_file());
+            session->show_progress(!a->quiet && isatty(STDERR_FILENO));
+        }
         int bad = 0, line_no = 0;
         std::string line;
         while (true) {
-            if (tty && !a->quiet) std::cout << "impulse> " << std::flush;
-            if (!std::getline(std::cin, line)) break;
+            if (prompt) {
+                std::cout << std::flush;
+                const PromptRead r = prompt->read();
+                if (r.kind == PromptRead::Interrupted) {  // as a shell: the line is dropped
+                    std::cout << "^C\n";
+                    continue;
+                }
+                if (r.kind == PromptRead::End) {
+                    std::cout << "\n";  // the shell's prompt on a line of its own
+                    break;
+                }
+                line = r.text;
+            } else if (!std::getline(std::cin, line)) {
+                break;
+            }
             ++line_no;
             try {
                 std::string reply;
@@ -123,6 +155,7 @@ void add_live_command(CLI::App& app, int& exit_code) {
                 std::cerr << "impulse: " << (tty ? "" : "line " + std::to_string(line_no) + ": ") << e.what() << "\n";
             }
             std::cout << std::flush;
+            if (prompt && interrupt_signal()) break;  // SIGTERM on a terminal: the session ends
         }
         // From a pipe, a script with a bad line fails (exit 2) after running the rest.
         exit_code = (!tty && bad > 0) ? 2 : 0;

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <limits>
 #include <memory>
 #include <sstream>
 #include <stdexcept>
@@ -30,6 +31,7 @@
 #include "run/scene_file.h"
 #include "scene_keys.h"
 #include "run/run_state.h"
+#include "live/prompt.h"
 
 namespace impulse::cli {
 
@@ -50,6 +52,13 @@ inline const char* kHelp =
     "  reset                restart the statistics\n"
     "  help                 this text\n"
     "  quit                 end the session (end of input does too)\n";
+
+// The keys `set` takes (Engine::steer), for the prompt's completion.
+inline const std::vector<std::string> kSteerableKeys{"hopper.opening", "hopper.sieve_reflect",
+                                                     "physics.restitution", "physics.gravity",
+                                                     "physics.wall_tangential"};
+inline const std::vector<std::string> kLiveCommands{"run", "set", "stats", "frame", "plot", "save",
+                                                    "load", "reset", "help", "quit", "exit"};
 
 class LiveSession {
 public:
@@ -143,7 +152,10 @@ public:
         const SceneDef& s = e.scene();
         const MeasureResults m = measure_->results();
         const BlockedEstimate v = flow_->flow_velocity();
-        Json j;  // a number that is not finite is null
+        // A number that is not finite is null: so is what was not measured since the last change.
+        constexpr double none = std::numeric_limits<double>::quiet_NaN();
+        const bool flowed = flow_->measured_time() > 0, collided = m.disk_collisions > 0;
+        Json j;
         j.add("event", e.counts().collisions())
             .add("time", e.time())
             .add("since_change", e.counts().collisions() - since_)
@@ -152,13 +164,13 @@ public:
             .add("restitution", s.physics.restitution)
             .add("gravity", s.physics.gravity)
             .add("wall_tangential", s.physics.wall_tangential)
-            .add("flow_velocity", v.value)
-            .add("flow_velocity_error", v.error)
-            .add("mean_impulse", m.mean_impulse)
-            .add("ratio_peak_min", m.ratio.value)
-            .add("ratio_error", m.ratio.error)
-            .add("s_max", m.s_max)
-            .add("frequent_fraction", m.frequent_fraction)
+            .add("flow_velocity", flowed ? v.value : none)
+            .add("flow_velocity_error", flowed ? v.error : none)
+            .add("mean_impulse", collided ? m.mean_impulse : none)
+            .add("ratio_peak_min", collided ? m.ratio.value : none)
+            .add("ratio_error", collided ? m.ratio.error : none)
+            .add("s_max", collided ? m.s_max : none)
+            .add("frequent_fraction", collided ? m.frequent_fraction : none)
             .add("kinetic_energy", e.kinetic_energy());
         // P(I) merged into 120 bins of I/<I> in [0, 6] for the page's plot.
         std::vector<double> p(120, 0.0);
@@ -178,6 +190,8 @@ public:
         j.add("p_i", p_i);
         return j;
     }
+    // A one-line progress of `run N` on stderr, redrawn in place (a terminal session, not -q).
+    void show_progress(bool on) { progress_ = on; }
     bool hopper() const { return engine_->scene().scene.kind == SceneKind::Hopper; }
     std::int64_t event() const { return engine_->counts().collisions(); }
     double time() const { return engine_->time(); }
@@ -221,7 +235,11 @@ private:
         std::vector<Observer*> obs{measure_.get()};
         if (engine_->scene().scene.kind == SceneKind::Hopper) obs.push_back(flow_.get());
         std::int64_t done = 0;
-        while (done < n && !interrupt_signal()) {
+        auto last_progress = t0;
+        bool drawn = false;
+        // SIGTERM ends the run (and the session); Ctrl-C on a terminal session only the run.
+        auto stopped = [] { return interrupt_signal() != 0 || prompt_sigint(); };
+        while (done < n && !stopped()) {
             const std::int64_t k = std::min(window, n - done);
             engine_->run(k, obs);
             done += k;
@@ -230,12 +248,23 @@ private:
                 write_live_image();
                 last_image = now;
             }
+            // At most 4 times a second, after the first quarter second: short runs draw nothing.
+            if (progress_ && now - last_progress > std::chrono::milliseconds(250)) {
+                const double s = std::chrono::duration<double>(now - t0).count();
+                std::fprintf(stderr, "\rrun: %lld/%lld collisions (%.0f%%), %.3g collisions/s \033[K",
+                             static_cast<long long>(done), static_cast<long long>(n), 100.0 * static_cast<double>(done) / static_cast<double>(n),
+                             static_cast<double>(done) / s);
+                std::fflush(stderr);
+                last_progress = now;
+                drawn = true;
+            }
         }
+        if (drawn) std::fputs("\r\033[K", stderr);  // the reply takes its place
         write_live_image();
         const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
         sayf("ran %lld collisions: event %lld, t = %.3f (%.3g collisions/s)%s\n", static_cast<long long>(done),
              static_cast<long long>(engine_->counts().collisions()), engine_->time(),
-             s > 0 ? static_cast<double>(done) / s : 0.0, interrupt_signal() ? ", interrupted" : "");
+             s > 0 ? static_cast<double>(done) / s : 0.0, stopped() ? ", interrupted" : "");
     }
 
     void draw(render::Image& img) {
@@ -274,12 +303,21 @@ private:
             sayf("parameters: opening %g, sieve_reflect %g, restitution %g, gravity %g, wall_tangential %g\n",
                         s.hopper.opening, s.hopper.sieve_reflect, s.physics.restitution, s.physics.gravity,
                         s.physics.wall_tangential);
-            sayf("flow_velocity %.4f +- %.4f\ndischarge_rate %.4f\n", v.value, v.error, flow_->discharge_rate());
+            if (flow_->measured_time() > 0 && std::isfinite(v.value))
+                sayf("flow_velocity %.4f +- %.4f\ndischarge_rate %.4f\n", v.value, v.error, flow_->discharge_rate());
+            else
+                say("flow_velocity not measured yet\ndischarge_rate not measured yet\n");
         }
-        sayf("mean_impulse %.5g\nratio_peak_min %.4g +- %.3g\ns_max %.4g +- %.3g\nfrequent_fraction %.4f\n"
-                    "kinetic_energy %.6g\nmax_overlap %.3g\n",
-                    m.mean_impulse, m.ratio.value, m.ratio.error, m.s_max, m.s_max_error, m.frequent_fraction,
-                    e.kinetic_energy(), e.max_overlap());
+        // Nothing measured since the last change (a load, a set, reset, or no run yet): say so,
+        // rather than print the empty estimators' zeros as if they were results.
+        if (m.disk_collisions > 0) {
+            sayf("mean_impulse %.5g\nratio_peak_min %.4g +- %.3g\ns_max %.4g +- %.3g\nfrequent_fraction %.4f\n",
+                 m.mean_impulse, m.ratio.value, m.ratio.error, m.s_max, m.s_max_error, m.frequent_fraction);
+        } else {
+            for (const char* name : {"mean_impulse", "ratio_peak_min", "s_max", "frequent_fraction"})
+                say(std::string(name) + " not measured yet\n");
+        }
+        sayf("kinetic_energy %.6g\nmax_overlap %.3g\n", e.kinetic_energy(), e.max_overlap());
     }
 
     void load(const std::string& file) {
@@ -321,6 +359,7 @@ private:
     std::unique_ptr<render::Canvas> canvas_;
     std::unique_ptr<render::DiskRenderer> renderer_;
     std::int64_t since_ = 0;
+    bool progress_ = false;
 };
 
 }  // namespace impulse::cli
