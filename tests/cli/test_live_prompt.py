@@ -59,7 +59,7 @@ class Session:
                 return os.waitstatus_to_exitcode(status)
             self.read_some(0.1)
         os.kill(self.pid, signal.SIGKILL)
-        fail("the session did not end")
+        fail("the session did not end; the terminal showed: " + repr(self.seen[-300:]))
 
 
 def fail(msg):
@@ -141,12 +141,14 @@ s.expect(PROMPT)
 s.send("quit\r")
 if s.wait_exit() != 0:
     fail("quit: exit not 0")
-if not os.path.exists(hist) or "run 2000" not in open(hist, errors="replace").read():
+# libedit's format: a header line, then one line per entry with blanks written as \040.
+if not os.path.exists(hist) or "run 2000" not in open(hist, errors="replace").read().replace("\\040", " "):
     fail("the history file was not written")
 s = Session([], {"IMPULSE_HISTORY": hist})
 s.expect(PROMPT)
-s.send("\x1b[A\r")
-s.expect(r"ran 2000 collisions: event 2000,", what="Up recalling the last session's command")
+time.sleep(0.5)  # libedit takes the terminal a moment after its first prompt; a person is slower
+s.send("\x1b[A\x1b[A\r")  # Up, Up: past `quit` to `run 2000`
+s.expect(r"ran 2000 collisions: event 2000,", what="Up recalling the last session's commands")
 s.expect(PROMPT)
 s.send("\x04")
 if s.wait_exit() != 0:
