@@ -13,7 +13,7 @@ cd "$(dirname "$0")/.."
 packages=(cmake make g++ pkg-config libeigen3-dev libcli11-dev libtomlplusplus-dev catch2
           libosmesa6-dev libpng-dev libavcodec-dev libavformat-dev libswscale-dev libavutil-dev
           libfreetype-dev fonts-dejavu-core ffmpeg libcpp-httplib-dev nlohmann-json3-dev curl
-          libedit-dev)
+          libedit-dev python3)
 
 missing=()
 for p in "${packages[@]}"; do
