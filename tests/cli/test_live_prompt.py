@@ -13,6 +13,9 @@ class Session:
         env = dict(os.environ, TERM="xterm", **env_extra)
         self.pid, self.fd = pty.fork()
         if self.pid == 0:
+            # As a terminal session has it, whatever started this test (a background job of a
+            # non-interactive shell ignores SIGINT, and impulse keeps a signal ignored on entry).
+            signal.signal(signal.SIGINT, signal.SIG_DFL)
             os.execve(BIN, [BIN, "live", "--out", os.path.join(work, "live")] + args, env)
         fcntl.ioctl(self.fd, termios.TIOCSWINSZ, struct.pack("HHHH", 40, 200, 0, 0))
         self.seen = ""  # everything the terminal showed
@@ -43,7 +46,18 @@ class Session:
                 fail(f"expected {pattern!r} ({what}); the terminal showed after the last match:\n"
                      + self.seen[self.mark:][-3000:])
 
-    def send(self, text):
+    def send(self, text, at_prompt=True):
+        # At a prompt, keys go in only once libedit has put the terminal in its own mode (no
+        # canonical lines): the prompt is drawn a moment before, and keys that arrive in that
+        # moment are echoed by the terminal itself (^[[A) and edited by nobody. tcgetattr on the
+        # master reads the terminal's mode. During a run (at_prompt=False) the terminal is left
+        # as it is, so Ctrl-C is the terminal's SIGINT.
+        if at_prompt:
+            end = time.time() + 20
+            while termios.tcgetattr(self.fd)[3] & termios.ICANON:
+                if time.time() > end:
+                    fail("the terminal never left canonical mode at the prompt")
+                time.sleep(0.01)
         os.write(self.fd, text.encode())
 
     def alive(self):
@@ -112,7 +126,7 @@ s.expect(PROMPT)
 s.send("run 1000000000\r")
 s.expect(r"run: [0-9]+/1000000000 collisions \([0-9]+%\), [0-9.e+]+ collisions/s", timeout=20,
          what="the progress of a long run")
-s.send("\x03")
+s.send("\x03", at_prompt=False)
 s.expect(r"ran [0-9]+ collisions: event [0-9]+, t = [0-9.]+ \([0-9.e+]+ collisions/s\), interrupted",
          timeout=20, what="the long run stopped by Ctrl-C")
 s.expect(PROMPT)

@@ -17,6 +17,8 @@
 
 #include "run/interrupt.h"
 
+#include <poll.h>
+
 namespace impulse::cli {
 
 namespace {
@@ -58,22 +60,27 @@ extern "C" char** complete(const char* text, int start, int /*end*/) {
     return rl_completion_matches(text, next_candidate);
 }
 
-// libedit reads through this: a signal interrupts read() (no SA_RESTART), and Ctrl-C or SIGTERM
-// end the line being edited; readline() then returns NULL, which read() tells apart from Ctrl-D
-// by the flags.
+// libedit reads through this: Ctrl-C or SIGTERM end the line being edited, and readline() then
+// returns NULL, which read() tells apart from Ctrl-D by the flags. The flags are looked at before
+// every wait for a key and at least every 100 ms while waiting: a signal that comes while
+// libedit is busy between two reads (redrawing the line, under load) interrupts no read(), and
+// would otherwise wait for the next key.
 bool g_read_interrupted = false;
 extern "C" int prompt_getc(FILE* in) {
-    unsigned char c = 0;
+    const int fd = fileno(in);
     for (;;) {
-        const ssize_t r = ::read(fileno(in), &c, 1);
-        if (r == 1) return c;
-        if (r < 0 && errno == EINTR) {
-            if (g_sigint.load(std::memory_order_relaxed) || interrupt_signal()) {
-                g_read_interrupted = true;
-                return EOF;
-            }
-            continue;  // SIGWINCH and the like
+        if (g_sigint.load(std::memory_order_relaxed) || interrupt_signal()) {
+            g_read_interrupted = true;
+            return EOF;
         }
+        pollfd p{fd, POLLIN, 0};
+        const int ready = ::poll(&p, 1, 100);
+        if (ready == 0 || (ready < 0 && errno == EINTR)) continue;  // look at the flags again
+        if (ready < 0) return EOF;
+        unsigned char c = 0;
+        const ssize_t r = ::read(fd, &c, 1);
+        if (r == 1) return c;
+        if (r < 0 && errno == EINTR) continue;
         return EOF;
     }
 }
