@@ -1657,8 +1657,10 @@ TEST_CASE("summary.json is strict JSON with provenance, and scene.resolved.toml 
     CHECK(t <= std::chrono::system_clock::now());
     // Doubles round-trip: the text of each is the shortest that reads back to the same double.
     const double sim_time = j.at("sim_time");
-    CHECK(nlohmann::json(sim_time).dump() == std::regex_replace(
-        std::regex_replace(text, std::regex("(.|\n)*\"sim_time\": ([^,\n]*)(.|\n)*"), "$2"), std::regex("\n"), ""));
+    CHECK(nlohmann::json(sim_time).dump() == [&] {  // the text as written (no regex over the whole file: libstdc++'s recursion overflows the stack under ASan)
+        const std::size_t a = text.find("\"sim_time\": ") + 12;
+        return text.substr(a, text.find_first_of(",\n", a) - a);
+    }());
     // scene.resolved.toml: the same provenance as leading comments.
     const std::string toml = slurp(out / "scene.resolved.toml");
     CHECK(toml.rfind("# impulse 0.1.0, commit " + p.at("commit").get<std::string>() + "\n# command: ", 0) == 0);
