@@ -105,17 +105,4 @@ std::string provenance_comments() {
            comment_safe(p.cpu) + " (" + std::to_string(p.threads) + " threads)\n";
 }
 
-std::string without_comment_lines(const std::string& text) {
-    std::string o;
-    std::size_t b = 0;
-    while (b < text.size()) {
-        std::size_t e = text.find('\n', b);
-        e = e == std::string::npos ? text.size() : e + 1;
-        const std::size_t first = text.find_first_not_of(" \t", b);
-        if (first >= e || text[first] != '#') o.append(text, b, e - b);
-        b = e;
-    }
-    return o;
-}
-
 }  // namespace impulse::cli

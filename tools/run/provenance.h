@@ -27,8 +27,5 @@ const Provenance& provenance();
 Json provenance_json();
 // The same as TOML comment lines ("# ...\n"), printable ASCII only (other bytes become '?').
 std::string provenance_comments();
-// `text` without its comment lines (those whose first non-blank character is '#'): how a
-// resumed run compares a folder's scene.resolved.toml with its scene, provenance aside.
-std::string without_comment_lines(const std::string& text);
 
 }  // namespace impulse::cli

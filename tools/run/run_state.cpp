@@ -1,6 +1,6 @@
 #include "run/run_state.h"
 
-#include "run/provenance.h"
+#include "run/scene_file.h"
 
 #include <chrono>
 #include <cstdio>

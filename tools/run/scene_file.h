@@ -29,4 +29,8 @@ SceneResult load_scene(const SceneSource& source);
 SceneResult load_scene_text(const std::string& text, const std::string& name,
                             const std::vector<std::string>& sets = {});
 
+// `text` without its comment lines (those whose first non-blank character is '#'): how a
+// resumed run compares a folder's scene.resolved.toml with its scene, provenance aside.
+std::string without_comment_lines(const std::string& text);
+
 }  // namespace impulse::cli
