@@ -218,9 +218,10 @@ std::vector<SceneKey> build_keys() {
                          "hopper: rms speed of the random initial velocities", &S::run,
                          &RunDef::initial_speed));
     k.push_back(make_enum_key("run.start",
-                              "hopper: initial state: a pile deposited under gravity, or a square lattice",
+                              "hopper: initial state: a square lattice at 1.1 d, or a pile deposited disk by disk under gravity; "
+                              "docs/statistics.md says why the lattice is the default",
                               &S::run, &RunDef::start,
-                              {{"pile", StartState::Pile}, {"lattice", StartState::Lattice}}));
+                              {{"lattice", StartState::Lattice}, {"pile", StartState::Pile}}));
 
     k.push_back(make_key("analysis.impulses", "-", "record impulses: P(I) split by frequent/rare, wall P(I), approach speeds",
                          &S::analysis, &AnalysisDef::impulses));
@@ -228,7 +229,9 @@ std::vector<SceneKey> build_keys() {
                          "omega0 = 1/(factor * tau_bar) defines frequent colliders", &S::analysis,
                          &AnalysisDef::frequent_factor));
     k.push_back(make_enum_key("analysis.frequent_rule",
-                              "frequent if the disk's rate in the window exceeds omega0 (rate), or its count exceeds the window's collisions / frequent_factor (count)",
+                              "frequent if a disk's rate in the window exceeds omega0 (\"rate\"), or its count exceeds the "
+                              "window's collisions / frequent_factor, 20 of 1000 (\"count\", the paper's "
+                              "wording); impulse paper --study choices compares them",
                               &S::analysis, &AnalysisDef::frequent_rule,
                               {{"rate", FrequentRule::Rate}, {"count", FrequentRule::Count}}));
     k.push_back(make_key("analysis.window", "events", "collisions per observer window (flow and pressure samples, frequent-collider classification)",

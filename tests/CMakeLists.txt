@@ -75,6 +75,11 @@ add_test(NAME "browser: headless Chromium changes the opening through the page, 
 set_tests_properties("browser: headless Chromium changes the opening through the page, the API and the frame agree"
     PROPERTIES LABELS browser TIMEOUT 600 RUN_SERIAL TRUE SKIP_RETURN_CODE 77 ENVIRONMENT "${IMPULSE_TEST_ENV}")
 
+# README's scene-key table against the key table itself (printed by tools/scene_keys_table.sh).
+add_test(NAME "cli: README's scene-key table is the one the key table prints"
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_readme_keys.sh $<TARGET_FILE:impulse> ${PROJECT_SOURCE_DIR})
+set_tests_properties("cli: README's scene-key table is the one the key table prints" PROPERTIES LABELS cli)
+
 # The layering on the sources: engine/ includes only the standard library, Eigen and its own
 # headers; render/ never the application layer, CLI11, cpp-httplib or nlohmann-json
 # (cmake/check_includes.cmake names each offending include as file:line). The second test runs
