@@ -479,19 +479,29 @@ TEST_CASE("model: the illustrative table, and bad input", "[cli]") {
     CHECK(lines(r.err) == 1);
 }
 
+// A shell loop that waits (up to 60 s) until the run writing into `out` has encoded its first
+// movie frames (movie.mp4.tmp past its 48-byte header), i.e. is into its collisions, then 0.3 s.
+static std::string wait_for_frames(const fs::path& out) {
+    return "for i in $(seq 1200); do [ \"$(stat -c %s " + (out / "movie.mp4.tmp").string() +
+           " 2>/dev/null || echo 0)\" -gt 1000 ] && break; sleep 0.05; done; sleep 0.3";
+}
+
 TEST_CASE("SIGINT and SIGTERM: outputs complete and marked interrupted, exit 130 / 143", "[cli]") {
     for (auto [sig, code] : {std::pair{"INT", 130}, std::pair{"TERM", 143}}) {
         INFO(sig);
         const fs::path out = scratch(std::string("signal-") + sig);
         const fs::path base = scratch("signal-io");
         fs::create_directories(base);
-        // 3 s: enough for the sanitizer build to get through set-up (GL context, encoder: ~1 s
-        // there) and into the measured collisions; a signal during set-up is covered too (the
-        // summary is still written, marked interrupted), but then there is nothing to measure.
-        const std::string cmd = std::string("timeout --preserve-status -s ") + sig + " 3 " +
-                                IMPULSE_BIN + " run --events 1000000000 --set run.discard=1000 --set run.discard_replacements=0 -q --out " +
-                                out.string() + " 2> " + (base / "err").string();
-        const int status = std::system(cmd.c_str());
+        // The signal comes once the run is into its measured collisions: when the movie has
+        // its first encoded frames (movie.mp4.tmp past its 48-byte header), however long set-up
+        // took on a busy machine (a fixed wait failed under load). A signal during set-up is
+        // covered by the next test. SIGINT is set to its default for the run (env
+        // --default-signal): a shell's background job, or whatever ran this test in the
+        // background, starts with it ignored, and impulse keeps an ignored SIGINT ignored.
+        const std::string cmd = std::string("set -m; env --default-signal=INT ") + IMPULSE_BIN +
+                                " run --events 1000000000 --set run.discard=1000 --set run.discard_replacements=0 -q --out " +
+                                out.string() + " 2> " + (base / "err").string() + " & p=$!; " + wait_for_frames(out) + "; kill -" + sig + " $p; wait $p";
+        const int status = std::system(("bash -c '" + cmd + "'").c_str());
         CHECK(WEXITSTATUS(status) == code);
         const std::string s = slurp(out / "summary.json");
         CHECK(s.find("\"interrupted\": true") != std::string::npos);
@@ -539,7 +549,7 @@ TEST_CASE("signals at every moment of start-up: nothing half-written, and once m
     std::ofstream(script) << "trap '' INT\n"
                           << IMPULSE_BIN << " run --events 1000000000 --set run.discard=1000 "
                           << "--set run.discard_replacements=0 -q --out " << out.string() << " 2>/dev/null &\n"
-                          << "pid=$!\nsleep 0.8\nkill -INT $pid\nsleep 0.8\n"
+                          << "pid=$!\n" << wait_for_frames(out) << "\nkill -INT $pid\nsleep 0.5\n"
                           << "kill -0 $pid && kill -TERM $pid\nwait $pid\n";
     const int status = std::system(("timeout 60 bash " + script.string()).c_str());
     CHECK(WEXITSTATUS(status) == 143);
