@@ -18,8 +18,10 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <iostream>
 #include <mutex>
+#include <optional>
 #include <thread>
 
 #include "bench/bench_measure.h"
@@ -100,7 +102,14 @@ std::string check_openings(const std::vector<double>& openings) {
     return "";
 }
 
-std::vector<Done> run_all(const std::vector<Job>& jobs, int threads) {
+// The jobs' results in job order, and the wall time of all of them.
+struct Ran {
+    std::vector<Done> done;
+    double seconds = 0;
+};
+
+Ran run_all(const std::vector<Job>& jobs, int threads) {
+    const auto t0 = std::chrono::steady_clock::now();
     std::vector<Done> done(jobs.size());
     std::mutex print;
     std::size_t finished = 0;
@@ -119,7 +128,8 @@ std::vector<Done> run_all(const std::vector<Job>& jobs, int threads) {
                                             : "failed: " + done[k].error)
                   << std::endl;
     });
-    return done;
+    return {std::move(done),
+            std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count()};
 }
 
 std::string csv_quote(const std::string& s) {
@@ -150,6 +160,8 @@ struct Plan {
     std::vector<double> openings;
     int seeds;
     std::int64_t quick_events;  // 0: the per-opening length
+    // Collisions in all per run at opening d.
+    std::int64_t events_at(double d) const { return quick_events ? quick_events : run_length(d); }
 };
 
 Plan plan_of(const StatBenchOptions& o, std::vector<double> openings, int seeds, int quick_seeds) {
@@ -160,11 +172,34 @@ Plan plan_of(const StatBenchOptions& o, std::vector<double> openings, int seeds,
     return p;
 }
 
-}  // namespace
+// Exit code 2, with the message, when an opening does not build or the output folder cannot be
+// made; 0 when the part can run. Both parts check this before any run starts.
+int refuse_plan(const Plan& plan, const std::filesystem::path& out) {
+    if (auto err = check_openings(plan.openings); !err.empty()) {
+        std::cerr << "impulse: --openings: " << err << "\n";
+        return 2;
+    }
+    if (auto err = make_output_dir(out); !err.empty()) {
+        std::cerr << "impulse: " << err << "\n";
+        return 2;
+    }
+    return 0;
+}
 
-int bench_convergence(const StatBenchOptions& o) {
-    const Plan plan =
-        plan_of(o, o.quick ? std::vector<double>{9, 14.5} : std::vector<double>{7, 9, 14.5}, 4, 2);
+// Writes the part's CSV and the closing line with the runs' wall time.
+void write_table(const std::filesystem::path& out, const char* name, const std::string& csv,
+                 std::size_t runs, double seconds) {
+    write_file_atomic(out / name, csv);
+    std::cout << "\n"
+              << runs << " runs in " << fmt("%.1f", seconds) << " s; wrote "
+              << (out / name).string() << "\n";
+}
+
+// ---- impulse bench convergence ----
+
+// The remedies to compare, none last: --remedies as given (tc:T, cutoff:V; "none" is always
+// run), else the part's defaults. Nothing, after the message, when a --remedies entry is bad.
+std::optional<std::vector<Remedy>> remedies_of(const StatBenchOptions& o) {
     std::vector<Remedy> remedies;
     if (!o.remedies.empty()) {
         for (const std::string& name : o.remedies) {
@@ -179,7 +214,7 @@ int bench_convergence(const StatBenchOptions& o) {
             if (kind == "none" && colon == std::string::npos) continue;  // always run, last
             if ((kind != "tc" && kind != "cutoff") || !(value > 0)) {
                 std::cerr << "impulse: --remedies: '" << name << "' is not tc:T, cutoff:V or none\n";
-                return 2;
+                return std::nullopt;
             }
             remedies.push_back({kind == "tc" ? Regularise::TC : Regularise::Cutoff, value});
         }
@@ -194,41 +229,66 @@ int bench_convergence(const StatBenchOptions& o) {
         for (double v : {1e-3, 1e-4, 1e-5, 1e-6}) remedies.push_back({Regularise::Cutoff, v});
         remedies.push_back({Regularise::None, 0});
     }
-    const std::size_t none = remedies.size() - 1;
-    if (auto err = check_openings(plan.openings); !err.empty()) {
-        std::cerr << "impulse: --openings: " << err << "\n";
-        return 2;
+    return remedies;
+}
+
+// The seed statistics of one (opening, remedy), and how they compare with none's.
+struct Agg {
+    int runs = 0, failed = 0;
+    SeedStats ratio, p_min, mean_i, s_max, v_f;
+    double ratio_err = 0, s_max_err = 0, v_f_err = 0, rate = 0, wall = 0, reg = 0;
+    double z[4] = {0, 0, 0, 0};
+    double bias = 0, bias_se = 0, half = 0;
+    bool ok = false;
+};
+
+// One remedy over all openings: ok at every one; its cost, collisions per unit simulated time
+// summed over the openings (the collisions it takes to simulate one unit of time at each).
+struct Verdict {
+    bool ok = true;
+    double cost = 0, worst_z = 0, worst_bias = 0, most_reg = 0;
+};
+
+// Everything bench_convergence works out, in the order it is worked out.
+struct Convergence {
+    Plan plan;
+    std::vector<Remedy> remedies;     // none last
+    std::size_t none = 0;             // its index
+    std::vector<Job> jobs;            // opening-major, then remedy, then seed
+    Ran ran;                          // one result per job
+    std::vector<std::vector<Agg>> agg;  // [opening][remedy]
+    std::vector<Verdict> verdict;     // per remedy
+    std::ptrdiff_t chosen = -1;       // the remedy chosen, -1 none
+    const Done& done(std::size_t opening, std::size_t remedy, int seed) const {
+        return ran.done[(opening * remedies.size() + remedy) * plan.seeds + seed];
     }
-    if (auto err = make_output_dir(o.out); !err.empty()) {
-        std::cerr << "impulse: " << err << "\n";
-        return 2;
-    }
-    const std::int64_t discard = SceneDef{}.run.discard;
-    std::vector<Job> jobs;  // opening-major, then remedy, then seed
+};
+
+std::vector<Job> convergence_jobs(const Plan& plan, const std::vector<Remedy>& remedies) {
+    std::vector<Job> jobs;
     for (double d : plan.openings)
         for (const Remedy& r : remedies)
             for (int s = 1; s <= plan.seeds; ++s)
-                jobs.push_back({d, r, static_cast<std::uint64_t>(s),
-                                plan.quick_events ? plan.quick_events : run_length(d)});
-    const std::string machine = machine_description();
-    std::cout << "impulse bench convergence: the collapse remedy against none, " << plan.seeds
+                jobs.push_back({d, r, static_cast<std::uint64_t>(s), plan.events_at(d)});
+    return jobs;
+}
+
+void print_convergence_plan(const Convergence& c, const StatBenchOptions& o, const std::string& machine) {
+    std::cout << "impulse bench convergence: the collapse remedy against none, " << c.plan.seeds
               << " seeds each"
               << (o.quick ? " (--quick: a smoke test, too short for a figure)" : "")
-              << "\nmachine: " << machine << "\nruns: " << jobs.size() << " on "
+              << "\nmachine: " << machine << "\nruns: " << c.jobs.size() << " on "
               << (o.jobs > 0 ? o.jobs
                              : static_cast<int>(std::max(1u, std::thread::hardware_concurrency())))
-              << " threads; collisions in all per run (discarded: the first " << discard
+              << " threads; collisions in all per run (discarded: the first " << SceneDef{}.run.discard
               << ", and until the disks have been replaced " << fmt("%g", SceneDef{}.run.discard_replacements)
               << " time(s)):";
-    for (double d : plan.openings)
-        std::cout << " " << fmt("%g", d)
-                  << " d: " << (plan.quick_events ? plan.quick_events : run_length(d));
+    for (double d : c.plan.openings) std::cout << " " << fmt("%g", d) << " d: " << c.plan.events_at(d);
     std::cout << "\n\n" << std::flush;
-    const auto t0 = std::chrono::steady_clock::now();
-    const std::vector<Done> done = run_all(jobs, o.jobs);
-    const double total =
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
 
+// The CSV's header and its rows of kind "run", one per job.
+std::string convergence_run_rows(const Convergence& c, const std::string& mq) {
     std::string csv =
         "kind,opening,remedy,value,seed,runs,failed,events,discard,"
         "ratio,ratio_se,ratio_error,p_min,p_min_se,mean_impulse,mean_impulse_se,"
@@ -236,11 +296,11 @@ int bench_convergence(const StatBenchOptions& o) {
         "collisions_per_unit_time,wall_seconds,regularised_fraction,"
         "z_ratio,z_p_min,z_s_max,z_v_f,ratio_bias,ratio_bias_se,ratio_half_error,"
         "ok,remedy_ok,chosen,error,machine\n";
-    const std::string mq = csv_quote(machine);
-    for (std::size_t k = 0; k < jobs.size(); ++k) {
-        const Job& j = jobs[k];
-        const Measured& r = done[k].r;
-        const bool fine = done[k].error.empty();
+    const std::int64_t discard = SceneDef{}.run.discard;
+    for (std::size_t k = 0; k < c.jobs.size(); ++k) {
+        const Job& j = c.jobs[k];
+        const Measured& r = c.ran.done[k].r;
+        const bool fine = c.ran.done[k].error.empty();
         const double nan = std::nan("");
         auto v = [&](double x) { return num(fine ? x : nan); };
         csv += "run," + num(j.opening) + "," + j.remedy.kind_name() + "," + num(j.remedy.value) +
@@ -249,96 +309,103 @@ int bench_convergence(const StatBenchOptions& o) {
                ",," + v(r.m.ratio.error) + "," + v(r.m.ratio.p_min) + ",," + v(r.m.mean_impulse) +
                ",," + v(r.m.s_max) + ",," + v(r.m.s_max_error) + "," + v(r.flow.value) + ",," +
                v(r.flow.error) + "," + v(r.collisions_per_unit_time()) + "," + v(r.seconds) + "," +
-               v(r.regularised) + ",,,,,,,,,,," + csv_quote(done[k].error) + "," + mq + "\n";
+               v(r.regularised) + ",,,,,,,,,,," + csv_quote(c.ran.done[k].error) + "," + mq + "\n";
     }
+    return csv;
+}
 
-    // Aggregates per (opening, remedy).
-    struct Agg {
-        int runs = 0, failed = 0;
-        SeedStats ratio, p_min, mean_i, s_max, v_f;
-        double ratio_err = 0, s_max_err = 0, v_f_err = 0, rate = 0, wall = 0, reg = 0;
-        double z[4] = {0, 0, 0, 0};
-        double bias = 0, bias_se = 0, half = 0;
-        bool ok = false;
-    };
-    const std::size_t no = plan.openings.size(), nr = remedies.size();
-    std::vector<std::vector<Agg>> agg(no, std::vector<Agg>(nr));
-    for (std::size_t i = 0; i < no; ++i)
-        for (std::size_t r = 0; r < nr; ++r) {
-            Agg& a = agg[i][r];
-            std::vector<double> ratio, p_min, mean_i, s_max, v_f, ratio_err, s_max_err, v_f_err,
-                rate, wall, reg;
-            for (int s = 0; s < plan.seeds; ++s) {
-                const std::size_t k = (i * nr + r) * plan.seeds + s;
-                if (!done[k].error.empty()) {
-                    ++a.failed;
-                    continue;
-                }
-                const Measured& m = done[k].r;
-                ratio.push_back(m.m.ratio.value);
-                p_min.push_back(m.m.ratio.p_min);
-                mean_i.push_back(m.m.mean_impulse);
-                s_max.push_back(m.m.s_max);
-                v_f.push_back(m.flow.value);
-                ratio_err.push_back(m.m.ratio.error);
-                s_max_err.push_back(m.m.s_max_error);
-                v_f_err.push_back(m.flow.error);
-                rate.push_back(m.collisions_per_unit_time());
-                wall.push_back(m.seconds);
-                reg.push_back(m.regularised);
-            }
-            a.runs = static_cast<int>(ratio.size());
-            a.ratio = seed_stats(ratio);
-            a.p_min = seed_stats(p_min);
-            a.mean_i = seed_stats(mean_i);
-            a.s_max = seed_stats(s_max);
-            a.v_f = seed_stats(v_f);
-            a.ratio_err = mean_of(ratio_err);
-            a.s_max_err = mean_of(s_max_err);
-            a.v_f_err = mean_of(v_f_err);
-            a.rate = mean_of(rate);
-            a.wall = wall.empty() ? std::nan("") : median(wall);
-            a.reg = mean_of(reg);
+// The seed statistics of the runs of one (opening, remedy); failed runs are counted, not used.
+Agg aggregate(const Convergence& c, std::size_t opening, std::size_t remedy) {
+    Agg a;
+    std::vector<double> ratio, p_min, mean_i, s_max, v_f, ratio_err, s_max_err, v_f_err, rate, wall,
+        reg;
+    for (int s = 0; s < c.plan.seeds; ++s) {
+        const Done& d = c.done(opening, remedy, s);
+        if (!d.error.empty()) {
+            ++a.failed;
+            continue;
         }
-    for (std::size_t i = 0; i < no; ++i)
-        for (std::size_t r = 0; r < nr; ++r) {
-            Agg& a = agg[i][r];
-            const Agg& n = agg[i][none];
-            a.z[0] = z_score(a.ratio.mean, a.ratio.se, n.ratio.mean, n.ratio.se);
-            a.z[1] = z_score(a.p_min.mean, a.p_min.se, n.p_min.mean, n.p_min.se);
-            a.z[2] = z_score(a.s_max.mean, a.s_max.se, n.s_max.mean, n.s_max.se);
-            a.z[3] = z_score(a.v_f.mean, a.v_f.se, n.v_f.mean, n.v_f.se);
-            a.bias = a.ratio.mean - n.ratio.mean;
-            a.bias_se =
-                r == none ? 0 : std::sqrt(a.ratio.se * a.ratio.se + n.ratio.se * n.ratio.se);
-            a.half = 0.5 * a.ratio_err;
-            // A remedy's own failed run (a stall: it did not stop a collapse) rules it out; none's
-            // failures only leave it fewer runs to compare with.
-            a.ok = a.failed == 0 && std::fabs(a.bias) < a.half;  // false on NaN
-            for (double z : a.z) a.ok = a.ok && std::fabs(z) < 2;
-        }
-    // Per remedy: ok at every opening; cost = collisions per unit simulated time summed over the
-    // openings (the collisions it takes to simulate one unit of time at each of them).
-    std::vector<bool> remedy_ok(nr, true);
-    std::vector<double> cost(nr, 0), worst_z(nr, 0), worst_bias(nr, 0), most_reg(nr, 0);
-    for (std::size_t r = 0; r < nr; ++r)
-        for (std::size_t i = 0; i < no; ++i) {
-            const Agg& a = agg[i][r];
-            remedy_ok[r] = remedy_ok[r] && a.ok;
-            cost[r] += a.rate;
-            most_reg[r] = std::max(most_reg[r], a.reg);
-            for (double z : a.z)
-                worst_z[r] = std::isnan(z) ? z : std::max(worst_z[r], std::fabs(z));
-            const double b = std::fabs(a.bias) / a.half;
-            worst_bias[r] = std::isnan(b) ? b : std::max(worst_bias[r], b);
-        }
-    // Exact ties (settings that never act give none's runs bit for bit) go to the first in the
-    // list, the stronger setting.
+        const Measured& m = d.r;
+        ratio.push_back(m.m.ratio.value);
+        p_min.push_back(m.m.ratio.p_min);
+        mean_i.push_back(m.m.mean_impulse);
+        s_max.push_back(m.m.s_max);
+        v_f.push_back(m.flow.value);
+        ratio_err.push_back(m.m.ratio.error);
+        s_max_err.push_back(m.m.s_max_error);
+        v_f_err.push_back(m.flow.error);
+        rate.push_back(m.collisions_per_unit_time());
+        wall.push_back(m.seconds);
+        reg.push_back(m.regularised);
+    }
+    a.runs = static_cast<int>(ratio.size());
+    a.ratio = seed_stats(ratio);
+    a.p_min = seed_stats(p_min);
+    a.mean_i = seed_stats(mean_i);
+    a.s_max = seed_stats(s_max);
+    a.v_f = seed_stats(v_f);
+    a.ratio_err = mean_of(ratio_err);
+    a.s_max_err = mean_of(s_max_err);
+    a.v_f_err = mean_of(v_f_err);
+    a.rate = mean_of(rate);
+    a.wall = wall.empty() ? std::nan("") : median(wall);
+    a.reg = mean_of(reg);
+    return a;
+}
+
+// a against n, none's aggregate at the same opening (a is n itself for none).
+void compare_with_none(Agg& a, const Agg& n, bool is_none) {
+    a.z[0] = z_score(a.ratio.mean, a.ratio.se, n.ratio.mean, n.ratio.se);
+    a.z[1] = z_score(a.p_min.mean, a.p_min.se, n.p_min.mean, n.p_min.se);
+    a.z[2] = z_score(a.s_max.mean, a.s_max.se, n.s_max.mean, n.s_max.se);
+    a.z[3] = z_score(a.v_f.mean, a.v_f.se, n.v_f.mean, n.v_f.se);
+    a.bias = a.ratio.mean - n.ratio.mean;
+    a.bias_se = is_none ? 0 : std::sqrt(a.ratio.se * a.ratio.se + n.ratio.se * n.ratio.se);
+    a.half = 0.5 * a.ratio_err;
+    // A remedy's own failed run (a stall: it did not stop a collapse) rules it out; none's
+    // failures only leave it fewer runs to compare with.
+    a.ok = a.failed == 0 && std::fabs(a.bias) < a.half;  // false on NaN
+    for (double z : a.z) a.ok = a.ok && std::fabs(z) < 2;
+}
+
+// A NaN z or bias (a quantity not measured) stays NaN in the worst, so the table shows it.
+Verdict verdict_of(const Convergence& c, std::size_t r) {
+    Verdict v;
+    for (std::size_t i = 0; i < c.plan.openings.size(); ++i) {
+        const Agg& a = c.agg[i][r];
+        v.ok = v.ok && a.ok;
+        v.cost += a.rate;
+        v.most_reg = std::max(v.most_reg, a.reg);
+        for (double z : a.z) v.worst_z = std::isnan(z) ? z : std::max(v.worst_z, std::fabs(z));
+        const double b = std::fabs(a.bias) / a.half;
+        v.worst_bias = std::isnan(b) ? b : std::max(v.worst_bias, b);
+    }
+    return v;
+}
+
+// The cheapest remedy that is ok and acted at all. Exact ties (settings that never act give
+// none's runs bit for bit) go to the first in the list, the stronger setting.
+std::ptrdiff_t choose(const Convergence& c) {
     std::ptrdiff_t chosen = -1;
-    for (std::size_t r = 0; r < nr; ++r)
-        if (r != none && remedy_ok[r] && most_reg[r] > 0 && (chosen < 0 || cost[r] < cost[chosen]))
+    for (std::size_t r = 0; r < c.remedies.size(); ++r)
+        if (r != c.none && c.verdict[r].ok && c.verdict[r].most_reg > 0 &&
+            (chosen < 0 || c.verdict[r].cost < c.verdict[chosen].cost))
             chosen = static_cast<std::ptrdiff_t>(r);
+    return chosen;
+}
 
+void judge(Convergence& c) {
+    const std::size_t no = c.plan.openings.size(), nr = c.remedies.size();
+    c.agg.assign(no, std::vector<Agg>(nr));
+    for (std::size_t i = 0; i < no; ++i)
+        for (std::size_t r = 0; r < nr; ++r) c.agg[i][r] = aggregate(c, i, r);
+    for (std::size_t i = 0; i < no; ++i)
+        for (std::size_t r = 0; r < nr; ++r) compare_with_none(c.agg[i][r], c.agg[i][c.none], r == c.none);
+    for (std::size_t r = 0; r < nr; ++r) c.verdict.push_back(verdict_of(c, r));
+    c.chosen = choose(c);
+}
+
+void print_aggregate_table(const Convergence& c) {
     std::cout << "\nSeed means ± standard error of the mean (seed scatter / sqrt(runs)); "
                  "\"err (runs)\": the mean of the errors each run reports (blocked); z against "
                  "none at the same opening; ratio bias: ratio - ratio(none) ± its standard error "
@@ -350,10 +417,10 @@ int bench_convergence(const StatBenchOptions& o) {
                  "| ratio bias | half error bar | ok |\n"
                  "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---"
                  "|---|\n";
-    for (std::size_t i = 0; i < no; ++i)
-        for (std::size_t r = 0; r < nr; ++r) {
-            const Agg& a = agg[i][r];
-            std::cout << "| " << fmt("%g", plan.openings[i]) << " | " << remedies[r].name() << " | "
+    for (std::size_t i = 0; i < c.plan.openings.size(); ++i)
+        for (std::size_t r = 0; r < c.remedies.size(); ++r) {
+            const Agg& a = c.agg[i][r];
+            std::cout << "| " << fmt("%g", c.plan.openings[i]) << " | " << c.remedies[r].name() << " | "
                       << a.runs
                       << (a.failed ? " (" + std::to_string(a.failed) + " failed)" : std::string())
                       << " | " << pm(a.ratio, "%.2f") << " | " << fmt("%.2f", a.ratio_err) << " | "
@@ -366,70 +433,192 @@ int bench_convergence(const StatBenchOptions& o) {
                       << fmt("%+.2f", a.z[3]) << " | " << fmt("%+.2f", a.bias) << " ± "
                       << fmt("%.2f", a.bias_se) << " | " << fmt("%.2f", a.half) << " | "
                       << (a.ok ? "ok" : "no") << " |\n";
-            csv += "aggregate," + num(plan.openings[i]) + "," + remedies[r].kind_name() + "," +
-                   num(remedies[r].value) + ",," + std::to_string(a.runs) + "," +
+        }
+}
+
+// The CSV's rows of kind "aggregate", one per (opening, remedy).
+std::string convergence_aggregate_rows(const Convergence& c, const std::string& mq) {
+    std::string csv;
+    const std::size_t nr = c.remedies.size();
+    for (std::size_t i = 0; i < c.plan.openings.size(); ++i)
+        for (std::size_t r = 0; r < nr; ++r) {
+            const Agg& a = c.agg[i][r];
+            csv += "aggregate," + num(c.plan.openings[i]) + "," + c.remedies[r].kind_name() + "," +
+                   num(c.remedies[r].value) + ",," + std::to_string(a.runs) + "," +
                    std::to_string(a.failed) + "," +
-                   std::to_string(jobs[(i * nr + r) * plan.seeds].events) + "," +
-                   std::to_string(discard) + "," + num(a.ratio.mean) + "," + num(a.ratio.se) + "," +
+                   std::to_string(c.jobs[(i * nr + r) * c.plan.seeds].events) + "," +
+                   std::to_string(SceneDef{}.run.discard) + "," + num(a.ratio.mean) + "," + num(a.ratio.se) + "," +
                    num(a.ratio_err) + "," + num(a.p_min.mean) + "," + num(a.p_min.se) + "," +
                    num(a.mean_i.mean) + "," + num(a.mean_i.se) + "," + num(a.s_max.mean) + "," +
                    num(a.s_max.se) + "," + num(a.s_max_err) + "," + num(a.v_f.mean) + "," +
                    num(a.v_f.se) + "," + num(a.v_f_err) + "," + num(a.rate) + "," + num(a.wall) +
                    "," + num(a.reg) + "," + num(a.z[0]) + "," + num(a.z[1]) + "," + num(a.z[2]) +
                    "," + num(a.z[3]) + "," + num(a.bias) + "," + num(a.bias_se) + "," +
-                   num(a.half) + "," + (a.ok ? "1" : "0") + "," + (remedy_ok[r] ? "1" : "0") + "," +
-                   (static_cast<std::ptrdiff_t>(r) == chosen ? "1" : "0") + ",\"\"," + mq + "\n";
+                   num(a.half) + "," + (a.ok ? "1" : "0") + "," + (c.verdict[r].ok ? "1" : "0") + "," +
+                   (static_cast<std::ptrdiff_t>(r) == c.chosen ? "1" : "0") + ",\"\"," + mq + "\n";
         }
+    return csv;
+}
 
+void print_remedy_table(const Convergence& c) {
     std::cout << "\nPer remedy: ok when at every opening |z| < 2 for ratio, P(I_min), S_max "
                  "and v_f and |ratio bias| < half error bar; cost: collisions per unit simulated "
                  "time summed over the openings.\n\n"
                  "| remedy | ok at every opening | largest abs z "
                  "| largest abs bias / half error bar | cost | cost / none |\n"
                  "|---|---|---|---|---|---|\n";
-    for (std::size_t r = 0; r < nr; ++r)
-        std::cout << "| " << remedies[r].name() << " | " << (remedy_ok[r] ? "ok" : "no") << " | "
-                  << fmt("%.2f", worst_z[r]) << " | " << fmt("%.2f", worst_bias[r]) << " | "
-                  << fmt("%.4g", cost[r]) << " | " << fmt("%.3f", cost[r] / cost[none]) << " |\n";
+    const double none_cost = c.verdict[c.none].cost;
+    for (std::size_t r = 0; r < c.remedies.size(); ++r) {
+        const Verdict& v = c.verdict[r];
+        std::cout << "| " << c.remedies[r].name() << " | " << (v.ok ? "ok" : "no") << " | "
+                  << fmt("%.2f", v.worst_z) << " | " << fmt("%.2f", v.worst_bias) << " | "
+                  << fmt("%.4g", v.cost) << " | " << fmt("%.3f", v.cost / none_cost) << " |\n";
+    }
+}
 
+void print_choice(const Convergence& c, bool quick) {
     std::cout << "\nChoice: among the remedies that are ok and acted at all (made some collision "
                  "elastic: a setting that never acts gives none's runs bit for bit and does not "
                  "stop a genuine collapse either, as a failed run of it shows), the one with the "
                  "lowest cost in collisions per unit simulated time. ";
-    if (chosen >= 0)
-        std::cout << "Chosen: " << remedies[chosen].name() << " (cost " << fmt("%.4g", cost[chosen])
-                  << ", " << fmt("%.3f", cost[chosen] / cost[none]) << " of none's; largest |z| "
-                  << fmt("%.2f", worst_z[chosen]) << ", largest |bias| / half error bar "
-                  << fmt("%.2f", worst_bias[chosen]) << ").\n";
-    else
+    const double none_cost = c.verdict[c.none].cost;
+    if (c.chosen >= 0) {
+        const Verdict& v = c.verdict[c.chosen];
+        std::cout << "Chosen: " << c.remedies[c.chosen].name() << " (cost " << fmt("%.4g", v.cost)
+                  << ", " << fmt("%.3f", v.cost / none_cost) << " of none's; largest |z| "
+                  << fmt("%.2f", v.worst_z) << ", largest |bias| / half error bar "
+                  << fmt("%.2f", v.worst_bias) << ").\n";
+    } else {
         std::cout << "Chosen: none of them — no TC or cutoff setting that acts is ok at every opening"
-                  << (remedy_ok[none] ? "" : " (and none itself failed a run)") << ".\n";
-    if (o.quick)
+                  << (c.verdict[c.none].ok ? "" : " (and none itself failed a run)") << ".\n";
+    }
+    if (quick)
         std::cout << "(--quick: too few seeds and collisions for this choice to mean anything.)\n";
-    write_file_atomic(o.out / "bench_convergence.csv", csv);
-    std::cout << "\n"
-              << jobs.size() << " runs in " << fmt("%.1f", total) << " s; wrote "
-              << (o.out / "bench_convergence.csv").string() << "\n";
+}
+
+// ---- impulse bench errors ----
+
+// The CSV's header and its rows of kind "run", one per job.
+std::string errors_run_rows(const std::vector<Job>& jobs, const Ran& ran, const std::string& head,
+                            const std::string& mq) {
+    std::string csv =
+        "kind,opening,remedy,value,seed,runs,failed,events,discard,"
+        "v_f,v_f_error,v_f_sd,v_f_chi2_dof,v_f_honest,"
+        "ratio,ratio_error,ratio_sd,ratio_chi2_dof,ratio_honest,"
+        "s_max,s_max_error,s_max_sd,s_max_chi2_dof,s_max_honest,"
+        "wall_seconds,error,machine\n";
+    for (std::size_t k = 0; k < jobs.size(); ++k) {
+        const Measured& r = ran.done[k].r;
+        const bool fine = ran.done[k].error.empty();
+        auto v = [&](double x) { return num(fine ? x : std::nan("")); };
+        csv += "run," + num(jobs[k].opening) + "," + head + std::to_string(jobs[k].seed) + ",1," +
+               (fine ? "0" : "1") + "," + std::to_string(jobs[k].events) + "," +
+               std::to_string(SceneDef{}.run.discard) + "," + v(r.flow.value) + "," + v(r.flow.error) +
+               ",,,," + v(r.m.ratio.value) + "," + v(r.m.ratio.error) + ",,,," + v(r.m.s_max) +
+               "," + v(r.m.s_max_error) + ",,,," + v(r.seconds) + "," + csv_quote(ran.done[k].error) +
+               "," + mq + "\n";
+    }
+    return csv;
+}
+
+// One quantity's values and reported errors over the seeds of one opening.
+struct Quantity {
+    const char* name;
+    std::vector<double> x, e;
+    int converged = 0;  // runs whose blocked error reached its plateau
+};
+
+// The three quantities over the finished runs of `done` (one opening's seeds); failed runs are
+// counted in `failed`.
+std::vector<Quantity> quantities_of(const Done* done, int seeds, int& failed) {
+    std::vector<Quantity> q = {{"v_f", {}, {}}, {"ratio", {}, {}}, {"S_max", {}, {}}};
+    failed = 0;
+    for (int s = 0; s < seeds; ++s) {
+        const Done& d = done[s];
+        if (!d.error.empty()) {
+            ++failed;
+            continue;
+        }
+        q[0].x.push_back(d.r.flow.value);
+        q[0].e.push_back(d.r.flow.error);
+        q[1].x.push_back(d.r.m.ratio.value);
+        q[1].e.push_back(d.r.m.ratio.error);
+        q[2].x.push_back(d.r.m.s_max);
+        q[2].e.push_back(d.r.m.s_max_error);
+        q[0].converged += d.r.flow.plateau;
+        q[1].converged += d.r.m.ratio.error_plateau;
+        q[2].converged += d.r.m.s_max_error_plateau;
+    }
+    return q;
+}
+
+// One opening's table rows (a row per quantity) and its aggregate CSV row.
+std::string errors_aggregate(double opening, const Done* done, int seeds, std::int64_t events,
+                             const std::string& head, const std::string& mq) {
+    int failed = 0;
+    const std::vector<Quantity> q = quantities_of(done, seeds, failed);
+    const int runs = static_cast<int>(q[0].x.size());
+    std::string csv = "aggregate," + num(opening) + "," + head + "," + std::to_string(runs) + "," +
+                      std::to_string(failed) + "," + std::to_string(events) + "," +
+                      std::to_string(SceneDef{}.run.discard);
+    for (const Quantity& x : q) {
+        const SeedStats s = seed_stats(x.x);
+        const double err = mean_of(x.e);
+        double chi2 = runs >= 2 ? 0 : std::nan("");
+        for (std::size_t k = 0; runs >= 2 && k < x.x.size(); ++k)
+            chi2 += (x.x[k] - s.mean) * (x.x[k] - s.mean) / (x.e[k] * x.e[k]);
+        if (runs >= 2) chi2 /= runs - 1;
+        const bool honest = chi2 >= 0.4 && chi2 <= 2;
+        std::cout << "| " << fmt("%g", opening) << " | " << x.name << " | " << runs
+                  << (failed ? " (" + std::to_string(failed) + " failed)" : std::string())
+                  << " | " << fmt("%.4g", s.mean) << " | " << fmt("%.3g", s.sd) << " | "
+                  << fmt("%.3g", err) << " | " << fmt("%.2f", s.sd / err) << " | "
+                  << fmt("%.2f", chi2) << " | " << (honest ? "yes" : "no") << " | "
+                  << x.converged << " of " << runs << " |\n";
+        csv += "," + num(s.mean) + "," + num(err) + "," + num(s.sd) + "," + num(chi2) + "," +
+               (honest ? "1" : "0");
+    }
+    std::vector<double> wall;
+    for (int s = 0; s < seeds; ++s)
+        if (done[s].error.empty()) wall.push_back(done[s].r.seconds);
+    return csv + "," + num(wall.empty() ? std::nan("") : median(wall)) + ",\"\"," + mq + "\n";
+}
+
+}  // namespace
+
+int bench_convergence(const StatBenchOptions& o) {
+    Convergence c;
+    c.plan = plan_of(o, o.quick ? std::vector<double>{9, 14.5} : std::vector<double>{7, 9, 14.5}, 4, 2);
+    auto remedies = remedies_of(o);
+    if (!remedies) return 2;
+    c.remedies = std::move(*remedies);
+    c.none = c.remedies.size() - 1;
+    if (int code = refuse_plan(c.plan, o.out)) return code;
+    c.jobs = convergence_jobs(c.plan, c.remedies);
+    const std::string machine = machine_description();
+    print_convergence_plan(c, o, machine);
+    c.ran = run_all(c.jobs, o.jobs);
+    judge(c);
+    const std::string mq = csv_quote(machine);
+    print_aggregate_table(c);
+    print_remedy_table(c);
+    print_choice(c, o.quick);
+    write_table(o.out, "bench_convergence.csv",
+                convergence_run_rows(c, mq) + convergence_aggregate_rows(c, mq), c.jobs.size(),
+                c.ran.seconds);
     return 0;
 }
 
 int bench_errors(const StatBenchOptions& o) {
     const Plan plan = plan_of(o, {9, 14.5}, 16, 4);
-    if (auto err = check_openings(plan.openings); !err.empty()) {
-        std::cerr << "impulse: --openings: " << err << "\n";
-        return 2;
-    }
-    if (auto err = make_output_dir(o.out); !err.empty()) {
-        std::cerr << "impulse: " << err << "\n";
-        return 2;
-    }
+    if (int code = refuse_plan(plan, o.out)) return code;
     const SceneDef base;
     const Remedy remedy{base.physics.regularise,
                         base.physics.regularise == Regularise::TC       ? base.physics.tc
                         : base.physics.regularise == Regularise::Cutoff ? base.physics.v_cutoff
                                                                         : 0.0};
     const std::int64_t events = o.events > 0 ? o.events : plan.quick_events ? plan.quick_events : base.run.events;
-    std::vector<Job> jobs;
+    std::vector<Job> jobs;  // opening-major, then seed
     for (double d : plan.openings)
         for (int s = 1; s <= plan.seeds; ++s)
             jobs.push_back({d, remedy, static_cast<std::uint64_t>(s), events});
@@ -441,30 +630,10 @@ int bench_errors(const StatBenchOptions& o) {
               << fmt("%g", base.run.discard_replacements) << " time(s)), remedy "
               << remedy.name() << "\n\n"
               << std::flush;
-    const auto t0 = std::chrono::steady_clock::now();
-    const std::vector<Done> done = run_all(jobs, o.jobs);
-    const double total =
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-
-    std::string csv =
-        "kind,opening,remedy,value,seed,runs,failed,events,discard,"
-        "v_f,v_f_error,v_f_sd,v_f_chi2_dof,v_f_honest,"
-        "ratio,ratio_error,ratio_sd,ratio_chi2_dof,ratio_honest,"
-        "s_max,s_max_error,s_max_sd,s_max_chi2_dof,s_max_honest,"
-        "wall_seconds,error,machine\n";
+    const Ran ran = run_all(jobs, o.jobs);
     const std::string mq = csv_quote(machine);
     const std::string head = std::string(remedy.kind_name()) + "," + num(remedy.value) + ",";
-    for (std::size_t k = 0; k < jobs.size(); ++k) {
-        const Measured& r = done[k].r;
-        const bool fine = done[k].error.empty();
-        auto v = [&](double x) { return num(fine ? x : std::nan("")); };
-        csv += "run," + num(jobs[k].opening) + "," + head + std::to_string(jobs[k].seed) + ",1," +
-               (fine ? "0" : "1") + "," + std::to_string(events) + "," +
-               std::to_string(base.run.discard) + "," + v(r.flow.value) + "," + v(r.flow.error) +
-               ",,,," + v(r.m.ratio.value) + "," + v(r.m.ratio.error) + ",,,," + v(r.m.s_max) +
-               "," + v(r.m.s_max_error) + ",,,," + v(r.seconds) + "," + csv_quote(done[k].error) +
-               "," + mq + "\n";
-    }
+    std::string csv = errors_run_rows(jobs, ran, head, mq);
     std::cout << "\nchi^2/dof = sum_k (x_k - mean)^2 / err_k^2 / (N - 1) over the N runs, err_k "
                  "the error run k reports (blocked): about 1 when the reported errors are the "
                  "real ones, below 1 when they overstate it, above when they understate it; honest "
@@ -472,61 +641,9 @@ int bench_errors(const StatBenchOptions& o) {
                  "| opening | quantity | runs | mean | seed scatter (sd) | mean reported error "
                  "| sd / error | chi^2/dof | honest | runs whose error levelled off |\n"
                  "|---|---|---|---|---|---|---|---|---|---|\n";
-    for (std::size_t i = 0; i < plan.openings.size(); ++i) {
-        struct Q {
-            const char* name;
-            std::vector<double> x, e;
-            int converged = 0;  // runs whose blocked error reached its plateau
-        };
-        Q q[3] = {{"v_f", {}, {}}, {"ratio", {}, {}}, {"S_max", {}, {}}};
-        int failed = 0;
-        for (int s = 0; s < plan.seeds; ++s) {
-            const Done& d = done[i * plan.seeds + s];
-            if (!d.error.empty()) {
-                ++failed;
-                continue;
-            }
-            q[0].x.push_back(d.r.flow.value);
-            q[0].e.push_back(d.r.flow.error);
-            q[1].x.push_back(d.r.m.ratio.value);
-            q[1].e.push_back(d.r.m.ratio.error);
-            q[2].x.push_back(d.r.m.s_max);
-            q[2].e.push_back(d.r.m.s_max_error);
-            q[0].converged += d.r.flow.plateau;
-            q[1].converged += d.r.m.ratio.error_plateau;
-            q[2].converged += d.r.m.s_max_error_plateau;
-        }
-        const int runs = static_cast<int>(q[0].x.size());
-        csv += "aggregate," + num(plan.openings[i]) + "," + head + "," + std::to_string(runs) +
-               "," + std::to_string(failed) + "," + std::to_string(events) + "," +
-               std::to_string(base.run.discard);
-        for (const Q& x : q) {
-            const SeedStats s = seed_stats(x.x);
-            const double err = mean_of(x.e);
-            double chi2 = runs >= 2 ? 0 : std::nan("");
-            for (std::size_t k = 0; runs >= 2 && k < x.x.size(); ++k)
-                chi2 += (x.x[k] - s.mean) * (x.x[k] - s.mean) / (x.e[k] * x.e[k]);
-            if (runs >= 2) chi2 /= runs - 1;
-            const bool honest = chi2 >= 0.4 && chi2 <= 2;
-            std::cout << "| " << fmt("%g", plan.openings[i]) << " | " << x.name << " | " << runs
-                      << (failed ? " (" + std::to_string(failed) + " failed)" : std::string())
-                      << " | " << fmt("%.4g", s.mean) << " | " << fmt("%.3g", s.sd) << " | "
-                      << fmt("%.3g", err) << " | " << fmt("%.2f", s.sd / err) << " | "
-                      << fmt("%.2f", chi2) << " | " << (honest ? "yes" : "no") << " | "
-                      << x.converged << " of " << runs << " |\n";
-            csv += "," + num(s.mean) + "," + num(err) + "," + num(s.sd) + "," + num(chi2) + "," +
-                   (honest ? "1" : "0");
-        }
-        std::vector<double> wall;
-        for (int s = 0; s < plan.seeds; ++s)
-            if (done[i * plan.seeds + s].error.empty())
-                wall.push_back(done[i * plan.seeds + s].r.seconds);
-        csv += "," + num(wall.empty() ? std::nan("") : median(wall)) + ",\"\"," + mq + "\n";
-    }
-    write_file_atomic(o.out / "bench_errors.csv", csv);
-    std::cout << "\n"
-              << jobs.size() << " runs in " << fmt("%.1f", total) << " s; wrote "
-              << (o.out / "bench_errors.csv").string() << "\n";
+    for (std::size_t i = 0; i < plan.openings.size(); ++i)
+        csv += errors_aggregate(plan.openings[i], &ran.done[i * plan.seeds], plan.seeds, events, head, mq);
+    write_table(o.out, "bench_errors.csv", csv, jobs.size(), ran.seconds);
     return 0;
 }
 
