@@ -525,15 +525,10 @@ struct TmpFile {
     }
 };
 
-}  // namespace
-
-void concat_movies(const std::vector<std::filesystem::path>& parts,
-                   const std::filesystem::path& out) {
-    if (parts.empty()) fail(out, "no parts to join");
-    quiet_libav_once();
-
-    // Every part is opened and checked, up to its first packet, before the output exists, so a
-    // part that does not fit costs nothing and leaves nothing behind.
+// Every part opened and checked, up to its first packet, before the output exists, so a part
+// that does not fit costs nothing and leaves nothing behind. Parts without frames are left out.
+std::vector<ConcatPart> open_parts(const std::vector<std::filesystem::path>& parts,
+                                   const std::filesystem::path& out) {
     std::vector<ConcatPart> inputs;
     inputs.reserve(parts.size());
     for (const auto& p : parts) {
@@ -543,13 +538,17 @@ void concat_movies(const std::vector<std::filesystem::path>& parts,
     if (inputs.empty())
         fail(out, "none of the " + std::to_string(parts.size()) + " parts has any frames");
     const ConcatPart& first = inputs.front();
-    const AVRational rate = stream_frame_rate(first.stream);
-    if (rate.num <= 0) fail(first.path, "cannot join: the frame rate is unknown");
+    if (stream_frame_rate(first.stream).num <= 0)
+        fail(first.path, "cannot join: the frame rate is unknown");
     for (std::size_t k = 1; k < inputs.size(); ++k) check_joinable(first, inputs[k]);
+    return inputs;
+}
 
-    std::filesystem::path tmp = out;
-    tmp += ".tmp";
-    TmpFile tmp_file(tmp);
+// The mp4 muxer on `tmp` with one video track of the first part's parameters, its header
+// written; the track into `stream` (owned by the muxer).
+std::unique_ptr<AVFormatContext, OutputFree> open_joined_output(const std::filesystem::path& tmp,
+                                                                const ConcatPart& first,
+                                                                AVStream*& stream) {
     std::unique_ptr<AVFormatContext, OutputFree> fmt;
     {
         AVFormatContext* raw = nullptr;
@@ -559,88 +558,117 @@ void concat_movies(const std::vector<std::filesystem::path>& parts,
             fail(tmp, "cannot set up the mp4 muxer", err < 0 ? err : AVERROR(ENOMEM));
         fmt.reset(raw);
     }
-    AVStream* stream = avformat_new_stream(fmt.get(), nullptr);  // owned by fmt
+    stream = avformat_new_stream(fmt.get(), nullptr);
     if (!stream) fail(tmp, "cannot add a video stream", AVERROR(ENOMEM));
-    int err = avcodec_parameters_copy(stream->codecpar, first.stream->codecpar);
+    const int err = avcodec_parameters_copy(stream->codecpar, first.stream->codecpar);
     if (err < 0) fail(tmp, "cannot copy the codec parameters", err);
     // The input's tag is the mp4 demuxer's ("avc1"); 0 lets the muxer choose its own.
     stream->codecpar->codec_tag = 0;
     // The muxer may pick a finer time base in avformat_write_header; packets are rescaled to
     // whatever it chose.
     stream->time_base = first.stream->time_base;
-    stream->avg_frame_rate = rate;
+    stream->avg_frame_rate = stream_frame_rate(first.stream);
     stream->sample_aspect_ratio = first.stream->sample_aspect_ratio;
-
     open_mp4_output(fmt.get(), tmp);
-    const AVRational out_tb = stream->time_base;
+    return fmt;
+}
 
-    // How far dts runs behind pts at the start of each part (its B-frame reorder delay; the
-    // first packet is the key frame, shown first). x264 only delays dts once it has seen as many
-    // frames as its B-frame delay, so with "medium" a part of a single frame has dts == pts
-    // while longer parts run two frames behind. Moving dts by the same amount as pts would then
-    // leave a hole in the decode timeline after such a part (mp4 stores durations as dts
-    // differences: the frame before it would last three frames, and the frame rate read back
-    // would be off), or, before a longer part, make dts go backwards, which the muxer refuses.
-    // So every part's dts are moved to the largest delay: dts only ever move earlier, never past
-    // their pts, and the decode timeline runs on without gaps.
+// How far dts runs behind pts at the start of each part (its B-frame reorder delay; the first
+// packet is the key frame, shown first), in the output time base. x264 only delays dts once it
+// has seen as many frames as its B-frame delay, so with "medium" a part of a single frame has
+// dts == pts while longer parts run two frames behind. Moving dts by the same amount as pts
+// would then leave a hole in the decode timeline after such a part (mp4 stores durations as dts
+// differences: the frame before it would last three frames, and the frame rate read back would
+// be off), or, before a longer part, make dts go backwards, which the muxer refuses. So every
+// part's dts are moved to the largest delay: dts only ever move earlier, never past their pts,
+// and the decode timeline runs on without gaps.
+std::vector<std::int64_t> dts_delays(const std::vector<ConcatPart>& inputs, AVRational out_tb) {
     std::vector<std::int64_t> delays;
-    std::int64_t max_delay = 0;
-    for (const ConcatPart& part : inputs) {
-        const std::int64_t delay = part.first ? av_rescale_q(part.first->pts - part.first->dts,
-                                                             part.stream->time_base, out_tb)
-                                              : 0;
-        delays.push_back(delay);
-        max_delay = std::max(max_delay, delay);
-    }
+    for (const ConcatPart& part : inputs)
+        delays.push_back(part.first ? av_rescale_q(part.first->pts - part.first->dts,
+                                                   part.stream->time_base, out_tb)
+                                    : 0);
+    return delays;
+}
+
+// Where the joined movie stands, in the output time base: where the next part begins (the end
+// of everything written so far) and the last decode timestamp, which the muxer needs strictly
+// increasing.
+struct JoinCursor {
+    std::int64_t next_start = 0;
+    std::int64_t last_dts = AV_NOPTS_VALUE;
+};
+
+// Copies one part's packets, shifted to start where the movie so far ends and their dts
+// `dts_lead` earlier (see dts_delays).
+void copy_part(ConcatPart& part, AVFormatContext* fmt, const AVStream* stream, AVRational rate,
+               std::int64_t dts_lead, AVPacket* packet, const std::filesystem::path& tmp,
+               JoinCursor& at) {
+    const AVRational in_tb = part.stream->time_base;
+    const AVRational out_tb = stream->time_base;
+    // One frame in the part's time base, for a packet that comes without a duration.
+    const std::int64_t frame_ticks = std::max<std::int64_t>(av_rescale_q(1, av_inv_q(rate), in_tb), 1);
+    // The key frame is presented first (x264 starts every movie with a closed GOP), so its pts
+    // is where the part begins.
+    const std::int64_t start = part.first->pts;
+    std::int64_t end = at.next_start;
+    av_packet_move_ref(packet, part.first.get());
+    do {
+        if (packet->duration <= 0) packet->duration = frame_ticks;
+        packet->pts -= start;
+        packet->dts -= start;
+        av_packet_rescale_ts(packet, in_tb, out_tb);
+        packet->pts += at.next_start;
+        packet->dts += at.next_start - dts_lead;
+        // Cannot happen with VideoEncoder's parts (see dts_delays); the muxer's own message
+        // would not say which part it was.
+        if (at.last_dts != AV_NOPTS_VALUE && packet->dts <= at.last_dts)
+            fail(part.path, "cannot join: its decode timestamps would overlap the previous part's");
+        at.last_dts = packet->dts;
+        // With B-frames the last packet read is not the last one shown, hence the maximum.
+        end = std::max(end, packet->pts + packet->duration);
+        packet->stream_index = stream->index;
+        packet->pos = -1;
+        // Takes the packet's reference, leaving it blank for the next read.
+        const int err = av_interleaved_write_frame(fmt, packet);
+        if (err < 0) fail(tmp, "cannot write a packet", err);
+    } while (read_video_packet(part, packet));
+    at.next_start = end;
+}
+
+// The trailer written and the file closed; closing flushes the last buffered bytes, so a full
+// disk shows up here.
+void close_joined_output(AVFormatContext* fmt, const std::filesystem::path& tmp) {
+    int err = av_write_trailer(fmt);
+    if (err < 0) fail(tmp, "cannot write the mp4 trailer", err);
+    err = avio_closep(&fmt->pb);
+    if (err < 0) fail(tmp, "cannot close", err);
+}
+
+}  // namespace
+
+void concat_movies(const std::vector<std::filesystem::path>& parts,
+                   const std::filesystem::path& out) {
+    if (parts.empty()) fail(out, "no parts to join");
+    quiet_libav_once();
+    std::vector<ConcatPart> inputs = open_parts(parts, out);
+    const AVRational rate = stream_frame_rate(inputs.front().stream);
+
+    std::filesystem::path tmp = out;
+    tmp += ".tmp";
+    TmpFile tmp_file(tmp);
+    AVStream* stream = nullptr;
+    const std::unique_ptr<AVFormatContext, OutputFree> fmt = open_joined_output(tmp, inputs.front(), stream);
+    const std::vector<std::int64_t> delays = dts_delays(inputs, stream->time_base);
+    const std::int64_t max_delay = std::max<std::int64_t>(0, *std::max_element(delays.begin(), delays.end()));
 
     const PacketPtr packet(av_packet_alloc());
     if (!packet) fail(tmp, "cannot allocate a packet", AVERROR(ENOMEM));
-    // In the output time base: where the next part begins (the end of everything written so far)
-    // and the last decode timestamp, which the muxer needs strictly increasing.
-    std::int64_t next_start = 0;
-    std::int64_t last_dts = AV_NOPTS_VALUE;
-    for (std::size_t p = 0; p < inputs.size(); ++p) {
-        ConcatPart& part = inputs[p];
-        if (!part.first) continue;
-        const AVRational in_tb = part.stream->time_base;
-        // One frame in the part's time base, for a packet that comes without a duration.
-        const std::int64_t frame_ticks =
-            std::max<std::int64_t>(av_rescale_q(1, av_inv_q(rate), in_tb), 1);
-        // The key frame is presented first (x264 starts every movie with a closed GOP), so its
-        // pts is where the part begins.
-        const std::int64_t start = part.first->pts;
-        const std::int64_t dts_lead = max_delay - delays[p];
-        std::int64_t end = next_start;
-        av_packet_move_ref(packet.get(), part.first.get());
-        do {
-            if (packet->duration <= 0) packet->duration = frame_ticks;
-            packet->pts -= start;
-            packet->dts -= start;
-            av_packet_rescale_ts(packet.get(), in_tb, out_tb);
-            packet->pts += next_start;
-            packet->dts += next_start - dts_lead;
-            // Cannot happen with VideoEncoder's parts (see the delays above); the muxer's own
-            // message would not say which part it was.
-            if (last_dts != AV_NOPTS_VALUE && packet->dts <= last_dts)
-                fail(part.path,
-                     "cannot join: its decode timestamps would overlap the previous part's");
-            last_dts = packet->dts;
-            // With B-frames the last packet read is not the last one shown, hence the maximum.
-            end = std::max(end, packet->pts + packet->duration);
-            packet->stream_index = stream->index;
-            packet->pos = -1;
-            // Takes the packet's reference, leaving it blank for the next read.
-            err = av_interleaved_write_frame(fmt.get(), packet.get());
-            if (err < 0) fail(tmp, "cannot write a packet", err);
-        } while (read_video_packet(part, packet.get()));
-        next_start = end;
-    }
-
-    err = av_write_trailer(fmt.get());
-    if (err < 0) fail(tmp, "cannot write the mp4 trailer", err);
-    // Closing flushes the last buffered bytes, so a full disk shows up here.
-    err = avio_closep(&fmt->pb);
-    if (err < 0) fail(tmp, "cannot close", err);
+    JoinCursor at;
+    for (std::size_t p = 0; p < inputs.size(); ++p)
+        if (inputs[p].first)
+            copy_part(inputs[p], fmt.get(), stream, rate, max_delay - delays[p], packet.get(), tmp, at);
+    close_joined_output(fmt.get(), tmp);
     // Closed before the rename, so `out` may also be one of the parts (and Windows, which does
     // not replace open files, would manage too).
     inputs.clear();

@@ -116,133 +116,144 @@ int bench_events(const std::filesystem::path& out, int repeats, bool quick) {
 // impulse bench effects: the paper's hopper with each observer off and on. Rounds interleave
 // the cases (none, flow, impulses, clusters, all) so slow drifts of the machine hit them alike;
 // each case's median is compared with the median of "none" from the same rounds.
-int bench_effects(const std::filesystem::path& out, int repeats, bool quick) {
-    struct Obs {
-        std::string name;
-        bool flow, impulses, clusters;
-        int snapshots = 0;  // 0 none, 1 to a consumer that drops them, 2 rendered into a movie
-    };
-    const std::vector<Obs> cases = {{"none", false, false, false},
-                                    {"flow velocity", true, false, false},
-                                    {"impulses (frequent/rare split)", false, true, false},
-                                    {"clusters (with classification)", false, false, true},
-                                    {"all observers", true, true, true},
-                                    {"snapshots every 1000 (a consumer thread that drops them)", false, false, false, 1},
-                                    {"snapshots rendered into movie.mp4 (720x1280 pipeline)", false, false, false, 2}};
-    const std::int64_t timed = quick ? 200000 : 1000000;
-    std::vector<std::vector<double>> rates(cases.size());
-    for (int r = 0; r < repeats; ++r)
-        for (std::size_t c = 0; c < cases.size(); ++c) {
-            SceneDef s;
-            Engine eng(s);
-            eng.run(s.run.discard);
-            std::vector<Observer*> obs;
-            const double top = eng.geometry().funnel_top;
-            FlowObserver flow(top + 1, top + 6);
-            MeasureConfig mc;
-            mc.impulses = cases[c].impulses;
-            mc.clusters = cases[c].clusters;
-            mc.expected_collisions = timed;
-            Measurements meas(mc, eng.size());
-            if (cases[c].flow) obs.push_back(&flow);
-            if (cases[c].impulses || cases[c].clusters) obs.push_back(&meas);
-            BoundedQueue<Snapshot> queue(16);
-            SnapshotObserver snapper(1000, {&queue});
-            std::thread drop;
-            std::unique_ptr<render::FrameSink> sink;
-            if (cases[c].snapshots == 1) drop = std::thread([&] { while (queue.pop()) {} });
-            if (cases[c].snapshots == 2) {
-                render::SceneView view;
-                view.lo = eng.geometry().lo;
-                view.hi = eng.geometry().hi;
-                view.walls = eng.geometry().walls;
-                render::SinkOptions so;
-                so.style.width = 720;
-                so.movie = out / "bench-effects-movie.mp4";
-                make_output_dir(out);
-                sink = std::make_unique<render::FrameSink>(view, so, queue);
-            }
-            if (cases[c].snapshots) obs.push_back(&snapper);
-            const auto t0 = std::chrono::steady_clock::now();
-            eng.run(timed, obs);
-            queue.close();
-            if (drop.joinable()) drop.join();
-            if (sink) {
-                sink->finish();
-                std::filesystem::remove(out / "bench-effects-movie.mp4");
-            }
-            if (cases[c].impulses || cases[c].clusters) {  // the end-of-run work
-                MeasureResults m = meas.results();
-                analysis::fit_speed_model(m);
-            }
-            const double sec = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-            rates[c].push_back(static_cast<double>(timed) / sec);
-        }
-    if (auto err = make_output_dir(out); !err.empty()) {
-        std::cerr << "impulse: " << err << "\n";
-        return 2;
+
+struct ObserverCase {
+    std::string name;
+    bool flow, impulses, clusters;
+    int snapshots = 0;  // 0 none, 1 to a consumer that drops them, 2 rendered into a movie
+};
+
+const std::vector<ObserverCase> kObserverCases = {
+    {"none", false, false, false},
+    {"flow velocity", true, false, false},
+    {"impulses (frequent/rare split)", false, true, false},
+    {"clusters (with classification)", false, false, true},
+    {"all observers", true, true, true},
+    {"snapshots every 1000 (a consumer thread that drops them)", false, false, false, 1},
+    {"snapshots rendered into movie.mp4 (720x1280 pipeline)", false, false, false, 2}};
+
+// Collisions per second of `timed` collisions of the paper's hopper after its discard, with the
+// case's observers; the end-of-run work (results, the P(v) fit, the movie's finish) is timed too.
+double observer_case_rate(const ObserverCase& oc, std::int64_t timed, const std::filesystem::path& out) {
+    SceneDef s;
+    Engine eng(s);
+    eng.run(s.run.discard);
+    std::vector<Observer*> obs;
+    const double top = eng.geometry().funnel_top;
+    FlowObserver flow(top + 1, top + 6);
+    MeasureConfig mc;
+    mc.impulses = oc.impulses;
+    mc.clusters = oc.clusters;
+    mc.expected_collisions = timed;
+    Measurements meas(mc, eng.size());
+    if (oc.flow) obs.push_back(&flow);
+    if (oc.impulses || oc.clusters) obs.push_back(&meas);
+    BoundedQueue<Snapshot> queue(16);
+    SnapshotObserver snapper(1000, {&queue});
+    std::thread drop;
+    std::unique_ptr<render::FrameSink> sink;
+    if (oc.snapshots == 1) drop = std::thread([&] { while (queue.pop()) {} });
+    if (oc.snapshots == 2) {
+        render::SceneView view;
+        view.lo = eng.geometry().lo;
+        view.hi = eng.geometry().hi;
+        view.walls = eng.geometry().walls;
+        render::SinkOptions so;
+        so.style.width = 720;
+        so.movie = out / "bench-effects-movie.mp4";
+        make_output_dir(out);
+        sink = std::make_unique<render::FrameSink>(view, so, queue);
     }
-    const std::string machine = machine_description();
+    if (oc.snapshots) obs.push_back(&snapper);
+    const auto t0 = std::chrono::steady_clock::now();
+    eng.run(timed, obs);
+    queue.close();
+    if (drop.joinable()) drop.join();
+    if (sink) {
+        sink->finish();
+        std::filesystem::remove(out / "bench-effects-movie.mp4");
+    }
+    if (oc.impulses || oc.clusters) {  // the end-of-run work
+        MeasureResults m = meas.results();
+        analysis::fit_speed_model(m);
+    }
+    const double sec = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    return static_cast<double>(timed) / sec;
+}
+
+// Prints the observer table; returns the CSV's header and its rows.
+std::string observer_table(const std::vector<std::vector<double>>& rates, int repeats, std::int64_t timed,
+                           const std::string& machine) {
     const double base = median(rates[0]);
     std::cout << "impulse bench effects: paper hopper, collisions/s with each observer, median of "
               << repeats << " interleaved rounds\nmachine: " << machine << "\n\n"
               << "| observers | median collisions/s | ratio to none |\n|---|---|---|\n";
     std::string csv = "case,median_per_s,ratio_to_none,repeats,timed_collisions,machine\n";
-    for (std::size_t c = 0; c < cases.size(); ++c) {
+    for (std::size_t c = 0; c < kObserverCases.size(); ++c) {
         const double m = median(rates[c]);
         char line[256];
-        std::snprintf(line, sizeof line, "| %s | %.3g | %.2f |\n", cases[c].name.c_str(), m, m / base);
+        std::snprintf(line, sizeof line, "| %s | %.3g | %.2f |\n", kObserverCases[c].name.c_str(), m, m / base);
         std::cout << line << std::flush;
-        std::snprintf(line, sizeof line, "\"%s\",%.6g,%.4f,%d,%lld,\"%s\"\n", cases[c].name.c_str(), m,
+        std::snprintf(line, sizeof line, "\"%s\",%.6g,%.4f,%d,%lld,\"%s\"\n", kObserverCases[c].name.c_str(), m,
                       m / base, repeats, static_cast<long long>(timed), machine.c_str());
         csv += line;
     }
+    return csv;
+}
 
-    // Scene effects: each switched off and on (the rest as the paper's hopper), interleaved
-    // rounds. Gravity, the periodic box and the collapse remedy are template parameters of the
-    // loop (an effect that is off is not compiled into it); wall friction and the sieve are
-    // run-time values of the wall rule.
-    struct Variant {
-        std::string effect, off_name, on_name;
-        SceneDef off, on;
-    };
+// Scene effects: each switched off and on (the rest as the paper's hopper). Gravity, the
+// periodic box and the collapse remedy are template parameters of the loop (an effect that is
+// off is not compiled into it); wall friction and the sieve are run-time values of the wall rule.
+struct Variant {
+    std::string effect, off_name, on_name;
+    SceneDef off, on;
+};
+
+std::vector<Variant> scene_variants() {
     std::vector<Variant> variants;
-    {
-        SceneDef on, off;
-        off.physics.wall_tangential = 1.0;
-        variants.push_back({"tangential wall friction", "beta_w = 1", "beta_w = 0.9", off, on});
-        off = SceneDef{};
-        off.hopper.sieve_reflect = 1.0;
-        variants.push_back({"sieve exits and re-injection", "p = 1 (nothing leaves)", "p = 0.4", off, on});
-        off = SceneDef{};
-        off.physics.regularise = Regularise::Cutoff;
-        variants.push_back({"collapse remedy TC (against the cutoff)", "cutoff 1e-4", "TC 1e-4", off, on});
-        SceneDef box;
-        box.scene.kind = SceneKind::Box;
-        box.physics.gravity = 0;
-        box.physics.restitution = 1;
-        // g = 1e-9: the gravity loop (parabolic flights, quadratic event times) with practically
-        // the same motion, so the ratio is the cost of the effect's code, not of other physics.
-        SceneDef box_g = box;
-        box_g.physics.gravity = 1e-9;
-        variants.push_back({"gravity loop (elastic box N=500)", "g = 0", "g = 1e-9", box, box_g});
-    }
+    SceneDef on, off;
+    off.physics.wall_tangential = 1.0;
+    variants.push_back({"tangential wall friction", "beta_w = 1", "beta_w = 0.9", off, on});
+    off = SceneDef{};
+    off.hopper.sieve_reflect = 1.0;
+    variants.push_back({"sieve exits and re-injection", "p = 1 (nothing leaves)", "p = 0.4", off, on});
+    off = SceneDef{};
+    off.physics.regularise = Regularise::Cutoff;
+    variants.push_back({"collapse remedy TC (against the cutoff)", "cutoff 1e-4", "TC 1e-4", off, on});
+    SceneDef box;
+    box.scene.kind = SceneKind::Box;
+    box.physics.gravity = 0;
+    box.physics.restitution = 1;
+    // g = 1e-9: the gravity loop (parabolic flights, quadratic event times) with practically
+    // the same motion, so the ratio is the cost of the effect's code, not of other physics.
+    SceneDef box_g = box;
+    box_g.physics.gravity = 1e-9;
+    variants.push_back({"gravity loop (elastic box N=500)", "g = 0", "g = 1e-9", box, box_g});
+    return variants;
+}
+
+// Collisions per second of `timed` unobserved collisions after the scene's warm-up.
+double scene_rate(const SceneDef& sc, std::int64_t timed) {
+    Engine eng(sc);
+    eng.run(sc.scene.kind == SceneKind::Box ? 100000 : sc.run.discard);
+    const auto t0 = std::chrono::steady_clock::now();
+    eng.run(timed);
+    return static_cast<double>(timed) /
+           std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+// Runs the variants in interleaved rounds, prints their table; returns their CSV rows.
+std::string variant_table(int repeats, std::int64_t timed, const std::string& machine) {
+    const std::vector<Variant> variants = scene_variants();
     std::vector<std::vector<double>> off_rate(variants.size()), on_rate(variants.size());
-    auto rate_of = [&](const SceneDef& sc) {
-        Engine eng(sc);
-        eng.run(sc.scene.kind == SceneKind::Box ? 100000 : sc.run.discard);
-        const auto t0 = std::chrono::steady_clock::now();
-        eng.run(timed);
-        return static_cast<double>(timed) /
-               std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    };
     for (int r = 0; r < repeats; ++r)
         for (std::size_t v = 0; v < variants.size(); ++v) {
-            off_rate[v].push_back(rate_of(variants[v].off));
-            on_rate[v].push_back(rate_of(variants[v].on));
+            off_rate[v].push_back(scene_rate(variants[v].off, timed));
+            on_rate[v].push_back(scene_rate(variants[v].on, timed));
         }
     std::cout << "\nScene effects, nothing observed (median of " << repeats << " interleaved rounds):\n\n"
               << "| effect | off | collisions/s off | on | collisions/s on | on / off |\n|---|---|---|---|---|---|\n";
+    std::string csv;
     for (std::size_t v = 0; v < variants.size(); ++v) {
         const double a = median(off_rate[v]), b = median(on_rate[v]);
         char line[512];
@@ -254,6 +265,22 @@ int bench_effects(const std::filesystem::path& out, int repeats, bool quick) {
                       repeats, static_cast<long long>(timed), machine.c_str());
         csv += line;
     }
+    return csv;
+}
+
+int bench_effects(const std::filesystem::path& out, int repeats, bool quick) {
+    const std::int64_t timed = quick ? 200000 : 1000000;
+    std::vector<std::vector<double>> rates(kObserverCases.size());
+    for (int r = 0; r < repeats; ++r)
+        for (std::size_t c = 0; c < kObserverCases.size(); ++c)
+            rates[c].push_back(observer_case_rate(kObserverCases[c], timed, out));
+    if (auto err = make_output_dir(out); !err.empty()) {
+        std::cerr << "impulse: " << err << "\n";
+        return 2;
+    }
+    const std::string machine = machine_description();
+    std::string csv = observer_table(rates, repeats, timed, machine);
+    csv += variant_table(repeats, timed, machine);
     write_file_atomic(out / "bench_effects.csv", csv);
     std::cout << "\nwrote " << (out / "bench_effects.csv").string() << "\n";
     return 0;

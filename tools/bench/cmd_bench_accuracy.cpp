@@ -67,27 +67,22 @@ render::Image downsample4(const render::Image& big) {
     return out;
 }
 
-}  // namespace
-
-int bench_accuracy(const std::filesystem::path& out, int repeats, bool quick) {
-    if (auto err = make_output_dir(out); !err.empty()) {
-        std::cerr << "impulse: " << err << "\n";
-        return 2;
-    }
-    const std::string machine = machine_description();
-    std::string csv = "part,setting,value,collisions,wall_seconds,metric_1,metric_1_value,metric_2,metric_2_value,"
-                      "metric_3,metric_3_value,machine\n";
-    auto row = [&](const std::string& part, const std::string& setting, double value, std::int64_t n, double sec,
-                   const char* m1, double v1, const char* m2, double v2, const char* m3, double v3) {
+// The CSV of all three parts, a row per measured setting.
+struct AccuracyCsv {
+    std::string machine;
+    std::string text = "part,setting,value,collisions,wall_seconds,metric_1,metric_1_value,metric_2,metric_2_value,"
+                       "metric_3,metric_3_value,machine\n";
+    void row(const std::string& part, const std::string& setting, double value, std::int64_t n, double sec,
+             const char* m1, double v1, const char* m2, double v2, const char* m3, double v3) {
         char b[512];
         std::snprintf(b, sizeof b, "%s,%s,%.6g,%lld,%.4g,%s,%.6g,%s,%.6g,%s,%.6g,\"%s\"\n", part.c_str(), setting.c_str(),
                       value, static_cast<long long>(n), sec, m1, v1, m2, v2, m3, v3, machine.c_str());
-        csv += b;
-    };
-    std::cout << "impulse bench accuracy: what accuracy costs in time (paper's hopper)\nmachine: " << machine << "\n\n";
+        text += b;
+    }
+};
 
-    // (1) Statistics against a long reference run of another seed.
-    SceneDef base;
+// (1) Statistics against a long reference run of another seed.
+void statistics_part(AccuracyCsv& csv, const SceneDef& base, bool quick) {
     const std::int64_t discard = base.run.discard;
     SceneDef ref_scene = base;
     ref_scene.run.seed = 2;
@@ -105,11 +100,14 @@ int bench_accuracy(const std::filesystem::path& out, int repeats, bool quick) {
         std::cout << "| " << n << " | " << fmt("%.2f", r.seconds) << " | " << fmt("%.2f", r.m.ratio.value) << " | "
                   << fmt("%.2f", r.m.ratio.error) << " | " << fmt("%+.2f", r.m.ratio.value - ref.m.ratio.value) << " | "
                   << fmt("%.4f", d) << " |\n";
-        row("statistics", "collisions", static_cast<double>(n), n, r.seconds, "ratio", r.m.ratio.value, "ratio_minus_reference",
-            r.m.ratio.value - ref.m.ratio.value, "l1_p_of_i", d);
+        csv.row("statistics", "collisions", static_cast<double>(n), n, r.seconds, "ratio", r.m.ratio.value,
+                "ratio_minus_reference", r.m.ratio.value - ref.m.ratio.value, "l1_p_of_i", d);
     }
+}
 
-    // (2) Collapse regularisation.
+// (2) Collapse regularisation: each remedy setting's cost and its change of P(I_min).
+void regularisation_part(AccuracyCsv& csv, const SceneDef& base, bool quick) {
+    const std::int64_t discard = base.run.discard;
     const std::int64_t reg_events = quick ? 100000 : 1000000;
     struct Reg {
         const char* name;
@@ -139,23 +137,37 @@ int bench_accuracy(const std::filesystem::path& out, int repeats, bool quick) {
         std::cout << "| " << regs[k].name << " | " << fmt("%g", regs[k].value) << " | " << fmt("%.4g", rate) << " | "
                   << fmt("%.4f", r.regularised) << " | " << fmt("%.2f", r.seconds) << " | " << fmt("%.3f", change) << " | "
                   << fmt("%.2f", r.m.ratio.value) << " |\n";
-        row("regularisation", regs[k].name, regs[k].value, r.collisions, r.seconds, "collisions_per_unit_time", rate,
-            "regularised_fraction", r.regularised, "p_min_over_default", change);
+        csv.row("regularisation", regs[k].name, regs[k].value, r.collisions, r.seconds, "collisions_per_unit_time", rate,
+                "regularised_fraction", r.regularised, "p_min_over_default", change);
     }
+}
 
-    // (3) Rendering: frame height x antialiasing against a 16-sample reference.
+// One hopper frame to draw: the state 1000 collisions after the discard, its disks classified.
+struct FrameInput {
+    Snapshot snap;
+    render::SceneView view;
+};
+
+FrameInput frame_input(const SceneDef& base) {
+    const std::int64_t discard = base.run.discard;
     Engine e(base);
     e.run(discard);
     MeasureConfig mc;
     mc.impulses = mc.clusters = false;
     Measurements classes(mc, e.size());
     e.run(1000, {&classes});
-    Snapshot snap = e.snapshot(discard + 1000);
-    classes.classify(snap);
-    render::SceneView view;
-    view.lo = e.geometry().lo;
-    view.hi = e.geometry().hi;
-    view.walls = e.geometry().walls;
+    FrameInput in{e.snapshot(discard + 1000), {}};
+    classes.classify(in.snap);
+    in.view.lo = e.geometry().lo;
+    in.view.hi = e.geometry().hi;
+    in.view.walls = e.geometry().walls;
+    return in;
+}
+
+// (3) Rendering: frame height x antialiasing against a 16-sample reference.
+void rendering_part(AccuracyCsv& csv, const SceneDef& base, int repeats, bool quick) {
+    const FrameInput in = frame_input(base);
+    const render::SceneView& view = in.view;
     render::GlContext gl;
     render::Canvas canvas;
     std::cout << "\nRendering (one hopper frame, no text; reference: 4x the size, smooth edges, averaged 4x4):\n\n"
@@ -172,7 +184,7 @@ int bench_accuracy(const std::filesystem::path& out, int repeats, bool quick) {
         big.height = 4 * hh;
         st.width = w;
         render::Image ref_big;
-        render::DiskRenderer(view, big).draw(canvas, snap, ref_big);
+        render::DiskRenderer(view, big).draw(canvas, in.snap, ref_big);
         const render::Image reference = downsample4(ref_big);
         for (auto [aa, name] : {std::pair{render::Antialias::None, "none"}, std::pair{render::Antialias::Smooth, "smooth"},
                                 std::pair{render::Antialias::Msaa4, "msaa4"}}) {
@@ -180,22 +192,38 @@ int bench_accuracy(const std::filesystem::path& out, int repeats, bool quick) {
             s.antialias = aa;
             render::DiskRenderer r(view, s);
             render::Image img;
-            r.draw(canvas, snap, img);  // warm-up
+            r.draw(canvas, in.snap, img);  // warm-up
             std::vector<double> ms;
             for (int k = 0; k < std::max(repeats, 3); ++k) {
                 const auto t0 = std::chrono::steady_clock::now();
-                for (int j = 0; j < 10; ++j) r.draw(canvas, snap, img);
+                for (int j = 0; j < 10; ++j) r.draw(canvas, in.snap, img);
                 ms.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() * 100);
             }
             const render::ImageDiff d = render::compare(img, reference);
             const double med = median(ms);
             std::cout << "| " << hh << " | " << name << " | " << fmt("%.2f", med) << " | " << fmt("%.3f", d.mean) << " | "
                       << d.max << " |\n";
-            row("rendering", name, hh, 0, med / 1e3, "ms_per_frame", med, "mean_difference", d.mean, "max_difference",
-                d.max);
+            csv.row("rendering", name, hh, 0, med / 1e3, "ms_per_frame", med, "mean_difference", d.mean,
+                    "max_difference", d.max);
         }
     }
-    write_file_atomic(out / "bench_accuracy.csv", csv);
+}
+
+}  // namespace
+
+int bench_accuracy(const std::filesystem::path& out, int repeats, bool quick) {
+    if (auto err = make_output_dir(out); !err.empty()) {
+        std::cerr << "impulse: " << err << "\n";
+        return 2;
+    }
+    AccuracyCsv csv{machine_description()};
+    std::cout << "impulse bench accuracy: what accuracy costs in time (paper's hopper)\nmachine: " << csv.machine
+              << "\n\n";
+    const SceneDef base;
+    statistics_part(csv, base, quick);
+    regularisation_part(csv, base, quick);
+    rendering_part(csv, base, repeats, quick);
+    write_file_atomic(out / "bench_accuracy.csv", csv.text);
     std::cout << "\nwrote " << (out / "bench_accuracy.csv").string() << "\n";
     return 0;
 }

@@ -37,18 +37,137 @@
 
 namespace impulse::cli {
 
+namespace {
 
+struct LiveArgs {
+    SceneSource src;
+    std::string out = "live";
+    bool quiet = false;
+    std::string serve;
+    bool no_history = false;
+};
+
+// The session on the scene, once everything that can refuse it is checked (before the folder
+// is created, which is last). Empty, with `code` set, when it is refused.
+std::unique_ptr<LiveSession> open_session(const LiveArgs& a, bool serving, int& code) {
+    SceneResult res = load_scene(a.src);
+    if (!res.error.empty()) {
+        std::cerr << "impulse: " << res.error << "\n";
+        code = 2;
+        return nullptr;
+    }
+    res.scene.run.discard = 0;
+    if (serving) {
+        std::string host;
+        int port = 0;
+        if (auto err = parse_serve_address(a.serve, host, port); !err.empty()) {
+            std::cerr << "impulse: " << err << "\n";
+            code = 2;
+            return nullptr;
+        }
+    }
+    std::unique_ptr<LiveSession> session;
+    try {
+        session = std::make_unique<LiveSession>(res.scene, a.out);
+    } catch (const ValidationFailure& f) {
+        std::cerr << "impulse: " << f.error.message() << "\n";
+        code = 2;
+        return nullptr;
+    } catch (const std::exception& e) {
+        std::cerr << "impulse: " << e.what() << "\n";
+        code = 1;
+        return nullptr;
+    }
+    if (auto err = make_output_dir(a.out); !err.empty()) {
+        std::cerr << "impulse: " << err << "\n";
+        code = 2;
+        return nullptr;
+    }
+    return session;
+}
+
+// On a terminal: libedit, and Ctrl-C stops a run or drops the line instead of ending the
+// session; it completes the commands and the steerable keys.
+std::unique_ptr<LinePrompt> terminal_prompt(const LiveArgs& a, LiveSession& session) {
+    install_prompt_sigint();
+    std::vector<std::string> keys;
+    for (const SceneKey& k : scene_keys())
+        if (std::find(kSteerableKeys.begin(), kSteerableKeys.end(), k.name) != kSteerableKeys.end())
+            keys.push_back(k.name);
+    auto prompt = std::make_unique<LinePrompt>(a.quiet ? "" : "impulse> ", kLiveCommands, keys,
+                                               a.no_history ? "" : default_history_file());
+    session.show_progress(!a.quiet && isatty(STDERR_FILENO));
+    return prompt;
+}
+
+// The next command line: from the prompt, or from a pipe with std::getline, exactly as scripts
+// have always been read. False at the end of input.
+bool next_line(LinePrompt* prompt, std::string& line) {
+    if (!prompt) return static_cast<bool>(std::getline(std::cin, line));
+    while (true) {
+        std::cout << std::flush;
+        const PromptRead r = prompt->read();
+        if (r.kind == PromptRead::Interrupted) {  // as a shell: the line is dropped
+            std::cout << "^C\n";
+            continue;
+        }
+        if (r.kind == PromptRead::End) {
+            std::cout << "\n";  // the shell's prompt on a line of its own
+            return false;
+        }
+        line = r.text;
+        return true;
+    }
+}
+
+// Runs the commands until the end of input, `quit` or a signal on a terminal. The exit code: 1
+// when the system itself failed; from a pipe, a script with a bad line fails (exit 2) after
+// running the rest.
+int command_loop(LiveSession& session, LinePrompt* prompt, bool tty) {
+    int bad = 0, line_no = 0;
+    std::string line;
+    while (next_line(prompt, line)) {
+        ++line_no;
+        try {
+            std::string reply;
+            const bool go_on = session.execute(line, reply);
+            std::cout << reply;
+            if (!go_on) break;
+        } catch (const InvariantError& e) {  // StallError included: the system itself failed
+            std::cerr << "impulse: " << e.what() << "\n";
+            return 1;
+        } catch (const std::exception& e) {
+            ++bad;
+            std::cerr << "impulse: " << (tty ? "" : "line " + std::to_string(line_no) + ": ") << e.what() << "\n";
+        }
+        std::cout << std::flush;
+        if (prompt && interrupt_signal()) break;  // SIGTERM on a terminal: the session ends
+    }
+    return (!tty && bad > 0) ? 2 : 0;
+}
+
+int live_command(const LiveArgs& a, bool serving) {
+    int code = 0;
+    std::unique_ptr<LiveSession> session = open_session(a, serving, code);
+    if (!session) return code;
+    if (serving) {
+        install_interrupt_handlers();
+        return serve_live(*session, a.serve, a.out, a.quiet);
+    }
+    const bool tty = isatty(STDIN_FILENO);
+    if (tty && !a.quiet)
+        std::cout << "impulse live: " << (fs::path(a.out) / "live.png").string()
+                  << " follows the simulation; type help for the commands\n";
+    install_interrupt_handlers();
+    std::unique_ptr<LinePrompt> prompt;
+    if (tty) prompt = terminal_prompt(a, *session);
+    return command_loop(*session, prompt.get(), tty);
+}
+
+}  // namespace
 
 void add_live_command(CLI::App& app, int& exit_code) {
-    struct Args {
-        SceneSource src;
-        std::string out = "live";
-        bool quiet = false;
-        std::string serve;
-        bool serving = false;
-        bool no_history = false;
-    };
-    auto a = std::make_shared<Args>();
+    auto a = std::make_shared<LiveArgs>();
     CLI::App* live = app.add_subcommand(
         "live", "Interactive session: steer a running simulation from a prompt or a pipe (try: help)");
     live->add_option("scene", a->src.file, "scene file (TOML); default: the paper's hopper");
@@ -64,102 +183,7 @@ void add_live_command(CLI::App& app, int& exit_code) {
         ->expected(0, 1)
         ->type_name("[HOST:PORT]");
     live->footer(kHelp);
-    live->callback([a, serve, &exit_code] {
-        SceneResult res = load_scene(a->src);
-        if (!res.error.empty()) {
-            std::cerr << "impulse: " << res.error << "\n";
-            exit_code = 2;
-            return;
-        }
-        res.scene.run.discard = 0;
-        // Everything that can refuse the session is checked before the folder is created.
-        if (serve->count()) {
-            std::string host;
-            int port = 0;
-            if (auto err = parse_serve_address(a->serve, host, port); !err.empty()) {
-                std::cerr << "impulse: " << err << "\n";
-                exit_code = 2;
-                return;
-            }
-        }
-        std::unique_ptr<LiveSession> session;
-        try {
-            session = std::make_unique<LiveSession>(res.scene, a->out);
-        } catch (const ValidationFailure& f) {
-            std::cerr << "impulse: " << f.error.message() << "\n";
-            exit_code = 2;
-            return;
-        } catch (const std::exception& e) {
-            std::cerr << "impulse: " << e.what() << "\n";
-            exit_code = 1;
-            return;
-        }
-        if (auto err = make_output_dir(a->out); !err.empty()) {
-            std::cerr << "impulse: " << err << "\n";
-            exit_code = 2;
-            return;
-        }
-        if (serve->count()) {
-            install_interrupt_handlers();
-            exit_code = serve_live(*session, a->serve, a->out, a->quiet);
-            return;
-        }
-        const bool tty = isatty(STDIN_FILENO);
-        if (tty && !a->quiet)
-            std::cout << "impulse live: " << (fs::path(a->out) / "live.png").string()
-                      << " follows the simulation; type help for the commands\n";
-        install_interrupt_handlers();
-        // On a terminal: libedit, and Ctrl-C stops a run or drops the line instead of ending the
-        // session. From a pipe: std::getline, exactly as scripts have always been read.
-        std::unique_ptr<LinePrompt> prompt;
-        if (tty) {
-            install_prompt_sigint();
-            std::vector<std::string> keys;
-            for (const SceneKey& k : scene_keys())
-                if (std::find(kSteerableKeys.begin(), kSteerableKeys.end(), k.name) != kSteerableKeys.end())
-                    keys.push_back(k.name);
-            prompt = std::make_unique<LinePrompt>(a->quiet ? "" : "impulse> ", kLiveCommands, keys,
-                                                  a->no_history ? "" : default_history_file());
-            session->show_progress(!a->quiet && isatty(STDERR_FILENO));
-        }
-        int bad = 0, line_no = 0;
-        std::string line;
-        while (true) {
-            if (prompt) {
-                std::cout << std::flush;
-                const PromptRead r = prompt->read();
-                if (r.kind == PromptRead::Interrupted) {  // as a shell: the line is dropped
-                    std::cout << "^C\n";
-                    continue;
-                }
-                if (r.kind == PromptRead::End) {
-                    std::cout << "\n";  // the shell's prompt on a line of its own
-                    break;
-                }
-                line = r.text;
-            } else if (!std::getline(std::cin, line)) {
-                break;
-            }
-            ++line_no;
-            try {
-                std::string reply;
-                const bool go_on = session->execute(line, reply);
-                std::cout << reply;
-                if (!go_on) break;
-            } catch (const InvariantError& e) {  // StallError included: the system itself failed
-                std::cerr << "impulse: " << e.what() << "\n";
-                exit_code = 1;
-                return;
-            } catch (const std::exception& e) {
-                ++bad;
-                std::cerr << "impulse: " << (tty ? "" : "line " + std::to_string(line_no) + ": ") << e.what() << "\n";
-            }
-            std::cout << std::flush;
-            if (prompt && interrupt_signal()) break;  // SIGTERM on a terminal: the session ends
-        }
-        // From a pipe, a script with a bad line fails (exit 2) after running the rest.
-        exit_code = (!tty && bad > 0) ? 2 : 0;
-    });
+    live->callback([a, serve, &exit_code] { exit_code = live_command(*a, serve->count() > 0); });
 }
 
 }  // namespace impulse::cli

@@ -113,13 +113,15 @@ struct Candidate {
     std::string words;
 };
 
-int model_command(std::vector<double> smax, const std::string& from, std::string pv_mode, SpeedDistribution given,
-                  double restitution, double i_min, const fs::path& out) {
+// The inputs checked and, with --from, the run read (its restitution and measured S_max replace
+// the given ones; --pv defaults to the measured histogram); the output folder made. Returns the
+// exit code, 0 when the model can be evaluated.
+int prepare_model(std::vector<double>& smax, const std::string& from, std::string& pv_mode,
+                  const SpeedDistribution& given, double& restitution, const fs::path& out, FromRun& r) {
     if (from.empty() && !pv_mode.empty()) {
         std::cerr << "impulse: --pv " << pv_mode << " needs --from RUN_DIR (a run's approach speeds)\n";
         return 2;
     }
-    FromRun r;
     if (!from.empty()) {
         if (auto err = read_run(from, r); !err.empty()) {
             std::cerr << "impulse: " << err << "\n";
@@ -141,41 +143,48 @@ int model_command(std::vector<double> smax, const std::string& from, std::string
         std::cerr << "impulse: " << err << "\n";
         return 2;
     }
+    return 0;
+}
 
-    // The P(v) used, and with --from the others for comparison.
-    const std::string csv_path = (fs::path(from) / "velocity.csv").string();
-    auto chi2 = [](const FitQuality& q) {
-        return fmt("%.3g", q.per_dof()) + " (" + std::to_string(q.dof) + " dof)";
-    };
+std::string chi2_words(const FitQuality& q) {
+    return fmt("%.3g", q.per_dof()) + " (" + std::to_string(q.dof) + " dof)";
+}
+
+// The P(v) candidates, the one used first: the given form, or with --from the measured
+// histogram and the two fits, the one --pv names moved to the front.
+std::vector<Candidate> candidates_of(const std::string& csv_path, const FromRun& r, const SpeedDistribution& given,
+                                     bool from_run, const std::string& pv_mode) {
     std::vector<Candidate> candidates;
-    std::string reason;
-    if (from.empty()) {
+    if (!from_run) {
         candidates.push_back({"given", given, "given: " + describe_parametric(given)});
-    } else {
-        const std::string data = csv_path + " (" + r.speeds.data() + ")";
-        candidates.push_back({"measured", *r.measured, r.speeds.describe() + " (" + r.speeds.why() + ")"});
-        candidates.push_back({"fit", r.fit,
-                              "the parametric fit to " + data + ": " + describe_parametric(r.fit) +
-                                  "; chi^2/dof against the histogram = " + chi2(r.fit_quality)});
-        candidates.push_back({"fit-flux", r.fit_flux,
-                              "the flux-weighted parametric fit to " + data + ": " + describe_parametric(r.fit_flux) +
-                                  "; chi^2/dof against the histogram = " + chi2(r.fit_flux_quality)});
-        std::stable_partition(candidates.begin(), candidates.end(),
-                              [&](const Candidate& c) { return c.kind == pv_mode; });
-        reason = pv_mode != "measured"
-                     ? "--pv " + pv_mode
-                     : "default with --from: collision speeds are flux-weighted (a pair's collision rate grows with "
-                       "its approach speed), so the measured density vanishes linearly at v = 0, which the "
-                       "parametric form cannot (its fit has P(0)/P(v0) = " +
-                           fmt("%.2f", std::exp(-0.5 * r.fit.v0 * r.fit.v0 / (r.fit.s * r.fit.s))) +
-                           ") and its fit misses the histogram, chi^2/dof = " + chi2(r.fit_quality) +
-                           "; v times that form vanishes at 0 but misses it too, chi^2/dof = " +
-                           chi2(r.fit_flux_quality);
+        return candidates;
     }
-    const SpeedDensity& pv = candidates.front().pv;
-    const std::string& p_v = candidates.front().words;
-    const std::string& kind = candidates.front().kind;
+    const std::string data = csv_path + " (" + r.speeds.data() + ")";
+    candidates.push_back({"measured", *r.measured, r.speeds.describe() + " (" + r.speeds.why() + ")"});
+    candidates.push_back({"fit", r.fit,
+                          "the parametric fit to " + data + ": " + describe_parametric(r.fit) +
+                              "; chi^2/dof against the histogram = " + chi2_words(r.fit_quality)});
+    candidates.push_back({"fit-flux", r.fit_flux,
+                          "the flux-weighted parametric fit to " + data + ": " + describe_parametric(r.fit_flux) +
+                              "; chi^2/dof against the histogram = " + chi2_words(r.fit_flux_quality)});
+    std::stable_partition(candidates.begin(), candidates.end(),
+                          [&](const Candidate& c) { return c.kind == pv_mode; });
+    return candidates;
+}
 
+// Why the P(v) used was chosen (with --from).
+std::string reason_of(const FromRun& r, const std::string& pv_mode) {
+    if (pv_mode != "measured") return "--pv " + pv_mode;
+    return "default with --from: collision speeds are flux-weighted (a pair's collision rate grows with "
+           "its approach speed), so the measured density vanishes linearly at v = 0, which the "
+           "parametric form cannot (its fit has P(0)/P(v0) = " +
+           fmt("%.2f", std::exp(-0.5 * r.fit.v0 * r.fit.v0 / (r.fit.s * r.fit.s))) +
+           ") and its fit misses the histogram, chi^2/dof = " + chi2_words(r.fit_quality) +
+           "; v times that form vanishes at 0 but misses it too, chi^2/dof = " + chi2_words(r.fit_flux_quality);
+}
+
+// model_pi.csv: P(i) of variants A, B, C for each S_max on a log grid from 1e-3 to 8.
+std::string model_pi_csv(const SpeedDensity& pv, double restitution, const std::vector<double>& smax) {
     const ModelVariant variants[] = {ModelVariant::A, ModelVariant::B, ModelVariant::C};
     const char* names[] = {"A", "B", "C"};
     std::string pi = "i";
@@ -194,8 +203,65 @@ int model_command(std::vector<double> smax, const std::string& from, std::string
             for (const auto& m : ms) pi += "," + format_double(m.density(i));
         pi += "\n";
     }
-    write_file_atomic(out / "model_pi.csv", pi);
+    return pi;
+}
 
+// model.json's fields of the P(v) used and, with --from, of the run's histogram and fits.
+Json model_json(const Candidate& used, const std::string& reason, double restitution, double i_min,
+                const SpeedDistribution& par, const FromRun* run, const std::string& csv_path) {
+    Json j;
+    j.add("p_v", used.words).add("p_v_kind", used.kind);
+    if (!reason.empty()) j.add("p_v_reason", reason);
+    j.add("mean_speed", speed_mean(used.pv)).add("restitution", restitution).add("i_min", i_min);
+    j.add("v0", par.v0).add("s", par.s).add("v_star", par.v_star).add("lambda", par.lambda());
+    if (!run) return j;
+    const FromRun& r = *run;
+    Json flux;
+    flux.add("v0", r.fit_flux.v0).add("s", r.fit_flux.s).add("v_star", r.fit_flux.v_star)
+        .add("lambda", r.fit_flux.lambda()).add("chi2", r.fit_flux_quality.chi2)
+        .add("dof", r.fit_flux_quality.dof).add("chi2_per_dof", r.fit_flux_quality.per_dof());
+    j.add("p_v_source", csv_path + " (" + r.speeds.data() + ")")
+        .add("collisions", static_cast<std::int64_t>(r.speeds.collisions))
+        .add("rare_on_frequent_collisions", static_cast<std::int64_t>(r.speeds.rare_on_frequent_collisions))
+        .add("fit_chi2", r.fit_quality.chi2)
+        .add("fit_dof", r.fit_quality.dof)
+        .add("fit_chi2_per_dof", r.fit_quality.per_dof())
+        .add("fit_flux", flux);
+    return j;
+}
+
+// The other P(v), one block of rows each in model_ratio_comparison.csv, and their tables
+// printed. Returns each one in words.
+std::vector<std::string> write_comparison(const std::vector<Candidate>& candidates, double restitution,
+                                          const std::vector<double>& smax, double i_min, const fs::path& out) {
+    std::string csv;
+    std::vector<std::string> words;
+    for (std::size_t c = 1; c < candidates.size(); ++c) {
+        const RatioTable t = ratio_table(candidates[c].pv, restitution, smax, i_min);
+        std::stringstream rows(t.csv);
+        std::string line;
+        std::getline(rows, line);
+        if (csv.empty()) csv = "p_v," + line + "\n";
+        while (std::getline(rows, line)) csv += candidates[c].kind + "," + line + "\n";
+        words.push_back(candidates[c].kind + ": " + candidates[c].words);
+        std::cout << "\nfor comparison, P(v) " << candidates[c].words
+                  << ", <v> = " << fmt("%.4g", speed_mean(candidates[c].pv)) << " (--pv " << candidates[c].kind
+                  << "):\n\n"
+                  << t.markdown;
+    }
+    write_file_atomic(out / "model_ratio_comparison.csv", csv);
+    return words;
+}
+
+int model_command(std::vector<double> smax, const std::string& from, std::string pv_mode, SpeedDistribution given,
+                  double restitution, double i_min, const fs::path& out) {
+    FromRun r;
+    if (int code = prepare_model(smax, from, pv_mode, given, restitution, out, r)) return code;
+    const std::string csv_path = (fs::path(from) / "velocity.csv").string();
+    const std::vector<Candidate> candidates = candidates_of(csv_path, r, given, !from.empty(), pv_mode);
+    const std::string reason = from.empty() ? std::string() : reason_of(r, pv_mode);
+    const SpeedDensity& pv = candidates.front().pv;
+    write_file_atomic(out / "model_pi.csv", model_pi_csv(pv, restitution, smax));
     const RatioTable main = ratio_table(pv, restitution, smax, i_min);
     write_file_atomic(out / "model_ratio.csv", main.csv);
     if (from.empty()) {
@@ -205,47 +271,15 @@ int model_command(std::vector<double> smax, const std::string& from, std::string
                   << main.markdown;
     } else {
         std::cout << "impulse model: P(I_peak)/P(I_min), I_min = " << i_min << " <I>, mu = " << restitution
-                  << ", from " << from << "\nP(v): " << p_v << ", <v> = " << fmt("%.4g", speed_mean(pv))
-                  << "\nwhy: " << reason << "\n\n"
+                  << ", from " << from << "\nP(v): " << candidates.front().words << ", <v> = "
+                  << fmt("%.4g", speed_mean(pv)) << "\nwhy: " << reason << "\n\n"
                   << main.markdown;
     }
-    Json j;
-    j.add("p_v", p_v).add("p_v_kind", kind);
-    if (!reason.empty()) j.add("p_v_reason", reason);
-    j.add("mean_speed", speed_mean(pv)).add("restitution", restitution).add("i_min", i_min);
-    const SpeedDistribution& par = from.empty() ? given : r.fit;
-    j.add("v0", par.v0).add("s", par.s).add("v_star", par.v_star).add("lambda", par.lambda());
-    if (!from.empty()) {
-        Json flux;
-        flux.add("v0", r.fit_flux.v0).add("s", r.fit_flux.s).add("v_star", r.fit_flux.v_star)
-            .add("lambda", r.fit_flux.lambda()).add("chi2", r.fit_flux_quality.chi2)
-            .add("dof", r.fit_flux_quality.dof).add("chi2_per_dof", r.fit_flux_quality.per_dof());
-        j.add("p_v_source", csv_path + " (" + r.speeds.data() + ")")
-            .add("collisions", static_cast<std::int64_t>(r.speeds.collisions))
-            .add("rare_on_frequent_collisions", static_cast<std::int64_t>(r.speeds.rare_on_frequent_collisions))
-            .add("fit_chi2", r.fit_quality.chi2)
-            .add("fit_dof", r.fit_quality.dof)
-            .add("fit_chi2_per_dof", r.fit_quality.per_dof())
-            .add("fit_flux", flux);
-        // The other P(v), one block of rows each in model_ratio_comparison.csv.
-        std::string csv;
-        std::vector<std::string> words;
-        for (std::size_t c = 1; c < candidates.size(); ++c) {
-            const RatioTable t = ratio_table(candidates[c].pv, restitution, smax, i_min);
-            std::stringstream rows(t.csv);
-            std::string line;
-            std::getline(rows, line);
-            if (csv.empty()) csv = "p_v," + line + "\n";
-            while (std::getline(rows, line)) csv += candidates[c].kind + "," + line + "\n";
-            words.push_back(candidates[c].kind + ": " + candidates[c].words);
-            std::cout << "\nfor comparison, P(v) " << candidates[c].words
-                      << ", <v> = " << fmt("%.4g", speed_mean(candidates[c].pv)) << " (--pv " << candidates[c].kind
-                      << "):\n\n"
-                      << t.markdown;
-        }
-        write_file_atomic(out / "model_ratio_comparison.csv", csv);
-        j.add("comparison_p_v", words).add("comparison_file", "model_ratio_comparison.csv");
-    }
+    Json j = model_json(candidates.front(), reason, restitution, i_min, from.empty() ? given : r.fit,
+                        from.empty() ? nullptr : &r, csv_path);
+    if (!from.empty())
+        j.add("comparison_p_v", write_comparison(candidates, restitution, smax, i_min, out))
+            .add("comparison_file", "model_ratio_comparison.csv");
     write_file_atomic(out / "model.json", j.str() + "\n");
     std::cout << "\nwrote " << (out / "model_ratio.csv").string() << ", model_pi.csv, "
               << (from.empty() ? "" : "model_ratio_comparison.csv, ") << "model.json\n";

@@ -67,19 +67,89 @@ std::string scene_keys_help() {
     return s;
 }
 
+namespace {
+
+struct RunArgs {
+    SceneSource src;
+    // As text: the scene's own parser reads them (run.events, run.seed), so an overflow or a
+    // negative seed is refused as it is in a scene file, never wrapped or capped.
+    std::string events, seed;
+    std::string out = "out";
+    bool quiet = false;
+    std::int64_t checkpoint_every = 0;
+    std::string resume, extend;
+    std::string trajectory;
+};
+
+// The options whose presence (not only their value) decides what a run may be combined with.
+struct RunOptions {
+    CLI::Option *events, *seed, *trajectory, *every, *out;
+};
+
+// A usage error in one line: exit code 2.
+int refuse(const std::string& message) {
+    std::cerr << "impulse: " << message << "\n";
+    return 2;
+}
+
+// Every kind of run ends alike: simulate, and name the summary unless quiet.
+int simulate_and_report(const SceneDef& scene, SimulateOptions& opt, bool quiet) {
+    opt.progress = !quiet && isatty(STDERR_FILENO);
+    const int code = simulate(scene, opt);
+    if (code == 0 && !quiet) std::cout << "impulse: wrote " << (opt.out / "summary.json").string() << "\n";
+    return code;
+}
+
+// --continue DIR --events N: the finished run's scene with the new total, from its final state.
+int continue_run(const RunArgs& a, const RunOptions& o) {
+    if (!a.resume.empty() || !a.src.file.empty() || !a.src.sets.empty() || o.seed->count() ||
+        o.trajectory->count() || o.every->count() || o.out->count())
+        return refuse("--continue extends the run in its folder with its own scene: only "
+                      "--events N (and --quiet) with it");
+    if (!o.events->count()) return refuse("--continue DIR needs --events N, the new total of collisions");
+    SimulateOptions opt;
+    opt.out = a.extend;
+    SceneDef scene;
+    if (auto err = continue_scene(opt.out, a.events, scene, opt.resume); !err.empty()) return refuse(err);
+    opt.extend = true;
+    return simulate_and_report(scene, opt, a.quiet);
+}
+
+// --resume DIR: the scene and the checkpoint interval come from DIR/checkpoint.bin.
+int resume_run(const RunArgs& a, const RunOptions& o) {
+    if (!a.src.file.empty() || !a.src.sets.empty() || o.events->count() || o.seed->count() ||
+        o.trajectory->count())
+        return refuse("--resume takes the scene from the checkpoint: no scene, --set, "
+                      "--events or --seed with it");
+    std::string toml, bytes;
+    if (auto err = read_checkpoint(a.resume, toml, bytes); !err.empty()) return refuse(err);
+    SceneResult res = load_scene_text(toml, (std::filesystem::path(a.resume) / "checkpoint.bin").string());
+    if (!res.error.empty()) return refuse(res.error);
+    SimulateOptions opt;
+    opt.out = a.resume;
+    opt.resume = std::move(bytes);
+    // The interval comes from the checkpoint: it is part of the run (it splits the movie).
+    return simulate_and_report(res.scene, opt, a.quiet);
+}
+
+// A new run: the scene file (or the default) with --set, --events, --seed and --trajectory.
+int new_run(const RunArgs& a, const RunOptions& o) {
+    SceneSource src = a.src;
+    if (o.events->count()) src.sets.push_back("run.events=" + a.events);
+    if (o.seed->count()) src.sets.push_back("run.seed=" + a.seed);
+    if (o.trajectory->count()) src.sets.push_back("output.trajectory=" + a.trajectory);
+    SceneResult res = load_scene(src);
+    if (!res.error.empty()) return refuse(res.error);
+    SimulateOptions opt;
+    opt.out = a.out;
+    opt.checkpoint_every = a.checkpoint_every;
+    return simulate_and_report(res.scene, opt, a.quiet);
+}
+
+}  // namespace
+
 void add_run_command(CLI::App& app, int& exit_code) {
-    struct Args {
-        SceneSource src;
-        // As text: the scene's own parser reads them (run.events, run.seed), so an overflow or a
-        // negative seed is refused as it is in a scene file, never wrapped or capped.
-        std::string events, seed;
-        std::string out = "out";
-        bool quiet = false;
-        std::int64_t checkpoint_every = 0;
-        std::string resume, extend;
-        std::string trajectory;
-    };
-    auto args = std::make_shared<Args>();
+    auto args = std::make_shared<RunArgs>();
     CLI::App* run = app.add_subcommand(
         "run", "Simulate a scene (default: the paper's hopper) and write its results to --out");
     run->add_option("scene", args->src.file,
@@ -87,16 +157,17 @@ void add_run_command(CLI::App& app, int& exit_code) {
     run->add_option("--set", args->src.sets,
                     "override a scene key, e.g. --set hopper.opening=5 (repeatable)")
         ->type_name("KEY=VALUE");
-    CLI::Option* events = run->add_option("--events", args->events,
+    RunOptions o;
+    o.events = run->add_option("--events", args->events,
                     "collisions to simulate, discarded ones included (run.events; default 2e6)");
-    CLI::Option* seed = run->add_option("--seed", args->seed, "random seed (run.seed; default 1)");
-    CLI::Option* out = run->add_option("--out", args->out, "output folder (created; default out)");
+    o.seed = run->add_option("--seed", args->seed, "random seed (run.seed; default 1)");
+    o.out = run->add_option("--out", args->out, "output folder (created; default out)");
     run->add_flag("--quiet,-q", args->quiet, "no progress line on stderr");
-    CLI::Option* trajectory = run->add_option("--trajectory", args->trajectory,
+    o.trajectory = run->add_option("--trajectory", args->trajectory,
                     "write snapshots as a trajectory: xyz = extended XYZ for ASE and OVITO, vtp = VTK "
                     "PolyData series for ParaView (output.trajectory; default none)")
         ->check(CLI::IsMember({"none", "xyz", "vtp"}));
-    CLI::Option* every = run->add_option("--checkpoint-every", args->checkpoint_every,
+    o.every = run->add_option("--checkpoint-every", args->checkpoint_every,
                     "write OUT/checkpoint.bin every N collisions (rounded up to 1e5-collision chunks); "
                     "an interrupted run resumes from the last one (default 0: never)")
         ->check(CLI::Range(std::int64_t{1}, std::int64_t{1} << 60));
@@ -110,82 +181,10 @@ void add_run_command(CLI::App& app, int& exit_code) {
                     "state with --checkpoint-every when run.events falls on a checkpoint")
         ->type_name("DIR");
     run->footer(scene_keys_help());
-    run->callback([args, events, seed, trajectory, every, out, &exit_code] {
-        if (!args->extend.empty()) {
-            if (!args->resume.empty() || !args->src.file.empty() || !args->src.sets.empty() || seed->count() ||
-                trajectory->count() || every->count() || out->count()) {
-                std::cerr << "impulse: --continue extends the run in its folder with its own scene: only "
-                             "--events N (and --quiet) with it\n";
-                exit_code = 2;
-                return;
-            }
-            if (!events->count()) {
-                std::cerr << "impulse: --continue DIR needs --events N, the new total of collisions\n";
-                exit_code = 2;
-                return;
-            }
-            SimulateOptions opt;
-            opt.out = args->extend;
-            SceneDef scene;
-            if (auto err = continue_scene(opt.out, args->events, scene, opt.resume); !err.empty()) {
-                std::cerr << "impulse: " << err << "\n";
-                exit_code = 2;
-                return;
-            }
-            opt.progress = !args->quiet && isatty(STDERR_FILENO);
-            opt.extend = true;
-            exit_code = simulate(scene, opt);
-            if (exit_code == 0 && !args->quiet)
-                std::cout << "impulse: wrote " << (opt.out / "summary.json").string() << "\n";
-            return;
-        }
-        if (!args->resume.empty()) {
-            if (!args->src.file.empty() || !args->src.sets.empty() || events->count() || seed->count() ||
-                trajectory->count()) {
-                std::cerr << "impulse: --resume takes the scene from the checkpoint: no scene, --set, "
-                             "--events or --seed with it\n";
-                exit_code = 2;
-                return;
-            }
-            std::string toml, bytes;
-            if (auto err = read_checkpoint(args->resume, toml, bytes); !err.empty()) {
-                std::cerr << "impulse: " << err << "\n";
-                exit_code = 2;
-                return;
-            }
-            SceneResult res = load_scene_text(toml, (std::filesystem::path(args->resume) / "checkpoint.bin").string());
-            if (!res.error.empty()) {
-                std::cerr << "impulse: " << res.error << "\n";
-                exit_code = 2;
-                return;
-            }
-            SimulateOptions opt;
-            opt.out = args->resume;
-            opt.progress = !args->quiet && isatty(STDERR_FILENO);
-            opt.resume = std::move(bytes);
-            // The interval comes from the checkpoint: it is part of the run (it splits the movie).
-            exit_code = simulate(res.scene, opt);
-            if (exit_code == 0 && !args->quiet)
-                std::cout << "impulse: wrote " << (opt.out / "summary.json").string() << "\n";
-            return;
-        }
-        SceneSource src = args->src;
-        if (events->count()) src.sets.push_back("run.events=" + args->events);
-        if (seed->count()) src.sets.push_back("run.seed=" + args->seed);
-        if (trajectory->count()) src.sets.push_back("output.trajectory=" + args->trajectory);
-        SceneResult res = load_scene(src);
-        if (!res.error.empty()) {
-            std::cerr << "impulse: " << res.error << "\n";
-            exit_code = 2;
-            return;
-        }
-        SimulateOptions opt;
-        opt.out = args->out;
-        opt.progress = !args->quiet && isatty(STDERR_FILENO);
-        opt.checkpoint_every = args->checkpoint_every;
-        exit_code = simulate(res.scene, opt);
-        if (exit_code == 0 && !args->quiet)
-            std::cout << "impulse: wrote " << (opt.out / "summary.json").string() << "\n";
+    run->callback([args, o, &exit_code] {
+        exit_code = !args->extend.empty()   ? continue_run(*args, o)
+                    : !args->resume.empty() ? resume_run(*args, o)
+                                            : new_run(*args, o);
     });
 }
 
