@@ -52,21 +52,32 @@ RunObservers make_observers(const SceneDef& scene, const Engine& eng, std::vecto
     return o;
 }
 
+namespace {
+
+// The fields of the simulate.v3 section in their order, for the writer (a const progress) and
+// the reader alike: one list, so the two cannot drift apart.
+template <class IO, class P>
+void progress_fields(IO& io, P& p) {
+    io.pod(p.run_id);
+    io.pod(p.checkpoint_every);
+    io.pod(p.done);
+    io.pod(p.discarded);
+    io.pod(p.energy);
+    io.pod(p.frames_before);
+    io.pod(p.pngs_before);
+    io.pod(p.movie_part);
+    io.vec(p.parts);
+}
+
+}  // namespace
+
 std::string checkpoint_bytes(const std::string& scene_toml, const RunProgress& p, const Engine& eng,
                              const std::vector<Observer*>& observers) {
     CheckpointWriter w;
     w.str(kCheckpointMagic);
     w.str(scene_toml);
     w.section("simulate.v3");
-    w.pod(p.run_id);
-    w.pod(p.checkpoint_every);
-    w.pod(p.done);
-    w.pod(p.discarded);
-    w.pod(p.energy);
-    w.pod(p.frames_before);
-    w.pod(p.pngs_before);
-    w.pod(p.movie_part);
-    w.vec(p.parts);
+    progress_fields(w, p);
     eng.save(w);
     for (const Observer* o : observers) o->save(w);
     w.section("end");
@@ -78,15 +89,7 @@ void read_checkpoint_state(CheckpointReader& in, const SceneDef& scene, bool mov
     in.str();  // magic, checked by read_checkpoint
     in.str();  // the scene, parsed by the caller
     in.section("simulate.v3");
-    in.pod(p.run_id);
-    in.pod(p.checkpoint_every);
-    in.pod(p.done);
-    in.pod(p.discarded);
-    in.pod(p.energy);
-    in.pod(p.frames_before);
-    in.pod(p.pngs_before);
-    in.pod(p.movie_part);
-    in.vec(p.parts);
+    progress_fields(in, p);
     if (p.checkpoint_every < 1 || p.done < 0 || p.done > scene.run.events || p.discarded < -1 ||
         p.discarded > p.done || p.frames_before < 0 || p.pngs_before < 0 || p.movie_part < 0 ||
         (movie_parts ? p.parts.size() != static_cast<std::size_t>(p.movie_part) : !p.parts.empty()))
