@@ -678,24 +678,20 @@ void concat_movies(const std::vector<std::filesystem::path>& parts,
     tmp_file.keep = true;
 }
 
-DecodedVideo decode_video(const std::filesystem::path& path, int max_frames) {
-    AVFormatContext* raw = nullptr;
-    // On failure avformat_open_input frees the context itself.
-    int err = avformat_open_input(&raw, path.string().c_str(), nullptr, nullptr);
-    if (err < 0) fail(path, "cannot open", err);
-    const std::unique_ptr<AVFormatContext, InputFree> fmt(raw);
+namespace {
 
-    err = avformat_find_stream_info(fmt.get(), nullptr);
+// The decoder of `fmt`'s best video stream, opened; the stream and its index into `stream` and
+// `index`, every other stream discarded unread.
+CodecPtr open_decoder(const std::filesystem::path& path, AVFormatContext* fmt, AVStream*& stream, int& index) {
+    int err = avformat_find_stream_info(fmt, nullptr);
     if (err < 0) fail(path, "cannot read the stream information", err);
-
     const AVCodec* decoder = nullptr;
-    const int index = av_find_best_stream(fmt.get(), AVMEDIA_TYPE_VIDEO, -1, -1, &decoder, 0);
+    index = av_find_best_stream(fmt, AVMEDIA_TYPE_VIDEO, -1, -1, &decoder, 0);
     if (index < 0) fail(path, "no decodable video stream", index);
-    AVStream* stream = fmt->streams[index];
+    stream = fmt->streams[index];
     for (unsigned k = 0; k < fmt->nb_streams; ++k)
         if (static_cast<int>(k) != index) fmt->streams[k]->discard = AVDISCARD_ALL;
-
-    const CodecPtr codec(avcodec_alloc_context3(decoder));
+    CodecPtr codec(avcodec_alloc_context3(decoder));
     if (!codec) fail(path, "cannot allocate a decoder", AVERROR(ENOMEM));
     err = avcodec_parameters_to_context(codec.get(), stream->codecpar);
     if (err < 0) fail(path, "cannot copy the stream parameters to the decoder", err);
@@ -703,7 +699,11 @@ DecodedVideo decode_video(const std::filesystem::path& path, int max_frames) {
     codec->pkt_timebase = stream->time_base;
     err = avcodec_open2(codec.get(), decoder, nullptr);
     if (err < 0) fail(path, std::string("cannot open the ") + decoder->name + " decoder", err);
+    return codec;
+}
 
+// What the stream's header says: size, frame rate, codec, pixel format, time base.
+DecodedVideo stream_header(const AVStream* stream) {
     DecodedVideo out;
     out.width = stream->codecpar->width;
     out.height = stream->codecpar->height;
@@ -713,67 +713,89 @@ DecodedVideo decode_video(const std::filesystem::path& path, int max_frames) {
     const char* pix = av_get_pix_fmt_name(static_cast<AVPixelFormat>(stream->codecpar->format));
     out.pixel_format = pix ? pix : "";
     out.time_base = av_q2d(stream->time_base);
+    return out;
+}
+
+// Decoded frames to RGBA images. The swscale context is reused across frames and rebuilt only
+// if the frame format changes; swscale writes into a padded frame (see kRowAlign), and rows are
+// copied out of it.
+class RgbaConverter {
+public:
+    explicit RgbaConverter(const std::filesystem::path& path) : path_(path), rgba_(av_frame_alloc()) {
+        if (!rgba_) fail(path_, "cannot allocate a frame", AVERROR(ENOMEM));
+    }
+
+    Image convert(const AVFrame* frame) {
+        const auto src_fmt = static_cast<AVPixelFormat>(frame->format);
+        sws_.reset(sws_getCachedContext(sws_.release(), frame->width, frame->height, src_fmt, frame->width,
+                                        frame->height, AV_PIX_FMT_RGBA, kSwsFlags, nullptr, nullptr, nullptr));
+        if (!sws_) fail(path_, "cannot set up the conversion to RGBA");
+        // The stream's own tags when it has them; otherwise the encoder's BT.709, so our own
+        // movies round-trip with the matrix they were made with.
+        const int matrix_id =
+            frame->colorspace == AVCOL_SPC_UNSPECIFIED ? kSwsMatrix : static_cast<int>(frame->colorspace);
+        const int full_range = frame->color_range == AVCOL_RANGE_JPEG ? 1 : 0;
+        const int* matrix = sws_getCoefficients(matrix_id);
+        // Cheap when nothing changed: swscale only rebuilds its tables on a difference.
+        sws_setColorspaceDetails(sws_.get(), matrix, full_range, matrix, 1, kBrightness, kContrast, kSaturation);
+        if (rgba_->width != frame->width || rgba_->height != frame->height) {
+            av_frame_unref(rgba_.get());
+            rgba_->format = AV_PIX_FMT_RGBA;
+            rgba_->width = frame->width;
+            rgba_->height = frame->height;
+            const int err = av_frame_get_buffer(rgba_.get(), kRowAlign);
+            if (err < 0) fail(path_, "cannot allocate an RGBA frame", err);
+        }
+        const int rows = sws_scale(sws_.get(), frame->data, frame->linesize, 0, frame->height, rgba_->data,
+                                   rgba_->linesize);
+        if (rows != frame->height) fail(path_, "conversion to RGBA failed", rows < 0 ? rows : AVERROR_BUG);
+        Image image(frame->width, frame->height);
+        for (int row = 0; row < image.height; ++row)
+            std::memcpy(image.pixel(0, row), rgba_->data[0] + static_cast<std::ptrdiff_t>(row) * rgba_->linesize[0],
+                        static_cast<std::size_t>(4 * image.width));
+        return image;
+    }
+
+private:
+    const std::filesystem::path& path_;
+    FramePtr rgba_;
+    SwsPtr sws_;
+};
+
+// Converts every frame the decoder has ready into `out`; false once max_frames are in (a
+// negative max_frames: no limit).
+bool drain(AVCodecContext* codec, AVFrame* frame, RgbaConverter& rgba, int max_frames, DecodedVideo& out,
+           const std::filesystem::path& path) {
+    for (;;) {
+        if (max_frames >= 0 && out.frames.size() >= static_cast<std::size_t>(max_frames)) return false;
+        const int e = avcodec_receive_frame(codec, frame);
+        if (e == AVERROR(EAGAIN) || e == AVERROR_EOF) return true;
+        if (e < 0) fail(path, "cannot decode a frame", e);
+        out.frames.push_back(rgba.convert(frame));
+        out.pts.push_back(frame->best_effort_timestamp != AV_NOPTS_VALUE ? frame->best_effort_timestamp
+                                                                         : frame->pts);
+        av_frame_unref(frame);
+    }
+}
+
+}  // namespace
+
+DecodedVideo decode_video(const std::filesystem::path& path, int max_frames) {
+    AVFormatContext* raw = nullptr;
+    // On failure avformat_open_input frees the context itself.
+    int err = avformat_open_input(&raw, path.string().c_str(), nullptr, nullptr);
+    if (err < 0) fail(path, "cannot open", err);
+    const std::unique_ptr<AVFormatContext, InputFree> fmt(raw);
+    AVStream* stream = nullptr;
+    int index = -1;
+    const CodecPtr codec = open_decoder(path, fmt.get(), stream, index);
+    DecodedVideo out = stream_header(stream);
     if (max_frames == 0) return out;
 
     const PacketPtr packet(av_packet_alloc());
     const FramePtr frame(av_frame_alloc());
-    // swscale writes into this padded frame (see kRowAlign), and rows are copied out of it.
-    const FramePtr rgba(av_frame_alloc());
-    if (!packet || !frame || !rgba) fail(path, "cannot allocate a frame", AVERROR(ENOMEM));
-    SwsPtr sws;  // reused across frames; rebuilt only if the frame format changes
-
-    const auto full = [&] {
-        return max_frames >= 0 && out.frames.size() >= static_cast<std::size_t>(max_frames);
-    };
-    // Converts every frame the decoder has ready; false once max_frames are in.
-    const auto drain = [&]() -> bool {
-        for (;;) {
-            if (full()) return false;
-            const int e = avcodec_receive_frame(codec.get(), frame.get());
-            if (e == AVERROR(EAGAIN) || e == AVERROR_EOF) return true;
-            if (e < 0) fail(path, "cannot decode a frame", e);
-
-            const auto src_fmt = static_cast<AVPixelFormat>(frame->format);
-            sws.reset(sws_getCachedContext(sws.release(), frame->width, frame->height, src_fmt,
-                                           frame->width, frame->height, AV_PIX_FMT_RGBA, kSwsFlags,
-                                           nullptr, nullptr, nullptr));
-            if (!sws) fail(path, "cannot set up the conversion to RGBA");
-            // The stream's own tags when it has them; otherwise the encoder's BT.709, so our
-            // own movies round-trip with the matrix they were made with.
-            const int matrix_id = frame->colorspace == AVCOL_SPC_UNSPECIFIED
-                                      ? kSwsMatrix
-                                      : static_cast<int>(frame->colorspace);
-            const int full_range = frame->color_range == AVCOL_RANGE_JPEG ? 1 : 0;
-            const int* matrix = sws_getCoefficients(matrix_id);
-            // Cheap when nothing changed: swscale only rebuilds its tables on a difference.
-            sws_setColorspaceDetails(sws.get(), matrix, full_range, matrix, 1, kBrightness,
-                                     kContrast, kSaturation);
-
-            if (rgba->width != frame->width || rgba->height != frame->height) {
-                av_frame_unref(rgba.get());
-                rgba->format = AV_PIX_FMT_RGBA;
-                rgba->width = frame->width;
-                rgba->height = frame->height;
-                const int e2 = av_frame_get_buffer(rgba.get(), kRowAlign);
-                if (e2 < 0) fail(path, "cannot allocate an RGBA frame", e2);
-            }
-            const int rows = sws_scale(sws.get(), frame->data, frame->linesize, 0, frame->height,
-                                       rgba->data, rgba->linesize);
-            if (rows != frame->height)
-                fail(path, "conversion to RGBA failed", rows < 0 ? rows : AVERROR_BUG);
-            Image image(frame->width, frame->height);
-            for (int row = 0; row < image.height; ++row)
-                std::memcpy(image.pixel(0, row),
-                            rgba->data[0] + static_cast<std::ptrdiff_t>(row) * rgba->linesize[0],
-                            static_cast<std::size_t>(4 * image.width));
-            out.frames.push_back(std::move(image));
-            out.pts.push_back(frame->best_effort_timestamp != AV_NOPTS_VALUE
-                                  ? frame->best_effort_timestamp
-                                  : frame->pts);
-            av_frame_unref(frame.get());
-        }
-    };
-
+    if (!packet || !frame) fail(path, "cannot allocate a frame", AVERROR(ENOMEM));
+    RgbaConverter rgba(path);
     for (;;) {
         err = av_read_frame(fmt.get(), packet.get());
         if (err == AVERROR_EOF) break;
@@ -786,11 +808,11 @@ DecodedVideo decode_video(const std::filesystem::path& path, int max_frames) {
         av_packet_unref(packet.get());
         // EAGAIN cannot happen here: every frame is drained before the next packet goes in.
         if (err < 0) fail(path, "cannot decode a packet", err);
-        if (!drain()) return out;
+        if (!drain(codec.get(), frame.get(), rgba, max_frames, out, path)) return out;
     }
     err = avcodec_send_packet(codec.get(), nullptr);
     if (err < 0 && err != AVERROR_EOF) fail(path, "cannot flush the decoder", err);
-    drain();
+    drain(codec.get(), frame.get(), rgba, max_frames, out, path);
     return out;
 }
 
