@@ -392,213 +392,141 @@ std::string parse_serve_address(const std::string& address, std::string& host, i
     return {};
 }
 
-int serve_live(LiveSession& session, const std::string& address, const fs::path& out, bool quiet) {
-    std::string host;
-    int port = 0;
-    if (auto err = parse_serve_address(address, host, port); !err.empty()) {
-        std::cerr << "impulse: " << err << "\n";
-        return 2;
+namespace {
+
+constexpr std::size_t kMaxBody = 4096;
+
+// Waits for a job's answer: 503 when the simulation thread does not answer in 20 s, or has
+// stopped taking jobs (the job was dropped unrun).
+template <class Future>
+auto await_job(Future fut) {
+    if (fut.wait_for(std::chrono::seconds(20)) != std::future_status::ready)
+        throw HttpError(503, "the simulation did not answer in time");
+    try {
+        return fut.get();
+    } catch (const std::future_error&) {
+        throw HttpError(503, "the simulation is stopping");
     }
-    JobQueue jobs;
-    bool running = true, quit = false;  // simulation thread only
-    double rate_cap = 0;                // collisions per second, 0: as fast as it goes
-    std::vector<std::pair<double, double>> flow_history;
-    std::string failure;
+}
 
-    EngineState state;                  // published by the simulation thread
-    SharedReply frame_reply, stats_reply;
+void fail_reply(httplib::Response& res, int status, const std::string& what) {
+    res.status = status;
+    res.set_content(json_reply(false, what), "application/json");
+}
 
-    ConnectionWatch watch;
-    httplib::Server svr;
-    svr.set_pre_routing_handler([&watch](const httplib::Request& req, httplib::Response&) {
-        watch.busy(req.remote_addr, req.remote_port, true);
+// A command's body, read here a piece at a time so that the limit holds for a chunked body too
+// (httplib checks only Content-Length, and would gather any chunked body whole).
+std::string read_body(const httplib::ContentReader& read, httplib::Response& res) {
+    std::string body;
+    bool too_large = false;
+    const bool whole = read([&](const char* data, std::size_t n) {
+        if (body.size() + n > kMaxBody) {
+            too_large = true;
+            return false;
+        }
+        body.append(data, n);
+        return true;
+    });
+    if (too_large || res.status == 413) {
+        res.set_header("Connection", "close");
+        throw HttpError(413, "request body too large (at most 4096 bytes)");
+    }
+    if (!whole) throw HttpError(400, "the request body could not be read");
+    return body;
+}
+
+// The fields of a command, checked: only known names, "command" a string.
+class CommandFields {
+public:
+    explicit CommandFields(const std::string& body) {
+        try {
+            fields_ = parse_flat_json(body);
+        } catch (const std::exception& e) {
+            throw HttpError(400, e.what());
+        }
+        for (const auto& [k, v] : fields_)
+            if (k != "command" && k != "key" && k != "value" && k != "file")
+                throw HttpError(400, "unknown field '" + k + "' (command, key, value, file)");
+        const JsonValue* c = get("command");
+        if (!c || c->kind != JsonValue::Kind::String) throw HttpError(400, "missing \"command\" (a string)");
+        command = c->text;
+    }
+    const JsonValue* get(const char* name) const {
+        for (const auto& [k, v] : fields_)
+            if (k == name) return &v;
+        return nullptr;
+    }
+    double number(const char* name) const {
+        const JsonValue* v = get(name);
+        if (!v || v->kind != JsonValue::Kind::Number) throw HttpError(400, command + ": \"" + name + "\" must be a number");
+        return v->number;
+    }
+    std::string command;
+
+private:
+    std::vector<std::pair<std::string, JsonValue>> fields_;
+};
+
+// One `impulse live --serve`: the HTTP server, its handlers, and the simulation loop that owns
+// the session. The members marked "simulation thread only" are touched by jobs and the loop,
+// never by a handler directly.
+class LiveServer {
+public:
+    LiveServer(LiveSession& session, fs::path out) : session_(session), out_(std::move(out)) {}
+    int serve(const std::string& host, int port, bool quiet);
+
+private:
+    void configure();
+    void add_routes();
+    void get_frame(httplib::Response& res);
+    void get_stats(httplib::Response& res);
+    void post_command(const httplib::ContentReader& read, httplib::Response& res);
+    std::string command(const CommandFields& f);
+    template <class MakeLine>
+    std::string session_command(const MakeLine& make_line, bool clears_history);
+    std::string file_command(const CommandFields& f);
+    void simulate();
+
+    LiveSession& session_;
+    const fs::path out_;
+    JobQueue jobs_;
+    bool running_ = true, quit_ = false;  // simulation thread only
+    double rate_cap_ = 0;                 // collisions per second, 0: as fast as it goes
+    std::vector<std::pair<double, double>> flow_history_;  // simulation thread only
+    std::string failure_;
+    EngineState state_;  // published by the simulation thread
+    SharedReply frame_reply_, stats_reply_;
+    ConnectionWatch watch_;
+    httplib::Server svr_;
+    int listen_socket_ = -1;
+};
+
+// Timeouts, limits, the connection pool and the watch's hooks.
+void LiveServer::configure() {
+    svr_.set_pre_routing_handler([this](const httplib::Request& req, httplib::Response&) {
+        watch_.busy(req.remote_addr, req.remote_port, true);
         return httplib::Server::HandlerResponse::Unhandled;
     });
-    svr.set_post_routing_handler([&watch](const httplib::Request& req, httplib::Response&) {
-        watch.busy(req.remote_addr, req.remote_port, false);
+    svr_.set_post_routing_handler([this](const httplib::Request& req, httplib::Response&) {
+        watch_.busy(req.remote_addr, req.remote_port, false);
     });
-    constexpr std::size_t kMaxBody = 4096;
-    svr.set_payload_max_length(kMaxBody);  // a larger Content-Length gets 413 unread
+    svr_.set_payload_max_length(kMaxBody);  // a larger Content-Length gets 413 unread
     // Idle and slow connections: 2 s without a byte (a half-open request, or keep-alive with no
     // next request) and the connection is closed; a reader that takes no bytes for 5 s too.
-    svr.set_read_timeout(2, 0);
-    svr.set_keep_alive_timeout(2);
-    svr.set_keep_alive_max_count(100);
-    svr.set_write_timeout(5, 0);
-    svr.new_task_queue = [] { return new ConnectionPool(128); };
-    svr.set_tcp_nodelay(true);  // small answers go out at once, not after a delayed ACK
+    svr_.set_read_timeout(2, 0);
+    svr_.set_keep_alive_timeout(2);
+    svr_.set_keep_alive_max_count(100);
+    svr_.set_write_timeout(5, 0);
+    svr_.new_task_queue = [] { return new ConnectionPool(128); };
+    svr_.set_tcp_nodelay(true);  // small answers go out at once, not after a delayed ACK
     // httplib listens with a backlog of 5: many viewers connecting at once would have their
     // connections dropped and retried a second later. Listening again on the same socket only
     // raises the backlog (Linux).
-    int listen_socket = -1;
-    svr.set_socket_options([&listen_socket](socket_t sock) {
+    svr_.set_socket_options([this](socket_t sock) {
         httplib::default_socket_options(sock);
-        listen_socket = sock;
+        listen_socket_ = sock;
     });
-    auto wait = [](auto fut) {
-        if (fut.wait_for(std::chrono::seconds(20)) != std::future_status::ready)
-            throw HttpError(503, "the simulation did not answer in time");
-        try {
-            return fut.get();
-        } catch (const std::future_error&) {
-            throw HttpError(503, "the simulation is stopping");
-        }
-    };
-    auto fail_reply = [](httplib::Response& res, int status, const std::string& what) {
-        res.status = status;
-        res.set_content(json_reply(false, what), "application/json");
-    };
-    svr.Get("/", [](const httplib::Request&, httplib::Response& res) { res.set_content(kLivePage, "text/html; charset=utf-8"); });
-    svr.Get("/frame.png", [&](const httplib::Request&, httplib::Response& res) {
-        try {
-            const SharedReply::Ptr png = frame_reply.get(jobs, state, [&session] {
-                return render::encode_png(session.frame_image());
-            }, std::chrono::seconds(20));
-            res.set_header("Cache-Control", "no-store");
-            res.set_content(png->body, "image/png");
-        } catch (const HttpError& e) {
-            fail_reply(res, e.status, e.what());
-        } catch (const std::exception& e) {
-            fail_reply(res, 500, e.what());
-        }
-    });
-    // The engine's progress, from what the simulation thread publishes: never waits for it.
-    svr.Get("/api/progress", [&](const httplib::Request&, httplib::Response& res) {
-        res.set_header("Cache-Control", "no-store");
-        res.set_content(json_line({{"event", state.event.load()}, {"running", state.running.load()}}),
-                        "application/json");
-    });
-    svr.Get("/api/stats", [&](const httplib::Request&, httplib::Response& res) {
-        try {
-            const SharedReply::Ptr j = stats_reply.get(jobs, state, [&session, &running, &rate_cap, &flow_history] {
-                Json s = session.stats_json();  // then the server's own fields
-                nlohmann::ordered_json history = nlohmann::ordered_json::array();
-                for (const auto& [t, v] : flow_history)
-                    history.push_back({t, std::isfinite(v) ? nlohmann::ordered_json(v) : nlohmann::ordered_json(nullptr)});
-                s.add("running", running).add("rate_cap", rate_cap).add("flow_history", history);
-                return json_line(s.value());
-            }, std::chrono::seconds(20));
-            res.set_header("Cache-Control", "no-store");
-            res.set_content(j->body, "application/json");
-        } catch (const HttpError& e) {
-            fail_reply(res, e.status, e.what());
-        } catch (const std::exception& e) {
-            fail_reply(res, 500, e.what());
-        }
-    });
-    svr.Post("/api/command", [&](const httplib::Request&, httplib::Response& res, const httplib::ContentReader& read) {
-        try {
-            // Read here, a piece at a time, so that the limit holds for a chunked body too
-            // (httplib checks only Content-Length, and would gather any chunked body whole).
-            std::string body;
-            bool too_large = false;
-            const bool whole = read([&](const char* data, std::size_t n) {
-                if (body.size() + n > kMaxBody) {
-                    too_large = true;
-                    return false;
-                }
-                body.append(data, n);
-                return true;
-            });
-            if (too_large || res.status == 413) {
-                res.set_header("Connection", "close");
-                throw HttpError(413, "request body too large (at most 4096 bytes)");
-            }
-            if (!whole) throw HttpError(400, "the request body could not be read");
-            std::vector<std::pair<std::string, JsonValue>> fields;
-            try {
-                fields = parse_flat_json(body);
-            } catch (const std::exception& e) {
-                throw HttpError(400, e.what());
-            }
-            auto field = [&](const char* name) -> const JsonValue* {
-                for (const auto& [k, v] : fields)
-                    if (k == name) return &v;
-                return nullptr;
-            };
-            for (const auto& [k, v] : fields)
-                if (k != "command" && k != "key" && k != "value" && k != "file")
-                    throw HttpError(400, "unknown field '" + k + "' (command, key, value, file)");
-            const JsonValue* c = field("command");
-            if (!c || c->kind != JsonValue::Kind::String) throw HttpError(400, "missing \"command\" (a string)");
-            const std::string cmd = c->text;
-            auto number = [&](const char* name) {
-                const JsonValue* v = field(name);
-                if (!v || v->kind != JsonValue::Kind::Number)
-                    throw HttpError(400, cmd + ": \"" + name + "\" must be a number");
-                return v->number;
-            };
-            std::string message;
-            if (cmd == "set") {
-                const JsonValue* k = field("key");
-                if (!k || k->kind != JsonValue::Kind::String) throw HttpError(400, "set: \"key\" must be a string");
-                const double v = number("value");
-                const std::string line = "set " + k->text + " " + format_double(v);
-                message = wait(jobs.submit([&session, &flow_history, &state, line]() -> std::string {
-                    std::string reply;
-                    try {
-                        session.execute(line, reply);
-                        flow_history.clear();
-                        ++state.commands;
-                    } catch (const std::exception& e) {
-                        return std::string("!") + e.what();
-                    }
-                    return reply;
-                }));
-                if (!message.empty() && message[0] == '!') throw HttpError(400, message.substr(1));
-            } else if (cmd == "rate") {
-                const double v = number("value");
-                if (!(v >= 0 && v <= 1e9)) throw HttpError(400, "rate: collisions per second in [0, 1e9] (0: no cap)");
-                wait(jobs.submit([&rate_cap, &state, v] {
-                    rate_cap = v;
-                    ++state.commands;
-                }));
-                message = "rate cap " + format_double(v) + " collisions/s";
-            } else if (cmd == "run" || cmd == "pause") {
-                const bool r = cmd == "run";
-                wait(jobs.submit([&running, &state, r] {
-                    running = r;
-                    state.running = r;
-                    ++state.commands;
-                }));
-                message = r ? "running" : "paused";
-            } else if (cmd == "reset" || cmd == "save" || cmd == "frame") {
-                std::string file;
-                if (const JsonValue* f = field("file")) {
-                    if (f->kind != JsonValue::Kind::String || f->text.empty() ||
-                        f->text.find_first_of("/\\") != std::string::npos || f->text[0] == '.')
-                        throw HttpError(400, cmd + ": \"file\" must be a plain file name (it is written in the live folder)");
-                    file = f->text;
-                }
-                message = wait(jobs.submit([&session, &state, out, cmd, file]() -> std::string {
-                    const std::string stamp = std::to_string(session.event());
-                    std::string line = cmd;
-                    if (cmd == "save") line += " " + (out / (file.empty() ? "checkpoint-" + stamp + ".live" : file)).string();
-                    if (cmd == "frame") line += " " + (out / (file.empty() ? "frame-" + stamp + ".png" : file)).string();
-                    std::string reply;
-                    try {
-                        session.execute(line, reply);
-                        ++state.commands;
-                    } catch (const std::exception& e) {
-                        return std::string("!") + e.what();
-                    }
-                    return reply;
-                }));
-                if (!message.empty() && message[0] == '!') throw HttpError(400, message.substr(1));
-            } else if (cmd == "quit") {
-                wait(jobs.submit([&quit] { quit = true; }));
-                message = "stopping";
-            } else {
-                throw HttpError(400, "unknown command '" + cmd + "' (run, pause, set, rate, reset, save, frame, quit)");
-            }
-            while (!message.empty() && message.back() == '\n') message.pop_back();
-            res.set_content(json_reply(true, message), "application/json");
-        } catch (const HttpError& e) {
-            res.status = e.status;
-            res.set_content(json_reply(false, e.what()), "application/json");
-        }
-    });
-    svr.set_error_handler([](const httplib::Request&, httplib::Response& res) {
+    svr_.set_error_handler([](const httplib::Request&, httplib::Response& res) {
         if (res.body.empty() || res.status == 413) {  // 413: also when httplib stopped a chunked body first
             const std::string what = res.status == 404   ? "no such page (/, /frame.png, /api/stats, /api/progress, /api/command)"
                                      : res.status == 413 ? "request body too large (at most 4096 bytes)"
@@ -606,73 +534,232 @@ int serve_live(LiveSession& session, const std::string& address, const fs::path&
             res.set_content(json_reply(false, what), "application/json");
         }
     });
-    if (!svr.bind_to_port(host.c_str(), port)) {
-        std::cerr << "impulse: cannot listen on " << host << ":" << port << " (in use, or not an address of this machine)\n";
-        return 1;
-    }
-    if (listen_socket >= 0) ::listen(listen_socket, 128);
-    state.event = session.event();
-    std::thread server([&] {
-        lower_priority();
-        svr.listen_after_bind();
-    });
-    std::atomic<bool> watching{true};
-    std::thread watchdog([&] {
-        while (watching) {
-            watch.enforce(listen_socket);
-            std::this_thread::sleep_for(std::chrono::milliseconds(500));
-        }
-    });
-    // stop() does nothing until the server has started listening: wait for that first, so an
-    // early quit or signal cannot leave join() waiting for ever.
-    for (int k = 0; k < 5000 && !svr.is_running(); ++k) std::this_thread::sleep_for(std::chrono::milliseconds(1));
-    if (!quiet) std::cout << "impulse live: serving http://" << host << ":" << port << "/ (quit from the page, or Ctrl-C)" << std::endl;
+}
 
+void LiveServer::add_routes() {
+    svr_.Get("/", [](const httplib::Request&, httplib::Response& res) { res.set_content(kLivePage, "text/html; charset=utf-8"); });
+    svr_.Get("/frame.png", [this](const httplib::Request&, httplib::Response& res) { get_frame(res); });
+    // The engine's progress, from what the simulation thread publishes: never waits for it.
+    svr_.Get("/api/progress", [this](const httplib::Request&, httplib::Response& res) {
+        res.set_header("Cache-Control", "no-store");
+        res.set_content(json_line({{"event", state_.event.load()}, {"running", state_.running.load()}}),
+                        "application/json");
+    });
+    svr_.Get("/api/stats", [this](const httplib::Request&, httplib::Response& res) { get_stats(res); });
+    svr_.Post("/api/command", [this](const httplib::Request&, httplib::Response& res, const httplib::ContentReader& read) {
+        post_command(read, res);
+    });
+}
+
+void LiveServer::get_frame(httplib::Response& res) {
+    try {
+        LiveSession& session = session_;
+        const SharedReply::Ptr png = frame_reply_.get(jobs_, state_, [&session] {
+            return render::encode_png(session.frame_image());
+        }, std::chrono::seconds(20));
+        res.set_header("Cache-Control", "no-store");
+        res.set_content(png->body, "image/png");
+    } catch (const HttpError& e) {
+        fail_reply(res, e.status, e.what());
+    } catch (const std::exception& e) {
+        fail_reply(res, 500, e.what());
+    }
+}
+
+void LiveServer::get_stats(httplib::Response& res) {
+    try {
+        const SharedReply::Ptr j = stats_reply_.get(jobs_, state_, [this] {
+            Json s = session_.stats_json();  // then the server's own fields
+            nlohmann::ordered_json history = nlohmann::ordered_json::array();
+            for (const auto& [t, v] : flow_history_)
+                history.push_back({t, std::isfinite(v) ? nlohmann::ordered_json(v) : nlohmann::ordered_json(nullptr)});
+            s.add("running", running_).add("rate_cap", rate_cap_).add("flow_history", history);
+            return json_line(s.value());
+        }, std::chrono::seconds(20));
+        res.set_header("Cache-Control", "no-store");
+        res.set_content(j->body, "application/json");
+    } catch (const HttpError& e) {
+        fail_reply(res, e.status, e.what());
+    } catch (const std::exception& e) {
+        fail_reply(res, 500, e.what());
+    }
+}
+
+void LiveServer::post_command(const httplib::ContentReader& read, httplib::Response& res) {
+    try {
+        const CommandFields fields(read_body(read, res));
+        std::string message = command(fields);
+        while (!message.empty() && message.back() == '\n') message.pop_back();
+        res.set_content(json_reply(true, message), "application/json");
+    } catch (const HttpError& e) {
+        fail_reply(res, e.status, e.what());
+    }
+}
+
+// Runs one command (on the simulation thread, through a job) and returns its message.
+std::string LiveServer::command(const CommandFields& f) {
+    const std::string& cmd = f.command;
+    if (cmd == "set") {
+        const JsonValue* k = f.get("key");
+        if (!k || k->kind != JsonValue::Kind::String) throw HttpError(400, "set: \"key\" must be a string");
+        const std::string line = "set " + k->text + " " + format_double(f.number("value"));
+        return session_command([line] { return line; }, true);
+    }
+    if (cmd == "rate") {
+        const double v = f.number("value");
+        if (!(v >= 0 && v <= 1e9)) throw HttpError(400, "rate: collisions per second in [0, 1e9] (0: no cap)");
+        await_job(jobs_.submit([this, v] {
+            rate_cap_ = v;
+            ++state_.commands;
+        }));
+        return "rate cap " + format_double(v) + " collisions/s";
+    }
+    if (cmd == "run" || cmd == "pause") {
+        const bool r = cmd == "run";
+        await_job(jobs_.submit([this, r] {
+            running_ = r;
+            state_.running = r;
+            ++state_.commands;
+        }));
+        return r ? "running" : "paused";
+    }
+    if (cmd == "reset" || cmd == "save" || cmd == "frame") return file_command(f);
+    if (cmd == "quit") {
+        await_job(jobs_.submit([this] { quit_ = true; }));
+        return "stopping";
+    }
+    throw HttpError(400, "unknown command '" + cmd + "' (run, pause, set, rate, reset, save, frame, quit)");
+}
+
+// A line for the session's own command reader, made (by `make_line`, which captures by value)
+// and run on the simulation thread; what it refuses is a 400 with its message. A change of
+// parameter starts the flow history afresh.
+template <class MakeLine>
+std::string LiveServer::session_command(const MakeLine& make_line, bool clears_history) {
+    const std::string message = await_job(jobs_.submit([this, make_line, clears_history]() -> std::string {
+        std::string reply;
+        try {
+            session_.execute(make_line(), reply);
+            if (clears_history) flow_history_.clear();
+            ++state_.commands;
+        } catch (const std::exception& e) {
+            return std::string("!") + e.what();
+        }
+        return reply;
+    }));
+    if (!message.empty() && message[0] == '!') throw HttpError(400, message.substr(1));
+    return message;
+}
+
+// reset, save and frame; the last two write in the live folder, under the name given (a plain
+// file name) or one stamped with the event.
+std::string LiveServer::file_command(const CommandFields& f) {
+    const std::string& cmd = f.command;
+    std::string file;
+    if (const JsonValue* v = f.get("file")) {
+        if (v->kind != JsonValue::Kind::String || v->text.empty() || v->text.find_first_of("/\\") != std::string::npos ||
+            v->text[0] == '.')
+            throw HttpError(400, cmd + ": \"file\" must be a plain file name (it is written in the live folder)");
+        file = v->text;
+    }
+    // The name is made on the simulation thread, in the job that writes: the event it is stamped
+    // with is the one written.
+    return session_command([this, cmd, file] {
+        if (cmd == "reset") return cmd;
+        const std::string stamp = std::to_string(session_.event());
+        const std::string name = !file.empty() ? file : cmd == "save" ? "checkpoint-" + stamp + ".live" : "frame-" + stamp + ".png";
+        return cmd + " " + (out_ / name).string();
+    }, false);
+}
+
+// The simulation loop: jobs between chunks of 1000 collisions, the flow velocity sampled every
+// half second, and the rate cap held. Ends on quit, a signal, or an engine error (failure_).
+void LiveServer::simulate() {
     const auto t0 = std::chrono::steady_clock::now();
     auto last_sample = t0;
     std::int64_t done = 0;
     auto run_start = t0;
-    while (!quit && !interrupt_signal()) {
-        jobs.drain(running ? std::chrono::milliseconds(0) : std::chrono::milliseconds(50));
-        if (!running || quit) {
+    while (!quit_ && !interrupt_signal()) {
+        jobs_.drain(running_ ? std::chrono::milliseconds(0) : std::chrono::milliseconds(50));
+        if (!running_ || quit_) {
             done = 0;
             run_start = std::chrono::steady_clock::now();
             continue;
         }
         try {
-            session.step(1000);
+            session_.step(1000);
         } catch (const std::exception& e) {
-            failure = e.what();
+            failure_ = e.what();
             break;
         }
         done += 1000;
-        state.event = session.event();
+        state_.event = session_.event();
         const auto now = std::chrono::steady_clock::now();
         if (now - last_sample > std::chrono::milliseconds(500)) {
-            flow_history.emplace_back(session.time(), session.flow_velocity());
-            if (flow_history.size() > 600) flow_history.erase(flow_history.begin());
+            flow_history_.emplace_back(session_.time(), session_.flow_velocity());
+            if (flow_history_.size() > 600) flow_history_.erase(flow_history_.begin());
             last_sample = now;
         }
-        if (rate_cap > 0) {  // hold back to the cap, a little at a time so jobs stay responsive
-            const auto due = run_start + std::chrono::duration<double>(static_cast<double>(done) / rate_cap);
-            while (std::chrono::steady_clock::now() < due && !quit && !interrupt_signal())
-                jobs.drain(std::chrono::milliseconds(5));
+        if (rate_cap_ > 0) {  // hold back to the cap, a little at a time so jobs stay responsive
+            const auto due = run_start + std::chrono::duration<double>(static_cast<double>(done) / rate_cap_);
+            while (std::chrono::steady_clock::now() < due && !quit_ && !interrupt_signal())
+                jobs_.drain(std::chrono::milliseconds(5));
         }
     }
-    jobs.close();  // handlers still waiting get 503 at once; nothing queued runs any more
-    frame_reply.close();
-    stats_reply.close();
-    svr.stop();
+}
+
+int LiveServer::serve(const std::string& host, int port, bool quiet) {
+    configure();
+    add_routes();
+    if (!svr_.bind_to_port(host.c_str(), port)) {
+        std::cerr << "impulse: cannot listen on " << host << ":" << port << " (in use, or not an address of this machine)\n";
+        return 1;
+    }
+    if (listen_socket_ >= 0) ::listen(listen_socket_, 128);
+    state_.event = session_.event();
+    std::thread server([this] {
+        lower_priority();
+        svr_.listen_after_bind();
+    });
+    std::atomic<bool> watching{true};
+    std::thread watchdog([this, &watching] {
+        while (watching) {
+            watch_.enforce(listen_socket_);
+            std::this_thread::sleep_for(std::chrono::milliseconds(500));
+        }
+    });
+    // stop() does nothing until the server has started listening: wait for that first, so an
+    // early quit or signal cannot leave join() waiting for ever.
+    for (int k = 0; k < 5000 && !svr_.is_running(); ++k) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    if (!quiet) std::cout << "impulse live: serving http://" << host << ":" << port << "/ (quit from the page, or Ctrl-C)" << std::endl;
+    simulate();
+    jobs_.close();  // handlers still waiting get 503 at once; nothing queued runs any more
+    frame_reply_.close();
+    stats_reply_.close();
+    svr_.stop();
     server.join();
     watching = false;
     watchdog.join();
-    if (!failure.empty()) {
-        std::cerr << "impulse: " << failure << "\n";
+    if (!failure_.empty()) {
+        std::cerr << "impulse: " << failure_ << "\n";
         return 1;
     }
-    if (!quiet) std::cout << "impulse live: stopped at event " << session.event() << std::endl;
+    if (!quiet) std::cout << "impulse live: stopped at event " << session_.event() << std::endl;
     // Stopped by a signal: the shell's convention, as `run` does (130 for SIGINT, 143 for SIGTERM).
     return interrupt_signal() ? 128 + interrupt_signal() : 0;
+}
+
+}  // namespace
+
+int serve_live(LiveSession& session, const std::string& address, const fs::path& out, bool quiet) {
+    std::string host;
+    int port = 0;
+    if (auto err = parse_serve_address(address, host, port); !err.empty()) {
+        std::cerr << "impulse: " << err << "\n";
+        return 2;
+    }
+    LiveServer server(session, out);
+    return server.serve(host, port, quiet);
 }
 
 }  // namespace impulse::cli
