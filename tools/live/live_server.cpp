@@ -478,6 +478,8 @@ public:
 private:
     void configure();
     void add_routes();
+    template <class Make>
+    void shared_answer(SharedReply& reply, const Make& make, const char* type, httplib::Response& res);
     void get_frame(httplib::Response& res);
     void get_stats(httplib::Response& res);
     void post_command(const httplib::ContentReader& read, httplib::Response& res);
@@ -551,14 +553,14 @@ void LiveServer::add_routes() {
     });
 }
 
-void LiveServer::get_frame(httplib::Response& res) {
+// Answers from a shared reply (the frame or the statistics), made by `make` on the simulation
+// thread when a new one is due.
+template <class Make>
+void LiveServer::shared_answer(SharedReply& reply, const Make& make, const char* type, httplib::Response& res) {
     try {
-        LiveSession& session = session_;
-        const SharedReply::Ptr png = frame_reply_.get(jobs_, state_, [&session] {
-            return render::encode_png(session.frame_image());
-        }, std::chrono::seconds(20));
+        const SharedReply::Ptr made = reply.get(jobs_, state_, make, std::chrono::seconds(20));
         res.set_header("Cache-Control", "no-store");
-        res.set_content(png->body, "image/png");
+        res.set_content(made->body, type);
     } catch (const HttpError& e) {
         fail_reply(res, e.status, e.what());
     } catch (const std::exception& e) {
@@ -566,23 +568,19 @@ void LiveServer::get_frame(httplib::Response& res) {
     }
 }
 
+void LiveServer::get_frame(httplib::Response& res) {
+    shared_answer(frame_reply_, [this] { return render::encode_png(session_.frame_image()); }, "image/png", res);
+}
+
 void LiveServer::get_stats(httplib::Response& res) {
-    try {
-        const SharedReply::Ptr j = stats_reply_.get(jobs_, state_, [this] {
-            Json s = session_.stats_json();  // then the server's own fields
-            nlohmann::ordered_json history = nlohmann::ordered_json::array();
-            for (const auto& [t, v] : flow_history_)
-                history.push_back({t, std::isfinite(v) ? nlohmann::ordered_json(v) : nlohmann::ordered_json(nullptr)});
-            s.add("running", running_).add("rate_cap", rate_cap_).add("flow_history", history);
-            return json_line(s.value());
-        }, std::chrono::seconds(20));
-        res.set_header("Cache-Control", "no-store");
-        res.set_content(j->body, "application/json");
-    } catch (const HttpError& e) {
-        fail_reply(res, e.status, e.what());
-    } catch (const std::exception& e) {
-        fail_reply(res, 500, e.what());
-    }
+    shared_answer(stats_reply_, [this] {
+        Json s = session_.stats_json();  // then the server's own fields
+        nlohmann::ordered_json history = nlohmann::ordered_json::array();
+        for (const auto& [t, v] : flow_history_)
+            history.push_back({t, std::isfinite(v) ? nlohmann::ordered_json(v) : nlohmann::ordered_json(nullptr)});
+        s.add("running", running_).add("rate_cap", rate_cap_).add("flow_history", history);
+        return json_line(s.value());
+    }, "application/json", res);
 }
 
 void LiveServer::post_command(const httplib::ContentReader& read, httplib::Response& res) {
