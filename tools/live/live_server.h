@@ -6,7 +6,8 @@
 //   GET  /frame.png        the current state, drawn when asked (no viewer: no rendering)
 //   GET  /api/stats        {"running", "rate_cap", "event", "time", parameters, flow_velocity,
 //                           mean_impulse, ratio_peak_min, s_max, frequent_fraction, "p_i": [...],
-//                           "flow_history": [[time, v_f], ...]}
+//                           "steerable": [{"key", "value", "unit", "help"}, ...] (the page's
+//                           controls), "flow_history": [[time, v_f], ...]}
 //   POST /api/command      {"command": "run" | "pause" | "set" | "rate" | "reset" | "save" |
 //                           "frame" | "quit", "key": ..., "value": ..., "file": ...}
 //                          -> {"ok": true, "message": ...}, or 4xx {"ok": false, "error": ...}

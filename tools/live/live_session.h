@@ -188,6 +188,15 @@ public:
             p_i.push_back(std::isfinite(x) ? nlohmann::ordered_json(x) : nlohmann::ordered_json(nullptr));
         }
         j.add("p_i", p_i);
+        // What `set` takes, with its value now and its unit and help from the scene-key table:
+        // the page makes its controls from this list.
+        nlohmann::ordered_json steerable = nlohmann::ordered_json::array();
+        for (const std::string& key : kSteerableKeys) {
+            const SceneKey* k = find_scene_key(key);
+            if (!k) continue;
+            steerable.push_back({{"key", key}, {"value", std::stod(k->get(s))}, {"unit", k->unit}, {"help", k->help}});
+        }
+        j.add("steerable", steerable);
         return j;
     }
     // A one-line progress of `run N` on stderr, redrawn in place (a terminal session, not -q).
