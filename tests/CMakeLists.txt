@@ -49,8 +49,7 @@ set_tests_properties("readers: ASE reads trajectory.xyz and VTK reads the trajec
     PROPERTIES LABELS readers TIMEOUT 600 SKIP_RETURN_CODE 77 ENVIRONMENT "${IMPULSE_TEST_ENV}")
 
 # The browser view: its JSON API over loopback (curl), and headless Chromium driving the page
-# (Debian's chromium; the test installs it when missing). Label browser; CI runs it in the
-# release build.
+# (below). Label browser; CI runs it in the release build.
 add_test(NAME "cli: live --serve API: every command, every bad request a 4xx, two clients, quit and SIGINT"
     COMMAND bash ${PROJECT_SOURCE_DIR}/tests/browser/test_api.sh $<TARGET_FILE:impulse>)
 set_tests_properties("cli: live --serve API: every command, every bad request a 4xx, two clients, quit and SIGINT"
@@ -70,9 +69,12 @@ add_test(NAME "load: live --serve with 16 idle sockets and 50 polling clients: s
     COMMAND bash ${PROJECT_SOURCE_DIR}/tests/browser/test_load.sh $<TARGET_FILE:impulse> $<TARGET_FILE:live_load>)
 set_tests_properties("load: live --serve with 16 idle sockets and 50 polling clients: stats p95 < 0.5 s, engine at half its rate or more"
     PROPERTIES LABELS load TIMEOUT 120 RUN_SERIAL TRUE ENVIRONMENT "${IMPULSE_TEST_ENV}")
-add_test(NAME "browser: headless Chromium changes the opening through the page, the API and the frame agree"
-    COMMAND bash ${PROJECT_SOURCE_DIR}/tests/browser/test_browser.sh $<TARGET_FILE:impulse>)
-set_tests_properties("browser: headless Chromium changes the opening through the page, the API and the frame agree"
+# The page by real input: typing, Enter and clicks in headless Chromium (Debian's) under
+# playwright-core (npm, cached in the build folder; it downloads no browser), each step checked
+# against /api/stats. The test installs chromium, nodejs and npm when missing (root or sudo).
+add_test(NAME "browser: real input in the page (type, refuse, pause/run, save, stop), each step checked against the API"
+    COMMAND bash ${PROJECT_SOURCE_DIR}/tests/browser/test_page.sh $<TARGET_FILE:impulse> ${CMAKE_BINARY_DIR}/playwright)
+set_tests_properties("browser: real input in the page (type, refuse, pause/run, save, stop), each step checked against the API"
     PROPERTIES LABELS browser TIMEOUT 600 RUN_SERIAL TRUE SKIP_RETURN_CODE 77 ENVIRONMENT "${IMPULSE_TEST_ENV}")
 
 # The layering on the sources: engine/ includes only the standard library, Eigen and its own
