@@ -598,7 +598,8 @@ TEST_CASE("hostile scene paths and values: refused in one short line before anyt
 
 TEST_CASE("a sweep over seeds writes sweep_seeds.csv: the mean and the standard error between seeds", "[cli]") {
     const fs::path out = scratch("sweep-seeds");
-    REQUIRE(impulse("sweep --vary hopper.opening=9,12 --vary run.seed=1,2,3 --set run.events=60000 "
+    // 120000 collisions: 110 measured windows, enough for each run's stationarity check (100).
+    REQUIRE(impulse("sweep --vary hopper.opening=9,12 --vary run.seed=1,2,3 --set run.events=120000 "
                     "--set run.discard=10000 --set run.discard_replacements=0 --set output.movie=false "
                     "--set output.plots=false -q --jobs 2 --out " + out.string()).code == 0);
     const Columns runs = read_csv(out / "sweep.csv");
@@ -607,6 +608,14 @@ TEST_CASE("a sweep over seeds writes sweep_seeds.csv: the mean and the standard 
     CHECK(seeds.count("run.seed") == 0);
     for (std::size_t g = 0; g < 2; ++g) {
         CHECK(seeds.at("seeds")[g] == 3);
+        // How many of the group passed their own stationarity check, from sweep.csv's 1 / 0.
+        double passed = 0;
+        for (std::size_t k = 0; k < runs.at("hopper.opening").size(); ++k)
+            if (runs.at("hopper.opening")[k] == seeds.at("hopper.opening")[g]) {
+                CHECK((runs.at("stationary")[k] == 0 || runs.at("stationary")[k] == 1));
+                passed += runs.at("stationary")[k];
+            }
+        CHECK(seeds.at("stationary")[g] == passed);
         // The same numbers from sweep.csv's rows, computed here.
         for (const std::string q : {"flow_velocity", "ratio_peak_min", "s_max", "mean_impulse"}) {
             std::vector<double> x, e;

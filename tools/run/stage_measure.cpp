@@ -113,8 +113,9 @@ void write_measurements(const MeasureResults& m, const SceneDef& scene,
 
 // The run's own stationarity check: first against second half of the measured run for v_f, <I>,
 // the ratio and S_max, each half with its own blocked error. |z| above kStationarityZ for any of
-// them marks the run as not stationary: a transient was measured. With four quantities at
-// |z| < 3, a stationary run raises a false alarm about once in a hundred runs.
+// them marks the run as not stationary: a transient, or a slow episode, was measured. With exact
+// errors about 1 run in 100 would be flagged; measured over 32 seeds of 2e6 collisions it is 2
+// at 14.5 d and 5 at 9 d (docs/statistics.md, "Every run tests its own stationarity").
 constexpr double kStationarityZ = 3.0;
 constexpr std::int64_t kStationarityWindows = 100;
 

@@ -50,7 +50,7 @@ bool completed(const fs::path& dir) {
 const std::vector<std::string> kSweepColumns = {
     "flow_velocity", "flow_velocity_error", "discharge_rate", "mean_impulse", "ratio_peak_min",
     "ratio_error",   "s_max",               "s_max_error",    "frequent_fraction",
-    "cluster_aspect", "regularised_fraction", "events",        "events_per_second"};
+    "cluster_aspect", "regularised_fraction", "stationary", "events", "events_per_second"};  // wall-clock last
 
 namespace {
 
@@ -78,7 +78,7 @@ void write_seed_replicas(const fs::path& dir, const std::vector<Vary>& vary, con
     std::string csv;
     for (std::size_t k = 0; k < vary.size(); ++k)
         if (k != seed_col) csv += vary[k].key + ",";
-    csv += "seeds";
+    csv += "seeds,stationary";
     for (const auto& [name, err] : q) csv += "," + name + "," + name + "_error" + (err.empty() ? "" : "," + name + "_chi2_dof");
     csv += "\n";
     std::vector<bool> done(rows.size(), false);
@@ -96,6 +96,9 @@ void write_seed_replicas(const fs::path& dir, const std::vector<Vary>& vary, con
         for (std::size_t k = 0; k < vary.size(); ++k)
             if (k != seed_col) csv += rows[a][k] + ",";
         csv += std::to_string(group.size());
+        int stationary = 0;  // runs of the group that passed their own stationarity check
+        for (std::size_t g : group) stationary += rows[g][column("stationary")] == "1";
+        csv += "," + std::to_string(stationary);
         for (const auto& [name, err] : q) {
             std::vector<double> x, e;
             for (std::size_t g : group) {
@@ -159,7 +162,11 @@ int merge(const fs::path& dir, bool quiet) {
         const std::string s = slurp(d / "summary.json");
         std::vector<std::string> row;
         for (const auto& set : p.sets) row.push_back(set.substr(set.find('=') + 1));
-        for (const auto& c : kSweepColumns) row.push_back(summary_field(s, c));
+        for (const auto& c : kSweepColumns) {
+            std::string v = summary_field(s, c);
+            if (c == "stationary") v = v == "true" ? "1" : v == "false" ? "0" : "";  // a number column, like the rest
+            row.push_back(std::move(v));
+        }
         for (std::size_t k = 0; k < row.size(); ++k) csv += row[k] + (k + 1 < row.size() ? "," : "\n");
         rows.push_back(std::move(row));
     }
