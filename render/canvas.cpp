@@ -163,7 +163,7 @@ void Canvas::rect(float x0, float y0, float x1, float y1, Rgba colour) {
 }
 
 float Canvas::text_width(const std::string& utf8, float size_px) {
-    if (!font_) font_ = std::make_unique<Font>();
+    font();
     const int size = static_cast<int>(std::lround(size_px));
     const auto cps = decode_utf8(utf8);
     float w = 0;
@@ -176,10 +176,29 @@ float Canvas::text_width(const std::string& utf8, float size_px) {
 
 float Canvas::text(const std::string& utf8, P2 anchor, float size_px, Rgba colour, Align h, Align v,
                    float angle_deg) {
+    return text(std::vector<TextSpan>{{utf8, size_px, 0}}, anchor, size_px, colour, h, v, angle_deg);
+}
+
+float Canvas::text_width(const std::vector<TextSpan>& spans) {
+    float w = 0;
+    for (const auto& s : spans) w += text_width(s.utf8, s.size_px);
+    return w;
+}
+
+Font& Canvas::font() {
     if (!font_) font_ = std::make_unique<Font>();
-    const int size = static_cast<int>(std::lround(size_px));
-    const float width = text_width(utf8, size_px);
-    const float asc = font_->ascender(size), desc = font_->descender(size);
+    return *font_;
+}
+
+float Canvas::font_ascender(float size_px) { return font().ascender(static_cast<int>(std::lround(size_px))); }
+float Canvas::font_descender(float size_px) { return font().descender(static_cast<int>(std::lround(size_px))); }
+const std::string& Canvas::font_family() { return font().family(); }
+
+float Canvas::text(const std::vector<TextSpan>& spans, P2 anchor, float size_px, Rgba colour, Align h, Align v,
+                   float angle_deg) {
+    const int main_size = static_cast<int>(std::lround(size_px));
+    const float width = text_width(spans);
+    const float asc = font().ascender(main_size), desc = font().descender(main_size);
     // Text-local frame: x along the baseline, y down; the anchor's offset from the pen origin.
     const float ox = h == Align::Start ? 0.0f : h == Align::Centre ? -0.5f * width : -width;
     const float oy = v == Align::Start ? asc : v == Align::Centre ? 0.5f * (asc - desc) : -desc;
@@ -190,32 +209,35 @@ float Canvas::text(const std::string& utf8, P2 anchor, float size_px, Rgba colou
     auto place = [&](float x, float y) {  // text-local -> pixels, rotated counter-clockwise
         return P2{ax + x * ca + y * sa, ay - x * sa + y * ca};
     };
-    const auto cps = decode_utf8(utf8);
     float pen = std::round(ox);
-    const float base = std::round(oy);
     std::uint8_t col[4];
     copy_colour(col, colour);
     auto& glyphs = current().glyphs;
-    for (std::size_t k = 0; k < cps.size(); ++k) {
-        if (k > 0) pen += font_->kerning(cps[k - 1], cps[k], size);
-        const Glyph& g = font_->glyph(cps[k], size);
-        if (g.width > 0 && g.height > 0) {
-            const float x0 = std::round(pen) + static_cast<float>(g.left);
-            const float y0 = base - static_cast<float>(g.top);
-            const float x1 = x0 + static_cast<float>(g.width), y1 = y0 + static_cast<float>(g.height);
-            const P2 p00 = place(x0, y0), p10 = place(x1, y0), p01 = place(x0, y1), p11 = place(x1, y1);
-            auto vertex = [&](P2 p, float u, float vv) {
-                GlyphVertex gv{p.x, p.y, u, vv, {col[0], col[1], col[2], col[3]}};
-                glyphs.push_back(gv);
-            };
-            vertex(p00, g.u0, g.v0);
-            vertex(p10, g.u1, g.v0);
-            vertex(p01, g.u0, g.v1);
-            vertex(p10, g.u1, g.v0);
-            vertex(p11, g.u1, g.v1);
-            vertex(p01, g.u0, g.v1);
+    for (const auto& span : spans) {
+        const int size = static_cast<int>(std::lround(span.size_px));
+        const float base = std::round(oy) + std::round(span.rise_px);
+        const auto cps = decode_utf8(span.utf8);
+        for (std::size_t k = 0; k < cps.size(); ++k) {
+            if (k > 0) pen += font_->kerning(cps[k - 1], cps[k], size);
+            const Glyph& g = font_->glyph(cps[k], size);
+            if (g.width > 0 && g.height > 0) {
+                const float x0 = std::round(pen) + static_cast<float>(g.left);
+                const float y0 = base - static_cast<float>(g.top);
+                const float x1 = x0 + static_cast<float>(g.width), y1 = y0 + static_cast<float>(g.height);
+                const P2 p00 = place(x0, y0), p10 = place(x1, y0), p01 = place(x0, y1), p11 = place(x1, y1);
+                auto vertex = [&](P2 p, float u, float vv) {
+                    GlyphVertex gv{p.x, p.y, u, vv, {col[0], col[1], col[2], col[3]}};
+                    glyphs.push_back(gv);
+                };
+                vertex(p00, g.u0, g.v0);
+                vertex(p10, g.u1, g.v0);
+                vertex(p01, g.u0, g.v1);
+                vertex(p10, g.u1, g.v0);
+                vertex(p11, g.u1, g.v1);
+                vertex(p01, g.u0, g.v1);
+            }
+            pen += g.advance;
         }
-        pen += g.advance;
     }
     return width;
 }

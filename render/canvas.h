@@ -28,6 +28,14 @@ struct P2 {
     float x = 0, y = 0;
 };
 
+// A piece of a label with its own size and baseline (down positive, pixels): subscripts and
+// superscripts are pieces smaller and shifted.
+struct TextSpan {
+    std::string utf8;
+    float size_px = 0;
+    float rise_px = 0;
+};
+
 class Font;
 
 class Canvas {
@@ -50,6 +58,15 @@ public:
     float text(const std::string& utf8, P2 anchor, float size_px, Rgba colour,
                Align h = Align::Start, Align v = Align::Start, float angle_deg = 0);
     float text_width(const std::string& utf8, float size_px);
+    // The same for a label of several pieces set one after another; vertical alignment is by the
+    // font's ascender and descender at `size_px` (the label's main size).
+    float text(const std::vector<TextSpan>& spans, P2 anchor, float size_px, Rgba colour,
+               Align h = Align::Start, Align v = Align::Start, float angle_deg = 0);
+    float text_width(const std::vector<TextSpan>& spans);
+    // Metrics of the font the text is drawn in (sizes rounded to whole pixels, as drawn).
+    float font_ascender(float size_px);
+    float font_descender(float size_px);
+    const std::string& font_family();
 
     // Draws the batches in order: disks, then segments, then text (text stays readable over
     // curves); `layer()` closes a layer so later primitives draw over earlier ones.
@@ -63,6 +80,7 @@ public:
     }
 
 private:
+    Font& font();  // loaded on first use
     struct Gl;
     std::unique_ptr<Gl> gl_;
     std::unique_ptr<Font> font_;

@@ -28,6 +28,7 @@ Font::Font() {
         if (std::filesystem::exists(c) && FT_New_Face(lib, c.c_str(), 0, &face) == 0) {
             face_ = face;
             path_ = c;
+            family_ = face->family_name ? face->family_name : "sans-serif";
             break;
         }
         tried += (tried.empty() ? "" : ", ") + c;

@@ -32,12 +32,15 @@ public:
     float descender(int size_px);  // pixels below the baseline (positive)
     unsigned texture() const { return texture_; }
     const std::string& path() const { return path_; }
+    // The face's family name ("DejaVu Sans"): what an SVG names for the same text.
+    const std::string& family() const { return family_; }
 
 private:
     void set_size(int size_px);
     void* library_ = nullptr;  // FT_Library
     void* face_ = nullptr;     // FT_Face
     std::string path_;
+    std::string family_;
     int size_ = 0;
     unsigned texture_ = 0;
     static constexpr int kAtlas = 1024;
