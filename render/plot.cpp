@@ -3,10 +3,18 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <sstream>
 
 namespace impulse::render {
 
 namespace {
+
+std::vector<TextSpan> spans(const std::vector<TextRun>& runs, float size) {
+    std::vector<TextSpan> out;
+    out.reserve(runs.size());
+    for (const auto& r : runs) out.push_back({r.text, run_size(r, size), run_rise(r, size)});
+    return out;
+}
 
 constexpr Rgba kInk{30, 30, 30, 255};
 constexpr Rgba kGrid{225, 225, 225, 255};
@@ -83,7 +91,80 @@ bool clip(P2& a, P2& b, float x0, float y0, float x1, float y1) {
     return true;
 }
 
-void draw_into(Canvas& c, PlotSpec spec, float X0, float Y0, float X1, float Y1, float f, bool inset) {
+// Collects the layout's primitives; text is measured with the canvas's font as it is added.
+class Out {
+public:
+    Out(Canvas& c, PlotDrawing& d) : c_(c), d_(d) {}
+    void layer() { d_.items.emplace_back(DrawLayer{}); }
+    void segment(Role role, P2 a, P2 b, float width, Rgba colour, bool round_caps = true) {
+        d_.items.emplace_back(DrawLine{role, {a, b}, width, colour, round_caps});
+    }
+    void line(DrawLine l) {
+        if (l.points.size() >= 2) d_.items.emplace_back(std::move(l));
+    }
+    void rect(Role role, float x0, float y0, float x1, float y1, Rgba colour) {
+        d_.items.emplace_back(DrawRect{role, x0, y0, x1, y1, colour});
+    }
+    void disk(Role role, P2 centre, float radius, Rgba fill, Rgba edge, float edge_width) {
+        d_.items.emplace_back(DrawDisk{role, centre, radius, fill, edge, edge_width});
+    }
+    float text_width(const std::string& label, float size) { return c_.text_width(spans(text_runs(label), size)); }
+    float text(Role role, const std::string& label, P2 anchor, float size, Rgba colour, Align h, Align v,
+               float angle = 0) {
+        if (label.empty()) return 0;
+        DrawText t{role, label, text_runs(label), anchor, size, colour, h, v, angle};
+        t.width = c_.text_width(spans(t.runs, size));
+        t.ascent = c_.font_ascender(size);
+        t.descent = c_.font_descender(size);
+        const float w = t.width;
+        d_.items.emplace_back(std::move(t));
+        return w;
+    }
+
+private:
+    Canvas& c_;
+    PlotDrawing& d_;
+};
+
+// A series' curve as polylines inside the plot rectangle: a polyline ends where a point is
+// unusable or the curve leaves the rectangle; each starts at its distance along the whole curve,
+// so dashes run on across the gaps.
+void curve(Out& o, const Series& s, const PlotSpec& spec, const Mapping& mx, const Mapping& my, float f,
+           float left, float top, float right, float bottom) {
+    DrawLine cur{Role::Curve, {}, s.width * f, s.colour, !s.dashed, s.dashed ? 10 * f : 0.0f};
+    auto flush = [&] {
+        o.line(cur);
+        cur.points.clear();
+    };
+    float run = 0;  // distance along the curve, for dashes
+    for (std::size_t k = 1; k < s.x.size() && k < s.y.size(); ++k) {
+        if (!usable(s.x[k - 1], spec.x.log) || !usable(s.y[k - 1], spec.y.log) || !usable(s.x[k], spec.x.log) ||
+            !usable(s.y[k], spec.y.log)) {
+            flush();
+            continue;
+        }
+        const P2 a0{mx(s.x[k - 1]), my(s.y[k - 1])}, b0{mx(s.x[k]), my(s.y[k])};
+        P2 a = a0, b = b0;
+        const float len = std::hypot(b0.x - a0.x, b0.y - a0.y);
+        if (!clip(a, b, left, top, right, bottom)) {
+            flush();
+            run += len;
+            continue;
+        }
+        const bool cut_start = a.x != a0.x || a.y != a0.y, cut_end = b.x != b0.x || b.y != b0.y;
+        if (cur.points.empty() || cut_start) {
+            flush();
+            cur.dash_offset = run + std::hypot(a.x - a0.x, a.y - a0.y);
+            cur.points.push_back(a);
+        }
+        cur.points.push_back(b);
+        run += len;
+        if (cut_end) flush();
+    }
+    flush();
+}
+
+void draw_into(Out& c, PlotSpec spec, float X0, float Y0, float X1, float Y1, float f, bool inset) {
     auto_range(spec.x, spec.series, true);
     auto_range(spec.y, spec.series, false);
     const float tick_font = 16 * f, title_font = 19 * f;
@@ -91,10 +172,11 @@ void draw_into(Canvas& c, PlotSpec spec, float X0, float Y0, float X1, float Y1,
     const float top = Y0 + (spec.title.empty() ? 16 : 46) * f, bottom = Y1 - (inset ? 46 : 72) * f;
     if (inset) {
         c.layer();
-        c.rect(X0, Y0, X1, Y1, kWhite);
+        c.rect(Role::Background, X0, Y0, X1, Y1, kWhite);
     }
     if (!spec.title.empty())
-        c.text(spec.title, {0.5f * (left + right), Y0 + 12 * f}, 20 * f, kInk, Align::Centre, Align::Start);
+        c.text(Role::Title, spec.title, {0.5f * (left + right), Y0 + 12 * f}, 20 * f, kInk, Align::Centre,
+               Align::Start);
     const Mapping mx{spec.x.lo, spec.x.hi, spec.x.log, left, right};
     const Mapping my{spec.y.lo, spec.y.hi, spec.y.log, bottom, top};
 
@@ -110,29 +192,30 @@ void draw_into(Canvas& c, PlotSpec spec, float X0, float Y0, float X1, float Y1,
     for (double v : xt) {
         if (!in_range(spec.x, v)) continue;
         const float px = mx(v);
-        c.segment({px, top}, {px, bottom}, line, kGrid, false);
+        c.segment(Role::Grid, {px, top}, {px, bottom}, line, kGrid, false);
     }
     for (double v : yt) {
         if (!in_range(spec.y, v)) continue;
         const float py = my(v);
-        c.segment({left, py}, {right, py}, line, kGrid, false);
+        c.segment(Role::Grid, {left, py}, {right, py}, line, kGrid, false);
     }
     c.layer();
     for (double v : xt) {
         if (!in_range(spec.x, v)) continue;
         const float px = mx(v);
-        c.segment({px, bottom}, {px, bottom - major}, line, kInk, false);
-        c.segment({px, top}, {px, top + major}, line, kInk, false);
-        c.text(tick_label(v, xs, spec.x.log), {px, bottom + 6 * f}, tick_font, kInk, Align::Centre, Align::Start);
+        c.segment(Role::Tick, {px, bottom}, {px, bottom - major}, line, kInk, false);
+        c.segment(Role::Tick, {px, top}, {px, top + major}, line, kInk, false);
+        c.text(Role::TickLabelX, tick_label(v, xs, spec.x.log), {px, bottom + 6 * f}, tick_font, kInk,
+               Align::Centre, Align::Start);
     }
     float widest = 0;
     for (double v : yt) {
         if (!in_range(spec.y, v)) continue;
         const float py = my(v);
-        c.segment({left, py}, {left + major, py}, line, kInk, false);
-        c.segment({right, py}, {right - major, py}, line, kInk, false);
-        widest = std::max(widest, c.text(tick_label(v, ys, spec.y.log), {left - 6 * f, py}, tick_font, kInk,
-                                         Align::End, Align::Centre));
+        c.segment(Role::Tick, {left, py}, {left + major, py}, line, kInk, false);
+        c.segment(Role::Tick, {right, py}, {right - major, py}, line, kInk, false);
+        widest = std::max(widest, c.text(Role::TickLabelY, tick_label(v, ys, spec.y.log), {left - 6 * f, py},
+                                         tick_font, kInk, Align::End, Align::Centre));
     }
     auto minor_ticks = [&](const Axis& a, bool is_x) {
         if (!a.log) return;
@@ -142,59 +225,29 @@ void draw_into(Canvas& c, PlotSpec spec, float X0, float Y0, float X1, float Y1,
                 if (v <= a.lo || v >= a.hi) continue;
                 if (is_x) {
                     const float px = mx(v);
-                    c.segment({px, bottom}, {px, bottom - minor}, line, kInk, false);
+                    c.segment(Role::Tick, {px, bottom}, {px, bottom - minor}, line, kInk, false);
                 } else {
                     const float py = my(v);
-                    c.segment({left, py}, {left + minor, py}, line, kInk, false);
+                    c.segment(Role::Tick, {left, py}, {left + minor, py}, line, kInk, false);
                 }
             }
     };
     minor_ticks(spec.x, true);
     minor_ticks(spec.y, false);
-    c.segment({left, top}, {right, top}, line, kInk, false);
-    c.segment({left, bottom}, {right, bottom}, line, kInk, false);
-    c.segment({left, top}, {left, bottom}, line, kInk, false);
-    c.segment({right, top}, {right, bottom}, line, kInk, false);
-    c.text(spec.x.title, {0.5f * (left + right), bottom + (inset ? 24 : 32) * f}, title_font, kInk,
-           Align::Centre, Align::Start);
-    c.text(spec.y.title, {left - widest - 14 * f, 0.5f * (top + bottom)}, title_font, kInk, Align::Centre,
-           Align::End, 90);
+    c.segment(Role::Frame, {left, top}, {right, top}, line, kInk, false);
+    c.segment(Role::Frame, {left, bottom}, {right, bottom}, line, kInk, false);
+    c.segment(Role::Frame, {left, top}, {left, bottom}, line, kInk, false);
+    c.segment(Role::Frame, {right, top}, {right, bottom}, line, kInk, false);
+    c.text(Role::AxisTitle, spec.x.title, {0.5f * (left + right), bottom + (inset ? 24 : 32) * f}, title_font,
+           kInk, Align::Centre, Align::Start);
+    c.text(Role::AxisTitle, spec.y.title, {left - widest - 14 * f, 0.5f * (top + bottom)}, title_font, kInk,
+           Align::Centre, Align::End, 90);
 
     // Curves, then markers and error bars over them.
     c.layer();
     auto point = [&](double x, double y) { return P2{mx(x), my(y)}; };
-    for (const auto& s : spec.series) {
-        if (!s.line) continue;
-        const float w = s.width * f;
-        const float dash = 10 * f;
-        float run = 0;  // distance along the curve, for dashes
-        for (std::size_t k = 1; k < s.x.size() && k < s.y.size(); ++k) {
-            if (!usable(s.x[k - 1], spec.x.log) || !usable(s.y[k - 1], spec.y.log) ||
-                !usable(s.x[k], spec.x.log) || !usable(s.y[k], spec.y.log))
-                continue;
-            P2 a = point(s.x[k - 1], s.y[k - 1]), b = point(s.x[k], s.y[k]);
-            const float len = std::hypot(b.x - a.x, b.y - a.y);
-            if (!clip(a, b, left, top, right, bottom)) {
-                run += len;
-                continue;
-            }
-            if (!s.dashed) {
-                c.segment(a, b, w, s.colour);
-                continue;
-            }
-            const float l = std::hypot(b.x - a.x, b.y - a.y);
-            for (float u = 0; u < l;) {
-                const float phase = std::fmod(run + u, 2 * dash);
-                const float piece = std::min(l - u, (phase < dash ? dash : 2 * dash) - phase);
-                if (phase < dash && l > 0)
-                    c.segment({a.x + (b.x - a.x) * u / l, a.y + (b.y - a.y) * u / l},
-                              {a.x + (b.x - a.x) * (u + piece) / l, a.y + (b.y - a.y) * (u + piece) / l}, w,
-                              s.colour, false);
-                u += std::max(piece, 1e-3f);
-            }
-            run += len;
-        }
-    }
+    for (const auto& s : spec.series)
+        if (s.line) curve(c, s, spec, mx, my, f, left, top, right, bottom);
     c.layer();
     for (const auto& s : spec.series) {
         for (std::size_t k = 0; k < s.x.size() && k < s.y.size(); ++k) {
@@ -206,12 +259,12 @@ void draw_into(Canvas& c, PlotSpec spec, float X0, float Y0, float X1, float Y1,
                 if (spec.y.log && lo <= 0) lo = spec.y.lo;
                 P2 a = point(s.x[k], lo), b = point(s.x[k], s.y[k] + s.y_error[k]);
                 if (clip(a, b, left, top, right, bottom)) {
-                    c.segment(a, b, 1.5f * f, s.colour, false);
-                    c.segment({p.x - 5 * f, a.y}, {p.x + 5 * f, a.y}, 1.5f * f, s.colour, false);
-                    c.segment({p.x - 5 * f, b.y}, {p.x + 5 * f, b.y}, 1.5f * f, s.colour, false);
+                    c.segment(Role::ErrorBar, a, b, 1.5f * f, s.colour, false);
+                    c.segment(Role::ErrorBar, {p.x - 5 * f, a.y}, {p.x + 5 * f, a.y}, 1.5f * f, s.colour, false);
+                    c.segment(Role::ErrorBar, {p.x - 5 * f, b.y}, {p.x + 5 * f, b.y}, 1.5f * f, s.colour, false);
                 }
             }
-            if (s.markers) c.disk(p, 4.5f * f, s.colour, kInk, 1.0f * f);
+            if (s.markers) c.disk(Role::Marker, p, 4.5f * f, s.colour, kInk, 1.0f * f);
         }
     }
 
@@ -220,7 +273,8 @@ void draw_into(Canvas& c, PlotSpec spec, float X0, float Y0, float X1, float Y1,
         draw_into(c, *spec.inset, left + spec.inset_x0 * iw, top + spec.inset_y0 * ih, left + spec.inset_x1 * iw,
                   top + spec.inset_y1 * ih, f * 0.8f, true);
     }
-    // Legend and notes, over the inset.
+    // Legend and notes, over the inset. Each swatch is drawn as its curve is: dashed with the
+    // curve's dash, a marker for marker-only series, line and marker for both.
     std::vector<const Series*> entries;
     for (const auto& s : spec.series)
         if (!s.label.empty()) entries.push_back(&s);
@@ -235,18 +289,20 @@ void draw_into(Canvas& c, PlotSpec spec, float X0, float Y0, float X1, float Y1,
         const bool at_top = spec.legend == Corner::TopRight || spec.legend == Corner::TopLeft;
         const float bx = at_right ? right - bw - 10 * f : left + 10 * f;
         const float by = at_top ? top + 10 * f : bottom - bh - 10 * f;
-        c.rect(bx, by, bx + bw, by + bh, Rgba{255, 255, 255, 235});
+        c.rect(Role::Legend, bx, by, bx + bw, by + bh, Rgba{255, 255, 255, 235});
         c.layer();
         float y = by + 6 * f + 0.5f * row;
         for (auto* e : entries) {
             const float x = bx + 10 * f;
-            if (e->line) c.segment({x, y}, {x + sample, y}, e->width * f, e->colour);
-            if (e->markers) c.disk({x + 0.5f * sample, y}, 4.5f * f, e->colour, kInk, 1.0f * f);
-            c.text(e->label, {x + sample + 8 * f, y}, lf, kInk, Align::Start, Align::Centre);
+            if (e->line)
+                c.line(DrawLine{Role::Swatch, {{x, y}, {x + sample, y}}, e->width * f, e->colour, !e->dashed,
+                                e->dashed ? 10 * f : 0.0f});
+            if (e->markers) c.disk(Role::Swatch, {x + 0.5f * sample, y}, 4.5f * f, e->colour, kInk, 1.0f * f);
+            c.text(Role::LegendText, e->label, {x + sample + 8 * f, y}, lf, kInk, Align::Start, Align::Centre);
             y += row;
         }
         for (const auto& n : spec.notes) {
-            c.text(n, {bx + 10 * f, y}, lf, kInk, Align::Start, Align::Centre);
+            c.text(Role::Note, n, {bx + 10 * f, y}, lf, kInk, Align::Start, Align::Centre);
             y += row;
         }
     }
@@ -285,20 +341,86 @@ std::vector<double> log_ticks(double lo, double hi) {
 std::string tick_label(double v, double step, bool log) {
     char buf[48];
     if (log) {
+        // Every decade as 10^k, 1 and 10 included, so one axis never mixes 0.01 with 10^-3.
         const int e = static_cast<int>(std::lround(std::log10(v)));
-        if (e >= -2 && e <= 3) {
-            std::snprintf(buf, sizeof buf, "%g", std::pow(10.0, e));
-            return buf;
-        }
-        static const char* sup[] = {"⁰", "¹", "²", "³", "⁴", "⁵", "⁶", "⁷", "⁸", "⁹"};
-        std::string s = "10";
-        if (e < 0) s += "⁻";
-        for (char ch : std::to_string(std::abs(e))) s += sup[ch - '0'];
-        return s;
+        return "10^{" + std::string(e < 0 ? "−" : "") + std::to_string(std::abs(e)) + "}";
     }
     const int decimals = step >= 1 ? 0 : static_cast<int>(std::ceil(-std::log10(step) - 1e-9));
     std::snprintf(buf, sizeof buf, "%.*f", std::clamp(decimals, 0, 8), v);
     return buf;
+}
+
+std::vector<TextRun> text_runs(const std::string& s) {
+    std::vector<TextRun> runs;
+    std::string plain;
+    auto push = [&](std::string text, int shift) {
+        if (text.empty()) return;
+        if (!runs.empty() && runs.back().shift == shift)
+            runs.back().text += text;
+        else
+            runs.push_back({std::move(text), shift});
+    };
+    auto ends_script = [](char ch) {
+        return ch == ' ' || ch == ')' || ch == '(' || ch == ',' || ch == '/' || ch == '_' || ch == '^';
+    };
+    for (std::size_t i = 0; i < s.size();) {
+        const char ch = s[i];
+        if ((ch == '_' || ch == '^') && i + 1 < s.size()) {
+            const int shift = ch == '_' ? -1 : 1;
+            std::string script;
+            std::size_t next = i + 1;
+            if (s[i + 1] == '{') {
+                const std::size_t close = s.find('}', i + 2);
+                if (close != std::string::npos) {
+                    script = s.substr(i + 2, close - i - 2);
+                    next = close + 1;
+                }
+            } else {
+                std::size_t j = i + 1;
+                while (j < s.size() && !ends_script(s[j])) ++j;
+                script = s.substr(i + 1, j - i - 1);
+                next = j;
+            }
+            if (!script.empty()) {
+                push(std::move(plain), 0);
+                plain.clear();
+                push(std::move(script), shift);
+                i = next;
+                continue;
+            }
+        }
+        plain += ch;
+        ++i;
+    }
+    push(std::move(plain), 0);
+    if (runs.empty()) runs.push_back({"", 0});
+    return runs;
+}
+
+// Scripts at 70 % of the text size, a subscript's baseline 0.2 em down, a superscript's 0.36 em
+// up (its top then sits about at the digits' top).
+float run_size(const TextRun& r, float size) { return r.shift == 0 ? size : 0.7f * size; }
+float run_rise(const TextRun& r, float size) { return r.shift < 0 ? 0.2f * size : r.shift > 0 ? -0.36f * size : 0.0f; }
+
+const char* role_name(Role r) {
+    switch (r) {
+        case Role::Background: return "background";
+        case Role::Grid: return "grid";
+        case Role::Tick: return "tick";
+        case Role::Frame: return "frame";
+        case Role::Title: return "title";
+        case Role::TickLabelX: return "tick-label-x";
+        case Role::TickLabelY: return "tick-label-y";
+        case Role::AxisTitle: return "axis-title";
+        case Role::Curve: return "curve";
+        case Role::ErrorBar: return "error-bar";
+        case Role::Marker: return "marker";
+        case Role::Legend: return "legend";
+        case Role::Swatch: return "swatch";
+        case Role::LegendText: return "legend-text";
+        case Role::Note: return "note";
+    }
+    return "?";
 }
 
 Rgba series_colour(int k) {
@@ -309,11 +431,194 @@ Rgba series_colour(int k) {
     return c[((k % 10) + 10) % 10];
 }
 
-void render_plot(Canvas& canvas, const PlotSpec& spec, Image& out) {
-    canvas.begin(spec.width, spec.height, kWhite, Antialias::Smooth);
+PlotDrawing layout_plot(Canvas& canvas, const PlotSpec& spec) {
+    PlotDrawing d;
+    d.width = spec.width;
+    d.height = spec.height;
+    d.background = kWhite;
+    d.font_family = canvas.font_family();
     const float f = static_cast<float>(spec.height) / 700.0f;
-    draw_into(canvas, spec, 0, 0, static_cast<float>(spec.width), static_cast<float>(spec.height), f, false);
+    Out out(canvas, d);
+    draw_into(out, spec, 0, 0, static_cast<float>(spec.width), static_cast<float>(spec.height), f, false);
+    return d;
+}
+
+namespace {
+
+// A dashed polyline as the Canvas's butt-capped pieces: on for `dash`, off for `dash`, the
+// pattern continuing across vertices (as SVG's stroke-dasharray does).
+void dashed(Canvas& c, const DrawLine& l) {
+    const float period = 2 * l.dash;
+    float along = l.dash_offset;
+    for (std::size_t k = 1; k < l.points.size(); ++k) {
+        const P2 a = l.points[k - 1], b = l.points[k];
+        const float len = std::hypot(b.x - a.x, b.y - a.y);
+        for (float u = 0; u < len;) {
+            const float phase = std::fmod(along + u, period);
+            const float piece = std::min(len - u, (phase < l.dash ? l.dash : period) - phase);
+            if (phase < l.dash)
+                c.segment({a.x + (b.x - a.x) * u / len, a.y + (b.y - a.y) * u / len},
+                          {a.x + (b.x - a.x) * (u + piece) / len, a.y + (b.y - a.y) * (u + piece) / len}, l.width,
+                          l.colour, false);
+            u += std::max(piece, 1e-3f);
+        }
+        along += len;
+    }
+}
+
+struct RasterItem {
+    Canvas& c;
+    void operator()(const DrawLayer&) const { c.layer(); }
+    void operator()(const DrawLine& l) const {
+        if (l.dash > 0) return dashed(c, l);
+        for (std::size_t k = 1; k < l.points.size(); ++k)
+            c.segment(l.points[k - 1], l.points[k], l.width, l.colour, l.round_caps);
+    }
+    void operator()(const DrawDisk& d) const { c.disk(d.centre, d.radius, d.fill, d.edge, d.edge_width); }
+    void operator()(const DrawRect& r) const { c.rect(r.x0, r.y0, r.x1, r.y1, r.colour); }
+    void operator()(const DrawText& t) const {
+        c.text(spans(t.runs, t.size), t.anchor, t.size, t.colour, t.h, t.v, t.angle);
+    }
+};
+
+// Numbers with at most 2 decimals, trailing zeros dropped: a hundredth of a pixel is exact enough.
+std::string num(double v) {
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%.2f", v);
+    std::string s = buf;
+    if (s.find('.') != std::string::npos) {
+        while (s.back() == '0') s.pop_back();
+        if (s.back() == '.') s.pop_back();
+    }
+    if (s == "-0") s = "0";
+    return s;
+}
+
+std::string colour(Rgba c) {
+    char buf[8];
+    std::snprintf(buf, sizeof buf, "#%02x%02x%02x", c.r, c.g, c.b);
+    return buf;
+}
+
+// fill="..." or stroke="..." with an opacity where the colour is not opaque.
+std::string paint(const char* what, Rgba c) {
+    std::string s = std::string(what) + "=\"" + colour(c) + "\"";
+    if (c.a != 255) s += std::string(" ") + what + "-opacity=\"" + num(c.a / 255.0) + "\"";
+    return s;
+}
+
+std::string escape(const std::string& text) {
+    std::string out;
+    for (char ch : text) {
+        switch (ch) {
+            case '&': out += "&amp;"; break;
+            case '<': out += "&lt;"; break;
+            case '>': out += "&gt;"; break;
+            case '"': out += "&quot;"; break;
+            case '\'': out += "&apos;"; break;
+            default: out += ch;
+        }
+    }
+    return out;
+}
+
+void svg_item(std::ostringstream& o, const DrawLine& l) {
+    o << "<polyline class=\"" << role_name(l.role) << "\" points=\"";
+    for (std::size_t k = 0; k < l.points.size(); ++k)
+        o << (k ? " " : "") << num(l.points[k].x) << "," << num(l.points[k].y);
+    o << "\" fill=\"none\" " << paint("stroke", l.colour) << " stroke-width=\"" << num(l.width)
+      << "\" stroke-linecap=\"" << (l.round_caps ? "round" : "butt") << "\" stroke-linejoin=\"round\"";
+    if (l.dash > 0)
+        o << " stroke-dasharray=\"" << num(l.dash) << " " << num(l.dash) << "\" stroke-dashoffset=\""
+          << num(l.dash_offset) << "\"";
+    o << "/>\n";
+}
+
+void svg_item(std::ostringstream& o, const DrawDisk& d) {
+    // The Canvas's outline lies inside the radius; an SVG stroke is centred on the circle.
+    const bool edge = d.edge_width > 0;
+    o << "<circle class=\"" << role_name(d.role) << "\" cx=\"" << num(d.centre.x) << "\" cy=\"" << num(d.centre.y)
+      << "\" r=\"" << num(edge ? d.radius - 0.5f * d.edge_width : d.radius) << "\" " << paint("fill", d.fill);
+    if (edge) o << " " << paint("stroke", d.edge) << " stroke-width=\"" << num(d.edge_width) << "\"";
+    o << "/>\n";
+}
+
+void svg_item(std::ostringstream& o, const DrawRect& r) {
+    o << "<rect class=\"" << role_name(r.role) << "\" x=\"" << num(std::min(r.x0, r.x1)) << "\" y=\""
+      << num(std::min(r.y0, r.y1)) << "\" width=\"" << num(std::fabs(r.x1 - r.x0)) << "\" height=\""
+      << num(std::fabs(r.y1 - r.y0)) << "\" " << paint("fill", r.colour) << "/>\n";
+}
+
+void svg_item(std::ostringstream& o, const DrawText& t) {
+    // The same anchor and baseline as Canvas::text (whole pixels); text-anchor does the
+    // horizontal alignment, so a viewer with a slightly different font still centres it.
+    const float ax = std::round(t.anchor.x), ay = std::round(t.anchor.y);
+    const float oy = std::round(t.v == Align::Start    ? t.ascent
+                                : t.v == Align::Centre ? 0.5f * (t.ascent - t.descent)
+                                                       : -t.descent);
+    const char* anchor = t.h == Align::Start ? "start" : t.h == Align::Centre ? "middle" : "end";
+    o << "<text class=\"" << role_name(t.role) << "\" x=\"" << num(ax) << "\" y=\"" << num(ay + oy)
+      << "\" xml:space=\"preserve\" font-size=\"" << num(std::round(t.size)) << "\" text-anchor=\"" << anchor << "\" "
+      << paint("fill", t.colour);
+    if (t.angle != 0) o << " transform=\"rotate(" << num(-t.angle) << " " << num(ax) << " " << num(ay) << ")\"";
+    o << ">";
+    if (t.runs.size() == 1 && t.runs[0].shift == 0) {
+        o << escape(t.runs[0].text);
+    } else {
+        float rise = 0;  // dy is relative: each run moves from the last one's baseline
+        for (const auto& r : t.runs) {
+            const float want = std::round(run_rise(r, t.size));
+            o << "<tspan";
+            if (r.shift != 0) o << " class=\"" << (r.shift < 0 ? "sub" : "sup") << "\"";
+            o << " font-size=\"" << num(std::round(run_size(r, t.size))) << "\"";
+            if (want != rise) o << " dy=\"" << num(want - rise) << "\"";
+            o << ">" << escape(r.text) << "</tspan>";
+            rise = want;
+        }
+    }
+    o << "</text>\n";
+}
+
+}  // namespace
+
+void draw_plot(Canvas& canvas, const PlotDrawing& d, Image& out) {
+    canvas.begin(d.width, d.height, d.background, Antialias::Smooth);
+    for (const auto& item : d.items) std::visit(RasterItem{canvas}, item);
     canvas.end(out);
 }
+
+std::string plot_svg(const PlotDrawing& d) {
+    std::ostringstream o;
+    o << "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n"
+      << "<svg xmlns=\"http://www.w3.org/2000/svg\" version=\"1.1\" width=\"" << d.width << "\" height=\""
+      << d.height << "\" viewBox=\"0 0 " << d.width << " " << d.height << "\" font-family=\""
+      << escape(d.font_family) << ", sans-serif\">\n"
+      << "<rect class=\"page\" width=\"" << d.width << "\" height=\"" << d.height << "\" "
+      << paint("fill", d.background) << "/>\n";
+    // Within a layer the Canvas draws disks, then segments (lines and rectangles), then text;
+    // SVG paints in document order, so each layer is written in that order.
+    auto write_layer = [&](std::size_t from, std::size_t to) {
+        o << "<g>\n";
+        for (std::size_t k = from; k < to; ++k)
+            if (auto* p = std::get_if<DrawDisk>(&d.items[k])) svg_item(o, *p);
+        for (std::size_t k = from; k < to; ++k) {
+            if (auto* p = std::get_if<DrawLine>(&d.items[k])) svg_item(o, *p);
+            if (auto* p = std::get_if<DrawRect>(&d.items[k])) svg_item(o, *p);
+        }
+        for (std::size_t k = from; k < to; ++k)
+            if (auto* p = std::get_if<DrawText>(&d.items[k])) svg_item(o, *p);
+        o << "</g>\n";
+    };
+    std::size_t from = 0;
+    for (std::size_t k = 0; k <= d.items.size(); ++k)
+        if (k == d.items.size() || std::holds_alternative<DrawLayer>(d.items[k])) {
+            if (k > from) write_layer(from, k);
+            from = k + 1;
+        }
+    o << "</svg>\n";
+    return o.str();
+}
+
+void render_plot(Canvas& canvas, const PlotSpec& spec, Image& out) { draw_plot(canvas, layout_plot(canvas, spec), out); }
 
 }  // namespace impulse::render

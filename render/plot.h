@@ -1,10 +1,20 @@
 // Plots drawn by the renderer itself: linear or logarithmic axes with ticks, tick labels, axis
 // titles, a legend, curves, markers and error bars, and an optional inset. Used for impulse.png
 // (semi-log P(I)), clusters.png (S P(S)), the sweep's ratio plot and the paper's figures.
+//
+// One layout pass (layout_plot) turns a PlotSpec into a PlotDrawing: a list of primitives in
+// pixel coordinates (polylines with an optional dash, disks, rectangles, text with size and
+// anchor). Two backends draw that same list: the raster Canvas (PNG) and an SVG writer, so the
+// vector file is the same figure as the PNG without a second copy of the layout.
+//
+// Text in labels is lightly marked up: "_x" sets x as a subscript up to a space, ',', '/' or
+// ')' (or "_{x y}" up to the closing brace), "^x" / "^{x}" likewise as a superscript, so
+// "P(I_peak)" prints I with a subscript "peak" and a log axis labels its decades "10^{−3}".
 #pragma once
 #include <limits>
 #include <memory>
 #include <string>
+#include <variant>
 #include <vector>
 
 #include "canvas.h"
@@ -43,12 +53,84 @@ struct PlotSpec {
     float inset_x0 = 0.55f, inset_y0 = 0.08f, inset_x1 = 0.95f, inset_y1 = 0.5f;  // fractions of the plot area
 };
 
-// Renders the plot into `out` (size spec.width x spec.height). Throws RenderError when the
-// spec has nothing drawable (every series empty) so that an empty plot never passes silently.
+// What a primitive is part of: SVG elements carry it as their class, and tests count by it.
+enum class Role : std::uint8_t {
+    Background, Grid, Tick, Frame, Title, TickLabelX, TickLabelY, AxisTitle, Curve, ErrorBar, Marker,
+    Legend, Swatch, LegendText, Note
+};
+const char* role_name(Role r);
+
+// A polyline; dash > 0: on for `dash` pixels, off for `dash`, starting `dash_offset` pixels into
+// the pattern (so a curve broken by clipping keeps its phase).
+struct DrawLine {
+    Role role;
+    std::vector<P2> points;
+    float width;
+    Rgba colour;
+    bool round_caps = true;
+    float dash = 0, dash_offset = 0;
+};
+struct DrawDisk {
+    Role role;
+    P2 centre;
+    float radius;  // outer radius, outline included
+    Rgba fill, edge;
+    float edge_width;
+};
+struct DrawRect {
+    Role role;
+    float x0, y0, x1, y1;
+    Rgba colour;
+};
+// Text at `anchor`, aligned about it like Canvas::text; `runs` is the parsed markup, and
+// width/ascent/descent the font's metrics at `size` (measured once at layout, so both backends
+// place the text identically).
+struct TextRun {
+    std::string text;
+    int shift = 0;  // 0 normal, -1 subscript, +1 superscript
+};
+struct DrawText {
+    Role role;
+    std::string source;  // the label as given, markup included
+    std::vector<TextRun> runs;
+    P2 anchor;
+    float size;
+    Rgba colour;
+    Align h = Align::Start, v = Align::Start;
+    float angle = 0;
+    float width = 0, ascent = 0, descent = 0;
+};
+// Later layers draw over earlier ones; within a layer disks, then lines and rectangles, then text
+// (the Canvas's order, which the SVG writer follows).
+struct DrawLayer {};
+using DrawItem = std::variant<DrawLayer, DrawLine, DrawDisk, DrawRect, DrawText>;
+
+struct PlotDrawing {
+    int width = 0, height = 0;
+    Rgba background{255, 255, 255, 255};
+    std::vector<DrawItem> items;
+    std::string font_family;  // of the font the layout measured text with
+};
+
+// Lays the plot out; `canvas` only measures text (its font). Throws RenderError when the spec has
+// nothing drawable (every series empty) so that an empty plot never passes silently.
+PlotDrawing layout_plot(Canvas& canvas, const PlotSpec& spec);
+// Draws a layout into `out` (size drawing.width x drawing.height).
+void draw_plot(Canvas& canvas, const PlotDrawing& drawing, Image& out);
+// The same layout as an SVG 1.1 document (text as <text>, in the layout's font family).
+std::string plot_svg(const PlotDrawing& drawing);
+// layout_plot then draw_plot.
 void render_plot(Canvas& canvas, const PlotSpec& spec, Image& out);
 
+// Label markup to runs (see the top of this file). Plain text is one run.
+std::vector<TextRun> text_runs(const std::string& label);
+// Size and baseline offset (pixels, down positive) of a run at text size `size`.
+float run_size(const TextRun& r, float size);
+float run_rise(const TextRun& r, float size);
+
 // Tick positions (exposed for tests): "nice" steps 1, 2, 5 x 10^k for linear axes, whole decades
-// for log axes.
+// for log axes. Log-axis labels are all "10^{k}" (k with a real minus sign), linear ones plain
+// numbers with the decimals the step needs.
 std::vector<double> linear_ticks(double lo, double hi, int target = 6);
 std::vector<double> log_ticks(double lo, double hi);
 std::string tick_label(double v, double step, bool log);

@@ -122,8 +122,11 @@ TEST_CASE("ticks are 1-2-5 steps and decades") {
     REQUIRE(t.size() >= 3);
     CHECK(t[1] - t[0] == Approx(0.5));  // range 1.57 / 6 = 0.26: the next nice step is 0.5
     CHECK(log_ticks(1e-4, 1) == std::vector<double>{1e-4, 1e-3, 1e-2, 1e-1, 1});
-    CHECK(tick_label(1e-5, 0, true) == "10⁻⁵");
-    CHECK(tick_label(0.01, 0, true) == "0.01");
+    // Every decade as 10^k (markup for a raised exponent), never 0.01 beside 10^-3.
+    CHECK(tick_label(1e-5, 0, true) == "10^{−5}");
+    CHECK(tick_label(0.01, 0, true) == "10^{−2}");
+    CHECK(tick_label(1, 0, true) == "10^{0}");
+    CHECK(tick_label(1000, 0, true) == "10^{3}");
     CHECK(tick_label(2.5, 0.5, false) == "2.5");
 }
 

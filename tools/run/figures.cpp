@@ -5,6 +5,7 @@
 #include <algorithm>
 
 #include "gl_context.h"
+#include "run/output.h"
 
 namespace impulse::cli {
 
@@ -13,7 +14,7 @@ using render::Series;
 using render::Corner;
 
 namespace {
-std::string fmt(const char* f, double a, double b = 0) {
+std::string sprint(const char* f, double a, double b = 0) {
     char buf[128];
     std::snprintf(buf, sizeof buf, f, a, b);
     return buf;
@@ -52,15 +53,15 @@ PlotSpec impulse_plot(const MeasureResults& m, double i_min, const std::string& 
     p.series.push_back(histogram_series(m.p_frequent, "frequent", 1));
     p.series.push_back(histogram_series(m.p_rare, "rare", 7));
     p.series[2].dashed = true;
-    p.notes.push_back(fmt("⟨I⟩ = %.4g", m.mean_impulse));
-    p.notes.push_back(fmt("P(I_peak)/P(I_min) = %.3g ± %.2g", m.ratio.value, m.ratio.error));
-    p.notes.push_back(fmt("I_min = %.4g ⟨I⟩", i_min));
+    p.notes.push_back(sprint("⟨I⟩ = %.4g", m.mean_impulse));
+    p.notes.push_back(sprint("P(I_peak)/P(I_min) = %.3g ± %.2g", m.ratio.value, m.ratio.error));
+    p.notes.push_back(sprint("I_min = %.4g ⟨I⟩", i_min));
     return p;
 }
 
 PlotSpec cluster_plot(const MeasureResults& m, const std::string& title) {
     PlotSpec p = cluster_family_plot({{"measured", m.cluster_count, m.s_max, m.s_max_error}}, title);
-    p.notes.push_back(fmt("⟨S⟩ = %.3g, frequent fraction %.3g", m.mean_cluster, m.frequent_fraction));
+    p.notes.push_back(sprint("⟨S⟩ = %.3g, frequent fraction %.3g", m.mean_cluster, m.frequent_fraction));
     return p;
 }
 
@@ -91,7 +92,7 @@ PlotSpec cluster_family_plot(const std::vector<ClusterCurve>& curves, const std:
         if (cc.s_max > 0 && have) {
             // exp(-S/S_max) normalised like the data: sum over S >= 1 of S P(S) = <S>.
             Series fit;
-            fit.label = fmt("exp(−S/S_max), S_max = %.3g ± %.2g", cc.s_max, cc.s_max_error);
+            fit.label = sprint("exp(−S/S_max), S_max = %.3g ± %.2g", cc.s_max, cc.s_max_error);
             fit.colour = render::series_colour(curves.size() == 1 ? 1 : colour);
             fit.dashed = curves.size() > 1;
             double z = 0;
@@ -200,8 +201,8 @@ PlotSpec ratio_plot(const std::vector<RatioPoint>& pts, const std::string& title
         line.y = {f.intercept + f.slope * line.x[0], f.intercept + f.slope * line.x[1]};
         line.label = !std::isfinite(f.v_at_one) ? std::string("weighted linear fit")
                      : f.v_at_one > 0
-                         ? fmt("weighted linear fit: ratio 1 at v_f = %.2f ± %.2f", f.v_at_one, f.v_at_one_error)
-                         : fmt("weighted linear fit: ratio 1 only at v_f = %.2f ± %.2f (< 0)", f.v_at_one,
+                         ? sprint("weighted linear fit: ratio 1 at v_f = %.2f ± %.2f", f.v_at_one, f.v_at_one_error)
+                         : sprint("weighted linear fit: ratio 1 only at v_f = %.2f ± %.2f (< 0)", f.v_at_one,
                                f.v_at_one_error);
         p.series.push_back(line);
         p.x.lo = 0;
@@ -216,8 +217,11 @@ void write_plots(const std::vector<std::pair<PlotSpec, std::filesystem::path>>& 
     render::Canvas canvas;
     render::Image img;
     for (const auto& [spec, path] : plots) {
-        render::render_plot(canvas, spec, img);
+        // One layout, drawn twice: the PNG and, beside it, the same figure as SVG for papers.
+        const render::PlotDrawing drawing = render::layout_plot(canvas, spec);
+        render::draw_plot(canvas, drawing, img);
         render::write_png(path, img);
+        write_file_atomic(std::filesystem::path(path).replace_extension(".svg"), render::plot_svg(drawing));
     }
 }
 

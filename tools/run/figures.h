@@ -60,7 +60,8 @@ struct ClusterBin {
 };
 std::vector<ClusterBin> cluster_bins(const std::vector<std::int64_t>& count);
 
-// Renders specs into PNG files in a fresh GL context on the calling thread. Throws RenderError.
+// Renders specs into PNG files in a fresh GL context on the calling thread, and each as SVG beside
+// its PNG (NAME.svg next to NAME.png). Throws RenderError.
 void write_plots(const std::vector<std::pair<render::PlotSpec, std::filesystem::path>>& plots);
 
 }  // namespace impulse::cli
