@@ -7,8 +7,8 @@
 // anchor). Two backends draw that same list: the raster Canvas (PNG) and an SVG writer, so the
 // vector file is the same figure as the PNG without a second copy of the layout.
 //
-// Text in labels is lightly marked up: "_x" sets x as a subscript up to a space, ',', '/' or
-// ')' (or "_{x y}" up to the closing brace), "^x" / "^{x}" likewise as a superscript, so
+// Text in labels is lightly marked up: "_x" sets x as a subscript up to a space or one of
+// ( ) , / _ ^ (or "_{x y}" up to the closing brace), "^x" / "^{x}" likewise as a superscript, so
 // "P(I_peak)" prints I with a subscript "peak" and a log axis labels its decades "10^{−3}".
 #pragma once
 #include <limits>

@@ -86,6 +86,8 @@ MeasureResults synthetic_results() {
     return m;
 }
 
+using ImpulseCurveList = std::vector<cli::ImpulseCurve>;
+
 const std::vector<cli::RatioPoint> kRatio = {{0.83, 0.02, 26.0, 2.5}, {1.19, 0.02, 27.8, 2.6}, {1.56, 0.03, 28.7, 2.8},
                                              {1.95, 0.03, 33.1, 3.0}, {2.40, 0.04, 34.1, 3.5}};
 
@@ -222,6 +224,22 @@ TEST_CASE("the SVG is well-formed and holds what the layout drew (Python's XML p
         f.inset = std::make_shared<PlotSpec>(cli::ratio_plot(kRatio, ""));
         return f;
     };
+    auto loglog_figure = [] {  // like the small-impulse study's figure (a): both axes logarithmic
+        ImpulseCurveList curves;
+        for (int c = 0; c < 2; ++c) {
+            cli::ImpulseCurve k{"v_f = " + std::to_string(c + 1), {}, {}};
+            for (double x = 1e-4; x < 10; x *= 1.5) {
+                k.i.push_back(x);
+                k.p.push_back((0.2 + 0.1 * c) * std::exp(-x) * (1 + 0.3 * std::pow(x, 0.5)));
+            }
+            curves.push_back(k);
+        }
+        PlotSpec f = cli::impulse_family_plot(curves, "log-log");
+        f.x.log = true;
+        f.x.lo = 1e-4;
+        f.x.hi = 10;
+        return f;
+    };
     struct Case {
         const char* name;
         PlotSpec spec;
@@ -232,6 +250,7 @@ TEST_CASE("the SVG is well-formed and holds what the layout drew (Python's XML p
         {"clusters", cli::cluster_plot(synthetic_results(), "clusters, synthetic"), "false", "true"},
         {"ratio", cli::ratio_plot(kRatio, "ratio, fixed points"), "false", "false"},
         {"inset", inset_figure(), "null", "null"},
+        {"loglog", loglog_figure(), "true", "true"},
     };
     const std::filesystem::path dir = std::filesystem::path(IMPULSE_BINARY_DIR) / "svg-check";
     std::filesystem::create_directories(dir);
