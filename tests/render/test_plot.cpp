@@ -93,7 +93,7 @@ const std::vector<cli::RatioPoint> kRatio = {{0.83, 0.02, 26.0, 2.5}, {1.19, 0.0
 
 }  // namespace
 
-TEST_CASE("label markup: subscripts end at a space, ')' or a closing brace; lone marks stay") {
+TEST_CASE("label markup: subscripts end at a space, ')' or a closing brace, lone marks stay") {
     using R = std::vector<TextRun>;
     auto same = [](const R& a, const R& b) {
         if (a.size() != b.size()) return false;
