@@ -1339,6 +1339,7 @@ TEST_CASE("live driven from a pipe: run, steer, stats, frame, plot, save and loa
         INFO(f);
         CHECK(is_png(out / f));
     }
+    CHECK(slurp(out / "plot.svg").find("<svg") != std::string::npos);  // the plot's vector twin
     // After load, the same 10000 collisions give the same state as they did the first time.
     std::smatch m;
     const std::regex ke("kinetic_energy ([0-9.e+]+)");

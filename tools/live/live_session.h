@@ -46,7 +46,7 @@ inline const char* kHelp =
     "                       physics.restitution, physics.gravity, physics.wall_tangential\n"
     "  stats                statistics since the last change: flow velocity, <I>, ratio, S_max ...\n"
     "  frame FILE.png       write the current state as a picture\n"
-    "  plot FILE.png        write P(I) of the collisions since the last change\n"
+    "  plot FILE.png        write P(I) of the collisions since the last change (and FILE.svg)\n"
     "  save FILE            write a checkpoint of the running system\n"
     "  load FILE            continue from a checkpoint written by save\n"
     "  reset                restart the statistics\n"
@@ -107,10 +107,15 @@ public:
             need(1, "plot FILE.png");
             const MeasureResults m = measure_->results();
             if (m.disk_collisions == 0) throw std::runtime_error("plot: no collisions measured yet (run first)");
+            // As a run's plots: the PNG and the same figure as SVG beside it.
+            const render::PlotDrawing drawing =
+                render::layout_plot(*canvas_, impulse_plot(m, engine_->scene().analysis.i_min, "P(I), live"));
             render::Image img;
-            render::render_plot(*canvas_, impulse_plot(m, engine_->scene().analysis.i_min, "P(I), live"), img);
+            render::draw_plot(*canvas_, drawing, img);
             render::write_png(args[0], img);
-            say("wrote " + args[0] + "\n");
+            const std::string svg = std::filesystem::path(args[0]).replace_extension(".svg").string();
+            write_file_atomic(svg, render::plot_svg(drawing));
+            say("wrote " + args[0] + " and " + svg + "\n");
         } else if (cmd == "save") {
             need(1, "save FILE");
             CheckpointWriter w;
