@@ -241,125 +241,140 @@ void Measurements::results_exact(MeasureResults& r) const {
     if (!disk_.empty()) {
         // Pass 1: means and the size of each part (for batch assignment); pass 2 streams every
         // sample into its histograms and ratios, copying nothing.
-        double sum = 0, vs = 0;
         std::int64_t part_n[3] = {0, 0, 0};
-        // <I> and its blocked error from base blocks of the samples in time order (sum I, count).
-        constexpr std::size_t kParts = HistogramBuilder::kBaseBlocks;
-        std::vector<double> impulse_sums(2 * kParts, 0);
-        for (std::size_t k = 0; k < disk_.size(); ++k) {
-            const auto& d = disk_[k];
-            sum += d.impulse;
-            vs += d.speed;
-            const std::size_t b = k * kParts / disk_.size();
-            impulse_sums[2 * b] += d.impulse;
-            impulse_sums[2 * b + 1] += 1;
-        }
-        r.disk_collisions = static_cast<std::int64_t>(disk_.size());
-        r.mean_impulse = sum / static_cast<double>(disk_.size());
-        const auto mean_of = [](std::span<const double> s) { return s[1] > 0 ? s[0] / s[1] : std::nan(""); };
-        r.mean_impulse_error = blocked_jackknife(impulse_sums, 2, mean_of).error;
-        r.mean_impulse_halves = compare_halves(impulse_sums, 2, mean_of);
-        r.mean_speed = vs / static_cast<double>(disk_.size());
-        std::int64_t nonzero = 0;
-        for (const auto& d : disk_)
-            if (d.impulse / r.mean_impulse >= 1e-12) {
-                ++nonzero;
-                ++part_n[static_cast<int>(d.attribution)];
-            }
-        r.zero_impulses = r.disk_collisions - nonzero;
-        {
-            // Small impulses: the threshold fractions, and the exponent a of P(i) ~ i^a on
-            // [lo, hi] by maximum likelihood on the raw samples (power_law_fit; a fit to binned
-            // log densities is biased where bins are sparse: empty ones must be dropped).
-            const double lo = 1e-3, hi = 3e-2;
-            std::int64_t below[4] = {0, 0, 0, 0}, n_in = 0;
-            double sum_log = 0;
-            for (const auto& d : disk_) {
-                const double i = d.impulse / r.mean_impulse;
-                for (int k = 0; k < 4; ++k) below[k] += i < MeasureResults::kSmallThresholds[k];
-                if (i >= lo && i < hi) {
-                    ++n_in;
-                    sum_log += std::log(i);
-                }
-            }
-            for (int k = 0; k < 4; ++k) r.fraction_below[k] = static_cast<double>(below[k]) / static_cast<double>(r.disk_collisions);
-            if (n_in > 0)
-                power_law_fit(lo, hi, static_cast<double>(n_in), sum_log / static_cast<double>(n_in), r.small_slope,
-                              r.small_slope_error);
-        }
-        HistogramBuilder all(cfg_.bins, nonzero);
-        std::vector<HistogramBuilder> parts;
-        std::vector<RatioBuilder> part_ratio;
-        for (int p = 0; p < 3; ++p) {
-            parts.emplace_back(cfg_.bins, part_n[p]);
-            part_ratio.emplace_back(cfg_.i_min, part_n[p]);
-        }
-        RatioBuilder ratio(cfg_.i_min, nonzero);
-        const Bins vb{false, 0, 8 * r.mean_speed, 200};
-        HistogramBuilder speed(vb, r.disk_collisions);
-        HistogramBuilder mixed(vb, part_n[static_cast<int>(Attribution::Mixed)]);
-        std::int64_t n_mixed = 0;
-        for (const auto& d : disk_) {
-            speed.add(d.speed);
-            const int p = static_cast<int>(d.attribution);
-            if (d.attribution == Attribution::Mixed) {
-                mixed.add(d.speed);
-                ++n_mixed;
-            }
-            const double i = d.impulse / r.mean_impulse;
-            if (i < 1e-12) continue;
-            all.add(i);
-            parts[p].add(i);
-            ratio.add(i);
-            part_ratio[p].add(i);
-        }
-        const double n = static_cast<double>(nonzero);
-        r.p_all = all.finish(n);
-        r.p_rare = parts[0].finish(n);
-        r.p_mixed = parts[1].finish(n);
-        r.p_frequent = parts[2].finish(n);
-        r.ratio = ratio.finish();
-        r.ratio_halves = ratio.halves();
-        r.ratio_rare = part_ratio[0].finish();
-        r.ratio_frequent = part_ratio[2].finish();
-        r.speed_all = speed.finish(static_cast<double>(r.disk_collisions));
-        r.speed_rare_on_frequent = mixed.finish(static_cast<double>(n_mixed));
-        choose_speed_fit(r, static_cast<double>(n_mixed));
+        exact_means(r, part_n);
+        exact_small_impulses(r);
+        exact_histograms(r, part_n);
     }
-    if (r.mean_impulse > 0) {
-        // Every collision's impulse in units of the disk-disk <I>.
-        std::vector<double> count(static_cast<std::size_t>(cfg_.bins.count), 0);
-        std::int64_t n = 0;
-        auto add = [&](double I) {
-            ++n;
-            const double i = I / r.mean_impulse;
-            if (!(i >= cfg_.bins.lo) || !(i < cfg_.bins.hi)) return;
-            const double f = cfg_.bins.log ? std::log(i / cfg_.bins.lo) / std::log(cfg_.bins.hi / cfg_.bins.lo)
-                                           : (i - cfg_.bins.lo) / (cfg_.bins.hi - cfg_.bins.lo);
-            count[static_cast<std::size_t>(std::min(cfg_.bins.count - 1, static_cast<int>(f * cfg_.bins.count)))] += 1;
-        };
-        for (const auto& d : disk_) add(d.impulse);
-        for (double I : wall_impulse_) add(I);
-        Histogram& h = r.p_every;
-        h.bins = cfg_.bins;
-        h.samples = n;
-        h.count = count;
-        for (int k = 0; k < cfg_.bins.count; ++k) {
-            const double a = cfg_.bins.edge(k), b = cfg_.bins.edge(k + 1);
-            h.centre.push_back(cfg_.bins.log ? std::sqrt(a * b) : 0.5 * (a + b));
-            h.density.push_back(count[k] / (static_cast<double>(n) * (b - a)));
-            h.error.push_back(std::sqrt(count[k]) / (static_cast<double>(n) * (b - a)));
+    if (r.mean_impulse > 0) exact_every_collision(r);
+    if (!wall_impulse_.empty()) exact_wall(r);
+}
+
+void Measurements::exact_means(MeasureResults& r, std::int64_t part_n[3]) const {
+    double sum = 0, vs = 0;
+    // <I> and its blocked error from base blocks of the samples in time order (sum I, count).
+    constexpr std::size_t kParts = HistogramBuilder::kBaseBlocks;
+    std::vector<double> impulse_sums(2 * kParts, 0);
+    for (std::size_t k = 0; k < disk_.size(); ++k) {
+        const auto& d = disk_[k];
+        sum += d.impulse;
+        vs += d.speed;
+        const std::size_t b = k * kParts / disk_.size();
+        impulse_sums[2 * b] += d.impulse;
+        impulse_sums[2 * b + 1] += 1;
+    }
+    r.disk_collisions = static_cast<std::int64_t>(disk_.size());
+    r.mean_impulse = sum / static_cast<double>(disk_.size());
+    const auto mean_of = [](std::span<const double> s) { return s[1] > 0 ? s[0] / s[1] : std::nan(""); };
+    r.mean_impulse_error = blocked_jackknife(impulse_sums, 2, mean_of).error;
+    r.mean_impulse_halves = compare_halves(impulse_sums, 2, mean_of);
+    r.mean_speed = vs / static_cast<double>(disk_.size());
+    std::int64_t nonzero = 0;
+    for (const auto& d : disk_)
+        if (d.impulse / r.mean_impulse >= 1e-12) {
+            ++nonzero;
+            ++part_n[static_cast<int>(d.attribution)];
+        }
+    r.zero_impulses = r.disk_collisions - nonzero;
+}
+
+void Measurements::exact_small_impulses(MeasureResults& r) const {
+    // Small impulses: the threshold fractions, and the exponent a of P(i) ~ i^a on
+    // [lo, hi] by maximum likelihood on the raw samples (power_law_fit; a fit to binned
+    // log densities is biased where bins are sparse: empty ones must be dropped).
+    const double lo = 1e-3, hi = 3e-2;
+    std::int64_t below[4] = {0, 0, 0, 0}, n_in = 0;
+    double sum_log = 0;
+    for (const auto& d : disk_) {
+        const double i = d.impulse / r.mean_impulse;
+        for (int k = 0; k < 4; ++k) below[k] += i < MeasureResults::kSmallThresholds[k];
+        if (i >= lo && i < hi) {
+            ++n_in;
+            sum_log += std::log(i);
         }
     }
-    if (!wall_impulse_.empty()) {
-        double sum = 0;
-        for (double I : wall_impulse_) sum += I;
-        r.mean_wall_impulse = sum / static_cast<double>(wall_impulse_.size());
-        std::vector<double> i;
-        i.reserve(wall_impulse_.size());
-        for (double I : wall_impulse_) i.push_back(I / r.mean_wall_impulse);
-        r.p_wall = histogram(i, cfg_.bins, static_cast<double>(i.size()));
+    for (int k = 0; k < 4; ++k) r.fraction_below[k] = static_cast<double>(below[k]) / static_cast<double>(r.disk_collisions);
+    if (n_in > 0)
+        power_law_fit(lo, hi, static_cast<double>(n_in), sum_log / static_cast<double>(n_in), r.small_slope,
+                      r.small_slope_error);
+}
+
+void Measurements::exact_histograms(MeasureResults& r, const std::int64_t part_n[3]) const {
+    const std::int64_t nonzero = r.disk_collisions - r.zero_impulses;  // impulses of 1e-12 <I> and more
+    HistogramBuilder all(cfg_.bins, nonzero);
+    std::vector<HistogramBuilder> parts;
+    std::vector<RatioBuilder> part_ratio;
+    for (int p = 0; p < 3; ++p) {
+        parts.emplace_back(cfg_.bins, part_n[p]);
+        part_ratio.emplace_back(cfg_.i_min, part_n[p]);
     }
+    RatioBuilder ratio(cfg_.i_min, nonzero);
+    const Bins vb{false, 0, 8 * r.mean_speed, 200};
+    HistogramBuilder speed(vb, r.disk_collisions);
+    HistogramBuilder mixed(vb, part_n[static_cast<int>(Attribution::Mixed)]);
+    std::int64_t n_mixed = 0;
+    for (const auto& d : disk_) {
+        speed.add(d.speed);
+        const int p = static_cast<int>(d.attribution);
+        if (d.attribution == Attribution::Mixed) {
+            mixed.add(d.speed);
+            ++n_mixed;
+        }
+        const double i = d.impulse / r.mean_impulse;
+        if (i < 1e-12) continue;
+        all.add(i);
+        parts[p].add(i);
+        ratio.add(i);
+        part_ratio[p].add(i);
+    }
+    const double n = static_cast<double>(nonzero);
+    r.p_all = all.finish(n);
+    r.p_rare = parts[0].finish(n);
+    r.p_mixed = parts[1].finish(n);
+    r.p_frequent = parts[2].finish(n);
+    r.ratio = ratio.finish();
+    r.ratio_halves = ratio.halves();
+    r.ratio_rare = part_ratio[0].finish();
+    r.ratio_frequent = part_ratio[2].finish();
+    r.speed_all = speed.finish(static_cast<double>(r.disk_collisions));
+    r.speed_rare_on_frequent = mixed.finish(static_cast<double>(n_mixed));
+    choose_speed_fit(r, static_cast<double>(n_mixed));
+}
+
+void Measurements::exact_every_collision(MeasureResults& r) const {
+    // Every collision's impulse in units of the disk-disk <I>.
+    std::vector<double> count(static_cast<std::size_t>(cfg_.bins.count), 0);
+    std::int64_t n = 0;
+    auto add = [&](double I) {
+        ++n;
+        const double i = I / r.mean_impulse;
+        if (!(i >= cfg_.bins.lo) || !(i < cfg_.bins.hi)) return;
+        const double f = cfg_.bins.log ? std::log(i / cfg_.bins.lo) / std::log(cfg_.bins.hi / cfg_.bins.lo)
+                                       : (i - cfg_.bins.lo) / (cfg_.bins.hi - cfg_.bins.lo);
+        count[static_cast<std::size_t>(std::min(cfg_.bins.count - 1, static_cast<int>(f * cfg_.bins.count)))] += 1;
+    };
+    for (const auto& d : disk_) add(d.impulse);
+    for (double I : wall_impulse_) add(I);
+    Histogram& h = r.p_every;
+    h.bins = cfg_.bins;
+    h.samples = n;
+    h.count = count;
+    for (int k = 0; k < cfg_.bins.count; ++k) {
+        const double a = cfg_.bins.edge(k), b = cfg_.bins.edge(k + 1);
+        h.centre.push_back(cfg_.bins.log ? std::sqrt(a * b) : 0.5 * (a + b));
+        h.density.push_back(count[k] / (static_cast<double>(n) * (b - a)));
+        h.error.push_back(std::sqrt(count[k]) / (static_cast<double>(n) * (b - a)));
+    }
+}
+
+void Measurements::exact_wall(MeasureResults& r) const {
+    double sum = 0;
+    for (double I : wall_impulse_) sum += I;
+    r.mean_wall_impulse = sum / static_cast<double>(wall_impulse_.size());
+    std::vector<double> i;
+    i.reserve(wall_impulse_.size());
+    for (double I : wall_impulse_) i.push_back(I / r.mean_wall_impulse);
+    r.p_wall = histogram(i, cfg_.bins, static_cast<double>(i.size()));
 }
 
 }  // namespace impulse

@@ -115,6 +115,13 @@ private:
     void stream_wall(double impulse);
     void results_streamed(MeasureResults& r) const;
     void results_exact(MeasureResults& r) const;
+    // The parts of results_exact: <I> and the speeds (pass 1), the small-impulse statistics,
+    // the disk-disk histograms and ratios (pass 2), every collision's P(I), the walls' P(I).
+    void exact_means(MeasureResults& r, std::int64_t part_n[3]) const;
+    void exact_small_impulses(MeasureResults& r) const;
+    void exact_histograms(MeasureResults& r, const std::int64_t part_n[3]) const;
+    void exact_every_collision(MeasureResults& r) const;
+    void exact_wall(MeasureResults& r) const;
     // After the warm-up.
     bool streaming_ = false;
     double scale_ = 0, speed_scale_ = 0, wall_scale_ = 0;  // provisional units of the blocks
