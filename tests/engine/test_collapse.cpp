@@ -18,16 +18,51 @@ Engine three_disks(double r, Regularise reg) {
 }
 }  // namespace
 
-TEST_CASE("r_c for three-disk collapse is 7 - 4 sqrt(3)", "[collapse]") {
-    // tr P = (1 - 6r + r^2)/4, det P = r^2: real eigenvalues iff tr^2 >= 4 det.
-    auto real_eigen = [](double r) {
-        const double tr = (1 - 6 * r + r * r) / 4, det = r * r;
-        return tr * tr - 4 * det >= 0;
-    };
+TEST_CASE("r_c = 7 - 4 sqrt(3): the engine's three disks collapse just below it and part just above",
+          "[collapse]") {
+    // tr P = (1 - 6r + r^2)/4, det P = r^2 for the map of the two gaps' velocities over a pair of
+    // collisions: real eigenvalues (collapse) iff r <= 7 - 4 sqrt(3) = 0.0717968. The engine,
+    // without any remedy, must show it on both sides, in the disks' first meeting (up to the
+    // first wall event).
     const double rc = 7 - 4 * std::sqrt(3.0);
-    CHECK(rc == Approx(0.0717968).epsilon(1e-6));
-    CHECK(real_eigen(rc - 1e-9));
-    CHECK_FALSE(real_eigen(rc + 1e-9));
+    struct Meeting {
+        int collisions = 0;
+        double gap_speed = 0;  // largest |v_k+1 - v_k| after it, relative to the block's speed
+    };
+    auto meet = [](double r) {
+        Engine eng = three_disks(r, Regularise::None);
+        Meeting m;
+        for (bool disk = true; disk;) {
+            Recorder rec;
+            eng.run(1, {&rec});
+            disk = rec.records.at(0).kind == CollisionKind::Disk;
+            if (!disk) break;
+            ++m.collisions;
+            const double block = std::fabs(eng.velocity(0).x() + eng.velocity(1).x() + eng.velocity(2).x()) / 3;
+            m.gap_speed = std::max(std::fabs(eng.velocity(1).x() - eng.velocity(0).x()),
+                                   std::fabs(eng.velocity(2).x() - eng.velocity(1).x())) / block;
+        }
+        return m;
+    };
+    // Below: the gaps' speeds shrink geometrically until roundoff makes them exactly 0, and the
+    // three leave as one block (an accumulation of collisions, cut off by the arithmetic).
+    // Above: after a finite run of collisions the gaps open, at a small but finite speed (at
+    // 1.02 r_c, 7.5e-11 of the block's speed after 24 collisions; more than the 17 at r = 0.075,
+    // the last test below: the count grows without bound as r comes down to r_c).
+    for (double f : {0.9, 0.98}) {
+        const Meeting m = meet(f * rc);
+        INFO("r = " << f << " r_c: " << m.collisions << " collisions, gap speed " << m.gap_speed);
+        CHECK(m.gap_speed == 0);
+        CHECK(m.collisions > 30);
+    }
+    for (double f : {1.02, 1.1}) {
+        const Meeting m = meet(f * rc);
+        INFO("r = " << f << " r_c: " << m.collisions << " collisions, gap speed " << m.gap_speed);
+        CHECK(m.gap_speed > 1e-12);
+        CHECK(m.collisions < 30);
+    }
+    CHECK(meet(1.02 * rc).collisions > meet(1.1 * rc).collisions);
+    CHECK(meet(1.02 * rc).collisions > 17);
 }
 
 TEST_CASE("collapse below r_c without regularisation is reported, never an infinite loop",

@@ -3,8 +3,23 @@
 
 #include "engine.h"
 #include "observe/flow.h"
+#include "worlds.h"
 
 using namespace impulse;
+using namespace impulse::test;
+
+namespace {
+// Counts the sieve exits and the time the observed windows span, apart from FlowObserver.
+class ExitCounter final : public Observer {
+public:
+    void on_window(const Window& w) override {
+        for (const auto& r : w.records) exits += r.kind == CollisionKind::SieveExit;
+        time += w.t_end - w.t_begin;
+    }
+    long long exits = 0;
+    double time = 0;
+};
+}  // namespace
 
 TEST_CASE("hopper, 1e6 collisions: no overlap, nothing leaks, count constant, it flows",
           "[hopper]") {
@@ -16,7 +31,9 @@ TEST_CASE("hopper, 1e6 collisions: no overlap, nothing leaks, count constant, it
     const Geometry& g = eng.geometry();
     FlowObserver flow(g.funnel_top + s.analysis.flow_window_bottom,
                       g.funnel_top + s.analysis.flow_window_top);
-    eng.run(850000, {&flow});
+    ExitCounter count;
+    const double t0 = eng.time();
+    eng.run(850000, {&flow, &count});
     CHECK(eng.counts().collisions() == 1000000);
     CHECK(eng.size() == 500);
     CHECK(eng.max_overlap() < 1e-9);
@@ -29,7 +46,78 @@ TEST_CASE("hopper, 1e6 collisions: no overlap, nothing leaks, count constant, it
                           << flow.discharge_rate());
     CHECK(v.value > 0);
     CHECK(v.value > 3 * v.error);
-    CHECK(flow.discharge_rate() > 0);
+    // The reference: the 9 d opening's v_f = 1.0 sqrt(g d) (engine/scene.h; 0.976 +- 0.016 over
+    // the 1.85e6 measured collisions of the default run, docs/statistics.md). A quarter of this run
+    // leaves room for its larger error, and a v_f off by 20% fails.
+    CHECK(v.value == Approx(0.98).margin(std::max(0.1, 4 * v.error)));
+    CHECK(v.error < 0.05);
+    // Q is the disks that left over the measured time: counted here record by record.
+    REQUIRE(count.exits > 100);
+    CHECK(flow.measured_time() == Approx(eng.time() - t0).epsilon(1e-12));
+    CHECK(flow.discharge_rate() == Approx(static_cast<double>(count.exits) / count.time).epsilon(1e-12));
+}
+
+TEST_CASE("flow velocity and discharge rate: known answers on hand-built windows",
+          "[hopper][flow]") {
+    // Band [0, 10). State A: two disks in the band moving down at 1 and 3, one above it and one
+    // below it moving up fast (outside the band: ignored), one on the band's top edge (y = 10:
+    // outside, the band is half-open), one on its bottom edge (y = 0: inside, down at 2).
+    // State B: one disk in the band moving down at 4. State C: the band is empty.
+    // Windows: A for dt = 1, B for dt = 3, C for dt = 2 (no sample: the band is empty),
+    // with 5, 3 and 4 sieve exits. v_f = (1 * mean(1, 3, 2) + 3 * 4) / (1 + 3) = 3.5;
+    // Q = (5 + 3 + 4) / (1 + 3 + 2) = 2.
+    const SceneDef s = scene_with(0.0, 1.0, Regularise::None);
+    const Geometry box = walled_box(-20, -40, 20, 40, 1.0, 1.0);
+    const Engine a(s, box, {{0, 5}, {2, 8}, {4, 20}, {6, -5}, {8, 10}, {-2, 0}},
+                   {{0, -1}, {0, -3}, {0, 9}, {0, 9}, {0, -7}, {0, -2}});
+    const Engine b(s, box, {{0, 5}, {4, 20}}, {{0, -4}, {0, 5}});
+    const Engine c(s, box, {{0, 15}, {4, -20}}, {{0, -4}, {0, 5}});
+    auto records = [](int exits, int others) {
+        std::vector<CollisionRecord> r;
+        for (int k = 0; k < exits; ++k) r.push_back({0, 0, 0, CollisionKind::SieveExit, false, 0, 1});
+        for (int k = 0; k < others; ++k) r.push_back({0, 0, 1, CollisionKind::Disk, false, 1, 1});
+        return r;
+    };
+    const auto ra = records(5, 20), rb = records(3, 7), rc = records(4, 1);
+    FlowObserver flow(0.0, 10.0);
+    flow.on_window(Window{0, 0.0, 1.0, ra, a});
+    flow.on_window(Window{25, 1.0, 4.0, rb, b});
+    flow.on_window(Window{35, 4.0, 6.0, rc, c});
+    CHECK(flow.flow_velocity().value == Approx(3.5).epsilon(1e-14));
+    CHECK(flow.measured_time() == Approx(6.0).epsilon(1e-14));
+    CHECK(flow.discharge_rate() == Approx(2.0).epsilon(1e-14));
+}
+
+TEST_CASE("flow velocity of disks crossing the band at a set speed without gravity",
+          "[hopper][flow]") {
+    // Five columns of disks 3 d apart moving straight down at speed v through the band
+    // [0, 10) of a tall walled box, without gravity: they never meet, so every disk in the band
+    // moves at -v. The collisions that make the windows are a sixth disk bouncing between the
+    // side walls far below (it never reaches the band, and the columns never reach it).
+    // Windows of one collision each; the band is empty in some. v_f = v exactly, Q = 0.
+    for (double v : {0.5, 2.0}) {
+        SceneDef s = scene_with(0.0, 1.0, Regularise::None);
+        s.analysis.window = 1;
+        std::vector<Vec2> pos{{-9, -190}}, vel{{5, 0}};
+        for (int k = 0; k < 5; ++k) {
+            pos.emplace_back(-6 + 3 * k, 15 + 15 * k);
+            vel.emplace_back(0, -v);
+        }
+        Engine eng(s, walled_box(-10, -200, 10, 100, 1.0, 1.0), pos, vel);
+        FlowObserver flow(0.0, 10.0);
+        const double t_end = 120 / v;  // the last column reaches y = 75 - 120 = -45 at most
+        std::int64_t collisions = 0;
+        while (eng.time() < t_end) {
+            eng.run(1, {&flow});
+            ++collisions;
+        }
+        INFO("v = " << v << ", " << collisions << " collisions to t = " << eng.time());
+        REQUIRE(collisions > 10);
+        CHECK(eng.counts().collisions() == eng.counts().wall);
+        CHECK(flow.flow_velocity().value == Approx(v).epsilon(1e-12));
+        CHECK(flow.discharge_rate() == 0);
+        CHECK(flow.measured_time() == Approx(eng.time()).epsilon(1e-12));
+    }
 }
 
 TEST_CASE("determinism: the same seed gives the same final state, another seed does not",

@@ -128,9 +128,18 @@ TEST_CASE("a resting chain struck by one disk: primary impulses q^k v", "[measur
 }
 
 TEST_CASE("S_max model: mean cluster size and the estimator", "[measure]") {
-    // docs/physics.md §5: Z_S(20) = 3.020628, <S> = 6.457.
-    CHECK(-std::log1p(-std::exp(-1.0 / 20)) == Approx(3.020628).epsilon(1e-6));
+    // docs/physics.md §5: <S>(20) = 6.457; and for any S_max the closed form equals the series
+    // <S> = sum exp(-S/S_max) / sum exp(-S/S_max)/S over S >= 1, summed here term by term.
     CHECK(mean_cluster_size(20) == Approx(6.457).epsilon(1e-3));
+    for (double smax : {0.5, 3.0, 20.0, 80.0}) {
+        double num = 0, den = 0;
+        for (int S = 1; S < 100000; ++S) {
+            num += std::exp(-S / smax);
+            den += std::exp(-S / smax) / S;
+        }
+        INFO("S_max " << smax);
+        CHECK(mean_cluster_size(smax) == Approx(num / den).epsilon(1e-12));
+    }
     CHECK(smax_from_mean(mean_cluster_size(7.5)) == Approx(7.5).epsilon(1e-9));
     CHECK(smax_from_mean(1.0) == 0);
     // Synthetic samples from P(S) = exp(-S/S_max)/(S Z) by inverting the cumulative sum.
@@ -246,6 +255,76 @@ TEST_CASE("ratio P(I_peak)/P(I_min) on a known distribution", "[measure]") {
     CHECK(b.i_peak == Approx(1.99).margin(0.05));
     CHECK(b.value == Approx(0.995 / 0.00375).epsilon(0.3));
     CHECK(b.error > 0);
+}
+
+TEST_CASE("ratio P(I_peak)/P(I_min) on samples from a known P(i): a 5% bias fails", "[measure]") {
+    // P(i) = 0.98 * (uniform on [0, 2)) + 0.02 * (uniform on [1.002, 1.018)): the spike lies
+    // inside the peak-search bin [1.00, 1.02), whose density is 0.49 + 0.02 / 0.02 = 1.49, every
+    // other bin's 0.49; P(I_min) on [0.005, 0.01) is 0.49. Ratio = 1.49 / 0.49 = 3.0408.
+    // 8e6 samples: about 19600 in the I_min bin and 238000 in the peak bin, a relative error of
+    // 0.74%; the tolerance of 2.5% is 3.4 of it, and a 5% bias is 6.8 of it. Seed fixed.
+    Random rng(2026);
+    const int n = 8000000;
+    std::vector<double> x;
+    x.reserve(n);
+    for (int k = 0; k < n; ++k) {
+        const bool spike = rng.uniform() < 0.02;
+        x.push_back(spike ? 1.002 + 0.016 * rng.uniform() : 2 * rng.uniform());
+    }
+    const Ratio r = ratio_peak_min(x, 0.0075);
+    const double exact = 1.49 / 0.49;
+    CHECK(r.i_peak == Approx(1.01).epsilon(1e-12));
+    CHECK(r.p_min == Approx(0.49).epsilon(0.025));
+    CHECK(r.p_peak == Approx(1.49).epsilon(0.01));
+    CHECK(r.value == Approx(exact).epsilon(0.025));
+    // Independent samples: the blocked error is the counting error of the two bins.
+    const double counting = exact * std::sqrt(1 / (n * 0.005 * 0.49) + 1 / (n * 0.02 * 1.49));
+    INFO("ratio " << r.value << " +- " << r.error << ", counting error " << counting);
+    CHECK(r.error > 0.7 * counting);
+    CHECK(r.error < 1.5 * counting);
+}
+
+TEST_CASE("frequent colliders at the default factor 50: a disk with 22 of 1000 collisions is frequent, 18 is not",
+          "[measure]") {
+    // One window of K = 1000 collisions lasting dt = 1: tau_bar = 1e-3, omega0 = 1/(50 tau_bar)
+    // = 20 per unit time, so a disk is frequent with more than 20 collisions (K/50); factor 40
+    // would need more than 25 (K/40), factor 60 more than 16.7. Disk 0: 22 wall collisions,
+    // disk 1: 18; the other 960 collisions are pairs among disks 2..499 (about 4 each).
+    // Exactly one of 500 disks is frequent. The default comes from the scene as a run takes it
+    // (SceneDef) and from the measurement's own configuration.
+    const int N = 500;
+    std::vector<CollisionRecord> rec;
+    for (int k = 0; k < 22; ++k) rec.push_back({0, 0, 0, CollisionKind::Wall, false, 1, 1});
+    for (int k = 0; k < 18; ++k) rec.push_back({0, 1, 0, CollisionKind::Wall, false, 1, 1});
+    for (std::uint32_t k = 0; rec.size() < 1000; ++k) {
+        const std::uint32_t i = 2 + k % (N - 2), j = 2 + (k + 1) % (N - 2);
+        rec.push_back({0, i, j, CollisionKind::Disk, false, 1, 1});
+    }
+    const auto counts = collisions_per_disk(rec, N);
+    REQUIRE(counts[0] == 22);
+    REQUIRE(counts[1] == 18);
+    REQUIRE(*std::max_element(counts.begin() + 2, counts.end()) <= 5);
+    SceneDef s;
+    s.scene.kind = SceneKind::Box;
+    s.particles.count = N;
+    s.particles.packing_fraction = 0.1;
+    const Engine eng(s);
+    CHECK(SceneDef{}.analysis.frequent_factor == 50);
+    for (double factor : {MeasureConfig{}.frequent_factor, SceneDef{}.analysis.frequent_factor}) {
+        MeasureConfig mc;
+        mc.frequent_factor = factor;
+        Measurements m(mc, N);
+        m.on_window(Window{0, 0.0, 1.0, rec, eng});
+        INFO("factor " << factor);
+        CHECK(m.results().tau_bar == Approx(1e-3).epsilon(1e-12));
+        CHECK(m.results().frequent_fraction == Approx(1.0 / N).epsilon(1e-12));
+    }
+    // The same window by count (n_i > K / factor) gives the same disk.
+    MeasureConfig by_count;
+    by_count.frequent_by_count = true;
+    Measurements m(by_count, N);
+    m.on_window(Window{0, 0.0, 1.0, rec, eng});
+    CHECK(m.results().frequent_fraction == Approx(1.0 / N).epsilon(1e-12));
 }
 
 TEST_CASE("streamed statistics against the exact per-sample computation and the closed form (exponential impulses)",
