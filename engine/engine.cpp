@@ -475,4 +475,56 @@ std::string Engine::steer(const std::string& key, double value) {
     return {};
 }
 
+bool Engine::inject_test_fault(TestFault fault) {
+    for (std::size_t i = 0; i < disk_.size(); ++i) {  // every disk to now, as steer() does
+        DiskState& d = disk_[i];
+        if (d.cell < 0) continue;
+        d.r = position(i);
+        d.v = velocity(i);
+        d.t = now_;
+        ++d.count;
+    }
+    auto move = [&](std::size_t i, const Vec2& r, const Vec2& v) {
+        DiskState& d = disk_[i];
+        const int cell = cells_.locate(r);
+        cells_.remove(static_cast<int>(i), d.cell);
+        cells_.insert(static_cast<int>(i), cell);
+        d.cell = cell;
+        d.r = r;
+        d.v = v;
+    };
+    switch (fault) {
+    case TestFault::Overlap: {
+        std::size_t a = 0, b = 0;
+        double best = kInf;
+        for (std::size_t i = 0; i < disk_.size(); ++i)
+            for (std::size_t j = i + 1; j < disk_.size(); ++j) {
+                if (disk_[i].cell < 0 || disk_[j].cell < 0) continue;
+                const double d2 = (disk_[i].r - disk_[j].r).squaredNorm();
+                if (d2 < best) best = d2, a = i, b = j;
+            }
+        if (!(best < kInf)) return false;
+        const Vec2 u = (disk_[a].r - disk_[b].r).normalized();
+        move(a, disk_[b].r + 0.99 * p_.sigma * u, disk_[b].v - u);
+        break;
+    }
+    case TestFault::Outside: {
+        const Vec2 corner = geometry_.lo + Vec2(p_.radius, p_.radius) * 1.2;
+        // The hopper's bounding box has corners beside the funnel, outside its walls.
+        if (scene_.scene.kind != SceneKind::Hopper || geometry_.periodic) return false;
+        std::size_t i = 0;
+        while (i < disk_.size() && disk_[i].cell < 0) ++i;
+        if (i == disk_.size()) return false;
+        move(i, corner, Vec2(-1, -1));
+        break;
+    }
+    case TestFault::NonFinite: p_.mass = std::nan(""); break;
+    case TestFault::EnergyRise:
+        for (auto& d : disk_) d.v *= 1.01;
+        break;
+    }
+    with_loop(false, [](auto& loop) { loop.predict_all(); });
+    return true;
+}
+
 }  // namespace impulse

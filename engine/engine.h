@@ -107,6 +107,16 @@ public:
     std::string steer(const std::string& key, double value);
     const SceneDef& scene() const { return scene_; }
 
+    // Test only: breaks the state as a bug would, between run()s, so that the tests can see each
+    // watchdog stop a real run (tools/run/simulate.cpp reads IMPULSE_TEST_FAULT once, before the
+    // run; nothing in the event loop looks at it). Overlap: the two closest disks are pushed 0.01 d
+    // into each other, approaching. Outside: a disk is put in the corner of the cell grid that lies
+    // outside the walls, moving out (a hopper; false for a world without such a corner).
+    // NonFinite: the disks' mass becomes NaN, so the next impulse is. EnergyRise: every velocity
+    // grows by 1%. Returns false when the fault cannot be made in this world.
+    enum class TestFault { Overlap, Outside, NonFinite, EnergyRise };
+    bool inject_test_fault(TestFault fault);
+
     // Checkpoints (engine/checkpoint.h): every piece of mutable state, so that load() on an
     // Engine built from the same scene continues exactly where save() was called. Call between
     // run()s (no window is half-filled then).

@@ -1758,3 +1758,58 @@ TEST_CASE("a run that measured nothing writes null, not 0, for what it did not m
         CHECK(b[k].is_null());
     }
 }
+
+TEST_CASE("watchdogs end to end: an overlap, a disk outside, a non-finite impulse and an energy rise each stop a real run",
+          "[cli]") {
+    // IMPULSE_TEST_FAULT (test only, tools/run/simulate.cpp) breaks the engine's state after the
+    // first chunk that ends at or past collision 5000 (here: the end of the discard). Each
+    // watchdog must end the run with exit 1, one line on stderr naming the event, and a
+    // summary.json that says the run did not complete and why.
+    struct Case {
+        const char* fault;
+        const char* scene;
+        const char* names;
+    };
+    // The energy watchdog watches where nothing is re-injected; an elastic box, where the energy
+    // must stay put, shows a 1% rise in the velocities at once (in a dissipative scene the
+    // losses of the next chunk could hide it).
+    static const char* kElasticBox = " --set scene.kind=box --set physics.restitution=1 --set physics.gravity=0";
+    for (const Case& c : {Case{"overlap", "", "overlap of "}, Case{"outside", "", "left the domain"},
+                          Case{"nonfinite", "", "non-finite state at disk"},
+                          Case{"energy", kElasticBox, "energy grew"}}) {
+        INFO(c.fault);
+        const fs::path out = scratch(std::string("fault-") + c.fault);
+        const fs::path base = scratch("fault-io");
+        fs::create_directories(base);
+        const std::string cmd = std::string("IMPULSE_TEST_FAULT=") + c.fault + ":5000 " + IMPULSE_BIN + " run " +
+                                kShort + c.scene + " --set output.movie=false --out " + out.string() + " 2> " +
+                                (base / "err").string();
+        const int status = std::system(cmd.c_str());
+        const std::string err = slurp(base / "err");
+        INFO("stderr: " << err);
+        CHECK(WIFEXITED(status));
+        CHECK(WEXITSTATUS(status) == 1);
+        CHECK(lines(err) == 1);
+        CHECK(err.find(c.names) != std::string::npos);
+        REQUIRE(fs::exists(out / "summary.json"));
+        const auto s = nlohmann::json::parse(slurp(out / "summary.json"));
+        CHECK(s["completed"] == false);
+        CHECK(s["error"].get<std::string>().find(c.names) != std::string::npos);
+        CHECK(s["events"].get<double>() < 20000);
+    }
+    // The same runs without the fault complete: the fault, not the scene, stopped them. The
+    // open hopper flows at about 1 sqrt(g d) (engine/scene.h: the 9 d opening), so its summary
+    // has a flow velocity near that, measured by the flow observer, and disks leaving.
+    for (const char* scene : {"", kElasticBox}) {
+        const fs::path out = scratch("fault-none");
+        const Result r = impulse("run " + kShort + scene + " --set output.movie=false --out " + out.string());
+        INFO(r.err);
+        CHECK(r.code == 0);
+        if (*scene) continue;  // the box: no flow
+        const auto s = nlohmann::json::parse(slurp(out / "summary.json"));
+        REQUIRE(s["flow_velocity"].is_number());
+        CHECK(s["flow_velocity"].get<double>() > 0.5);
+        CHECK(s["flow_velocity"].get<double>() < 1.5);
+        CHECK(s["discharge_rate"].get<double>() > 0);
+    }
+}

@@ -1,9 +1,11 @@
 #include "run/simulate.h"
 
 #include <chrono>
+#include <cstdlib>
 #include <fstream>
 #include <iostream>
 #include <memory>
+#include <optional>
 
 #include "check.h"
 #include "checkpoint.h"
@@ -93,9 +95,29 @@ void run_events(const RunContext& ctx, Pipeline& pipe, bool progress_line, RunEn
                        eng.counts().collisions());
         st.energy = watchdog.energy();
     };
+    // Test only: IMPULSE_TEST_FAULT=KIND:N (overlap, outside, nonfinite, energy) breaks the
+    // engine's state after the first chunk that ends at or past collision N, so that the tests
+    // see each watchdog stop a real run (Engine::inject_test_fault). Read here, once; the event
+    // loop never looks at it. Unset, as for every user, it does nothing.
+    std::optional<Engine::TestFault> fault;
+    std::int64_t fault_at = 0;
+    if (const char* f = std::getenv("IMPULSE_TEST_FAULT")) {
+        const std::string text = f;
+        const auto colon = text.find(':');
+        const std::string kind = text.substr(0, colon);
+        fault_at = colon == std::string::npos ? 0 : std::atoll(text.c_str() + colon + 1);
+        if (kind == "overlap") fault = Engine::TestFault::Overlap;
+        else if (kind == "outside") fault = Engine::TestFault::Outside;
+        else if (kind == "nonfinite") fault = Engine::TestFault::NonFinite;
+        else if (kind == "energy") fault = Engine::TestFault::EnergyRise;
+    }
     try {
         auto after_chunk = [&] {
             check_energy();
+            if (fault && st.done >= fault_at) {
+                if (!eng.inject_test_fault(*fault)) throw InvariantError("IMPULSE_TEST_FAULT: not possible in this scene");
+                fault.reset();
+            }
             progress.update(st.done, eng.time());
             if (next_checkpoint > 0 && st.done >= next_checkpoint && st.done < scene.run.events && !interrupt_signal()) {
                 write_checkpoint();
