@@ -14,3 +14,9 @@ add_test(NAME "cli: live on a terminal: Up recalls, Tab completes, Ctrl-C drops 
     COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/test_live_prompt.py $<TARGET_FILE:impulse>)
 set_tests_properties("cli: live on a terminal: Up recalls, Tab completes, Ctrl-C drops the line or stops the run, Ctrl-D exits 0"
     PROPERTIES LABELS cli TIMEOUT 180 ENVIRONMENT "${IMPULSE_TEST_ENV}")
+
+# write_file_atomic itself (tools/run/output.h), apart from the binary: the old file survives
+# each failure whole, and the final name is replaced by a rename.
+add_executable(output_tests test_output.cpp)
+target_link_libraries(output_tests PRIVATE test_main impulse_run)
+catch_discover_tests(output_tests TEST_PREFIX "cli: " EXTRA_ARGS --warn NoTests PROPERTIES LABELS cli ENVIRONMENT "${IMPULSE_TEST_ENV}")

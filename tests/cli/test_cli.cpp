@@ -1813,3 +1813,22 @@ TEST_CASE("watchdogs end to end: an overlap, a disk outside, a non-finite impuls
         CHECK(s["discharge_rate"].get<double>() > 0);
     }
 }
+
+TEST_CASE("atomic write end to end: a summary.json that cannot be replaced stays whole, the run says why with exit 1",
+          "[cli]") {
+    // A first run leaves summary.json. A second run into the same folder finds the temporary
+    // name taken (a folder summary.json.tmp): it cannot write its summary, says so in one line
+    // with exit 1, and the first summary is still there byte for byte. Written in place, the
+    // second run would have replaced it (or left half of it).
+    const fs::path out = scratch("atomic");
+    REQUIRE(impulse("run " + kShort + " --set output.movie=false --out " + out.string()).code == 0);
+    const std::string first = slurp(out / "summary.json");
+    REQUIRE(first.find("\"completed\": true") != std::string::npos);
+    fs::create_directory(out / "summary.json.tmp");
+    const Result r = impulse("run " + kShort + " --set run.seed=2 --set output.movie=false --out " + out.string());
+    INFO(r.err);
+    CHECK(r.code == 1);
+    CHECK(lines(r.err) == 1);
+    CHECK(r.err.find("summary.json") != std::string::npos);
+    CHECK(slurp(out / "summary.json") == first);
+}
