@@ -5,6 +5,7 @@
 #pragma once
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <cstdlib>
 #include <filesystem>
 #include <string>
@@ -16,7 +17,34 @@ namespace impulse::test {
 struct GoldenThreshold {
     int max;      // largest channel difference allowed
     double mean;  // mean channel difference allowed
+    // Pixels of flat colour in the golden (all 8 neighbours the same colour: a disk's or a wall's
+    // interior, the background) must match exactly: another CPU moves antialiased edges, never
+    // a fill, so the allowance above is for edges only, and a fill one level off (a colour
+    // changed by one step) or a disk missing fails.
+    bool flat_exact = false;
+    // At most this many pixels may differ at all (-1: no limit): for frames too small to have
+    // flat interiors, where each disk is a pixel or two.
+    std::int64_t max_differing = -1;
 };
+
+// Pixels of `expected` whose 3x3 neighbourhood is one colour and that differ in `actual`;
+// `flat` gets how many such pixels there are.
+inline std::int64_t flat_mismatches(const render::Image& actual, const render::Image& expected, std::int64_t& flat) {
+    flat = 0;
+    std::int64_t bad = 0;
+    for (int y = 1; y + 1 < expected.height; ++y)
+        for (int x = 1; x + 1 < expected.width; ++x) {
+            const std::uint8_t* c = expected.pixel(x, y);
+            bool uniform = true;
+            for (int dy = -1; dy <= 1 && uniform; ++dy)
+                for (int dx = -1; dx <= 1 && uniform; ++dx)
+                    uniform = std::equal(c, c + 4, expected.pixel(x + dx, y + dy));
+            if (!uniform) continue;
+            ++flat;
+            bad += !std::equal(c, c + 4, actual.pixel(x, y));
+        }
+    return bad;
+}
 
 inline void check_golden(const std::string& name, const render::Image& actual, GoldenThreshold t) {
     const std::filesystem::path golden = std::filesystem::path(IMPULSE_SOURCE_DIR) / "media/golden" / (name + ".png");
@@ -30,7 +58,10 @@ inline void check_golden(const std::string& name, const render::Image& actual, G
     REQUIRE(std::filesystem::exists(golden));
     const render::Image expected = render::read_png(golden);
     const render::ImageDiff d = render::compare(actual, expected);
-    const bool ok = d.same_size && d.max <= t.max && d.mean <= t.mean;
+    std::int64_t flat = 0, flat_bad = 0;
+    if (d.same_size && t.flat_exact) flat_bad = flat_mismatches(actual, expected, flat);
+    const bool ok = d.same_size && d.max <= t.max && d.mean <= t.mean && flat_bad == 0 &&
+                    (t.max_differing < 0 || d.differing <= t.max_differing);
     if (!ok) {
         const std::filesystem::path dir = std::filesystem::path(IMPULSE_BINARY_DIR) / "golden-failures";
         std::filesystem::create_directories(dir);
@@ -40,7 +71,8 @@ inline void check_golden(const std::string& name, const render::Image& actual, G
     }
     INFO("size " << actual.width << "x" << actual.height << " vs " << expected.width << "x" << expected.height
                  << ", max " << d.max << " (allowed " << t.max << "), mean " << d.mean << " (allowed " << t.mean
-                 << "), differing pixels " << d.differing);
+                 << "), differing pixels " << d.differing << " (allowed " << t.max_differing << ")"
+                 << (t.flat_exact ? ", flat pixels differing " + std::to_string(flat_bad) + " of " + std::to_string(flat) : ""));
     CHECK(ok);
 }
 

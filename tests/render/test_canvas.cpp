@@ -139,3 +139,20 @@ TEST_CASE("viridis runs dark to bright") {
     CHECK(a.r + a.g + a.b < b.r + b.g + b.b);
     CHECK(viridis(std::nan("")).r == a.r);
 }
+
+TEST_CASE("viridis is matplotlib's: its published colours at 0, 1/4, 1/2, 3/4 and 1 within 3 levels") {
+    // matplotlib's viridis (_cm_listed.py, 256 entries) at indices 0, 64, 128, 191, 255:
+    // #440154, #3b528b, #21918c, #5ec962, #fde725. Any other map, or a brightened one, fails.
+    struct Ref {
+        double t;
+        int r, g, b;
+    };
+    for (const Ref& c : {Ref{0, 68, 1, 84}, Ref{64 / 255.0, 59, 82, 139}, Ref{128 / 255.0, 33, 145, 140},
+                         Ref{191 / 255.0, 94, 201, 98}, Ref{1, 253, 231, 37}}) {
+        const Rgba v = viridis(c.t);
+        INFO("t = " << c.t << ": " << int(v.r) << "," << int(v.g) << "," << int(v.b));
+        CHECK(std::abs(v.r - c.r) <= 3);
+        CHECK(std::abs(v.g - c.g) <= 3);
+        CHECK(std::abs(v.b - c.b) <= 3);
+    }
+}

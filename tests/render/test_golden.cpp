@@ -86,7 +86,7 @@ MeasureResults synthetic_results() {
     return m;
 }
 
-constexpr impulse::test::GoldenThreshold kFrame{8, 0.05};
+constexpr impulse::test::GoldenThreshold kFrame{8, 0.05, true};
 constexpr impulse::test::GoldenThreshold kPlot{16, 0.1};  // text edges: FreeType coverage at glyph seams
 
 }  // namespace
@@ -116,6 +116,23 @@ TEST_CASE("golden: hand-placed disks of both classes, smooth edges") {
     const Image img = draw(v, s, st);
     CHECK(img.height == 240);
     CHECK(img.width == 374);  // (10 + 1.2) / (6 + 1.2) * 240 = 373.3, rounded up to even
+    // Each disk's centre, whatever the golden holds: its class's fill exactly (a colour one step
+    // off or a disk left out fails here even if the golden were regenerated), and the parked
+    // disk not drawn. World to pixels: a 0.6 margin, 240 / 7.2 pixels per d, y up.
+    const double scale = 240 / 7.2;
+    for (std::size_t i = 0; i < s.positions.size(); ++i) {
+        const int px = static_cast<int>(std::lround((s.positions[i].x() + 0.6) * scale));
+        const int py = static_cast<int>(std::lround((6.6 - s.positions[i].y()) * scale));
+        const std::uint8_t* p = img.pixel(px, py);
+        const Rgba want = s.classes[i] == DiskClass::Frequent ? kFrequent
+                          : s.classes[i] == DiskClass::Rare   ? kRare
+                                                              : kBackground;
+        INFO("disk " << i << " at pixel " << px << "," << py << ": " << int(p[0]) << "," << int(p[1]) << ","
+                     << int(p[2]));
+        CHECK(p[0] == want.r);
+        CHECK(p[1] == want.g);
+        CHECK(p[2] == want.b);
+    }
     check_golden("disks_two_classes", img, kFrame);
 }
 
