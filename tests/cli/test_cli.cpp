@@ -1795,7 +1795,10 @@ TEST_CASE("watchdogs end to end: an overlap, a disk outside, a non-finite impuls
         const auto s = nlohmann::json::parse(slurp(out / "summary.json"));
         CHECK(s["completed"] == false);
         CHECK(s["error"].get<std::string>().find(c.names) != std::string::npos);
-        CHECK(s["events"].get<double>() < 20000);
+        // The engine's watchdogs stop the chunk they fire in; the energy watchdog looks between
+        // chunks, here at the end of the run's last one.
+        CHECK(s["events"].get<double>() >= 5000);
+        if (std::string(c.fault) != "energy") CHECK(s["events"].get<double>() < 20000);
     }
     // The same runs without the fault complete: the fault, not the scene, stopped them. The
     // open hopper flows at about 1 sqrt(g d) (engine/scene.h: the 9 d opening), so its summary
