@@ -26,8 +26,8 @@ jobs="${JOBS:-2}"
 # next mutation of the same file.
 # name | file | text to find (literal, must occur; every occurrence is replaced) | replacement | build targets | ctest label | ctest -R regex
 mutations=(
-"impulse-1pct|engine/collide.h|const double q = 0.5 * (1.0 + e) * gn;|const double q = 0.505 * (1.0 + e) * gn;|engine_tests|engine|collide|gas|measure"
-"wall-tangential|engine/collide.h|+ (beta * vt) * t;|+ (0.99 * beta * vt) * t;|engine_tests|engine|walls|hopper"
+"impulse-1pct|engine/collide.h|const double q = 0.5 * (1.0 + e) * gn;|const double q = 0.505 * (1.0 + e) * gn;|engine_tests|engine|collision|gas|measure"
+"wall-tangential|engine/collide.h|+ (beta * vt) * t;|+ (0.99 * beta * vt) * t;|engine_tests|engine|collision|bouncing ball|hopper"
 "overlap-threshold|engine/engine_loop.h|if (overlap > 1e-6 * e_.p_.sigma) {|if (overlap > 1e-1 * e_.p_.sigma) {|impulse cli_tests|cli|watchdogs"
 "nonfinite-unchecked|engine/engine_loop.h|if (!std::isfinite(impulse)) non_finite(|if (false) non_finite(|impulse cli_tests|cli|watchdogs"
 "flow-x0.8|engine/observe/flow.cpp|sum -= e.velocity(i).y();|sum -= 0.8 * e.velocity(i).y();|engine_tests|engine|flow"

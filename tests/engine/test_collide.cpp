@@ -1,5 +1,6 @@
 // Two-disk collisions through the whole engine: outgoing velocities, impulse and momentum.
 #include <catch2/catch.hpp>
+#include <cmath>
 
 #include "worlds.h"
 
@@ -70,4 +71,21 @@ TEST_CASE("disks collide across the periodic boundary", "[collide]") {
     CHECK(eng.time() == Approx(0.5).epsilon(1e-14));
     CHECK(eng.velocity(0).x() == Approx(1.0).epsilon(1e-14));
     CHECK(eng.velocity(1).x() == Approx(-1.0).epsilon(1e-14));
+}
+
+TEST_CASE("disk-wall collision: v' = -e v_n n + beta v_t t, |J| = m |v' - v| (closed form)", "[collide]") {
+    // A disk 0.5 d above the floor of a box whose walls have e = 0.8, beta = 0.9, moving at
+    // (3, -4) without gravity: it meets the floor at t = 0.5 / 4 and leaves at (0.9 * 3, 0.8 * 4)
+    // = (2.7, 3.2); J = (-0.3, 7.2), |J| = sqrt(0.09 + 51.84) = 7.2062473.
+    SceneDef s = scene_with(0.0, 1.0, Regularise::None);
+    Engine eng(s, walled_box(-20, -20, 20, 20, 0.8, 0.9), {{0, -19}}, {{3, -4}});
+    Recorder rec;
+    eng.run(1, {&rec});
+    REQUIRE(rec.records.size() == 1);
+    CHECK(rec.records[0].kind == CollisionKind::Wall);
+    CHECK(eng.time() == Approx(0.125).epsilon(1e-14));
+    CHECK(eng.velocity(0).x() == Approx(2.7).epsilon(1e-14));
+    CHECK(eng.velocity(0).y() == Approx(3.2).epsilon(1e-14));
+    CHECK(rec.records[0].impulse == Approx(std::sqrt(0.09 + 51.84)).epsilon(1e-14));
+    CHECK(rec.records[0].normal_speed == Approx(4.0).epsilon(1e-14));
 }

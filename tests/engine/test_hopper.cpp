@@ -61,15 +61,16 @@ TEST_CASE("flow velocity and discharge rate: known answers on hand-built windows
           "[hopper][flow]") {
     // Band [0, 10). State A: two disks in the band moving down at 1 and 3, one above it and one
     // below it moving up fast (outside the band: ignored), one on the band's top edge (y = 10:
-    // outside, the band is half-open), one on its bottom edge (y = 0: inside, down at 2).
+    // outside, the band is half-open), one on its bottom edge (y = 0: inside, down at 5).
     // State B: one disk in the band moving down at 4. State C: the band is empty.
     // Windows: A for dt = 1, B for dt = 3, C for dt = 2 (no sample: the band is empty),
-    // with 5, 3 and 4 sieve exits. v_f = (1 * mean(1, 3, 2) + 3 * 4) / (1 + 3) = 3.5;
+    // with 5, 3 and 4 sieve exits. v_f = (1 * mean(1, 3, 5) + 3 * 4) / (1 + 3) = 3.75 (without
+    // the edge disk 3.5, with the top one 4, unweighted 3.5);
     // Q = (5 + 3 + 4) / (1 + 3 + 2) = 2.
     const SceneDef s = scene_with(0.0, 1.0, Regularise::None);
     const Geometry box = walled_box(-20, -40, 20, 40, 1.0, 1.0);
     const Engine a(s, box, {{0, 5}, {2, 8}, {4, 20}, {6, -5}, {8, 10}, {-2, 0}},
-                   {{0, -1}, {0, -3}, {0, 9}, {0, 9}, {0, -7}, {0, -2}});
+                   {{0, -1}, {0, -3}, {0, 9}, {0, 9}, {0, -7}, {0, -5}});
     const Engine b(s, box, {{0, 5}, {4, 20}}, {{0, -4}, {0, 5}});
     const Engine c(s, box, {{0, 15}, {4, -20}}, {{0, -4}, {0, 5}});
     auto records = [](int exits, int others) {
@@ -83,7 +84,7 @@ TEST_CASE("flow velocity and discharge rate: known answers on hand-built windows
     flow.on_window(Window{0, 0.0, 1.0, ra, a});
     flow.on_window(Window{25, 1.0, 4.0, rb, b});
     flow.on_window(Window{35, 4.0, 6.0, rc, c});
-    CHECK(flow.flow_velocity().value == Approx(3.5).epsilon(1e-14));
+    CHECK(flow.flow_velocity().value == Approx(3.75).epsilon(1e-14));
     CHECK(flow.measured_time() == Approx(6.0).epsilon(1e-14));
     CHECK(flow.discharge_rate() == Approx(2.0).epsilon(1e-14));
 }

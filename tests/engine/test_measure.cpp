@@ -284,6 +284,20 @@ TEST_CASE("ratio P(I_peak)/P(I_min) on samples from a known P(i): a 5% bias fail
     CHECK(r.error < 1.5 * counting);
 }
 
+TEST_CASE("ratio: the I_min bin is [i_min 2/3, i_min 4/3): samples just inside it count, just outside do not",
+          "[measure]") {
+    // 1000 samples in the peak bin [1.00, 1.02), 10 each at 0.00501 and 0.00999 (inside
+    // [0.005, 0.01)), 10 each at 0.00499 and 0.01001 (outside). N = 1040: P(I_min) = 20 / (N *
+    // 0.005), P(I_peak) = 1000 / (N * 0.02), ratio = 50 * 0.25 = 12.5 exactly.
+    std::vector<double> x(1000, 1.01);
+    for (double v : {0.00501, 0.00999, 0.00499, 0.01001}) x.insert(x.end(), 10, v);
+    const Ratio r = ratio_peak_min(x, 0.0075);
+    CHECK(r.p_min == Approx(20.0 / (1040 * 0.005)).epsilon(1e-12));
+    CHECK(r.p_peak == Approx(1000.0 / (1040 * 0.02)).epsilon(1e-12));
+    CHECK(r.i_peak == Approx(1.01).epsilon(1e-12));
+    CHECK(r.value == Approx(12.5).epsilon(1e-12));
+}
+
 TEST_CASE("frequent colliders at the default factor 50: a disk with 22 of 1000 collisions is frequent, 18 is not",
           "[measure]") {
     // One window of K = 1000 collisions lasting dt = 1: tau_bar = 1e-3, omega0 = 1/(50 tau_bar)
