@@ -284,7 +284,7 @@ TEST_CASE("ratio P(I_peak)/P(I_min) on samples from a known P(i): a 5% bias fail
     CHECK(r.error < 1.5 * counting);
 }
 
-TEST_CASE("ratio: the I_min bin is [i_min 2/3, i_min 4/3): samples just inside it count, just outside do not",
+TEST_CASE("ratio: the I_min bin runs from 2/3 to 4/3 of i_min: samples just inside it count, just outside do not",
           "[measure]") {
     // 1000 samples in the peak bin [1.00, 1.02), 10 each at 0.00501 and 0.00999 (inside
     // [0.005, 0.01)), 10 each at 0.00499 and 0.01001 (outside). N = 1040: P(I_min) = 20 / (N *
