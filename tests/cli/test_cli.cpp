@@ -1778,3 +1778,81 @@ TEST_CASE("a run that measured nothing writes null, not 0, for what it did not m
         CHECK(b[k].is_null());
     }
 }
+
+TEST_CASE("watchdogs end to end: an overlap, a disk outside, a non-finite impulse and an energy rise each stop a real run",
+          "[cli]") {
+    // IMPULSE_TEST_FAULT (test only, tools/run/simulate.cpp) breaks the engine's state after the
+    // first chunk that ends at or past collision 5000 (here: the end of the discard). Each
+    // watchdog must end the run with exit 1, one line on stderr naming the event, and a
+    // summary.json that says the run did not complete and why.
+    struct Case {
+        const char* fault;
+        const char* scene;
+        const char* names;
+    };
+    // The energy watchdog watches where nothing is re-injected; an elastic box, where the energy
+    // must stay put, shows a 1% rise in the velocities at once (in a dissipative scene the
+    // losses of the next chunk could hide it).
+    static const char* kElasticBox = " --set scene.kind=box --set physics.restitution=1 --set physics.gravity=0";
+    for (const Case& c : {Case{"overlap", "", "overlap of "}, Case{"outside", "", "left the domain"},
+                          Case{"nonfinite", "", "non-finite state at disk"},
+                          Case{"energy", kElasticBox, "energy grew"}}) {
+        INFO(c.fault);
+        const fs::path out = scratch(std::string("fault-") + c.fault);
+        const fs::path base = scratch("fault-io");
+        fs::create_directories(base);
+        const std::string cmd = std::string("IMPULSE_TEST_FAULT=") + c.fault + ":5000 " + IMPULSE_BIN + " run " +
+                                kShort + c.scene + " --set output.movie=false --out " + out.string() + " 2> " +
+                                (base / "err").string();
+        const int status = std::system(cmd.c_str());
+        const std::string err = slurp(base / "err");
+        INFO("stderr: " << err);
+        CHECK(WIFEXITED(status));
+        CHECK(WEXITSTATUS(status) == 1);
+        CHECK(lines(err) == 1);
+        CHECK(err.find(c.names) != std::string::npos);
+        REQUIRE(fs::exists(out / "summary.json"));
+        const auto s = nlohmann::json::parse(slurp(out / "summary.json"));
+        CHECK(s["completed"] == false);
+        CHECK(s["error"].get<std::string>().find(c.names) != std::string::npos);
+        // The engine's watchdogs stop the chunk they fire in; the energy watchdog looks between
+        // chunks, here at the end of the run's last one.
+        CHECK(s["events"].get<double>() >= 5000);
+        if (std::string(c.fault) != "energy") CHECK(s["events"].get<double>() < 20000);
+    }
+    // The same runs without the fault complete: the fault, not the scene, stopped them. The
+    // open hopper's summary has a flow velocity measured by the flow observer, and disks
+    // leaving: 1.89 sqrt(g d) here, the start-up transient of the lattice's release measured
+    // after only 5000 collisions, faster than the steady 1.0 (engine/scene.h).
+    for (const char* scene : {"", kElasticBox}) {
+        const fs::path out = scratch("fault-none");
+        const Result r = impulse("run " + kShort + scene + " --set output.movie=false --out " + out.string());
+        INFO(r.err);
+        CHECK(r.code == 0);
+        if (*scene) continue;  // the box: no flow
+        const auto s = nlohmann::json::parse(slurp(out / "summary.json"));
+        REQUIRE(s["flow_velocity"].is_number());
+        CHECK(s["flow_velocity"].get<double>() > 0.5);
+        CHECK(s["flow_velocity"].get<double>() < 3);
+        CHECK(s["discharge_rate"].get<double>() > 0);
+    }
+}
+
+TEST_CASE("atomic write end to end: a summary.json that cannot be replaced stays whole, the run says why with exit 1",
+          "[cli]") {
+    // A first run leaves summary.json. A second run into the same folder finds the temporary
+    // name taken (a folder summary.json.tmp): it cannot write its summary, says so in one line
+    // with exit 1, and the first summary is still there byte for byte. Written in place, the
+    // second run would have replaced it (or left half of it).
+    const fs::path out = scratch("atomic");
+    REQUIRE(impulse("run " + kShort + " --set output.movie=false --out " + out.string()).code == 0);
+    const std::string first = slurp(out / "summary.json");
+    REQUIRE(first.find("\"completed\": true") != std::string::npos);
+    fs::create_directory(out / "summary.json.tmp");
+    const Result r = impulse("run " + kShort + " --set run.seed=2 --set output.movie=false --out " + out.string());
+    INFO(r.err);
+    CHECK(r.code == 1);
+    CHECK(lines(r.err) == 1);
+    CHECK(r.err.find("summary.json") != std::string::npos);
+    CHECK(slurp(out / "summary.json") == first);
+}
