@@ -6,6 +6,7 @@
 #include <numbers>
 
 #include "canvas.h"
+#include "fixtures.h"
 #include "disk_renderer.h"
 #include "gl.h"
 #include "gl_context.h"
@@ -15,11 +16,7 @@
 using namespace impulse::render;
 
 namespace {
-Canvas& canvas() {
-    static GlContext gl;
-    static Canvas c;
-    return c;
-}
+Canvas& canvas() { return impulse::test::shared_canvas(); }
 // Coverage summed over the frame: black on white, so darkness = coverage.
 double covered(const Image& img) {
     double sum = 0;

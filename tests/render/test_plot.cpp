@@ -10,6 +10,7 @@
 #include <sstream>
 
 #include "canvas.h"
+#include "fixtures.h"
 #include "gl_context.h"
 #include "plot.h"
 #include "run/figures.h"
@@ -19,11 +20,7 @@ using namespace impulse::render;
 
 namespace {
 
-Canvas& canvas() {
-    static GlContext gl;
-    static Canvas c;
-    return c;
-}
+Canvas& canvas() { return test::shared_canvas(); }
 
 // Darkness summed over the frame and the rows holding ink: black text on white.
 struct Ink {
@@ -67,24 +64,7 @@ std::vector<const T*> items(const PlotDrawing& d, Role role) {
     return out;
 }
 
-MeasureResults synthetic_results() {
-    MeasureResults m;
-    for (double x = 0.025; x < 8; x += 0.05) {
-        const double all = 1.6 * (x + 0.08) * std::exp(-1.3 * x);
-        const double freq = 0.3 * std::exp(-2.2 * x) * (x + 0.02) / (x + 0.05);
-        for (Histogram* h : {&m.p_all, &m.p_frequent, &m.p_rare}) h->centre.push_back(x);
-        m.p_all.density.push_back(all);
-        m.p_frequent.density.push_back(freq);
-        m.p_rare.density.push_back(all - freq);
-    }
-    m.mean_impulse = 0.4;
-    m.ratio = {12.5, 1.1, 0.3};
-    m.cluster_count.assign(80, 0);
-    for (int s = 1; s < 80; ++s) m.cluster_count[s] = static_cast<std::int64_t>(std::lround(5000 * std::exp(-s / 12.0) / s));
-    m.s_max = 12;
-    m.s_max_error = 0.8;
-    return m;
-}
+using test::synthetic_results;
 
 using ImpulseCurveList = std::vector<cli::ImpulseCurve>;
 
