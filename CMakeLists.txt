@@ -33,6 +33,14 @@ add_subdirectory(engine)
 if(NOT IMPULSE_FUZZ)
     add_subdirectory(render)
     add_subdirectory(tools)
+    # `cmake --install build --prefix ~/.local`: the binary (self-contained: shaders are compiled
+    # in, the font is the system's), the shipped scenes and the documentation.
+    include(GNUInstallDirs)
+    install(TARGETS impulse RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+    install(DIRECTORY media/scenes/ DESTINATION ${CMAKE_INSTALL_DATADIR}/impulse/scenes
+            FILES_MATCHING PATTERN "*.toml")
+    install(FILES README.md LICENSE CITATION.cff DESTINATION ${CMAKE_INSTALL_DOCDIR})
+    install(DIRECTORY docs/ DESTINATION ${CMAKE_INSTALL_DOCDIR}/docs)
 endif()
 
 option(IMPULSE_FUZZ "Build only the libFuzzer targets (needs clang)" OFF)

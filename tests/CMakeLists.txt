@@ -34,6 +34,13 @@ catch_discover_tests(analysis_tests TEST_PREFIX "analysis: " EXTRA_ARGS --warn N
 add_subdirectory(cli)
 add_subdirectory(render)
 
+# README's install command into a scratch prefix: the installed binary runs, the scenes and docs
+# are where README says.
+add_test(NAME "install: cmake --install puts a working impulse, the scenes and the docs under the prefix"
+    COMMAND bash ${PROJECT_SOURCE_DIR}/tests/install/test_install.sh ${CMAKE_BINARY_DIR} ${PROJECT_SOURCE_DIR})
+set_tests_properties("install: cmake --install puts a working impulse, the scenes and the docs under the prefix"
+    PROPERTIES LABELS install TIMEOUT 120 ENVIRONMENT "${IMPULSE_TEST_ENV}")
+
 # A real scheduler: a single-node Slurm started by the test (root; it installs slurm-wlm and munge
 # if missing and stops every daemon it started). Label slurm; CI runs it in the release build.
 add_test(NAME "slurm: README's job-array script runs a sweep whose merge equals the local sweep"
