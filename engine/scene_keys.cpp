@@ -1,5 +1,6 @@
 #include "scene_keys.h"
 
+#include <algorithm>
 #include <cerrno>
 #include <charconv>
 #include <cmath>
@@ -204,7 +205,7 @@ std::vector<SceneKey> build_keys() {
 
     k.push_back(make_key("run.events", "-", "collisions to simulate, discarded ones included",
                          &S::run, &RunDef::events));
-    k.push_back(make_key("run.discard", "-", "first collisions left out of every measurement",
+    k.push_back(make_key("run.discard", "-", "first collisions left out of every measurement (left at 150000, a run under 600000 collisions discards a quarter)",
                          &S::run, &RunDef::discard));
     k.push_back(make_key("run.discard_time", "sqrt(d/g)",
                          "the discard lasts at least this much simulated time as well",
@@ -322,10 +323,43 @@ const SceneKey* find_scene_key(const std::string& name) {
     return nullptr;
 }
 
+// Names are short, so O(n m) is fine.
+std::size_t edit_distance(const std::string& a, const std::string& b) {
+    std::vector<std::size_t> row(b.size() + 1);
+    for (std::size_t j = 0; j <= b.size(); ++j) row[j] = j;
+    for (std::size_t i = 1; i <= a.size(); ++i) {
+        std::size_t diag = row[0];
+        row[0] = i;
+        for (std::size_t j = 1; j <= b.size(); ++j) {
+            const std::size_t up = row[j];
+            row[j] = std::min({row[j] + 1, row[j - 1] + 1, diag + (a[i - 1] == b[j - 1] ? 0 : 1)});
+            diag = up;
+        }
+    }
+    return row[b.size()];
+}
+
+std::string unknown_key_reason(const std::string& name) {
+    // A slip is up to a third of the name (at least 2): "openning", "hoper", "partcles.cont"
+    // are found, while an unrelated word is not answered with a random key.
+    const std::size_t limit = std::max<std::size_t>(2, name.size() / 3);
+    const SceneKey* best = nullptr;
+    std::size_t best_d = limit + 1;
+    for (const auto& k : scene_keys()) {
+        std::size_t d = edit_distance(name, k.name);
+        // A key given without its section (opening for hopper.opening) counts as a slip too.
+        const std::string tail = k.name.substr(k.name.find('.') + 1);
+        if (name.find('.') == std::string::npos) d = std::min(d, edit_distance(name, tail) + 1);
+        if (d < best_d) best_d = d, best = &k;
+    }
+    if (best) return "unknown key; did you mean " + best->name + "?";
+    return "unknown key (see `impulse run --help` for the list)";
+}
+
 std::optional<ValidationError> set_scene_key(SceneDef& scene, const std::string& name,
                                              const std::string& text) {
     const SceneKey* k = find_scene_key(name);
-    if (!k) return ValidationError{shown(name), "unknown key (see `impulse run --help` for the list)"};
+    if (!k) return ValidationError{shown(name), unknown_key_reason(name)};
     if (auto err = k->set(scene, text)) return ValidationError{name, *err};
     return std::nullopt;
 }

@@ -31,6 +31,13 @@ struct SceneKey {
 const std::vector<SceneKey>& scene_keys();
 const SceneKey* find_scene_key(const std::string& name);
 
+// The reason given for a name that is not a key: "unknown key; did you mean hopper.opening?"
+// when one key is within a few typing slips of it, else a pointer to the list.
+std::string unknown_key_reason(const std::string& name);
+
+// Levenshtein distance (insert, delete, substitute, each 1), for "did you mean" answers.
+std::size_t edit_distance(const std::string& a, const std::string& b);
+
 // Sets one key from text; unknown keys and malformed values are ValidationErrors naming the key.
 std::optional<ValidationError> set_scene_key(SceneDef& scene, const std::string& name,
                                              const std::string& text);

@@ -206,32 +206,32 @@ TEST_CASE("bad input: one line naming the key or path, exit 2, no output folder"
         {"run --set hopper.sieve_reflect", "expected KEY=VALUE"},
         {"run --set particles.count=100000", "particles.count"},
         // --set values: a TOML value of the key's type, else the bare text read by the key.
-        {"run --set hopper.opening=six", "--set hopper.opening: expected a number, got 'six'"},
-        {"run --set run.seed=9223372036854775808", "run.seed: integer out of range"},  // not a TOML integer
-        {"run --set output.movie=maybe", "output.movie: expected true or false"},
-        {"run --set hopper.opening=inf", "hopper.opening: number out of range"},
+        {"run --set hopper.opening=six", "--set hopper.opening=six: expected a number, got 'six'"},
+        {"run --set run.seed=9223372036854775808", "run.seed=9223372036854775808: integer out of range"},  // not a TOML integer
+        {"run --set output.movie=maybe", "--set output.movie=maybe: expected true or false"},
+        {"run --set hopper.opening=inf", "--set hopper.opening=inf: number out of range"},
         // ... while the bare-text forms of before toml++ still read: the error is the width's.
-        {"run --set output.movie=1 --set 'hopper.opening=\"8\"' --set hopper.width=1e9", "--set hopper.width: must be at most"},
+        {"run --set output.movie=1 --set 'hopper.opening=\"8\"' --set hopper.width=1e9", "--set hopper.width=1e9: must be at most"},
         {"run --events -5", "run.events"},
         {"run --nonsense", "--nonsense"},
         // Options that refuse each other, and addresses: refused before the folder is created.
         {"run --trajectory xyz --checkpoint-every 100000", "cannot be combined with checkpoints"},
         {"run --trajectory vtp --checkpoint-every 100000", "cannot be combined with checkpoints"},
-        {"run --set output.trajectory=pdb", "output.trajectory: expected \"none\", \"xyz\" or \"vtp\""},
+        {"run --set output.trajectory=pdb", "output.trajectory=pdb: expected \"none\", \"xyz\" or \"vtp\""},
         // Snapshots happen at window ends: 250 used to give one frame per 1000 collisions, silently.
         {"run --set output.movie=true --set output.snapshot_every=250",
-         "output.snapshot_every: must be a multiple of analysis.window (1000 collisions)"},
+         "output.snapshot_every=250: must be a multiple of analysis.window (1000 collisions)"},
         {"run --trajectory vtp --set analysis.window=300", "output.snapshot_every: must be a multiple of analysis.window (300"},
         {"live --serve 999.1.1.1:99999", "'999.1.1.1' is not an IP address"},
         {"live --serve 127.0.0.1:abc", "the port must be a number in [1, 65535]"},
         {"live --serve 127.0.0.1:99999", "the port must be a number in [1, 65535]"},
         {"live --set hopper.width=5000", "at most 1e7 cells"},
         // Geometry bounded before anything is allocated (1e9 hung, 1e12 grew past 1.3 GB).
-        {"run --set hopper.width=1e9", "hopper.width: must be at most 1e4 disk diameters"},
-        {"run --set hopper.height=1e12", "hopper.height: must be at most 1e5 disk diameters"},
+        {"run --set hopper.width=1e9", "hopper.width=1e9: must be at most 1e4 disk diameters"},
+        {"run --set hopper.height=1e12", "hopper.height=1e12: must be at most 1e5 disk diameters"},
         {"run --set hopper.width=5000", "the cell grid would have 2.18e+07 cells (about 0.7 GB); at most 1e7 cells"},
-        {"run --set hopper.funnel_angle=89.9999", "hopper.funnel_angle: the cell grid would have"},
-        {"run --set scene.kind=box --set particles.packing_fraction=1e-9", "particles.packing_fraction: the cell grid"},
+        {"run --set hopper.funnel_angle=89.9999", "hopper.funnel_angle=89.9999: the cell grid would have"},
+        {"run --set scene.kind=box --set particles.packing_fraction=1e-9", "particles.packing_fraction=1e-9: the cell grid"},
     };
     for (const auto& c : cases) {
         INFO(c.args);
@@ -1777,4 +1777,136 @@ TEST_CASE("a run that measured nothing writes null, not 0, for what it did not m
         INFO(k);
         CHECK(b[k].is_null());
     }
+}
+
+TEST_CASE("a misspelt scene key is answered with the nearest key, an unrelated word with the list", "[cli]") {
+    const fs::path out = scratch("did-you-mean");
+    const Result r = impulse("run --set hopper.openning=8 -q --out " + out.string());
+    CHECK(r.code == 2);
+    CHECK(r.err == "impulse: --set hopper.openning=8: unknown key; did you mean hopper.opening?\n");
+    CHECK(impulse("run --set particles.cont=8 -q --out " + out.string()).err.find("did you mean particles.count?") !=
+          std::string::npos);
+    const Result far = impulse("run --set zebra.stripes=8 -q --out " + out.string());
+    CHECK(far.err.find("did you mean") == std::string::npos);
+    CHECK(far.err.find("unknown key (see `impulse run --help` for the list)") != std::string::npos);
+    // In a scene file too, and for sweep's --vary.
+    const fs::path scene = scratch("did-you-mean.toml");
+    std::ofstream(scene) << "[physics]\nrestitutoin = 0.9\n";
+    CHECK(impulse("run " + scene.string() + " -q --out " + out.string()).err.find(
+              ":2: physics.restitutoin: unknown key; did you mean physics.restitution?") != std::string::npos);
+    CHECK(impulse("sweep --vary hoper.opening=8,9 -q --out " + out.string()).err ==
+          "impulse: --vary hoper.opening: unknown key; did you mean hopper.opening?\n");
+    CHECK_FALSE(fs::exists(out));
+}
+
+TEST_CASE("an unknown command is named, with the nearest command when one is close", "[cli]") {
+    const Result r = impulse("rn --events 1000");
+    CHECK(r.code == 2);
+    CHECK(r.err == "impulse: rn: unknown command; did you mean run? (see impulse --help)\n");
+    CHECK(impulse("swep").err.find("did you mean sweep?") != std::string::npos);
+    const Result far = impulse("xylophone");
+    CHECK(far.code == 2);
+    CHECK(far.err == "impulse: xylophone: unknown command (see impulse --help)\n");
+    CHECK(impulse("--version").code == 0);  // options before a command are still CLI11's
+}
+
+TEST_CASE("every --set error names the key and the value given", "[cli]") {
+    const fs::path out = scratch("set-value");
+    // Refused by validation (the scene as a whole) ...
+    CHECK(impulse("run --set particles.count=-5 -q --out " + out.string()).err ==
+          "impulse: --set particles.count=-5: must be at least 1\n");
+    // ... and by the key's own reader.
+    CHECK(impulse("run --set physics.restitution=high -q --out " + out.string()).err ==
+          "impulse: --set physics.restitution=high: expected a number, got 'high'\n");
+    // A file's error keeps FILE:LINE, not --set.
+    const fs::path scene = scratch("set-value.toml");
+    std::ofstream(scene) << "[particles]\ncount = -5\n";
+    CHECK(impulse("run " + scene.string() + " -q --out " + out.string()).err.find(":2: particles.count: must be at least 1") !=
+          std::string::npos);
+    CHECK_FALSE(fs::exists(out));
+}
+
+TEST_CASE("live: a misspelt key in set is an unknown key with the nearest one, not a key that cannot change", "[cli]") {
+    const fs::path out = scratch("live-misspelt");
+    fs::create_directories(out);
+    const fs::path script = out / "script.txt";
+    std::ofstream(script) << "set hopper.openin 8\nset particles.count 5\n";
+    const Result r = impulse("live -q --out " + out.string(), script.string());
+    CHECK(r.code == 2);
+    CHECK(lines(r.err) == 2);
+    CHECK(r.err.find("line 1: set hopper.openin: unknown key; did you mean hopper.opening?") != std::string::npos);
+    CHECK(r.err.find("cannot be changed while running") != std::string::npos);  // line 2: a real key
+    CHECK(r.err.find("line 1: hopper.openin: cannot be changed") == std::string::npos);
+}
+
+TEST_CASE("merge and sweep count one point as 1 point", "[cli]") {
+    const fs::path out = scratch("one-point");
+    const Result r = impulse("sweep --vary hopper.opening=9 --set run.events=3000 --set run.discard=1000 "
+                             "--set run.discard_replacements=0 --set output.movie=false --set output.plots=false "
+                             "--jobs 1 --out " + out.string());
+    REQUIRE(r.code == 0);
+    CHECK(r.out.find("impulse: sweep of 1 point: 1 to run, 0 already done") != std::string::npos);
+    CHECK(r.out.find("1 points") == std::string::npos);
+}
+
+TEST_CASE("a short run with the default discard discards a quarter of it and says so, a given discard is kept", "[cli]") {
+    const fs::path out = scratch("short-run");
+    const std::string common = " --set run.discard_replacements=0 --set output.movie=false --set output.plots=false";
+    const Result r = impulse("run --events 1e4" + common + " --out " + out.string());
+    INFO(r.err);
+    REQUIRE(r.code == 0);
+    CHECK(r.err.find("impulse: run.events = 10000 is short: discarding 2500 collisions, not 150000\n") != std::string::npos);
+    CHECK(json_number(slurp(out / "summary.json"), "discarded_events") == 2500);
+    CHECK(slurp(out / "scene.resolved.toml").find("discard = 2500 ") != std::string::npos);
+    // README's short run as a new user types it: nothing given but the length.
+    const fs::path plain = scratch("short-run-plain");
+    const Result u = impulse("run --events 1e5 --set output.movie=false --set output.plots=false --out " + plain.string());
+    INFO(u.err);
+    CHECK(u.code == 0);
+    CHECK(u.err.find("impulse: run.events = 100000 is short: discarding 25000 collisions, not 150000, without waiting "
+                     "for every disk to be replaced once (run.discard_replacements = 0)\n") != std::string::npos);
+    CHECK(json_number(slurp(plain / "summary.json"), "discarded_events") == 25000);
+    // -q: the note is not printed, the cap is the same.
+    const fs::path quiet = scratch("short-run-q");
+    const Result q = impulse("run --events 1e4 -q" + common + " --out " + quiet.string());
+    CHECK(q.code == 0);
+    CHECK(q.err.empty());
+    // A discard the user gave is never changed: one over run.events is still refused.
+    const Result given = impulse("run --events 1e4 --set run.discard=20000 -q --out " + scratch("short-run-given").string());
+    CHECK(given.code == 2);
+    CHECK(given.err.find("run.discard=20000: 20000 exceeds run.events = 10000") != std::string::npos);
+    // sweep takes --events and --seed as run does (and says the same once).
+    const fs::path sw = scratch("short-sweep");
+    const Result s = impulse("sweep --vary hopper.opening=9,10 --events 8000 --seed 3" + common + " --jobs 1 --out " + sw.string());
+    INFO(s.err);
+    REQUIRE(s.code == 0);
+    CHECK(s.err.find("impulse: run.events = 8000 is short: discarding 2000 collisions, not 150000\n") != std::string::npos);
+    const std::string p = slurp(sw / "hopper.opening=9" / "scene.resolved.toml");
+    CHECK(p.find("events = 8000 ") != std::string::npos);
+    CHECK(p.find("seed = 3 ") != std::string::npos);
+}
+
+TEST_CASE("a run ends with one human line on stderr: the measured numbers and where the files are (none with -q)", "[cli]") {
+    const fs::path out = scratch("human-summary");
+    const Result r = impulse("run --events 30000 --set run.discard=5000 --set run.discard_replacements=0 "
+                             "--set output.movie=false --out " + out.string());
+    REQUIRE(r.code == 0);
+    INFO(r.err);
+    const auto j = nlohmann::json::parse(slurp(out / "summary.json"));
+    // The line's numbers are summary.json's, to three figures.
+    REQUIRE(j["flow_velocity"].is_number());
+    char vf[32];
+    std::snprintf(vf, sizeof vf, "v_f %.3g", j["flow_velocity"].get<double>());
+    CHECK(r.err.find("impulse: done: 30000 collisions in ") != std::string::npos);
+    CHECK(r.err.find(vf) != std::string::npos);
+    CHECK(r.err.find("<I> ") != std::string::npos);
+    CHECK(r.err.find("; results in " + out.string() + "/ (summary.json, impulse.png)\n") != std::string::npos);
+    CHECK(r.err.find("movie.mp4") == std::string::npos);  // not written, not named
+    CHECK(r.err.find("frames") == std::string::npos);
+    // Unmeasured values (null in summary.json) are left out, never shown as 0.
+    if (j["ratio_peak_min"].is_null()) CHECK(r.err.find("ratio") == std::string::npos);
+    const Result q = impulse("run --events 30000 --set run.discard=5000 --set run.discard_replacements=0 "
+                             "--set output.movie=false -q --out " + scratch("human-summary-q").string());
+    CHECK(q.code == 0);
+    CHECK(q.err.empty());
 }

@@ -45,6 +45,7 @@ struct LiveArgs {
     bool quiet = false;
     std::string serve;
     bool no_history = false;
+    std::string events, seed;  // as text, read by the scene's parser as run's are
 };
 
 // The session on the scene, once everything that can refuse it is checked (before the folder
@@ -172,6 +173,8 @@ void add_live_command(CLI::App& app, int& exit_code) {
         "live", "Interactive session: steer a running simulation from a prompt or a pipe (try: help)");
     live->add_option("scene", a->src.file, "scene file (TOML); default: the paper's hopper");
     live->add_option("--set", a->src.sets, "override a scene key (repeatable)")->type_name("KEY=VALUE");
+    CLI::Option* events = live->add_option("--events", a->events, "run.events of the scene (default 2e6)");
+    CLI::Option* seed = live->add_option("--seed", a->seed, "random seed (run.seed; default 1)");
     live->add_option("--out", a->out, "folder for live.png (default live)");
     live->add_flag("--quiet,-q", a->quiet, "no prompt, banner or progress");
     live->add_flag("--no-history", a->no_history,
@@ -183,7 +186,12 @@ void add_live_command(CLI::App& app, int& exit_code) {
         ->expected(0, 1)
         ->type_name("[HOST:PORT]");
     live->footer(kHelp);
-    live->callback([a, serve, &exit_code] { exit_code = live_command(*a, serve->count() > 0); });
+    live->callback([a, serve, events, seed, &exit_code] {
+        // As `run` does: after the --set list, so that the shorthand wins.
+        if (events->count()) a->src.sets.push_back("run.events=" + a->events);
+        if (seed->count()) a->src.sets.push_back("run.seed=" + a->seed);
+        exit_code = live_command(*a, serve->count() > 0);
+    });
 }
 
 }  // namespace impulse::cli

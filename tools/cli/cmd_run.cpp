@@ -2,10 +2,13 @@
 //             [--checkpoint-every N] | --resume DIR | --continue DIR --events N
 #include <unistd.h>
 
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <sstream>
+
+#include <nlohmann/json.hpp>
 
 #include "cli/commands.h"
 #include "run/scene_file.h"
@@ -92,11 +95,55 @@ int refuse(const std::string& message) {
     return 2;
 }
 
+// The run's end in one line for a person, from summary.json (so it says only what was written):
+// the headline numbers that were measured, with their errors where there are errors, and where
+// the files are. Null (unmeasured) values are left out rather than shown as 0.
+std::string human_summary(const std::filesystem::path& out) {
+    nlohmann::json j;
+    try {
+        j = nlohmann::json::parse(std::ifstream(out / "summary.json"));
+    } catch (const std::exception&) {
+        return "";
+    }
+    auto num = [&](const char* k) { return j.contains(k) && j[k].is_number(); };
+    auto g = [](double x) {
+        char b[32];
+        std::snprintf(b, sizeof b, "%.3g", x);
+        return std::string(b);
+    };
+    auto value = [&](const char* label, const char* k, const char* err) {
+        if (!num(k)) return std::string();
+        std::string t = std::string(", ") + label + " " + g(j[k].get<double>());
+        if (err && num(err)) t += " \u00b1 " + g(j[err].get<double>());
+        return t;
+    };
+    std::string s = "done: ";
+    if (num("events")) s += std::to_string(j["events"].get<std::int64_t>()) + " collisions";
+    if (num("wall_seconds")) {
+        const double w = j["wall_seconds"].get<double>();
+        char b[32];
+        std::snprintf(b, sizeof b, w < 10 ? " in %.1f s" : " in %.0f s", w);
+        s += b;
+    }
+    std::string m = value("v_f", "flow_velocity", "flow_velocity_error") + value("<I>", "mean_impulse", nullptr) +
+                    value("ratio", "ratio_peak_min", "ratio_error") + value("S_max", "s_max", "s_max_error");
+    if (num("frames") && j["frames"].get<std::int64_t>() > 0) m += ", " + std::to_string(j["frames"].get<std::int64_t>()) + " frames";
+    if (!m.empty()) s += ";" + m.substr(1);
+    std::string files;
+    for (const char* f : {"summary.json", "impulse.png", "movie.mp4"})
+        if (std::filesystem::exists(out / f)) files += (files.empty() ? "" : ", ") + std::string(f);
+    s += "; results in " + out.string() + "/ (" + files + ")";
+    return s;
+}
+
 // Every kind of run ends alike: simulate, and name the summary unless quiet.
 int simulate_and_report(const SceneDef& scene, SimulateOptions& opt, bool quiet) {
     opt.progress = !quiet && isatty(STDERR_FILENO);
     const int code = simulate(scene, opt);
-    if (code == 0 && !quiet) std::cout << "impulse: wrote " << (opt.out / "summary.json").string() << "\n";
+    if (code == 0 && !quiet) {
+        std::cout << "impulse: wrote " << (opt.out / "summary.json").string() << "\n";
+        if (const std::string h = human_summary(opt.out); !h.empty()) std::cerr << "impulse: " << h << "\n";
+    }
     return code;
 }
 
@@ -140,6 +187,7 @@ int new_run(const RunArgs& a, const RunOptions& o) {
     if (o.trajectory->count()) src.sets.push_back("output.trajectory=" + a.trajectory);
     SceneResult res = load_scene(src);
     if (!res.error.empty()) return refuse(res.error);
+    if (!res.note.empty() && !a.quiet) std::cerr << "impulse: " << res.note << "\n";
     SimulateOptions opt;
     opt.out = a.out;
     opt.checkpoint_every = a.checkpoint_every;

@@ -35,6 +35,7 @@ struct SweepArgs {
     std::string shard;
     std::string out = "sweep";
     bool quiet = false;
+    std::string events, seed;  // as text, read by the scene's parser as run's are
 };
 
 int sweep_command(const SweepArgs& a) {
@@ -51,7 +52,7 @@ int sweep_command(const SweepArgs& a) {
         for (std::string item; std::getline(ss, item, ',');)
             if (!item.empty()) x.values.push_back(item);
         if (!find_scene_key(x.key)) {
-            std::cerr << "impulse: --vary " << x.key << ": unknown key\n";
+            std::cerr << "impulse: --vary " << x.key << ": " << unknown_key_reason(x.key) << "\n";
             return 2;
         }
         vary.push_back(x);
@@ -79,6 +80,8 @@ int sweep_command(const SweepArgs& a) {
             std::cerr << "impulse: point " << p.name << ": " << r.error << "\n";
             return 2;
         }
+        // Once, not per point: the points share the run length unless run.events is varied.
+        if (!r.note.empty() && !a.quiet && scenes.empty()) std::cerr << "impulse: " << r.note << "\n";
         scenes.push_back(r.scene);
     }
     const fs::path out = a.out;
@@ -99,7 +102,7 @@ int sweep_command(const SweepArgs& a) {
         todo.push_back(k);
     }
     if (!a.quiet)
-        std::cout << "impulse: sweep of " << points.size() << " points"
+        std::cout << "impulse: sweep of " << points.size() << (points.size() == 1 ? " point" : " points")
                   << (shards > 1 ? " (shard " + a.shard + ")" : "") << ": " << todo.size()
                   << " to run, " << skipped << " already done\n";
     std::vector<fs::path> dirs;
@@ -125,12 +128,19 @@ void add_sweep_command(CLI::App& app, int& exit_code) {
         ->type_name("KEY=V1,V2,...");
     s->add_option("--set", a->src.sets, "override a scene key for every point (repeatable)")
         ->type_name("KEY=VALUE");
+    CLI::Option* events = s->add_option("--events", a->events, "collisions per point, discarded ones included (run.events; default 2e6)");
+    CLI::Option* seed = s->add_option("--seed", a->seed, "random seed of every point (run.seed; default 1)");
     s->add_option("--jobs,-j", a->jobs, "points run at once (default: the number of cores)")
         ->check(CLI::Range(1, 1024));
     s->add_option("--shard", a->shard, "run only the I-th of N parts (0-based), e.g. 0/4");
     s->add_option("--out", a->out, "sweep folder (default sweep)");
     s->add_flag("--quiet,-q", a->quiet, "print nothing but errors");
-    s->callback([a, &exit_code] { exit_code = sweep_command(*a); });
+    s->callback([a, events, seed, &exit_code] {
+        // As `run` does: after the --set list, so that the shorthand wins.
+        if (events->count()) a->src.sets.push_back("run.events=" + a->events);
+        if (seed->count()) a->src.sets.push_back("run.seed=" + a->seed);
+        exit_code = sweep_command(*a);
+    });
 
     auto dir = std::make_shared<std::string>();
     CLI::App* m = app.add_subcommand("merge", "Combine the finished points of a sweep into sweep.csv");

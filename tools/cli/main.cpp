@@ -1,10 +1,12 @@
 // impulse: event-driven simulation of dense granular flow through a 2D hopper.
 // Exit codes: 0 success, 1 runtime failure, 2 bad usage or bad scene .
+#include <algorithm>
 #include <csignal>
 #include <cstring>
 #include <iostream>
 
 #include "cli/commands.h"
+#include "scene_keys.h"
 #include "run/interrupt.h"
 #include "run/provenance.h"
 
@@ -37,6 +39,19 @@ int main(int argc, char** argv) {
     impulse::cli::add_diff_command(app, exit_code);
     impulse::cli::add_paper_command(app, exit_code);
     impulse::cli::add_live_command(app, exit_code);
+    // A first word that names no command: CLI11 would only say "A subcommand is required",
+    // without naming the word, so answer it here, with the nearest command when one is close.
+    const auto subs = app.get_subcommands({});
+    if (argc > 1 && argv[1][0] != '-' &&
+        std::none_of(subs.begin(), subs.end(), [&](const CLI::App* s) { return s->check_name(argv[1]); })) {
+        std::string best;
+        std::size_t best_d = std::max<std::size_t>(2, std::strlen(argv[1]) / 3) + 1;
+        for (const CLI::App* sub : subs)
+            if (std::size_t d = impulse::edit_distance(argv[1], sub->get_name()); d < best_d) best_d = d, best = sub->get_name();
+        std::cerr << "impulse: " << argv[1] << ": unknown command"
+                  << (best.empty() ? "" : "; did you mean " + best + "?") << " (see impulse --help)\n";
+        return 2;
+    }
     try {
         app.parse(argc, argv);
     } catch (const CLI::CallForHelp& e) {

@@ -215,7 +215,7 @@ std::string read_scene_file(const std::string& file, std::string& text) {
 SceneResult load_scene(const SceneSource& src) {
     std::string text;
     if (!src.file.empty())
-        if (auto err = read_scene_file(src.file, text); !err.empty()) return {SceneDef{}, printable(err)};
+        if (auto err = read_scene_file(src.file, text); !err.empty()) return {SceneDef{}, printable(err), {}};
     SceneResult r = load_text(text, src.file, src.sets);
     r.error = printable(r.error);
     return r;
@@ -282,7 +282,8 @@ SceneResult load_text(const std::string& text, const std::string& file,
             const SceneKey* key = e.quoted_dot ? nullptr : find_scene_key(e.name);
             if (!key) {
                 const std::string why = is_section(e.name) ? "is a section, not a key (write [" + e.name + "] and its keys under it)"
-                                                           : "unknown key (see `impulse run --help` for the list)";
+                           : e.quoted_dot ? "unknown key (a quoted name with a dot is one key, not section.key)"
+                                          : unknown_key_reason(e.name);
                 res.error = where + cut(e.name) + ": " + why;
                 return res;
             }
@@ -298,7 +299,7 @@ SceneResult load_text(const std::string& text, const std::string& file,
             line_of[e.name] = static_cast<int>(e.at.line);
         }
     }
-    std::set<std::string> from_set;
+    std::map<std::string, std::string> from_set;  // key -> the KEY=VALUE text given, for errors
     for (const auto& s : sets) {
         const auto eq = s.find('=');
         if (eq == std::string::npos || eq == 0) {
@@ -308,18 +309,41 @@ SceneResult load_text(const std::string& text, const std::string& file,
         const std::string name = s.substr(0, eq);
         const SceneKey* key = find_scene_key(name);
         const std::string value = key ? set_value_text(*key, s.substr(eq + 1)) : s.substr(eq + 1);
+        // The error names what was typed, key and value, so a long command line shows which --set.
         if (auto err = set_scene_key(res.scene, name, value)) {
-            res.error = "--set " + err->message();
+            res.error = "--set " + cut(s) + ": " + err->reason;
             return res;
         }
         line_of.erase(name);
-        from_set.insert(name);
+        from_set[name] = cut(s);
+    }
+    // A short run with the default discard: the default (150000) would exceed run.events below
+    // 150000 and leave little to measure below 600000, so a run under four times it discards a
+    // quarter of its collisions instead, and says so. Nor does it wait, by default, for every
+    // disk to be replaced once (run.discard_replacements = 1): a few hundred thousand collisions
+    // are too few for that, and the run would end with nothing measured. A value the user gave
+    // is kept as given (a discard over run.events stays an error); the default-length run is
+    // unchanged.
+    RunDef& r = res.scene.run;
+    const RunDef defaults;
+    auto given = [&](const char* k) { return line_of.count(k) || from_set.count(k); };
+    if (!given("run.discard") && r.discard == defaults.discard && r.events >= 0 && r.events / 4 < defaults.discard) {
+        r.discard = r.events / 4;
+        res.note = "run.events = " + std::to_string(r.events) + " is short: discarding " + std::to_string(r.discard) +
+                   " collisions, not " + std::to_string(defaults.discard);
+        if (!given("run.discard_replacements") && r.discard_replacements == defaults.discard_replacements &&
+            disks_leave(res.scene)) {
+            r.discard_replacements = 0;
+            res.note += ", without waiting for every disk to be replaced once (run.discard_replacements = 0)";
+        }
     }
     if (auto err = validate(res.scene)) {
         std::string where;
         if (auto l = line_of.find(err->key); l != line_of.end()) where = file + ":" + std::to_string(l->second) + ": ";
-        else if (from_set.count(err->key)) where = "--set ";
-        else if (!file.empty()) where = file + ": ";
+        else if (auto f = from_set.find(err->key); f != from_set.end()) {
+            res.error = "--set " + f->second + ": " + err->reason;
+            return res;
+        } else if (!file.empty()) where = file + ": ";
         res.error = where + err->message();
     }
     return res;

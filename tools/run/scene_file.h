@@ -20,6 +20,7 @@ struct SceneSource {
 struct SceneResult {
     SceneDef scene;
     std::string error;  // empty on success
+    std::string note;   // a default adapted to the scene (a short run's discard), for one stderr line
 };
 
 SceneResult load_scene(const SceneSource& source);

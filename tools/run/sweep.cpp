@@ -189,7 +189,7 @@ int merge(const fs::path& dir, bool quiet) {
     }
     if (!quiet)
         std::cout << "impulse: wrote " << (dir / "sweep.csv").string()
-                  << (missing ? " (" + std::to_string(missing) + " points not finished yet)" : "")
+                  << (missing ? " (" + std::to_string(missing) + (missing == 1 ? " point" : " points") + " not finished yet)" : "")
                   << "\n";
     return missing;
 }
