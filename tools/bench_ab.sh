@@ -24,6 +24,7 @@ for r in $(seq "$rounds"); do
     for case in observers plain; do
         args=("${common[@]}")
         [ "$case" = plain ] && args+=("${plain[@]}")
+        rm -rf "$work/old" "$work/new"  # each round a fresh folder: a run refuses one that holds a run
         "$old" run "${args[@]}" "${old_extra[@]}" --out "$work/old" >/dev/null 2>>"$work/stderr"
         "$new" run "${args[@]}" "${new_extra[@]}" --out "$work/new" >/dev/null 2>>"$work/stderr"
         a=$(rate "$work/old")

@@ -5,4 +5,5 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 tools/setup.sh
 build="${BUILD_DIR:-build}"
-"$build/tools/impulse" run --out out "$@"
+# --force: running the demo again replaces its own previous out/ (only the files a run writes).
+"$build/tools/impulse" run --out out --force "$@"

@@ -1910,3 +1910,34 @@ TEST_CASE("a run ends with one human line on stderr: the measured numbers and wh
     CHECK(q.code == 0);
     CHECK(q.err.empty());
 }
+
+TEST_CASE("run into a folder that holds another run is refused, and --force removes that run's files, and only those", "[cli]") {
+    const fs::path out = scratch("rerun");
+    const std::string small = "run --events 6000 --set run.discard=1000 --set run.discard_replacements=0 "
+                              "--set output.movie=false --set output.plots=false -q --out " + out.string();
+    REQUIRE(impulse(small + " --trajectory xyz").code == 0);
+    REQUIRE(fs::exists(out / "trajectory.xyz"));
+    std::ofstream(out / "notes.txt") << "mine\n";
+    const std::string before = slurp(out / "summary.json");
+    const Result r = impulse(small);
+    CHECK(r.code == 2);
+    CHECK(r.err == "impulse: " + out.string() +
+                       " holds another run (summary.json); choose another --out or add --force to replace it\n");
+    CHECK(slurp(out / "summary.json") == before);  // untouched
+    CHECK(fs::exists(out / "trajectory.xyz"));
+    // A folder with only a resolved scene (a run stopped before its summary) is a run too.
+    const fs::path half = scratch("rerun-half");
+    fs::create_directories(half);
+    std::ofstream(half / "scene.resolved.toml") << "\n";
+    CHECK(impulse("run --events 1000 -q --out " + half.string()).err.find("holds another run (scene.resolved.toml)") !=
+          std::string::npos);
+    // --force: the new run alone, no stale trajectory beside it; the user's file stays.
+    const Result f = impulse(small + " --force");
+    CHECK(f.code == 0);
+    CHECK(fs::exists(out / "summary.json"));
+    CHECK_FALSE(fs::exists(out / "trajectory.xyz"));
+    CHECK(slurp(out / "notes.txt") == "mine\n");
+    CHECK(json_number(slurp(out / "summary.json"), "events") == 6000);
+    // --force belongs to a new run.
+    CHECK(impulse("run --resume " + out.string() + " --force").code == 2);
+}

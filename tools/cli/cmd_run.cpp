@@ -6,6 +6,8 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <regex>
+#include <vector>
 #include <sstream>
 
 #include <nlohmann/json.hpp>
@@ -79,6 +81,7 @@ struct RunArgs {
     std::string events, seed;
     std::string out = "out";
     bool quiet = false;
+    bool force = false;
     std::int64_t checkpoint_every = 0;
     std::string resume, extend;
     std::string trajectory;
@@ -86,7 +89,7 @@ struct RunArgs {
 
 // The options whose presence (not only their value) decides what a run may be combined with.
 struct RunOptions {
-    CLI::Option *events, *seed, *trajectory, *every, *out;
+    CLI::Option *events, *seed, *trajectory, *every, *out, *force;
 };
 
 // A usage error in one line: exit code 2.
@@ -150,7 +153,7 @@ int simulate_and_report(const SceneDef& scene, SimulateOptions& opt, bool quiet)
 // --continue DIR --events N: the finished run's scene with the new total, from its final state.
 int continue_run(const RunArgs& a, const RunOptions& o) {
     if (!a.resume.empty() || !a.src.file.empty() || !a.src.sets.empty() || o.seed->count() ||
-        o.trajectory->count() || o.every->count() || o.out->count())
+        o.trajectory->count() || o.every->count() || o.out->count() || o.force->count())
         return refuse("--continue extends the run in its folder with its own scene: only "
                       "--events N (and --quiet) with it");
     if (!o.events->count()) return refuse("--continue DIR needs --events N, the new total of collisions");
@@ -165,9 +168,9 @@ int continue_run(const RunArgs& a, const RunOptions& o) {
 // --resume DIR: the scene and the checkpoint interval come from DIR/checkpoint.bin.
 int resume_run(const RunArgs& a, const RunOptions& o) {
     if (!a.src.file.empty() || !a.src.sets.empty() || o.events->count() || o.seed->count() ||
-        o.trajectory->count())
+        o.trajectory->count() || o.force->count())
         return refuse("--resume takes the scene from the checkpoint: no scene, --set, "
-                      "--events or --seed with it");
+                      "--events, --seed or --force with it");
     std::string toml, bytes;
     if (auto err = read_checkpoint(a.resume, toml, bytes); !err.empty()) return refuse(err);
     SceneResult res = load_scene_text(toml, (std::filesystem::path(a.resume) / "checkpoint.bin").string());
@@ -179,6 +182,47 @@ int resume_run(const RunArgs& a, const RunOptions& o) {
     return simulate_and_report(res.scene, opt, a.quiet);
 }
 
+// What a run writes into its folder (README's output table): a new run with --force removes
+// these, and only these, so that nothing of the previous run is left beside the new one.
+bool is_run_output(const std::string& name) {
+    static const std::regex known(
+        "summary\\.json|scene\\.resolved\\.toml|impulse(_every|_wall)?\\.csv|velocity\\.csv|clusters\\.csv|"
+        "(impulse|clusters)\\.(png|svg)|movie\\.mp4|movie\\.part[0-9]+\\.mp4|trajectory\\.(xyz|pvd)|"
+        "checkpoint\\.bin|final\\.bin|run\\.id");
+    return std::regex_match(name, known);
+}
+
+// The folder holds another run (its summary or its resolved scene): refuse, or with --force
+// remove that run's files (frames/ and trajectory/ only of their own frame files) first.
+std::string clear_previous_run(const std::filesystem::path& dir, bool force) {
+    namespace fs = std::filesystem;
+    std::error_code ec;
+    const char* mark = nullptr;
+    for (const char* f : {"summary.json", "scene.resolved.toml"})
+        if (!mark && fs::exists(dir / f, ec)) mark = f;
+    if (!mark) return {};
+    if (!force)
+        return dir.string() + " holds another run (" + mark + "); choose another --out or add --force to replace it";
+    // Listed first, removed after: a folder is not changed while it is being read.
+    std::vector<fs::path> doomed, folders;
+    auto collect = [&](const fs::path& d, const std::regex& re) {
+        if (!fs::is_directory(d, ec)) return;
+        for (const auto& e : fs::directory_iterator(d, ec))
+            if (e.is_regular_file(ec) && std::regex_match(e.path().filename().string(), re)) doomed.push_back(e.path());
+    };
+    for (const auto& e : fs::directory_iterator(dir, ec))
+        if (e.is_regular_file(ec) && is_run_output(e.path().filename().string())) doomed.push_back(e.path());
+    for (const char* d : {"frames", "trajectory", "trajectory.tmp"}) {
+        collect(dir / d, std::regex(std::string(d) == "frames" ? "frame_[0-9]+\\.png" : "frame_[0-9]+\\.vtp"));
+        folders.push_back(dir / d);
+    }
+    for (const auto& f : doomed)
+        if (!fs::remove(f, ec)) return f.string() + ": cannot remove: " + ec.message();
+    for (const auto& d : folders)
+        if (fs::is_directory(d, ec) && fs::is_empty(d, ec)) fs::remove(d, ec);  // a folder with other files stays
+    return {};
+}
+
 // A new run: the scene file (or the default) with --set, --events, --seed and --trajectory.
 int new_run(const RunArgs& a, const RunOptions& o) {
     SceneSource src = a.src;
@@ -187,6 +231,7 @@ int new_run(const RunArgs& a, const RunOptions& o) {
     if (o.trajectory->count()) src.sets.push_back("output.trajectory=" + a.trajectory);
     SceneResult res = load_scene(src);
     if (!res.error.empty()) return refuse(res.error);
+    if (auto err = clear_previous_run(a.out, a.force); !err.empty()) return refuse(err);
     if (!res.note.empty() && !a.quiet) std::cerr << "impulse: " << res.note << "\n";
     SimulateOptions opt;
     opt.out = a.out;
@@ -211,6 +256,8 @@ void add_run_command(CLI::App& app, int& exit_code) {
     o.seed = run->add_option("--seed", args->seed, "random seed (run.seed; default 1)");
     o.out = run->add_option("--out", args->out, "output folder (created; default out)");
     run->add_flag("--quiet,-q", args->quiet, "no progress line on stderr");
+    o.force = run->add_flag("--force", args->force,
+                                       "replace the run already in --out (only the files a run writes are removed)");
     o.trajectory = run->add_option("--trajectory", args->trajectory,
                     "write snapshots as a trajectory: xyz = extended XYZ for ASE and OVITO, vtp = VTK "
                     "PolyData series for ParaView (output.trajectory; default none)")
