@@ -1838,23 +1838,21 @@ TEST_CASE("watchdogs end to end: an overlap, a disk outside, a non-finite impuls
     }
 }
 
-TEST_CASE("atomic write end to end: a summary.json that cannot be replaced stays whole, the run says why with exit 1",
+TEST_CASE("atomic write end to end: a summary.json that cannot be written is not left half-written, the run says why with exit 1",
           "[cli]") {
-    // A first run leaves summary.json. A second run into the same folder finds the temporary
-    // name taken (a folder summary.json.tmp): it cannot write its summary, says so in one line
-    // with exit 1, and the first summary is still there byte for byte. Written in place, the
-    // second run would have replaced it (or left half of it).
+    // The temporary name is taken (a folder summary.json.tmp sits there), so the run cannot write
+    // its summary: it says so in one line with exit 1 and no summary.json appears under the final
+    // name. A writer that skipped the temporary name would have written summary.json directly.
+    // (A second run into a folder that holds a run is refused, and --force removes the old files
+    // first, so the replace-in-place case is covered by output_tests.)
     const fs::path out = scratch("atomic");
-    REQUIRE(impulse("run " + kShort + " --set output.movie=false --out " + out.string()).code == 0);
-    const std::string first = slurp(out / "summary.json");
-    REQUIRE(first.find("\"completed\": true") != std::string::npos);
-    fs::create_directory(out / "summary.json.tmp");
-    const Result r = impulse("run " + kShort + " --set run.seed=2 --set output.movie=false --out " + out.string());
+    fs::create_directories(out / "summary.json.tmp");
+    const Result r = impulse("run " + kShort + " --set output.movie=false --out " + out.string());
     INFO(r.err);
     CHECK(r.code == 1);
     CHECK(lines(r.err) == 1);
     CHECK(r.err.find("summary.json") != std::string::npos);
-    CHECK(slurp(out / "summary.json") == first);
+    CHECK_FALSE(fs::exists(out / "summary.json"));
 }
 
 TEST_CASE("a misspelt scene key is answered with the nearest key, an unrelated word with the list", "[cli]") {
