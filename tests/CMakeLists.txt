@@ -89,6 +89,19 @@ add_test(NAME "cli: README's scene-key table is the one the key table prints"
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_readme_keys.sh $<TARGET_FILE:impulse> ${PROJECT_SOURCE_DIR})
 set_tests_properties("cli: README's scene-key table is the one the key table prints" PROPERTIES LABELS cli)
 
+# Every repository path that README and docs/ name exists (a doc that points at a file not in
+# the repository fails); the second test runs the check on a fixture naming a missing file.
+file(GLOB IMPULSE_DOCS ${PROJECT_SOURCE_DIR}/docs/*.md ${PROJECT_SOURCE_DIR}/tools/*/README.md)
+add_test(NAME "design: every path that README and docs name exists"
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/docs/check_paths.sh ${PROJECT_SOURCE_DIR}
+            ${PROJECT_SOURCE_DIR}/README.md ${IMPULSE_DOCS})
+add_test(NAME "design: the path check fails on a doc that names a missing file"
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/docs/check_paths.sh ${PROJECT_SOURCE_DIR}
+            ${CMAKE_CURRENT_SOURCE_DIR}/docs/bad_paths.md)
+set_tests_properties("design: every path that README and docs name exists" PROPERTIES LABELS design)
+set_tests_properties("design: the path check fails on a doc that names a missing file" PROPERTIES LABELS design
+    PASS_REGULAR_EXPRESSION "bad_paths.md: docs/no-such-file.md does not exist")
+
 # The layering on the sources: engine/ includes only the standard library, Eigen and its own
 # headers; render/ never the application layer, CLI11, cpp-httplib or nlohmann-json
 # (cmake/check_includes.cmake names each offending include as file:line). The second test runs
