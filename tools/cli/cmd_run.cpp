@@ -265,7 +265,8 @@ void add_run_command(CLI::App& app, int& exit_code) {
     o.every = run->add_option("--checkpoint-every", args->checkpoint_every,
                     "write OUT/checkpoint.bin every N collisions (rounded up to 1e5-collision chunks); "
                     "an interrupted run resumes from the last one (default 0: never)")
-        ->check(CLI::Range(std::int64_t{1}, std::int64_t{1} << 60));
+        ->type_name("N")
+        ->check(CLI::Range(std::int64_t{1}, std::int64_t{1} << 60).description(""));  // the help says N, not the raw range
     run->add_option("--resume", args->resume,
                     "continue the run in DIR from DIR/checkpoint.bin, bit for bit as if it had never "
                     "stopped (its scene, seed and checkpoint interval come from the checkpoint)")
