@@ -963,8 +963,18 @@ TEST_CASE("paper --study small-impulses --quick writes its figures, one table ro
         for (auto at = report.find(row); at != std::string::npos; at = report.find(row, at + 1)) ++n;
         CHECK(n == 1);
         rows += n;
-        CHECK(fs::exists(out / (std::string("hopper.opening=") + (o == std::string("9") ? "9.0" : o == std::string("7") ? "7.0" : o) +
-                                ",hopper.sieve_reflect=0.4") / "impulse_every.csv"));
+        const fs::path point = out / (std::string("hopper.opening=") +
+                                      (o == std::string("9") ? "9.0" : o == std::string("7") ? "7.0" : o) +
+                                      ",hopper.sieve_reflect=0.4");
+        // Every point runs over two seeds (quick), and its v_f is their mean.
+        const std::string s1 = slurp(point / "seed=1" / "summary.json"), s2 = slurp(point / "seed=2" / "summary.json");
+        CHECK(fs::exists(point / "seed=2" / "impulse_every.csv"));
+        const double v1 = json_number(s1, "flow_velocity"), v2 = json_number(s2, "flow_velocity");
+        CHECK(v1 != v2);
+        const std::size_t at = report.find(row);
+        REQUIRE(at != std::string::npos);
+        CHECK(std::stod(report.substr(at + row.size())) == Approx(0.5 * (v1 + v2)).margin(6e-5));
+        CHECK(report.find(" of 2 |", at) < report.find('\n', at));
     }
     CHECK(rows == 3);
     // Each claim, (i) to (v), with exactly one verdict on its line.

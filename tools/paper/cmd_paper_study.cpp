@@ -15,6 +15,7 @@
 #include <filesystem>
 #include <iostream>
 
+#include "bench/bench_measure.h"
 #include "cli/commands.h"
 #include "paper/paper_points.h"
 #include "run/figures.h"
@@ -36,16 +37,22 @@ struct StudyPoint {
 
 struct StudyPlan {
     std::vector<StudyPoint> points;
+    int seeds = 0;  // every point over seeds 1 .. seeds
     std::int64_t discard = 0;
     double discard_replacements = 1;
 };
 
 // Slow flows (openings <= 6 d) need more than 2e6 collisions for one replacement of the 500
 // disks: they get 6e6 (7 d and the slower sieve points 3e6), keeping discard_replacements = 1.
+// Every point runs over 4 seeds: at v_f ~ 1 the flow switches between a faster state with small
+// clusters and a slower one with large clusters, each lasting of order 1e7 collisions, so one
+// run's own error bars cannot see the spread of v_f and S_max (docs/statistics.md); the study
+// reports the seed mean and the standard error between the seeds.
 StudyPlan study_plan(bool quick) {
     StudyPlan p;
     if (quick) {
         for (double o : {14.5, 9.0, 7.0}) p.points.push_back({o, 0.4, 200000});
+        p.seeds = 2;
         p.discard = 30000;
         p.discard_replacements = 0;
         return p;
@@ -54,6 +61,7 @@ StudyPlan study_plan(bool quick) {
         p.points.push_back({o, 0.4, o <= 6 ? 6000000 : o <= 7 ? 3000000 : 2000000});
     p.points.push_back({9.0, 0.6, 3000000});
     p.points.push_back({9.0, 0.8, 3000000});
+    p.seeds = 4;
     p.discard = 150000;
     p.discard_replacements = 1;
     return p;
@@ -63,26 +71,81 @@ std::string point_name(const StudyPoint& p) {
     return "hopper.opening=" + format_double(p.opening) + ",hopper.sieve_reflect=" + format_double(p.sieve);
 }
 
-struct Result : PointRun {
+std::string seed_dir(int seed) { return "seed=" + std::to_string(seed); }
+
+// One point over its seeds: v_f, the ratio, S_max and the small-I exponent as the seed mean
+// with the standard error between the seeds (sd / sqrt(n)); the fractions below a threshold
+// and the zero count pooled over every disk-disk collision of the seeds; the histograms pooled
+// (densities averaged, counts summed: every seed bins I/<I> on the same logarithmic edges).
+struct Result {
     StudyPoint at;
+    int runs = 0, stationary = 0;  // seeds that finished; of them, passed their stationarity test
+    double v_f = 0, v_err = 0, ratio = 0, ratio_err = 0, s_max = 0, s_max_err = 0;
     double slope = 0, slope_err = 0;
     double below[4] = {0, 0, 0, 0};
     double zero = 0, collisions = 0;
-    Columns every;
+    Columns impulse, every;
+    std::vector<std::int64_t> clusters;  // cluster counts by size, summed over the seeds
 };
 
-Result read_result(const fs::path& out, const StudyPoint& at) {
+// Adds `c` into the pooled `sum` (column "i" kept, count_* summed, the rest summed and divided
+// by the number of runs at the end by average_columns).
+void pool_columns(Columns& sum, const Columns& c) {
+    for (const auto& [name, v] : c) {
+        auto& s = sum[name];
+        if (name == "i") {
+            if (s.empty()) s = v;
+            continue;
+        }
+        if (s.size() < v.size()) s.resize(v.size(), 0);
+        for (std::size_t k = 0; k < v.size(); ++k) s[k] += v[k];
+    }
+}
+void average_columns(Columns& sum, int runs) {
+    for (auto& [name, v] : sum)
+        if (name != "i" && name.rfind("count_", 0) != 0)
+            for (auto& x : v) x /= std::max(runs, 1);
+}
+
+Result read_result(const std::vector<fs::path>& dirs, const StudyPoint& at) {
     Result r;
-    static_cast<PointRun&>(r) = read_point_run(out / point_name(at));
     r.at = at;
-    const std::string& s = r.summary;
-    r.slope = summary_number(s, "small_impulse_slope");
-    r.slope_err = summary_number(s, "small_impulse_slope_error");
-    r.zero = summary_number(s, "zero_impulses");
-    r.collisions = summary_number(s, "impulse_collisions");
+    std::vector<double> v, ratio, s_max, slope;
     const char* names[4] = {"1e-3", "1e-6", "1e-9", "1e-12"};
-    for (int k = 0; k < 4; ++k) r.below[k] = summary_nested(s, "impulse_fraction_below", names[k]);
-    r.every = read_csv(r.dir / "impulse_every.csv");
+    for (const fs::path& dir : dirs) {
+        const PointRun p = read_point_run(dir);
+        const std::string& s = p.summary;
+        ++r.runs;
+        r.stationary += p.stationary;
+        v.push_back(p.v_f);
+        ratio.push_back(p.ratio);
+        s_max.push_back(p.s_max);
+        slope.push_back(summary_number(s, "small_impulse_slope"));
+        const double n = summary_number(s, "impulse_collisions");
+        r.collisions += n;
+        r.zero += summary_number(s, "zero_impulses");
+        for (int k = 0; k < 4; ++k) r.below[k] += n * summary_nested(s, "impulse_fraction_below", names[k]);
+        pool_columns(r.impulse, p.impulse);
+        pool_columns(r.every, read_csv(dir / "impulse_every.csv"));
+        const std::vector<std::int64_t> c = cluster_counts(dir);
+        if (r.clusters.size() < c.size()) r.clusters.resize(c.size(), 0);
+        for (std::size_t k = 0; k < c.size(); ++k) r.clusters[k] += c[k];
+    }
+    for (auto& b : r.below) b /= std::max(r.collisions, 1.0);
+    average_columns(r.impulse, r.runs);
+    average_columns(r.every, r.runs);
+    auto stat = [](const std::vector<double>& x, double& mean, double& se) {
+        std::vector<double> f;
+        for (double e : x)
+            if (std::isfinite(e)) f.push_back(e);
+        const SeedStats st = seed_stats(f);
+        mean = st.mean;
+        se = st.se;
+    };
+    stat(v, r.v_f, r.v_err);
+    stat(ratio, r.ratio, r.ratio_err);
+    stat(s_max, r.s_max, r.s_max_err);
+    stat(slope, r.slope, r.slope_err);
     return r;
 }
 
@@ -232,15 +295,21 @@ struct Study {
 };
 
 // Fills `d` in place (its pointers point into d.pts). False when fewer than two points finished.
-bool gather(Study& d, const fs::path& out, const PlannedRuns& runs) {
+bool gather(Study& d, const PlannedRuns& runs) {
+    const auto seeds = static_cast<std::size_t>(d.plan.seeds);
     for (std::size_t k = 0; k < d.plan.points.size(); ++k) {
-        if (completed(runs.dirs[k])) {
-            d.pts.push_back(read_result(out, d.plan.points[k]));
-            continue;
+        std::vector<fs::path> done;
+        for (std::size_t s = 0; s < seeds; ++s) {
+            const fs::path& dir = runs.dirs[k * seeds + s];
+            if (completed(dir)) {
+                done.push_back(dir);
+                continue;
+            }
+            std::string why = summary_field(slurp(dir / "summary.json"), "error");
+            d.dropped += "- " + runs.labels[k * seeds + s] + " (" + std::to_string(d.plan.points[k].events) +
+                         " collisions): " + (why.empty() ? std::string("did not finish") : why) + "\n";
         }
-        std::string why = summary_field(slurp(runs.dirs[k] / "summary.json"), "error");
-        d.dropped += "- " + runs.labels[k] + " (" + std::to_string(d.plan.points[k].events) + " collisions): " +
-                     (why.empty() ? std::string("did not finish") : why) + "\n";
+        if (!done.empty()) d.pts.push_back(read_result(done, d.plan.points[k]));
     }
     if (d.pts.size() < 2) return false;
     std::sort(d.pts.begin(), d.pts.end(), [](const Result& a, const Result& b) { return a.v_f < b.v_f; });
@@ -252,6 +321,10 @@ bool gather(Study& d, const fs::path& out, const PlannedRuns& runs) {
     d.fit = fit_ratio(d.rp);
     d.n_slow = std::min<std::size_t>(3, d.pts.size());
     return true;
+}
+
+const StudyPoint& point_of(const Study& d, std::size_t run) {
+    return d.plan.points[run / static_cast<std::size_t>(d.plan.seeds)];
 }
 
 // ---- The figures, one declaration each.
@@ -299,7 +372,7 @@ render::PlotSpec fig_c(const Study& d) {
 render::PlotSpec fig_d(const Study& d) {
     std::vector<ClusterCurve> cc;
     for (std::size_t k = 0; k < d.n_slow; ++k)
-        cc.push_back({label(d.pts[k]), cluster_counts(d.pts[k].dir), d.pts[k].s_max, d.pts[k].s_max_err});
+        cc.push_back({label(d.pts[k]), d.pts[k].clusters, d.pts[k].s_max, d.pts[k].s_max_err});
     return cluster_family_plot(cc, "(d) S · P(S) at the slowest flows");
 }
 
@@ -320,7 +393,8 @@ std::string report_header(const Study& d) {
     const StudyPlan& plan = d.plan;
     std::string r = "# The paper's small-impulse statements, tested\n\n";
     r += "Made by `impulse paper --study small-impulses" + std::string(d.quick ? " --quick" : "") + "`: " +
-         std::to_string(plan.points.size()) + " points (" + std::to_string(d.pts.size()) + " finished), P(I) in " +
+         std::to_string(plan.points.size()) + " points (" + std::to_string(d.pts.size()) + " finished), each over seeds 1.." +
+         std::to_string(plan.seeds) + ", P(I) in " +
          "160 logarithmic bins from 1e-4 <I> (analysis.bins = \"log\"), at least " + std::to_string(plan.discard) +
          " collisions discarded" +
          (plan.discard_replacements > 0
@@ -340,22 +414,36 @@ std::string report_header(const Study& d) {
 std::string report_points(const Study& d) {
     std::string r = "## The points\n\n";
     r += "| opening | sieve p | v_f | ratio | small-I exponent | below 1e-3 | below 1e-6 | below 1e-9 | below 1e-12 | "
-         "zero_impulses | s_max | stationary |\n|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+         "zero_impulses | s_max | seeds stationary |\n|---|---|---|---|---|---|---|---|---|---|---|---|\n";
     for (const auto& p : d.pts)
         r += "| " + fmt("%g", p.at.opening) + " | " + fmt("%g", p.at.sieve) + " | " + pm(p.v_f, p.v_err, "%.4f") +
              " | " + pm(p.ratio, p.ratio_err) + " | " + pm(p.slope, p.slope_err) + " | " + fmt("%.3g", p.below[0]) +
              " | " + fmt("%.3g", p.below[1]) + " | " + fmt("%.3g", p.below[2]) + " | " + fmt("%.3g", p.below[3]) +
              " | " + fmt("%.0f", p.zero) + " | " + pm(p.s_max, p.s_max_err, "%.2f") + " | " +
-             (p.stationary ? "yes" : "no") + " |\n";
+             std::to_string(p.stationary) + " of " + std::to_string(p.runs) + " |\n";
     r += "\nv_f in sqrt(g d); the ratio is P(I_peak)/P(I_min); the small-I exponent a is that of P(I) ~ I^a over "
          "I/<I> in [1e-3, 3e-2] (1: P vanishes linearly, no plateau; 0: a plateau); \"below X\" is the fraction of "
-         "disk-disk impulses below X <I>; zero_impulses counts impulses exactly 0. Errors are blocked over each run "
-         "(docs/statistics.md).\n\n";
+         "disk-disk impulses below X <I>, and zero_impulses the impulses exactly 0, both over every seed's "
+         "collisions. v_f, the ratio, the exponent and S_max are the mean over the seeds ± the standard error "
+         "between them (sd/sqrt(n)): at v_f ~ 1 the flow switches between a faster state with small clusters and "
+         "a slower one with large clusters, each lasting of order 1e7 collisions, which one run's own blocked "
+         "error cannot see (docs/statistics.md). The figures pool the seeds' histograms.\n\n";
     std::string unsteady;
-    for (const auto& p : d.pts)
-        if (!p.stationary) unsteady += (unsteady.empty() ? "" : "; ") + label(p);
-    r += "Stationarity (first against second measured half, |z| > 3 for v_f, <I>, the ratio or S_max fails): " +
-         (unsteady.empty() ? std::string("every finished point passes.") : "failed at " + unsteady + ".") + "\n\n";
+    int flagged = 0, runs = 0;
+    for (const auto& p : d.pts) {
+        flagged += p.runs - p.stationary;
+        runs += p.runs;
+        if (p.stationary < p.runs)
+            unsteady += (unsteady.empty() ? "" : "; ") + label(p) + " (" + std::to_string(p.runs - p.stationary) +
+                        " of " + std::to_string(p.runs) + ")";
+    }
+    r += "Stationarity (each run's first against second measured half, |z| > 3 for v_f, <I>, the ratio or S_max "
+         "fails): " +
+         (unsteady.empty() ? std::string("every finished run passes.")
+                           : std::to_string(flagged) + " of " + std::to_string(runs) + " runs flagged, at " + unsteady +
+                                 ". For comparison, over 32 seeds of 2e6 collisions the test flags 2 at 14.5 d and 5 "
+                                 "at 9 d (docs/statistics.md); the seed means keep the flagged runs.") +
+         "\n\n";
     return r;
 }
 
@@ -473,7 +561,7 @@ std::string clusters_check(const Study& d) {
     bool any_hump = false;
     for (std::size_t k = 0; k < d.n_slow; ++k) {
         const Result& p = d.pts[k];
-        const double h = second_hump(cluster_counts(p.dir), p.s_max);
+        const double h = second_hump(p.clusters, p.s_max);
         smax_words += (k ? ", " : "") + pm(p.s_max, p.s_max_err, "%.2f") + " (" + label(p) + ")";
         if (std::isfinite(h)) {
             any_hump = true;
@@ -507,7 +595,7 @@ std::string report(const Study& d) {
         r += std::string("- ") + s.tag + " *" + s.words + "* " + s.check(d) + "\n";
     r += "\nFiles: ";
     for (const Figure& f : kFigures) r += std::string("`") + f.file + "`, ";
-    r += "and one run folder per point (`" + point_name(d.plan.points.front()) +
+    r += "and one run folder per point and seed (`" + point_name(d.plan.points.front()) + "/" + seed_dir(1) +
          "/`: summary.json, impulse.csv, impulse_every.csv, clusters.csv).\n";
     return r;
 }
@@ -528,31 +616,35 @@ int paper_study_command(const std::string& study, const fs::path& out, bool quic
     const std::vector<std::string> sets = {"run.discard=" + std::to_string(d.plan.discard),
                                            "run.discard_replacements=" + format_double(d.plan.discard_replacements),
                                            "analysis.bins=\"log\"", "analysis.bin_count=160", "output.movie=false"};
-    PlannedRuns runs;
-    for (const auto& p : d.plan.points) {
-        std::vector<std::string> s = sets;
-        s.push_back("run.events=" + std::to_string(p.events));
-        s.push_back("hopper.opening=" + format_double(p.opening));
-        s.push_back("hopper.sieve_reflect=" + format_double(p.sieve));
-        if (!plan_run(runs, s, out / point_name(p), "opening " + fmt("%g", p.opening) + ", sieve p " + fmt("%g", p.sieve),
-                      "study point " + point_name(p)))
-            return 1;
-    }
+    PlannedRuns runs;  // point k, seed s at k * seeds + (s - 1)
+    for (const auto& p : d.plan.points)
+        for (int seed = 1; seed <= d.plan.seeds; ++seed) {
+            std::vector<std::string> s = sets;
+            s.push_back("run.events=" + std::to_string(p.events));
+            s.push_back("hopper.opening=" + format_double(p.opening));
+            s.push_back("hopper.sieve_reflect=" + format_double(p.sieve));
+            s.push_back("run.seed=" + std::to_string(seed));
+            if (!plan_run(runs, s, out / point_name(p) / seed_dir(seed),
+                          "opening " + fmt("%g", p.opening) + ", sieve p " + fmt("%g", p.sieve) + ", seed " +
+                              std::to_string(seed),
+                          "study point " + point_name(p)))
+                return 1;
+        }
     if (auto err = make_output_dir(out); !err.empty()) {
         std::cerr << "impulse: " << err << "\n";
         return 2;
     }
     // Longest first, so that the pool ends together; finished points are not run again.
     const auto todo = runs_to_do(
-        runs, [&](std::size_t a, std::size_t b) { return d.plan.points[a].events > d.plan.points[b].events; });
+        runs, [&](std::size_t a, std::size_t b) { return point_of(d, a).events > point_of(d, b).events; });
     if (!quiet)
-        std::cout << "impulse paper --study small-impulses: " << runs.scenes.size() << " points; " << todo.size()
-                  << " to run\n";
+        std::cout << "impulse paper --study small-impulses: " << d.plan.points.size() << " points x " << d.plan.seeds
+                  << " seeds; " << todo.size() << " runs to do\n";
     run_points(runs.scenes, runs.dirs, runs.labels, todo, jobs, quiet);
     d.jobs = jobs_used(jobs);
     if (int sig = interrupt_signal()) return 128 + sig;
     d.sim_seconds = seconds_since(t_start);
-    if (!gather(d, out, runs)) {
+    if (!gather(d, runs)) {
         std::cerr << "impulse: only " << d.pts.size() << " study points finished; nothing to compare\n";
         return 1;
     }
