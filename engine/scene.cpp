@@ -41,19 +41,18 @@ double box_side(const SceneDef& s) {
                      s.particles.packing_fraction);
 }
 
-std::optional<ValidationError> validate(const SceneDef& s) {
-    const auto& p = s.particles;
-    const auto& h = s.hopper;
-    const auto& ph = s.physics;
-    const auto& r = s.run;
-    const auto& a = s.analysis;
-    const auto& o = s.output;
+namespace {
 
+// Each section's own ranges, in the order validate reports them (the first failure wins).
+std::optional<ValidationError> check_particles(const ParticlesDef& p) {
     if (p.count < 1) return fail("particles.count", "must be at least 1");
     if (p.count > 50000000) return fail("particles.count", "more than 5e7 disks is not supported");
     if (!finite_positive(p.diameter)) return fail("particles.diameter", "must be positive");
     if (!finite_positive(p.mass)) return fail("particles.mass", "must be positive");
+    return std::nullopt;
+}
 
+std::optional<ValidationError> check_physics(const PhysicsDef& ph) {
     if (!(ph.restitution > 0 && ph.restitution <= 1))
         return fail("physics.restitution", "must lie in (0, 1]");
     if (!(ph.wall_restitution > 0 && ph.wall_restitution <= 1))
@@ -67,7 +66,10 @@ std::optional<ValidationError> validate(const SceneDef& s) {
     if (!(std::isfinite(ph.tc) && ph.tc >= 0)) return fail("physics.tc", "must not be negative");
     if (!(std::isfinite(ph.v_cutoff) && ph.v_cutoff >= 0))
         return fail("physics.v_cutoff", "must not be negative");
+    return std::nullopt;
+}
 
+std::optional<ValidationError> check_run(const RunDef& r) {
     if (r.events < 0) return fail("run.events", "must not be negative");
     if (r.discard < 0) return fail("run.discard", "must not be negative");
     if (r.discard > r.events)
@@ -79,7 +81,10 @@ std::optional<ValidationError> validate(const SceneDef& s) {
         return fail("run.discard_replacements", "must lie in [0, 1e6]");
     if (!(std::isfinite(r.initial_speed) && r.initial_speed >= 0))
         return fail("run.initial_speed", "must not be negative");
+    return std::nullopt;
+}
 
+std::optional<ValidationError> check_analysis(const AnalysisDef& a) {
     if (!finite_positive(a.frequent_factor))
         return fail("analysis.frequent_factor", "must be positive");
     if (a.window < 1) return fail("analysis.window", "must be at least 1 collision");
@@ -92,7 +97,10 @@ std::optional<ValidationError> validate(const SceneDef& s) {
         return fail("analysis.i_max", "must be positive (above 1e-4 for log bins)");
     if (!(a.flow_window_top > a.flow_window_bottom))
         return fail("analysis.flow_window_top", "must lie above analysis.flow_window_bottom");
+    return std::nullopt;
+}
 
+std::optional<ValidationError> check_output(const OutputDef& o, const AnalysisDef& a) {
     if (o.snapshot_every < 1) return fail("output.snapshot_every", "must be at least 1");
     // The observers see whole analysis windows, so a snapshot can only be taken at a window's end:
     // any other interval would silently become the next multiple of the window (250 gave one
@@ -119,31 +127,39 @@ std::optional<ValidationError> validate(const SceneDef& s) {
     if (o.fps < 1 || o.fps > 1000) return fail("output.fps", "must lie in [1, 1000]");
     if (o.trajectory != "none" && o.trajectory != "xyz" && o.trajectory != "vtp")
         return fail("output.trajectory", "expected \"none\", \"xyz\" or \"vtp\"");
+    return std::nullopt;
+}
 
-    if (s.scene.kind == SceneKind::Box) {
-        if (!(p.packing_fraction > 0 && p.packing_fraction <= 0.65))
-            return fail("particles.packing_fraction",
-                        "must lie in (0, 0.65]: denser fluids crystallise (hexatic at 0.70)");
-        if (!(std::isfinite(p.temperature) && p.temperature > 0))
-            return fail("particles.temperature", "must be positive");
-        if (p.count < 2) return fail("particles.count", "a box needs at least 2 disks");
-        const double L = box_side(s);
-        if (auto err = check_cells("particles.packing_fraction", L, L, p.diameter,
-                                   "fewer or denser disks (a larger particles.packing_fraction)"))
-            return err;
-        if (L < 3.0 * p.diameter)
-            return fail("particles.count",
-                        "box side " + std::to_string(L) +
-                            " d is under 3 d: too few disks for a periodic box");
-        // The initial square lattice needs spacing >= d (plus a margin).
-        const double n = std::ceil(std::sqrt(static_cast<double>(p.count)));
-        if (L / n < p.diameter * (1.0 + 1e-6))
-            return fail("particles.packing_fraction",
-                        "too dense to place the disks on a square lattice without overlap");
-        return std::nullopt;
-    }
+// A periodic box: its density, temperature and size.
+std::optional<ValidationError> check_box(const SceneDef& s) {
+    const auto& p = s.particles;
+    if (!(p.packing_fraction > 0 && p.packing_fraction <= 0.65))
+        return fail("particles.packing_fraction",
+                    "must lie in (0, 0.65]: denser fluids crystallise (hexatic at 0.70)");
+    if (!(std::isfinite(p.temperature) && p.temperature > 0))
+        return fail("particles.temperature", "must be positive");
+    if (p.count < 2) return fail("particles.count", "a box needs at least 2 disks");
+    const double L = box_side(s);
+    if (auto err = check_cells("particles.packing_fraction", L, L, p.diameter,
+                               "fewer or denser disks (a larger particles.packing_fraction)"))
+        return err;
+    if (L < 3.0 * p.diameter)
+        return fail("particles.count",
+                    "box side " + std::to_string(L) +
+                        " d is under 3 d: too few disks for a periodic box");
+    // The initial square lattice needs spacing >= d (plus a margin).
+    const double n = std::ceil(std::sqrt(static_cast<double>(p.count)));
+    if (L / n < p.diameter * (1.0 + 1e-6))
+        return fail("particles.packing_fraction",
+                    "too dense to place the disks on a square lattice without overlap");
+    return std::nullopt;
+}
 
-    // Hopper.
+// A hopper: its geometry (and the cell grid it needs), sieve, injection line and flow band.
+std::optional<ValidationError> check_hopper(const SceneDef& s) {
+    const auto& p = s.particles;
+    const auto& h = s.hopper;
+    const auto& a = s.analysis;
     const double d = p.diameter;
     if (!finite_positive(h.width)) return fail("hopper.width", "must be positive");
     if (h.width < 3 * d) return fail("hopper.width", "must be at least 3 disk diameters");
@@ -177,6 +193,17 @@ std::optional<ValidationError> validate(const SceneDef& s) {
     if (a.flow_window_top > h.height)
         return fail("analysis.flow_window_top", "lies above the vertical section");
     return std::nullopt;
+}
+
+}  // namespace
+
+std::optional<ValidationError> validate(const SceneDef& s) {
+    if (auto e = check_particles(s.particles)) return e;
+    if (auto e = check_physics(s.physics)) return e;
+    if (auto e = check_run(s.run)) return e;
+    if (auto e = check_analysis(s.analysis)) return e;
+    if (auto e = check_output(s.output, s.analysis)) return e;
+    return s.scene.kind == SceneKind::Box ? check_box(s) : check_hopper(s);
 }
 
 bool dissipative(const SceneDef& s) {

@@ -133,14 +133,16 @@ SceneKey make_enum_key(std::string name, std::string help, Section SceneDef::*se
     return k;
 }
 
-std::vector<SceneKey> build_keys() {
+void add_scene_keys(std::vector<SceneKey>& k) {
     using S = SceneDef;
-    std::vector<SceneKey> k;
     k.push_back(make_enum_key("scene.kind",
                               "geometry: the paper's hopper, or a periodic box for validation",
                               &S::scene, &SceneSection::kind,
                               {{"hopper", SceneKind::Hopper}, {"box", SceneKind::Box}}));
+}
 
+void add_particles_keys(std::vector<SceneKey>& k) {
+    using S = SceneDef;
     k.push_back(make_key("particles.count", "-", "number of disks (constant during a run)",
                          &S::particles, &ParticlesDef::count));
     k.push_back(make_key("particles.diameter", "d", "disk diameter (the length unit)",
@@ -153,7 +155,10 @@ std::vector<SceneKey> build_keys() {
     k.push_back(make_key("particles.temperature", "m g d",
                          "box only: initial granular temperature T = KE/(N-1)", &S::particles,
                          &ParticlesDef::temperature));
+}
 
+void add_hopper_keys(std::vector<SceneKey>& k) {
+    using S = SceneDef;
     k.push_back(make_key("hopper.width", "d", "inner width of the vertical section", &S::hopper,
                          &HopperDef::width));
     k.push_back(make_key("hopper.height", "d", "height of the vertical section above the funnel",
@@ -177,7 +182,10 @@ std::vector<SceneKey> build_keys() {
     k.push_back(make_key("hopper.inject_below_ceiling", "d",
                          "height of the injection line below the ceiling", &S::hopper,
                          &HopperDef::inject_below_ceiling));
+}
 
+void add_physics_keys(std::vector<SceneKey>& k) {
+    using S = SceneDef;
     k.push_back(make_key("physics.gravity", "g", "magnitude of gravity (0 for none)",
                          &S::physics, &PhysicsDef::gravity));
     k.push_back(make_key("physics.gravity_direction", "degrees",
@@ -202,7 +210,10 @@ std::vector<SceneKey> build_keys() {
     k.push_back(make_key("physics.v_cutoff", "sqrt(g d)",
                          "cutoff model: a collision is elastic below this normal speed",
                          &S::physics, &PhysicsDef::v_cutoff));
+}
 
+void add_run_keys(std::vector<SceneKey>& k) {
+    using S = SceneDef;
     k.push_back(make_key("run.events", "-", "collisions to simulate, discarded ones included",
                          &S::run, &RunDef::events));
     k.push_back(make_key("run.discard", "-", "first collisions left out of every measurement (left at 150000, a run under 600000 collisions discards a quarter)",
@@ -223,7 +234,10 @@ std::vector<SceneKey> build_keys() {
                               "docs/statistics.md says why the lattice is the default",
                               &S::run, &RunDef::start,
                               {{"lattice", StartState::Lattice}, {"pile", StartState::Pile}}));
+}
 
+void add_analysis_keys(std::vector<SceneKey>& k) {
+    using S = SceneDef;
     k.push_back(make_key("analysis.impulses", "-", "record impulses: P(I) split by frequent/rare, wall P(I), approach speeds",
                          &S::analysis, &AnalysisDef::impulses));
     k.push_back(make_key("analysis.frequent_factor", "-",
@@ -266,7 +280,10 @@ std::vector<SceneKey> build_keys() {
     k.push_back(make_key("analysis.flow_window_top", "d",
                          "flow velocity window: upper edge above the funnel top", &S::analysis,
                          &AnalysisDef::flow_window_top));
+}
 
+void add_output_keys(std::vector<SceneKey>& k) {
+    using S = SceneDef;
     k.push_back(make_key("output.snapshot_every", "events",
                          "collisions between snapshots (movie frames, PNG frames, trajectory); a multiple of "
                          "analysis.window: snapshots are taken at window ends",
@@ -307,6 +324,18 @@ std::vector<SceneKey> build_keys() {
                                {"msaa4", FrameAntialias::Msaa4}}));
     k.push_back(make_key("output.trajectory", "-", "trajectory export: \"none\", \"xyz\" (extended XYZ for ASE and OVITO) or \"vtp\" (VTK PolyData series for ParaView)",
                          &S::output, &OutputDef::trajectory));
+}
+
+// The keys in the order of the scene file, README's key table and the resolved scene.
+std::vector<SceneKey> build_keys() {
+    std::vector<SceneKey> k;
+    add_scene_keys(k);
+    add_particles_keys(k);
+    add_hopper_keys(k);
+    add_physics_keys(k);
+    add_run_keys(k);
+    add_analysis_keys(k);
+    add_output_keys(k);
     return k;
 }
 
