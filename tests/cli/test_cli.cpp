@@ -953,6 +953,10 @@ TEST_CASE("paper --study small-impulses --quick writes its figures, one table ro
         INFO(f);
         CHECK(is_png(out / f));
         CHECK(report.find(std::string("(") + f + ")") != std::string::npos);
+        // Beside each PNG, a link to its SVG twin, which exists.
+        const std::string svg = std::string(f).substr(0, std::string(f).size() - 4) + ".svg";
+        CHECK(report.find("([SVG](" + svg + "))") != std::string::npos);
+        CHECK(slurp(out / svg).find("<svg") != std::string::npos);
     }
     // One table row per point: the quick study runs openings 14.5, 9 and 7 at sieve p = 0.4.
     int rows = 0;

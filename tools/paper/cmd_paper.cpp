@@ -487,7 +487,7 @@ std::string report_points(const Paper& d) {
 
 std::string report_fig1_fig2(const Paper& d) {
     std::string r = "## Fig. 1: P(I) collapses at large I and fills up at small I\n\n";
-    r += "![Fig. 1](fig1_impulse.png)\n\n![Fig. 1 inset](fig1_ratio.png)\n\n";
+    r += plot_link("Fig. 1", "fig1_impulse.png") + "\n\n" + plot_link("Fig. 1 inset", "fig1_ratio.png") + "\n\n";
     r += "Spread of log10 P(I) between the flow velocities (max - min, mean over bins): " + fmt("%.3f", d.tail) +
          " for I/<I> in [1.5, 4] (" + std::to_string(d.tail_bins) + " bins), " + fmt("%.3f", d.small) +
          " for I/<I> in [0, 0.1] (" + std::to_string(d.small_bins) + " bins).\n\n";
@@ -505,13 +505,14 @@ std::string report_fig1_fig2(const Paper& d) {
     };
     r += row("2a (fast)", *d.fast, d.fast_frame) + row("2b (slow)", *d.slow, d.slow_frame);
     r += "\n![Fig. 2a](fig2a_snapshot.png) ![Fig. 2b](fig2b_snapshot.png)\n\n";
-    r += "![Fig. 2c](fig2c_impulse.png)\n\n![Fig. 2d](fig2d_impulse.png)\n\n";
+    r += plot_link("Fig. 2c", "fig2c_impulse.png") + "\n\n" + plot_link("Fig. 2d", "fig2d_impulse.png") + "\n\n";
     return r;
 }
 
 std::string report_fig3(const Paper& d) {
     const PointResult& mid = *d.mid;
-    std::string r = "## Fig. 3: cluster sizes, and the model\n\n![Fig. 3a](fig3a_clusters.png)\n\n![Fig. 3b](fig3b_model.png)\n\n";
+    std::string r = "## Fig. 3: cluster sizes, and the model\n\n" + plot_link("Fig. 3a", "fig3a_clusters.png") +
+                    "\n\n" + plot_link("Fig. 3b", "fig3b_model.png") + "\n\n";
     r += "Model (variant C: P(I | v, S) the paper's flat bar on [q^S v, q v]; `impulse model` prints the discrete "
          "comb variants A and B beside it) with P(v) from the point at v_f = " + fmt("%.2f", mid.v_f) + ": " + mid.pv_words +
          (mid.pv_measured ? ", piecewise linear through the bin centres and vanishing linearly at v = 0, as "

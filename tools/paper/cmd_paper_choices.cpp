@@ -246,7 +246,7 @@ std::string report_verdicts(const Choices& d) {
                  " runs failed their own stationarity test.";
         r += "\n";
     }
-    r += "\n![P(I) for each choice](choices_impulse.png)\n";
+    r += "\n" + plot_link("P(I) for each choice", "choices_impulse.png") + "\n";
     return r;
 }
 

@@ -449,14 +449,16 @@ std::string report_points(const Study& d) {
 
 std::string report_figures(const Study& d) {
     std::string r = "## Figures\n\n";
-    r += "(a) P(I/<I>) of disk-disk collisions, log-log, every point: ![small_a_impulse](small_a_impulse.png)\n\n";
+    r += "(a) P(I/<I>) of disk-disk collisions, log-log, every point: " +
+         plot_link("small_a_impulse", "small_a_impulse.png") + "\n\n";
     r += "(b) every collision (impulse_every.csv: disk-disk, wall and sieve reflections, in units of the disk-disk "
-         "<I>; dashed) against disk-disk only (solid) at the slowest and the fastest point: "
-         "![small_b_every](small_b_every.png)\n\n";
+         "<I>; dashed) against disk-disk only (solid) at the slowest and the fastest point: " +
+         plot_link("small_b_every", "small_b_every.png") + "\n\n";
     r += "(c) the ratio against v_f with the weighted linear fit over the p = 0.4 openings and its extrapolation to "
-         "ratio 1: ![small_c_ratio](small_c_ratio.png)\n\n";
-    r += "(d) S · P(S) at the " + std::to_string(d.n_slow) + " slowest points with exp(-S/S_max): "
-         "![small_d_clusters](small_d_clusters.png)\n\n";
+         "ratio 1: " +
+         plot_link("small_c_ratio", "small_c_ratio.png") + "\n\n";
+    r += "(d) S · P(S) at the " + std::to_string(d.n_slow) + " slowest points with exp(-S/S_max): " +
+         plot_link("small_d_clusters", "small_d_clusters.png") + "\n\n";
     return r;
 }
 

@@ -57,6 +57,11 @@ PointRun read_point_run(const fs::path& dir) {
     return r;
 }
 
+std::string plot_link(const std::string& alt, const std::string& png) {
+    const std::string stem = png.substr(0, png.rfind('.'));
+    return "![" + alt + "](" + png + ") ([SVG](" + stem + ".svg))";
+}
+
 bool write_figures(const Figures& figures) {
     try {
         write_plots(figures);

@@ -45,6 +45,10 @@ struct PointRun {
 };
 PointRun read_point_run(const std::filesystem::path& dir);
 
+// A plot's Markdown image link with a link to its vector twin: "![alt](NAME.png) ([SVG](NAME.svg))"
+// (write_plots writes both).
+std::string plot_link(const std::string& alt, const std::string& png);
+
 // Renders the figures; on failure prints "impulse: figures: why" and returns false.
 using Figures = std::vector<std::pair<render::PlotSpec, std::filesystem::path>>;
 bool write_figures(const Figures& figures);
