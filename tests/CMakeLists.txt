@@ -84,6 +84,13 @@ add_test(NAME "browser: real input in the page (type, refuse, pause/run, save, s
 set_tests_properties("browser: real input in the page (type, refuse, pause/run, save, stop), each step checked against the API"
     PROPERTIES LABELS browser TIMEOUT 600 RUN_SERIAL TRUE SKIP_RETURN_CODE 77 ENVIRONMENT "${IMPULSE_TEST_ENV}")
 
+# The pile-orientation analysis (tools/analysis/pile_orientation.py) on lattices with a known answer,
+# with Debian's python3 (where python3-numpy installs).
+add_test(NAME "analysis: pile_orientation.py finds horizontal and vertical lattice rows, and no order in a gas"
+    COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/analysis/test_pile_orientation.py)
+set_tests_properties("analysis: pile_orientation.py finds horizontal and vertical lattice rows, and no order in a gas"
+    PROPERTIES LABELS analysis SKIP_RETURN_CODE 77)
+
 # README's scene-key table against the key table itself (printed by tools/scene_keys_table.sh).
 add_test(NAME "cli: README's scene-key table is the one the key table prints"
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_readme_keys.sh $<TARGET_FILE:impulse> ${PROJECT_SOURCE_DIR})

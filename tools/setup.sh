@@ -9,11 +9,12 @@ cd "$(dirname "$0")/.."
 # Renderer: OSMesa (CPU OpenGL), libpng, FFmpeg libraries (H.264 via libx264), FreeType with
 # the DejaVu font; ffmpeg for ffprobe, which the tests use as an independent reader of movies;
 # cpp-httplib for the browser view and nlohmann-json for its API (a strict JSON parser), curl for
-# its API test; toml++ reads scene files (TOML 1.0); libedit is the live prompt's line editor.
+# its API test; toml++ reads scene files (TOML 1.0); libedit is the live prompt's line editor;
+# numpy for tools/analysis/pile_orientation.py and its test.
 packages=(cmake make g++ pkg-config libeigen3-dev libcli11-dev libtomlplusplus-dev catch2
           libosmesa6-dev libpng-dev libavcodec-dev libavformat-dev libswscale-dev libavutil-dev
           libfreetype-dev fonts-dejavu-core ffmpeg libcpp-httplib-dev nlohmann-json3-dev curl
-          libedit-dev python3)
+          libedit-dev python3 python3-numpy)
 
 missing=()
 for p in "${packages[@]}"; do
