@@ -368,13 +368,14 @@ std::size_t edit_distance(const std::string& a, const std::string& b) {
     return row[b.size()];
 }
 
-std::string unknown_key_reason(const std::string& name) {
+std::string unknown_key_reason(const std::string& name, const std::vector<std::string>& among) {
     // A slip is up to a third of the name (at least 2): "openning", "hoper", "partcles.cont"
     // are found, while an unrelated word is not answered with a random key.
     const std::size_t limit = std::max<std::size_t>(2, name.size() / 3);
     const SceneKey* best = nullptr;
     std::size_t best_d = limit + 1;
     for (const auto& k : scene_keys()) {
+        if (!among.empty() && std::find(among.begin(), among.end(), k.name) == among.end()) continue;
         std::size_t d = edit_distance(name, k.name);
         // A key given without its section (opening for hopper.opening) counts as a slip too.
         const std::string tail = k.name.substr(k.name.find('.') + 1);
@@ -382,6 +383,11 @@ std::string unknown_key_reason(const std::string& name) {
         if (d < best_d) best_d = d, best = &k;
     }
     if (best) return "unknown key; did you mean " + best->name + "?";
+    if (!among.empty()) {
+        std::string list;
+        for (const auto& a : among) list += (list.empty() ? "" : ", ") + a;
+        return "unknown key; the keys that can be set here: " + list;
+    }
     return "unknown key (see `impulse run --help` for the list)";
 }
 

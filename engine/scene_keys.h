@@ -33,7 +33,9 @@ const SceneKey* find_scene_key(const std::string& name);
 
 // The reason given for a name that is not a key: "unknown key; did you mean hopper.opening?"
 // when one key is within a few typing slips of it, else a pointer to the list.
-std::string unknown_key_reason(const std::string& name);
+// With `among` given, only those keys are suggested (the live session's steerable ones), and
+// without a near one the message lists them.
+std::string unknown_key_reason(const std::string& name, const std::vector<std::string>& among = {});
 
 // Levenshtein distance (insert, delete, substitute, each 1), for "did you mean" answers.
 std::size_t edit_distance(const std::string& a, const std::string& b);

@@ -1920,10 +1920,14 @@ TEST_CASE("live: a misspelt key in set is an unknown key with the nearest one, n
     const fs::path out = scratch("live-misspelt");
     fs::create_directories(out);
     const fs::path script = out / "script.txt";
-    std::ofstream(script) << "set hopper.openin 8\nset particles.count 5\n";
+    std::ofstream(script) << "set hopper.openin 8\nset particles.count 5\nset hopper.widht 30\n";
     const Result r = impulse("live -q --out " + out.string(), script.string());
     CHECK(r.code == 2);
-    CHECK(lines(r.err) == 2);
+    CHECK(lines(r.err) == 3);
+    // Only keys that `set` takes are suggested: hopper.width is nearest but cannot be steered.
+    CHECK(r.err.find("line 3: set hopper.widht: unknown key; the keys that can be set here: hopper.opening, "
+                     "hopper.sieve_reflect") != std::string::npos);
+    CHECK(r.err.find("did you mean hopper.width") == std::string::npos);
     CHECK(r.err.find("line 1: set hopper.openin: unknown key; did you mean hopper.opening?") != std::string::npos);
     CHECK(r.err.find("cannot be changed while running") != std::string::npos);  // line 2: a real key
     CHECK(r.err.find("line 1: hopper.openin: cannot be changed") == std::string::npos);

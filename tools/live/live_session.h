@@ -86,8 +86,10 @@ public:
             run(n);
         } else if (cmd == "set") {
             need(2, "set KEY VALUE");
-            // A misspelt key is unknown (with the nearest key), not a key that cannot change.
-            if (!find_scene_key(args[0])) throw std::runtime_error("set " + args[0] + ": " + unknown_key_reason(args[0]));
+            // A misspelt key is unknown (with the nearest key that `set` takes), not a key that
+            // cannot change.
+            if (!find_scene_key(args[0]))
+                throw std::runtime_error("set " + args[0] + ": " + unknown_key_reason(args[0], kSteerableKeys));
             double v = 0;
             std::istringstream vs(args[1]);
             if (!(vs >> v) || !vs.eof() || !std::isfinite(v))
