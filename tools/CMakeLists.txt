@@ -55,3 +55,8 @@ add_executable(impulse
 target_link_libraries(impulse PRIVATE impulse_run impulse_live impulse_paper impulse_bench
     PkgConfig::HTTPLIB nlohmann_json::nlohmann_json)
 target_compile_definitions(impulse PRIVATE IMPULSE_VERSION="${PROJECT_VERSION}")
+
+# The engine alone, for callgrind instruction counts and A/B checks of the event sequence
+# (tools/bench/engine_driver.cpp); links nothing but the engine.
+add_executable(impulse_engine_driver bench/engine_driver.cpp)
+target_link_libraries(impulse_engine_driver PRIVATE impulse_engine)
