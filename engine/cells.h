@@ -50,6 +50,11 @@ public:
     void remove(int particle, int cell);
     int head(int cell) const { return head_[cell]; }
     int next(int particle) const { return next_[particle]; }
+    // The lists as arrays, for the neighbour scan's inner loop (valid until the grid is rebuilt).
+    const std::int32_t* heads() const { return head_.data(); }
+    const std::int32_t* nexts() const { return next_.data(); }
+    // Neither on the grid's edge: all eight neighbours exist, unclipped and unwrapped.
+    bool interior(int x, int y) const { return x > 0 && y > 0 && x < nx_ - 1 && y < ny_ - 1; }
 
     // The linked lists, for checkpoints: their order is the neighbour scan order, which fixes
     // tie-breaking, so a resumed run must get them back exactly.

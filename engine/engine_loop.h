@@ -9,6 +9,7 @@
 // event time, apply the rule, predict their next events, record. No virtual calls, no allocation
 // (the record buffer is reserved up front), no I/O.
 #pragma once
+#include <array>
 #include <cmath>
 #include <sstream>
 
@@ -36,7 +37,10 @@ class EventLoop {
 
 public:
     explicit EventLoop(Engine& e)
-        : e_(e), g_(Gravity ? e.p_.gravity : Vec2(0, 0)), period_(e.cells_.extent()) {}
+        : e_(e), g_(Gravity ? e.p_.gravity : Vec2(0, 0)), period_(e.cells_.extent()) {
+        const int nx = e.cells_.nx();
+        block_ = {0, -nx - 1, -nx, -nx + 1, -1, 1, nx - 1, nx, nx + 1};
+    }
 
     // Predict every disk's next event from scratch (start, and after any outside change).
     void predict_all() {
@@ -169,11 +173,15 @@ private:
         const int c = e_.disk_[i].cell;
         const int cx = e_.cells_.cx(c), cy = e_.cells_.cy(c);
         // Own cell first: the likeliest partners give a tight bound early (predict.h).
-        scan_cells(i, cx, cx, cy, cy, best);
-        scan_cells(i, cx - 1, cx + 1, cy - 1, cy - 1, best);
-        scan_cells(i, cx - 1, cx - 1, cy, cy, best);
-        scan_cells(i, cx + 1, cx + 1, cy, cy, best);
-        scan_cells(i, cx - 1, cx + 1, cy + 1, cy + 1, best);
+        if (e_.cells_.interior(cx, cy)) {
+            scan_block(i, c, block_.data(), 9, best);
+        } else {
+            scan_cells(i, cx, cx, cy, cy, best);
+            scan_cells(i, cx - 1, cx + 1, cy - 1, cy - 1, best);
+            scan_cells(i, cx - 1, cx - 1, cy, cy, best);
+            scan_cells(i, cx + 1, cx + 1, cy, cy, best);
+            scan_cells(i, cx - 1, cx + 1, cy + 1, cy + 1, best);
+        }
         if constexpr (!Periodic) scan_walls(i, c, best);
         store(i, best);
         cell_crossing(i);
@@ -191,6 +199,41 @@ private:
     void schedule(std::uint32_t i) {
         const PendingEvent& pe = e_.pending_[i];
         e_.queue_.set(i, pe.t_cell < pe.t_coll ? pe.t_cell : pe.t_coll);
+    }
+
+    // The cells at `offsets` (n of them) from `cell`, all inside the grid (cell is interior, so no
+    // neighbour is clipped or wrapped), as partners of disk i, which is at the current time: the
+    // fast path of the neighbour scan, one pass where scan_cells needs a call per row with its
+    // clipping or wrapping, and the grid's arrays, the clock and the best so far held in
+    // registers across all the cells. The offsets list the cells in scan_cells' order and each
+    // list is walked in the same order, with the same arithmetic per pair, so ties between equal
+    // times (broken by scan order: only a strictly sooner candidate replaces the best) go the
+    // same way on either path and the event sequence is the same bit for bit.
+    void scan_block(std::uint32_t i, int cell, const int* offsets, int n, Candidate& best_out) {
+        const std::int32_t* head = e_.cells_.heads();
+        const std::int32_t* next = e_.cells_.nexts();
+        const DiskState* disk = e_.disk_.data();
+        const Vec2 ra = disk[i].r, va = disk[i].v, g = g_;
+        const double now = e_.now_, sigma2 = e_.p_.sigma2;
+        Candidate best = best_out;  // a local copy stays in registers; a reference is reloaded after every store
+        for (int k = 0; k < n; ++k) {
+            for (std::int32_t j = head[cell + offsets[k]]; j >= 0; j = next[j]) {
+                if (static_cast<std::uint32_t>(j) == i) continue;
+                const DiskState& b = disk[j];
+                const double dt = now - b.t;
+                Vec2 rb, vb;
+                if constexpr (Gravity) {
+                    rb = flight_position(b.r, b.v, g, dt);
+                    vb = flight_velocity(b.v, g, dt);
+                } else {
+                    rb = b.r + dt * b.v;
+                    vb = b.v;
+                }
+                const double tau = predict_disk_disk(ra - rb, va - vb, sigma2, best.tau);
+                if (tau < best.tau) best = {tau, static_cast<std::uint32_t>(j), b.count, EventKind::Disk};
+            }
+        }
+        best_out = best;
     }
 
     // Disks of the cells [x0, x1] x [y0, y1] (wrapped in a periodic box, clipped otherwise) as
@@ -331,8 +374,20 @@ private:
         }
         // Only the strip of cells that just became adjacent can hold new partners.
         Candidate best{pe.t_coll - e_.now_, pe.partner, pe.partner_count, pe.kind};
-        if (dx != 0) scan_cells(i, x + dx, x + dx, y - 1, y + 1, best);
-        if (dy != 0) scan_cells(i, x - 1, x + 1, y + dy, y + dy, best);
+        if (cg.interior(x, y)) {
+            const int nx = cg.nx();
+            if (dx != 0) {
+                const int strip[3] = {dx - nx, dx, dx + nx};
+                scan_block(i, cell, strip, 3, best);
+            }
+            if (dy != 0) {
+                const int strip[3] = {dy * nx - 1, dy * nx, dy * nx + 1};
+                scan_block(i, cell, strip, 3, best);
+            }
+        } else {
+            if (dx != 0) scan_cells(i, x + dx, x + dx, y - 1, y + 1, best);
+            if (dy != 0) scan_cells(i, x - 1, x + 1, y + dy, y + dy, best);
+        }
         if constexpr (!Periodic) scan_walls(i, cell, best);
         store(i, best);
         cell_crossing(i);
@@ -543,6 +598,10 @@ private:
     Engine& e_;
     const Vec2 g_;
     const Vec2 period_;  // periodic box side lengths
+    // The 3 x 3 block as index offsets from its centre cell, in scan order: own cell (the
+    // likeliest partners first give a tight bound early, predict.h), the row below, left,
+    // right, the row above.
+    std::array<int, 9> block_{};
 };
 
 }  // namespace impulse
