@@ -20,3 +20,11 @@ set_tests_properties("cli: live on a terminal: Up recalls, Tab completes, Ctrl-C
 add_executable(output_tests test_output.cpp)
 target_link_libraries(output_tests PRIVATE test_main impulse_run)
 catch_discover_tests(output_tests TEST_PREFIX "cli: " EXTRA_ARGS --warn NoTests PROPERTIES LABELS cli ENVIRONMENT "${IMPULSE_TEST_ENV}")
+
+# Continuing runs: run --continue of finished runs, and trajectories resumed from checkpoints,
+# each against one uninterrupted run (ffprobe reads the movies).
+add_executable(continue_tests test_continue.cpp)
+target_link_libraries(continue_tests PRIVATE test_main)
+target_compile_definitions(continue_tests PRIVATE IMPULSE_BIN="$<TARGET_FILE:impulse>")
+add_dependencies(continue_tests impulse)
+catch_discover_tests(continue_tests TEST_PREFIX "cli: " EXTRA_ARGS --warn NoTests PROPERTIES LABELS cli ENVIRONMENT "${IMPULSE_TEST_ENV}")

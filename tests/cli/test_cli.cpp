@@ -1172,10 +1172,10 @@ TEST_CASE("checkpoint: one of another run (size, seed, scene kind, opening) is r
             fs::remove_all(victim);
         }
     }
-    // A folder without run.id (a run made without checkpoints, or a finished one) takes none.
+    // A folder without run.id (a finished run that kept no final state) takes none.
     const fs::path plain = scratch("foreign-plain");
     REQUIRE(impulse("run " + kShort + " --set output.movie=false --out " + plain.string()).code == 0);
-    CHECK_FALSE(fs::exists(plain / "run.id"));
+    fs::remove(plain / "run.id");
     fs::copy_file(own / "checkpoint.bin", plain / "checkpoint.bin");
     const Result r = impulse("run --resume " + plain.string() + " -q");
     CHECK(r.code == 2);
@@ -1231,9 +1231,9 @@ TEST_CASE("continue: no finished run, no final state, too few events, another sc
                    empty = scratch("cont-empty");
     REQUIRE(impulse("run --events 20000 " + scene + " --checkpoint-every 20000 --out " + done.string()).code == 0);
     REQUIRE(fs::exists(done / "final.bin"));
-    REQUIRE(impulse("run --events 20000 " + scene + " --out " + plain.string()).code == 0);
-    // 25000: the last chunk is cut short, where a longer run writes no checkpoint: nothing kept.
-    REQUIRE(impulse("run --events 25000 " + scene + " --checkpoint-every 20000 --out " + off.string()).code == 0);
+    // 20050 and 25050: the last window of 100 is cut short, which a longer run does not do: nothing kept.
+    REQUIRE(impulse("run --events 20050 " + scene + " --out " + plain.string()).code == 0);
+    REQUIRE(impulse("run --events 25050 " + scene + " --checkpoint-every 20000 --out " + off.string()).code == 0);
     CHECK_FALSE(fs::exists(off / "final.bin"));
     CHECK_FALSE(fs::exists(off / "run.id"));
     fs::create_directories(empty);

@@ -38,8 +38,8 @@ std::string continue_scene(const std::filesystem::path& dir, const std::string& 
         return dir.string() + ": no finished run here (no summary.json saying \"completed\": true)";
     if (!fs::exists(dir / kFinalStateFile, ec))
         return (dir / kFinalStateFile).string() +
-               ": no final state: a run keeps one only with --checkpoint-every and when run.events falls "
-               "on a checkpoint (see README, \"Continuing a finished run\")";
+               ": no final state: a run keeps one when it completes at the end of a whole analysis.window "
+               "of its measured collisions (see README, impulse run --continue)";
     std::string toml;
     if (auto err = read_checkpoint(dir, toml, bytes, kFinalStateFile); !err.empty()) return err;
     const std::string name = (dir / kFinalStateFile).string();
@@ -142,6 +142,7 @@ std::string human_summary(const std::filesystem::path& out) {
 // Every kind of run ends alike: simulate, and name the summary unless quiet.
 int simulate_and_report(const SceneDef& scene, SimulateOptions& opt, bool quiet) {
     opt.progress = !quiet && isatty(STDERR_FILENO);
+    opt.keep_final_state = true;
     const int code = simulate(scene, opt);
     if (code == 0 && !quiet) {
         std::cout << "impulse: wrote " << (opt.out / "summary.json").string() << "\n";
@@ -274,7 +275,7 @@ void add_run_command(CLI::App& app, int& exit_code) {
     run->add_option("--continue", args->extend,
                     "extend the finished run in DIR to --events N collisions in all (N: the new total), "
                     "from its final state DIR/final.bin, bit for bit as one run of N; a run keeps that "
-                    "state with --checkpoint-every when run.events falls on a checkpoint")
+                    "state when it completes at the end of a whole analysis.window")
         ->type_name("DIR");
     run->footer(scene_keys_help());
     run->callback([args, o, &exit_code] {

@@ -67,6 +67,7 @@ void progress_fields(IO& io, P& p) {
     io.pod(p.pngs_before);
     io.pod(p.movie_part);
     io.vec(p.parts);
+    io.pod(p.movie);
 }
 
 }  // namespace
@@ -90,9 +91,12 @@ void read_checkpoint_state(CheckpointReader& in, const SceneDef& scene, bool mov
     in.str();  // the scene, parsed by the caller
     in.section("simulate.v3");
     progress_fields(in, p);
-    if (p.checkpoint_every < 1 || p.done < 0 || p.done > scene.run.events || p.discarded < -1 ||
+    // A run without checkpoints has a final state (final.bin) but no movie parts.
+    movie_parts = movie_parts && p.checkpoint_every > 0;
+    if (p.checkpoint_every < 0 || p.done < 0 || p.done > scene.run.events || p.discarded < -1 ||
         p.discarded > p.done || p.frames_before < 0 || p.pngs_before < 0 || p.movie_part < 0 ||
-        (movie_parts ? p.parts.size() != static_cast<std::size_t>(p.movie_part) : !p.parts.empty()))
+        (movie_parts ? p.parts.size() != static_cast<std::size_t>(p.movie_part) : !p.parts.empty()) ||
+        (movie_parts && p.movie.size != 0))
         throw CheckpointError("checkpoint: its progress does not make sense for its scene");
     eng.load(in);
     for (Observer* o : observers) o->load(in);
@@ -165,6 +169,11 @@ std::string check_run_folder(const std::filesystem::path& dir, const SceneDef& s
         if (d.size != p.parts[k].size || d.hash != p.parts[k].hash)
             return where + movie_part_name(static_cast<std::int32_t>(k)) +
                    " is missing or not the part this run wrote: the movie cannot be resumed";
+    }
+    if (p.movie.size != 0) {
+        const PartDigest d = file_digest(dir / "movie.mp4");
+        if (d.size != p.movie.size || d.hash != p.movie.hash)
+            return where + "movie.mp4 is missing or not the movie this run wrote: the movie cannot be continued";
     }
     return {};
 }

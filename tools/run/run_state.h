@@ -20,15 +20,16 @@
 
 namespace impulse::cli {
 
-// The magic line that starts every checkpoint file (2: the run identity and movie part digests).
-inline constexpr const char* kCheckpointMagic = "IMPULSE-CHECKPOINT-2\n";
+// The magic line that starts every checkpoint file (2: the run identity and movie part digests;
+// 3: the digest of the finished movie.mp4 that a continued run without checkpoints appends to).
+inline constexpr const char* kCheckpointMagic = "IMPULSE-CHECKPOINT-3\n";
 
 // The run identity file written into the output folder of a run that makes checkpoints.
 inline constexpr const char* kRunIdFile = "run.id";
 
 // The final state a finished run keeps (a checkpoint at its last collision) so that
-// `impulse run --continue` can extend it; only runs with checkpoints whose end falls where a
-// longer run would write one (see RunProgress::final_state).
+// `impulse run --continue` can extend it; every `impulse run` that completes at the end of a
+// whole window of its measured run (see RunProgress::final_state).
 inline constexpr const char* kFinalStateFile = "final.bin";
 
 struct RunObservers {
@@ -59,9 +60,12 @@ struct RunProgress {
     std::int64_t frames_before = 0, pngs_before = 0;
     std::int32_t movie_part = 0;
     std::vector<PartDigest> parts;     // movie.part000.mp4 .. as they were at the checkpoint
-    // Not in the checkpoint: the run ended where a longer run of the same scene writes a
-    // checkpoint, so it keeps that state as final.bin (and its movie parts, which the longer
-    // run's movie is joined from) for `--continue`. Set by the driver after the event loop.
+    // The finished movie.mp4 of a run without movie parts (size 0: none): a continued run
+    // renders its frames into a part of its own and appends it to this file.
+    PartDigest movie;
+    // Not in the checkpoint: the run completed at the end of a whole window, so it keeps its
+    // state as final.bin (and its movie parts or movie.mp4, which a continued run's movie is
+    // joined from) for `--continue`. Set by the driver after the event loop.
     bool final_state = false;
 };
 

@@ -50,9 +50,11 @@ void prepare_folder(const RunContext& ctx, const Pipeline& pipe, bool resuming, 
     // An extended run turns its final state into the checkpoint a longer run writes at that
     // collision (the scene with the new run.events), first: from here on it is that run resumed,
     // and an interruption resumes with --resume as any other.
+    // A run without checkpoints has none to turn it into: stopped, it is lost as any such run.
     if (extend) {
-        write_file_atomic(ctx.out / "checkpoint.bin",
-                          checkpoint_bytes(scene_to_toml(ctx.scene), ctx.progress, ctx.engine, pipe.observers()));
+        if (ctx.progress.checkpoint_every > 0)
+            write_file_atomic(ctx.out / "checkpoint.bin",
+                              checkpoint_bytes(scene_to_toml(ctx.scene), ctx.progress, ctx.engine, pipe.observers()));
         write_file_atomic(ctx.out / "scene.resolved.toml", provenance_comments() + resolved_toml(ctx.scene));
         std::error_code ec;
         std::filesystem::remove(ctx.out / kFinalStateFile, ec);
@@ -69,7 +71,8 @@ void prepare_folder(const RunContext& ctx, const Pipeline& pipe, bool resuming, 
 // The event loop, in chunks of whole windows (so the split into progress chunks never changes a
 // result): the discard, then the measured run with the observers. Between chunks: the energy
 // watchdog, the progress line and the checkpoints. Sets the end's error, signal and sim_seconds.
-void run_events(const RunContext& ctx, Pipeline& pipe, bool progress_line, RunEnd& end) {
+void run_events(const RunContext& ctx, Pipeline& pipe, const SimulateOptions& opt, RunEnd& end) {
+    const bool progress_line = opt.progress;
     const SceneDef& scene = ctx.scene;
     Engine& eng = ctx.engine;
     RunProgress& st = ctx.progress;
@@ -145,20 +148,18 @@ void run_events(const RunContext& ctx, Pipeline& pipe, bool progress_line, RunEn
                                      ": nothing was measured; raise run.events");
             st.discarded = st.done;
         }
-        std::int64_t last = 0;  // the last measured chunk
         while (st.done < scene.run.events && !interrupt_signal()) {
             const std::int64_t n = std::min(chunk, scene.run.events - st.done);
             eng.run(n, pipe.observers());
             st.done += n;
-            last = n;
             after_chunk();
         }
-        // A longer run of this scene goes through the same chunks and writes a checkpoint here
-        // when this last chunk was a whole one and a checkpoint is due: then this end is that
-        // checkpoint's state, kept as final.bin, and --continue extends the run from it to what
-        // the longer run gives, bit for bit (the movie parts split where the longer run's do).
-        st.final_state = next_checkpoint > 0 && st.done == scene.run.events && last == chunk &&
-                         st.done >= next_checkpoint && !interrupt_signal();
+        // A run that ends at the end of a whole window leaves its observers as a longer run of
+        // its scene has them at this collision (a run that stops inside a window hands them that
+        // part window), and the split into chunks changes no result: this state, kept as
+        // final.bin, lets --continue extend the run to what the longer run gives, bit for bit.
+        st.final_state = opt.keep_final_state && st.done == scene.run.events &&
+                         (st.done - st.discarded) % scene.analysis.window == 0 && !interrupt_signal();
     } catch (const InvariantError& e) {  // StallError included
         end.error = e.what();
     } catch (const std::exception& e) {  // a checkpoint or movie part that cannot be written
@@ -189,13 +190,16 @@ int end_run(const RunContext& ctx, const RunEnd& end, const Json& fields, const 
     } catch (const std::exception& e) {
         summary_error = e.what();
     }
-    // A finished run needs its checkpoint no more; an interrupted one resumes from it. One that
-    // ended on a checkpoint keeps that state as final.bin (and its run.id, which binds it to the
-    // folder) for --continue.
-    if (error.empty() && summary_error.empty() && signal == 0 && ctx.progress.checkpoint_every > 0) {
+    // A finished run needs its checkpoint no more; an interrupted one resumes from it. A finished
+    // one keeps its final state as final.bin (and its run.id, which binds it to the folder) for
+    // --continue.
+    if (error.empty() && summary_error.empty() && signal == 0) {
         bool kept = false;
         if (!final_state.empty()) {
             try {
+                // A run without checkpoints gets its identity here, with the state that carries it.
+                if (ctx.progress.checkpoint_every == 0)
+                    write_file_atomic(ctx.out / kRunIdFile, run_id_text(ctx.progress.run_id) + "\n");
                 write_file_atomic(ctx.out / kFinalStateFile, final_state);
                 kept = true;
             } catch (const std::exception& e) {
@@ -274,25 +278,20 @@ int simulate(const SceneDef& scene, const SimulateOptions& opt) {
         std::cerr << "impulse: " << err << "\n";
         return 1;
     }
-    run_events(ctx, pipe, opt.progress, end);
-    // The final state, taken as a checkpoint is (each stage's output brought to a state a run
-    // can continue from: the frame stage closes its last movie part and records its digest).
-    // Not taken (a signal just after the loop, a failure), the run ends as one that keeps none:
-    // the frame stage then joins and removes its parts as usual.
-    std::string final_state;
-    if (progress.final_state && end.error.empty() && end.signal == 0) {
-        try {
-            pipe.before_checkpoint(ctx);
-            final_state = checkpoint_bytes(scene_to_toml(scene), progress, *engine, pipe.observers());
-        } catch (const std::exception& e) {
-            end.fail(e.what());
-        }
-    }
-    if (final_state.empty()) progress.final_state = false;
+    run_events(ctx, pipe, opt, end);
+    if (end.signal != 0 || !end.error.empty()) progress.final_state = false;
     // Every output after the run is written even when one fails (a full disk, a file size
-    // limit): the first failure becomes the run's error, and summary.json says so.
+    // limit): the first failure becomes the run's error, and summary.json says so. A run that
+    // keeps its final state has its stages leave what a continued run goes on from (the frame
+    // stage keeps its movie parts, and records the digest of what it wrote).
     Json fields;
     pipe.finish(ctx, end, fields);
+    // The final state, taken once every output is in place (so that it holds their digests).
+    std::string final_state;
+    if (progress.final_state && end.error.empty()) {
+        if (progress.run_id == 0) progress.run_id = new_run_id();
+        final_state = checkpoint_bytes(scene_to_toml(scene), progress, *engine, pipe.observers());
+    }
     return end_run(ctx, end, fields, final_state);
 }
 

@@ -24,6 +24,9 @@ struct SimulateOptions {
     // `resume` holds out/final.bin, the final state of a finished run of this scene with fewer
     // run.events: the run is extended to the scene's run.events (`impulse run --continue`).
     bool extend = false;
+    // A run that finishes keeps its final state as out/final.bin (with run.id) for
+    // `impulse run --continue`; `impulse run` sets it, a sweep's points keep none.
+    bool keep_final_state = false;
 };
 
 // Reads DIR/checkpoint.bin (or DIR/`file`: final.bin): the scene it embeds (as TOML) and the

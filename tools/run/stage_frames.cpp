@@ -56,7 +56,9 @@ void FrameStage::start_sink(const RunContext& ctx) {
     const RunProgress& st = ctx.progress;
     render::SinkOptions so;
     so.style = frame_style(o);
-    if (o.movie) so.movie = ctx.out / (movie_parts_ ? movie_part_name(st.movie_part) : "movie.mp4");
+    // A run that continues a finished movie.mp4 renders into a part of its own, appended at the end.
+    if (o.movie)
+        so.movie = ctx.out / (movie_parts_ || st.movie.size != 0 ? movie_part_name(st.movie_part) : "movie.mp4");
     if (o.frames) so.frames_dir = ctx.out / "frames";
     so.frame_every = static_cast<int>(o.frame_every);
     so.first_index = st.frames_before;
@@ -105,16 +107,9 @@ void FrameStage::finish(const RunContext& ctx, RunEnd& end, Json& s) {
     }
     RunProgress& st = ctx.progress;
     if (auto err = finish_sink(st); !err.empty()) end.fail("rendering: " + err);
-    if (movie_parts_ && end.error.empty()) {
-        std::vector<std::filesystem::path> parts;
-        // A run that keeps its final state closed its last part for it (before_checkpoint), and
-        // keeps the parts: a continued run's movie is joined from them.
-        const std::int32_t n = st.final_state ? st.movie_part : st.movie_part + 1;
-        for (std::int32_t k = 0; k < n; ++k) parts.push_back(ctx.out / movie_part_name(k));
+    if (ctx.scene.output.movie && end.error.empty()) {
         try {
-            render::concat_movies(parts, ctx.out / "movie.mp4");
-            if (end.signal == 0 && !st.final_state)
-                for (const auto& part : parts) std::filesystem::remove(part);
+            join_movie(ctx, end);
         } catch (const std::exception& e) {
             end.fail(std::string("joining the movie parts: ") + e.what());
         }
@@ -126,6 +121,34 @@ void FrameStage::finish(const RunContext& ctx, RunEnd& end, Json& s) {
         .add("render_seconds", render_seconds_);
     if (ctx.scene.output.movie) s.add("movie", "movie.mp4");
     if (ctx.scene.output.frames) s.add("png_frames", st.pngs_before);
+}
+
+// movie.mp4 from what this run rendered: its parts (with checkpoints), or the movie.mp4 of the
+// run it continues and the part it rendered after it. A run that keeps its final state records
+// what a continued run goes on from: it keeps its parts (the longer movie is joined from them),
+// or movie.mp4's digest.
+void FrameStage::join_movie(const RunContext& ctx, const RunEnd& end) {
+    RunProgress& st = ctx.progress;
+    const std::filesystem::path movie = ctx.out / "movie.mp4";
+    if (movie_parts_) {
+        if (st.final_state) {
+            st.parts.push_back(file_digest(ctx.out / movie_part_name(st.movie_part)));
+            ++st.movie_part;
+        }
+        const std::int32_t n = st.final_state ? st.movie_part : st.movie_part + 1;
+        std::vector<std::filesystem::path> parts;
+        for (std::int32_t k = 0; k < n; ++k) parts.push_back(ctx.out / movie_part_name(k));
+        render::concat_movies(parts, movie);
+        if (end.signal == 0 && !st.final_state)
+            for (const auto& part : parts) std::filesystem::remove(part);
+        return;
+    }
+    if (st.movie.size != 0) {  // continued: the earlier movie, then this run's part
+        const std::filesystem::path part = ctx.out / movie_part_name(st.movie_part);
+        render::concat_movies({movie, part}, movie);
+        std::filesystem::remove(part);
+    }
+    if (st.final_state) st.movie = file_digest(movie);
 }
 
 std::string TrajectoryStage::refuse(const SceneDef& scene, const SimulateOptions& opt) {

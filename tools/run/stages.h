@@ -121,6 +121,7 @@ public:
 private:
     void start_sink(const RunContext& ctx);
     std::string finish_sink(RunProgress& progress);
+    void join_movie(const RunContext& ctx, const RunEnd& end);
     const bool renders_;
     bool movie_parts_ = false;
     BoundedQueue<Snapshot> queue_{16};
