@@ -215,8 +215,7 @@ TEST_CASE("bad input: one line naming the key or path, exit 2, no output folder"
         {"run --events -5", "run.events"},
         {"run --nonsense", "--nonsense"},
         // Options that refuse each other, and addresses: refused before the folder is created.
-        {"run --trajectory xyz --checkpoint-every 100000", "cannot be combined with checkpoints"},
-        {"run --trajectory vtp --checkpoint-every 100000", "cannot be combined with checkpoints"},
+        {"run --resume out --events 5", "--resume takes the scene from the checkpoint"},
         {"run --set output.trajectory=pdb", "output.trajectory=pdb: expected \"none\", \"xyz\" or \"vtp\""},
         // Snapshots happen at window ends: 250 used to give one frame per 1000 collisions, silently.
         {"run --set output.movie=true --set output.snapshot_every=250",
@@ -1020,7 +1019,8 @@ TEST_CASE("checkpoint: a run interrupted and resumed gives the same summary, his
     const fs::path whole = scratch("ckpt-whole"), cut = scratch("ckpt-cut");
     REQUIRE(impulse("run " + args + " --out " + whole.string()).code == 0);
     CHECK_FALSE(fs::exists(whole / "checkpoint.bin"));  // a finished run leaves none behind
-    CHECK_FALSE(fs::exists(whole / "movie.part000.mp4"));
+    CHECK(fs::exists(whole / "final.bin"));  // but its final state, and the movie parts, for --continue
+    CHECK(fs::exists(whole / "movie.part000.mp4"));
     // Interrupt once the first checkpoint exists (wherever the run then is, it resumes from the
     // last checkpoint, so the outcome does not depend on timing).
     const fs::path base = scratch("ckpt-io");

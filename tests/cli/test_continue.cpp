@@ -101,6 +101,17 @@ int count_lines(const std::string& s) {
     return n;
 }
 
+// Starts `impulse run ARGS --out DIR` and stops it with SIGNAL a little after its first
+// checkpoint.bin exists, so that it wrote on past the checkpoint.
+void interrupted_run(const std::string& args, const fs::path& dir, const char* signal) {
+    const std::string start = std::string("set -m; ") + IMPULSE_BIN + " run " + args + " --out " + dir.string() +
+                              " 2>/dev/null & pid=$!; while [ ! -f " + (dir / "checkpoint.bin").string() +
+                              " ] && kill -0 $pid 2>/dev/null; do sleep 0.02; done; sleep 0.3; kill -" + signal +
+                              " $pid; wait $pid";
+    std::system(("timeout 120 bash -c '" + start + "'").c_str());
+    REQUIRE(fs::exists(dir / "checkpoint.bin"));
+}
+
 // The files two folders hold apart from those that differ by design (run.id: a random identity
 // of each folder; summary.json and scene.resolved.toml: compared without timings and provenance;
 // final.bin: its run identity), with `except` left out too.
@@ -197,4 +208,71 @@ TEST_CASE("continue: a run that ends inside a window keeps no final state, and -
     CHECK(r.code == 2);
     CHECK(count_lines(r.err) == 1);
     CHECK(r.err.find("whole analysis.window") != std::string::npos);
+}
+
+TEST_CASE("checkpoint: runs writing a trajectory, stopped and resumed, write the trajectory of one uninterrupted run", "[cli]") {
+    // 4e5 collisions with checkpoints every 1e4 and a snapshot every 1e4: stopped 0.3 s after
+    // its first checkpoint, a run has written frames past it, which the resumed run cuts away.
+    const std::string scene = "--events 400000 --set run.discard=1000 --set run.discard_replacements=0 "
+                              "--set analysis.window=100 --set output.snapshot_every=10000 --set output.movie=false "
+                              "--checkpoint-every 10000 -q";
+    struct Case {
+        const char* trajectory;
+        const char* signal;  // TERM: the files moved into place; KILL: left under their temporary names
+    };
+    for (const Case& c : {Case{"xyz", "TERM"}, Case{"vtp", "KILL"}, Case{"xyz", "KILL"}, Case{"vtp", "TERM"}}) {
+        INFO(c.trajectory << " stopped by SIG" << c.signal);
+        const fs::path cut = scratch(std::string("traj-cut-") + c.trajectory), whole = scratch("traj-whole");
+        const std::string args = scene + " --trajectory " + c.trajectory;
+        interrupted_run(args, cut, c.signal);
+        const Result r = impulse("run --resume " + cut.string() + " -q");
+        INFO(r.err);
+        REQUIRE(r.code == 0);
+        REQUIRE(impulse("run " + args + " --out " + whole.string()).code == 0);
+        same_files(cut, whole);
+        if (std::string(c.trajectory) == "xyz") {
+            REQUIRE(fs::exists(whole / "trajectory.xyz"));
+            CHECK(fs::file_size(whole / "trajectory.xyz") > 0);
+        } else {
+            REQUIRE(fs::exists(whole / "trajectory.pvd"));
+            CHECK(fs::exists(whole / "trajectory" / "frame_000039.vtp"));  // a snapshot at each 1e4th collision: 40
+            CHECK_FALSE(fs::exists(whole / "trajectory" / "frame_000040.vtp"));
+        }
+        CHECK_FALSE(fs::exists(cut / "trajectory.xyz.tmp"));
+        CHECK_FALSE(fs::exists(cut / "trajectory.tmp"));
+    }
+}
+
+TEST_CASE("checkpoint: a trajectory that is not the checkpoint's is refused in one line, the folder untouched", "[cli]") {
+    const std::string args = "--events 400000 --set run.discard=1000 --set run.discard_replacements=0 "
+                             "--set analysis.window=100 --set output.snapshot_every=10000 --set output.movie=false "
+                             "--checkpoint-every 10000 -q --trajectory xyz";
+    const fs::path run = scratch("traj-bad");
+    interrupted_run(args, run, "KILL");
+    REQUIRE(fs::exists(run / "trajectory.xyz.tmp"));
+    // One byte of its first frame changed: not the frames the checkpoint says were written.
+    std::string bytes = slurp(run / "trajectory.xyz.tmp");
+    REQUIRE(bytes.size() > 10);
+    bytes[5] = bytes[5] == '1' ? '2' : '1';
+    std::ofstream(run / "trajectory.xyz.tmp", std::ios::binary | std::ios::trunc) << bytes;
+    const auto before = contents(run);
+    const Result r = impulse("run --resume " + run.string());
+    CHECK(r.code == 2);
+    CHECK(count_lines(r.err) == 1);
+    CHECK(r.err.find("trajectory.xyz.tmp is missing or does not begin with the frames this run wrote") != std::string::npos);
+    CHECK(contents(run) == before);
+}
+
+TEST_CASE("continue: a finished run with a .vtp trajectory, continued, equals one longer run", "[cli]") {
+    const std::string scene = "--set run.discard=10000 --set run.discard_replacements=0 --set analysis.window=100 "
+                              "--set output.movie=false --trajectory vtp -q";
+    const fs::path a = scratch("vtp-a"), b = scratch("vtp-b");
+    REQUIRE(impulse("run --events 30000 " + scene + " --out " + a.string()).code == 0);
+    const Result r = impulse("run --continue " + a.string() + " --events 50000");
+    INFO(r.err);
+    REQUIRE(r.code == 0);
+    REQUIRE(impulse("run --events 50000 " + scene + " --out " + b.string()).code == 0);
+    same_files(a, b);
+    CHECK(fs::exists(a / "trajectory" / "frame_000039.vtp"));
+    CHECK(slurp(a / "trajectory.pvd").find("frame_000039.vtp") != std::string::npos);
 }

@@ -54,12 +54,18 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     BoundedQueue<Snapshot> frames(16), trajectory(16);
     std::vector<BoundedQueue<Snapshot>*> queues;
     if (scene.scene.output.movie || scene.scene.output.frames) queues.push_back(&frames);
-    if (scene.scene.output.trajectory == "xyz") queues.push_back(&trajectory);
+    if (scene.scene.output.trajectory != "none") queues.push_back(&trajectory);
     RunObservers observers = make_observers(scene.scene, *engine, queues);
+    // The stages' sections, as assemble_pipeline gives the scene its stages.
+    XyzCheckpoint xyz;
+    VtpCheckpoint vtp;
+    std::vector<CheckpointSection*> sections;
+    if (scene.scene.output.trajectory == "xyz") sections.push_back(&xyz);
+    if (scene.scene.output.trajectory == "vtp") sections.push_back(&vtp);
     RunProgress progress;
     try {
         CheckpointReader in(bytes);
-        read_checkpoint_state(in, scene.scene, scene.scene.output.movie, progress, *engine, observers.list);
+        read_checkpoint_state(in, scene.scene, scene.scene.output.movie, progress, *engine, observers.list, sections);
     } catch (const CheckpointError& e) {
         one_line(e.what());
     }

@@ -2,7 +2,9 @@
 
 #include "run/scene_file.h"
 
+#include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <fstream>
 #include <random>
@@ -73,7 +75,8 @@ void progress_fields(IO& io, P& p) {
 }  // namespace
 
 std::string checkpoint_bytes(const std::string& scene_toml, const RunProgress& p, const Engine& eng,
-                             const std::vector<Observer*>& observers) {
+                             const std::vector<Observer*>& observers,
+                             const std::vector<const CheckpointSection*>& sections) {
     CheckpointWriter w;
     w.str(kCheckpointMagic);
     w.str(scene_toml);
@@ -81,12 +84,17 @@ std::string checkpoint_bytes(const std::string& scene_toml, const RunProgress& p
     progress_fields(w, p);
     eng.save(w);
     for (const Observer* o : observers) o->save(w);
+    for (const CheckpointSection* s : sections) {
+        w.section(s->name());
+        s->save(w);
+    }
     w.section("end");
     return w.bytes();
 }
 
 void read_checkpoint_state(CheckpointReader& in, const SceneDef& scene, bool movie_parts, RunProgress& p,
-                           Engine& eng, const std::vector<Observer*>& observers) {
+                           Engine& eng, const std::vector<Observer*>& observers,
+                           const std::vector<CheckpointSection*>& sections) {
     in.str();  // magic, checked by read_checkpoint
     in.str();  // the scene, parsed by the caller
     in.section("simulate.v3");
@@ -100,15 +108,88 @@ void read_checkpoint_state(CheckpointReader& in, const SceneDef& scene, bool mov
         throw CheckpointError("checkpoint: its progress does not make sense for its scene");
     eng.load(in);
     for (Observer* o : observers) o->load(in);
+    for (CheckpointSection* s : sections) {
+        in.section(s->name());
+        s->load(in, scene, p);
+    }
     in.end();
 }
 
-PartDigest file_digest(const std::filesystem::path& path) {
+PartDigest file_digest(const std::filesystem::path& path, std::uint64_t limit) {
     std::ifstream f(path, std::ios::binary);
     if (!f) return {UINT64_MAX, 0};
-    std::string bytes((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
+    // In pieces: a trajectory can be far larger than memory should hold at once.
+    PartDigest d{0, kDigestStart};
+    std::vector<char> buf(1 << 20);
+    while (d.size < limit && f) {
+        const std::uint64_t want = std::min<std::uint64_t>(buf.size(), limit - d.size);
+        f.read(buf.data(), static_cast<std::streamsize>(want));
+        const auto got = static_cast<std::size_t>(f.gcount());
+        d.hash = digest_more(d.hash, buf.data(), got);
+        d.size += got;
+    }
     if (f.bad()) return {UINT64_MAX, 0};
-    return {bytes.size(), checkpoint_checksum(bytes.data(), bytes.size())};
+    return d;
+}
+
+// --- the stages' own sections ---
+
+void XyzCheckpoint::save(CheckpointWriter& w) const {
+    w.pod(frames);
+    w.pod(written);
+}
+
+void XyzCheckpoint::load(CheckpointReader& in, const SceneDef&, const RunProgress&) {
+    in.pod(frames);
+    in.pod(written);
+    if (frames < 0 || (frames == 0) != (written.size == 0) || written.size == UINT64_MAX)
+        throw CheckpointError("checkpoint: its trajectory.xyz position does not make sense");
+}
+
+std::filesystem::path xyz_trajectory_file(const std::filesystem::path& dir) {
+    std::error_code ec;
+    return std::filesystem::exists(dir / "trajectory.xyz.tmp", ec) ? dir / "trajectory.xyz.tmp"
+                                                                    : dir / "trajectory.xyz";
+}
+
+std::string XyzCheckpoint::check_folder(const std::filesystem::path& dir) const {
+    const std::filesystem::path f = xyz_trajectory_file(dir);
+    const PartDigest d = file_digest(f, written.size);
+    if (d.size != written.size || d.hash != written.hash)
+        return f.filename().string() +
+               " is missing or does not begin with the frames this run wrote: the trajectory cannot be resumed";
+    return {};
+}
+
+void VtpCheckpoint::save(CheckpointWriter& w) const { w.vec(frames); }
+
+void VtpCheckpoint::load(CheckpointReader& in, const SceneDef&, const RunProgress&) {
+    in.vec(frames);
+    for (const Frame& f : frames)
+        if (!std::isfinite(f.time) || f.file.size == 0 || f.file.size == UINT64_MAX)
+            throw CheckpointError("checkpoint: its trajectory series does not make sense");
+}
+
+std::filesystem::path vtp_trajectory_dir(const std::filesystem::path& dir) {
+    std::error_code ec;
+    return std::filesystem::is_directory(dir / "trajectory.tmp", ec) ? dir / "trajectory.tmp" : dir / "trajectory";
+}
+
+std::string vtp_frame_name(std::size_t k) {
+    char b[32];
+    std::snprintf(b, sizeof b, "frame_%06zu.vtp", k);
+    return b;
+}
+
+std::string VtpCheckpoint::check_folder(const std::filesystem::path& dir) const {
+    const std::filesystem::path d = vtp_trajectory_dir(dir);
+    for (std::size_t k = 0; k < frames.size(); ++k) {
+        const PartDigest f = file_digest(d / vtp_frame_name(k));
+        if (f.size != frames[k].file.size || f.hash != frames[k].file.hash)
+            return (d.filename() / vtp_frame_name(k)).string() +
+                   " is missing or not the frame this run wrote: the trajectory cannot be resumed";
+    }
+    return {};
 }
 
 std::uint64_t new_run_id() {

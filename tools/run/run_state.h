@@ -21,8 +21,10 @@
 namespace impulse::cli {
 
 // The magic line that starts every checkpoint file (2: the run identity and movie part digests;
-// 3: the digest of the finished movie.mp4 that a continued run without checkpoints appends to).
-inline constexpr const char* kCheckpointMagic = "IMPULSE-CHECKPOINT-3\n";
+// 3: the digest of the finished movie.mp4 that a continued run without checkpoints appends to;
+// 4: the stages' own sections after the observers'). An older one is refused by read_checkpoint.
+inline constexpr const char* kCheckpointMagic = "IMPULSE-CHECKPOINT-4\n";
+inline constexpr const char* kCheckpointMagicPrefix = "IMPULSE-CHECKPOINT-";
 
 // The run identity file written into the output folder of a run that makes checkpoints.
 inline constexpr const char* kRunIdFile = "run.id";
@@ -51,6 +53,17 @@ struct PartDigest {
     std::uint64_t size = 0, hash = 0;
 };
 
+// The digest of files and parts: 64-bit FNV-1a, the checkpoint's own checksum, taken in pieces:
+// digest_more(digest_more(kDigestStart, a), b) is the digest of a then b.
+inline constexpr std::uint64_t kDigestStart = 1469598103934665603ull;
+inline std::uint64_t digest_more(std::uint64_t h, const char* p, std::size_t n) {
+    for (std::size_t k = 0; k < n; ++k) {
+        h ^= static_cast<unsigned char>(p[k]);
+        h *= 1099511628211ull;
+    }
+    return h;
+}
+
 struct RunProgress {
     std::uint64_t run_id = 0;          // the output folder's run.id
     std::int64_t checkpoint_every = 0;
@@ -63,26 +76,78 @@ struct RunProgress {
     // The finished movie.mp4 of a run without movie parts (size 0: none): a continued run
     // renders its frames into a part of its own and appends it to this file.
     PartDigest movie;
+    // Not in the checkpoint: the run goes on from a checkpoint or a final state (set by the
+    // driver before the stages start, so that they take up their files where it left them).
+    bool resumed = false;
     // Not in the checkpoint: the run completed at the end of a whole window, so it keeps its
     // state as final.bin (and its movie parts or movie.mp4, which a continued run's movie is
     // joined from) for `--continue`. Set by the driver after the event loop.
     bool final_state = false;
 };
 
-// The checkpoint file: magic, the scene as TOML, the progress, the engine, the observers, end,
-// sealed by its checksum.
+// A part of the checkpoint that a stage owns (Stage::checkpoint): its own named section, written
+// after the observers' sections in the order of the stages and read back in that order, and the
+// check, before a run resumes from it, that the folder holds the files it describes.
+class CheckpointSection {
+public:
+    virtual ~CheckpointSection() = default;
+    virtual const char* name() const = 0;
+    virtual void save(CheckpointWriter& out) const = 0;
+    // Throws CheckpointError (one line) when what it reads makes no sense for the scene; the
+    // driver's section (`progress`) is read before it.
+    virtual void load(CheckpointReader& in, const SceneDef& scene, const RunProgress& progress) = 0;
+    // An error (one line, after the state file's name), empty when folder `dir` holds its files.
+    virtual std::string check_folder(const std::filesystem::path& dir) const = 0;
+};
+
+// The xyz trajectory stage's section: the frames and bytes of trajectory.xyz written so far; a
+// resumed run cuts the file back to them and appends.
+struct XyzCheckpoint final : CheckpointSection {
+    std::int64_t frames = 0;
+    PartDigest written{0, kDigestStart};  // size and digest of the bytes written
+    const char* name() const override { return "trajectory.xyz.v1"; }
+    void save(CheckpointWriter& out) const override;
+    void load(CheckpointReader& in, const SceneDef& scene, const RunProgress& progress) override;
+    std::string check_folder(const std::filesystem::path& dir) const override;
+};
+
+// The .vtp series stage's section: each frame written so far (its time, for the .pvd index, and
+// its file's digest); a resumed run removes later frames and goes on numbering.
+struct VtpCheckpoint final : CheckpointSection {
+    struct Frame {
+        double time = 0;
+        PartDigest file;
+    };
+    std::vector<Frame> frames;
+    const char* name() const override { return "trajectory.vtp.v1"; }
+    void save(CheckpointWriter& out) const override;
+    void load(CheckpointReader& in, const SceneDef& scene, const RunProgress& progress) override;
+    std::string check_folder(const std::filesystem::path& dir) const override;
+};
+
+// Where a run's trajectory is while it runs (the temporary name), else where a finished or
+// stopped run moved it: OUT/trajectory.xyz(.tmp) and OUT/trajectory(.tmp)/.
+std::filesystem::path xyz_trajectory_file(const std::filesystem::path& dir);
+std::filesystem::path vtp_trajectory_dir(const std::filesystem::path& dir);
+std::string vtp_frame_name(std::size_t k);  // frame_NNNNNN.vtp
+
+// The checkpoint file: magic, the scene as TOML, the progress, the engine, the observers, the
+// stages' sections, end, sealed by its checksum.
 std::string checkpoint_bytes(const std::string& scene_toml, const RunProgress& progress, const Engine& engine,
-                             const std::vector<Observer*>& observers);
+                             const std::vector<Observer*>& observers,
+                             const std::vector<const CheckpointSection*>& sections);
 
-// Reads a whole checkpoint into `engine` (built from its scene) and `observers`: the magic and
-// the scene are skipped (read_checkpoint checked them), every later field is checked for sense.
-// `movie_parts`: the scene writes the movie in parts (one digest per part expected). Throws
-// CheckpointError with a one-line reason.
+// Reads a whole checkpoint into `engine` (built from its scene), `observers` and `sections`: the
+// magic and the scene are skipped (read_checkpoint checked them), every later field is checked
+// for sense. `movie_parts`: the scene writes the movie in parts (one digest per part expected).
+// Throws CheckpointError with a one-line reason.
 void read_checkpoint_state(CheckpointReader& in, const SceneDef& scene, bool movie_parts, RunProgress& progress,
-                           Engine& engine, const std::vector<Observer*>& observers);
+                           Engine& engine, const std::vector<Observer*>& observers,
+                           const std::vector<CheckpointSection*>& sections);
 
-// Size and checksum of a file; size UINT64_MAX if it cannot be read.
-PartDigest file_digest(const std::filesystem::path& path);
+// Size and checksum of a file, or of its first `limit` bytes (fewer if it is shorter); size
+// UINT64_MAX if it cannot be read.
+PartDigest file_digest(const std::filesystem::path& path, std::uint64_t limit = UINT64_MAX);
 
 // A new random run identity, and its text form (16 hex digits).
 std::uint64_t new_run_id();

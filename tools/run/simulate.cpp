@@ -32,17 +32,24 @@ std::string resume(const SimulateOptions& opt, const RunContext& ctx, const Pipe
     const char* file = opt.extend ? kFinalStateFile : "checkpoint.bin";
     try {
         CheckpointReader in(opt.resume);
-        read_checkpoint_state(in, ctx.scene, ctx.scene.output.movie, ctx.progress, ctx.engine, pipe.observers());
+        read_checkpoint_state(in, ctx.scene, ctx.scene.output.movie, ctx.progress, ctx.engine, pipe.observers(),
+                              pipe.sections());
     } catch (const CheckpointError& e) {
         return (opt.out / file).string() + ": " + e.what();
     }
-    if (!opt.extend) return check_run_folder(opt.out, ctx.scene, ctx.progress);
-    if (ctx.progress.done >= ctx.scene.run.events || ctx.progress.discarded < 0)
-        return (opt.out / file).string() + ": the run did " + std::to_string(ctx.progress.done) +
-               " collisions; --events (the new total) must be more";
+    ctx.progress.resumed = true;
     SceneDef finished = ctx.scene;
-    finished.run.events = ctx.progress.done;
-    return check_run_folder(opt.out, finished, ctx.progress, file);
+    if (opt.extend) {
+        if (ctx.progress.done >= ctx.scene.run.events || ctx.progress.discarded < 0)
+            return (opt.out / file).string() + ": the run did " + std::to_string(ctx.progress.done) +
+                   " collisions; --events (the new total) must be more";
+        finished.run.events = ctx.progress.done;
+    }
+    if (auto err = check_run_folder(opt.out, finished, ctx.progress, file); !err.empty()) return err;
+    // Each stage's files as its section says (the movie parts, the trajectory so far).
+    for (const CheckpointSection* s : pipe.sections())
+        if (auto err = s->check_folder(opt.out); !err.empty()) return (opt.out / file).string() + ": " + err;
+    return {};
 }
 
 // The folder's own files, written before the run. Throws on failure.
@@ -54,7 +61,8 @@ void prepare_folder(const RunContext& ctx, const Pipeline& pipe, bool resuming, 
     if (extend) {
         if (ctx.progress.checkpoint_every > 0)
             write_file_atomic(ctx.out / "checkpoint.bin",
-                              checkpoint_bytes(scene_to_toml(ctx.scene), ctx.progress, ctx.engine, pipe.observers()));
+                              checkpoint_bytes(scene_to_toml(ctx.scene), ctx.progress, ctx.engine, pipe.observers(),
+                                               pipe.const_sections()));
         write_file_atomic(ctx.out / "scene.resolved.toml", provenance_comments() + resolved_toml(ctx.scene));
         std::error_code ec;
         std::filesystem::remove(ctx.out / kFinalStateFile, ec);
@@ -81,7 +89,8 @@ void run_events(const RunContext& ctx, Pipeline& pipe, const SimulateOptions& op
     // Writes checkpoint.bin at a chunk boundary, each stage's output brought to a resumable state.
     auto write_checkpoint = [&] {
         pipe.before_checkpoint(ctx);
-        write_file_atomic(ctx.out / "checkpoint.bin", checkpoint_bytes(scene_to_toml(scene), st, eng, pipe.observers()));
+        write_file_atomic(ctx.out / "checkpoint.bin",
+                          checkpoint_bytes(scene_to_toml(scene), st, eng, pipe.observers(), pipe.const_sections()));
         pipe.after_checkpoint(ctx);
     };
     const std::int64_t chunk = scene.analysis.window * 100;
@@ -239,10 +248,6 @@ int simulate(const SceneDef& scene, const SimulateOptions& opt) {
     // Everything that can refuse the run is checked before the output folder is created or
     // anything in it is touched: the scene, the options, and a checkpoint to resume from.
     const bool resuming = !opt.resume.empty();
-    if (auto err = Pipeline::refuse(scene, opt); !err.empty()) {
-        std::cerr << "impulse: " << err << "\n";
-        return 2;
-    }
     std::unique_ptr<Engine> engine;
     try {
         engine = std::make_unique<Engine>(scene);
@@ -290,7 +295,7 @@ int simulate(const SceneDef& scene, const SimulateOptions& opt) {
     std::string final_state;
     if (progress.final_state && end.error.empty()) {
         if (progress.run_id == 0) progress.run_id = new_run_id();
-        final_state = checkpoint_bytes(scene_to_toml(scene), progress, *engine, pipe.observers());
+        final_state = checkpoint_bytes(scene_to_toml(scene), progress, *engine, pipe.observers(), pipe.const_sections());
     }
     return end_run(ctx, end, fields, final_state);
 }
@@ -318,7 +323,22 @@ std::string read_checkpoint(const std::filesystem::path& dir, std::string& scene
     if (static_cast<std::uintmax_t>(in.gcount()) != size) return f.string() + ": cannot read the checkpoint";
     try {
         CheckpointReader r(bytes);
-        if (r.str() != kCheckpointMagic) return f.string() + ": not an impulse checkpoint (or another version)";
+        const std::string magic = r.str();
+        if (magic != kCheckpointMagic) {
+            // An older (or newer) format is named by its version: its sections would be misread.
+            auto version = [](const std::string& m) {
+                const std::string prefix = kCheckpointMagicPrefix;
+                if (m.rfind(prefix, 0) != 0 || m.size() < prefix.size() + 2 || m.size() > prefix.size() + 9 ||
+                    m.back() != '\n')
+                    return std::string();
+                const std::string v = m.substr(prefix.size(), m.size() - prefix.size() - 1);
+                return v.find_first_not_of("0123456789") == std::string::npos ? v : std::string();
+            };
+            const std::string v = version(magic);
+            if (v.empty()) return f.string() + ": not an impulse checkpoint";
+            return f.string() + ": a checkpoint of format " + v + ", from another version of impulse (this one "
+                   "reads format " + version(kCheckpointMagic) + "): resume or continue it with the impulse that wrote it";
+        }
         scene_toml = r.str();
     } catch (const CheckpointError& e) {
         return f.string() + ": " + e.what();

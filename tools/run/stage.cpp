@@ -36,8 +36,16 @@ Pipeline assemble_pipeline(const SceneDef& scene, const Engine& eng) {
     return p;
 }
 
-std::string Pipeline::refuse(const SceneDef& scene, const SimulateOptions& opt) {
-    return TrajectoryStage::refuse(scene, opt);
+std::vector<CheckpointSection*> Pipeline::sections() const {
+    std::vector<CheckpointSection*> v;
+    for (const auto& s : stages_)
+        if (CheckpointSection* c = s->checkpoint()) v.push_back(c);
+    return v;
+}
+
+std::vector<const CheckpointSection*> Pipeline::const_sections() const {
+    const std::vector<CheckpointSection*> v = sections();
+    return {v.begin(), v.end()};
 }
 
 std::string Pipeline::start(const RunContext& ctx) {

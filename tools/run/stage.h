@@ -51,6 +51,9 @@ public:
     // Both throw on failure (the run's error).
     virtual void before_checkpoint(const RunContext&) {}
     virtual void after_checkpoint(const RunContext&) {}
+    // Its own section of the checkpoint (what a resumed run needs of its files), or none. The
+    // driver loads it before start, so a resumed run starts where the section says.
+    virtual CheckpointSection* checkpoint() { return nullptr; }
     // Its files and its fields of summary.json, in the stage order; a failure goes to end.fail.
     virtual void finish(const RunContext&, RunEnd&, Json&) {}
 };
@@ -59,10 +62,10 @@ public:
 // fields), and the observers they own, in the order they observe and are checkpointed.
 class Pipeline {
 public:
-    // Options that no stage can honour (checked before the engine is built): an error, or empty.
-    static std::string refuse(const SceneDef& scene, const SimulateOptions& options);
-
     const std::vector<Observer*>& observers() const { return observers_.list; }
+    // The stages' own checkpoint sections, in the stage order.
+    std::vector<CheckpointSection*> sections() const;
+    std::vector<const CheckpointSection*> const_sections() const;
     std::string start(const RunContext& ctx);
     void before_checkpoint(const RunContext& ctx);
     void after_checkpoint(const RunContext& ctx);

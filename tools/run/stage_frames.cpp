@@ -151,20 +151,30 @@ void FrameStage::join_movie(const RunContext& ctx, const RunEnd& end) {
     if (st.final_state) st.movie = file_digest(movie);
 }
 
-std::string TrajectoryStage::refuse(const SceneDef& scene, const SimulateOptions& opt) {
-    if ((opt.checkpoint_every > 0 || !opt.resume.empty()) && scene.output.trajectory != "none")
-        return "output.trajectory cannot be combined with checkpoints yet (the trajectory file is not resumable)";
-    return {};
+// A resumed run takes the file up where its checkpoint left it (cut back: an interrupted run
+// wrote on past it).
+std::string TrajectoryStage::start(const RunContext& ctx) {
+    writer_ = std::make_unique<TrajectoryWriter>(ctx.out / "trajectory.xyz", ctx.engine.geometry(), queue_,
+                                                 ctx.progress.resumed ? &section_ : nullptr);
+    return writer_->open_error();
 }
 
-std::string TrajectoryStage::start(const RunContext& ctx) {
-    writer_ = std::make_unique<TrajectoryWriter>(ctx.out / "trajectory.xyz", ctx.engine.geometry(), queue_);
-    return {};
+// Every snapshot so far written and flushed: the file is what the section says.
+void TrajectoryStage::before_checkpoint(const RunContext&) {
+    if (auto err = writer_->pause(); !err.empty()) throw InvariantError(err);
+    section_.frames = writer_->frames();
+    section_.written = writer_->written();
+    waits_ += queue_.waits();
 }
+
+void TrajectoryStage::after_checkpoint(const RunContext&) { writer_->carry_on(); }
 
 void TrajectoryStage::finish(const RunContext&, RunEnd& end, Json& s) {
+    const std::int64_t waits = waits_ + queue_.waits();
     if (auto err = writer_->finish(); !err.empty()) end.fail(err);
-    s.add("trajectory_waits", queue_.waits()).add("trajectory", "trajectory.xyz");
+    section_.frames = writer_->frames();  // the final state's: the whole file
+    section_.written = writer_->written();
+    s.add("trajectory_waits", waits).add("trajectory", "trajectory.xyz");
 }
 
 }  // namespace impulse::cli

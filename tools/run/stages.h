@@ -131,30 +131,40 @@ private:
     std::int64_t snapshot_waits_ = 0;
 };
 
-// trajectory.xyz (output.trajectory = "xyz"). Not resumable: refuses runs with checkpoints.
+// trajectory.xyz (output.trajectory = "xyz"). Its checkpoint section is the file's position: at a
+// checkpoint the writer drains its queue, and a resumed run cuts the file back and appends.
 class TrajectoryStage final : public Stage {
 public:
-    static std::string refuse(const SceneDef& scene, const SimulateOptions& options);
     BoundedQueue<Snapshot>& queue() { return queue_; }
     std::string start(const RunContext& ctx) override;
+    void before_checkpoint(const RunContext& ctx) override;
+    void after_checkpoint(const RunContext& ctx) override;
+    CheckpointSection* checkpoint() override { return &section_; }
     void finish(const RunContext& ctx, RunEnd& end, Json& s) override;
 
 private:
     BoundedQueue<Snapshot> queue_{16};
     std::unique_ptr<TrajectoryWriter> writer_;
+    XyzCheckpoint section_;
+    std::int64_t waits_ = 0;  // of the queues before the last checkpoint
 };
 
 // trajectory.pvd and trajectory/frame_NNNNNN.vtp (output.trajectory = "vtp", stage_trajectory_vtp.cpp).
-// Not resumable: runs with checkpoints are refused by TrajectoryStage::refuse.
+// Its checkpoint section is the frames written (times and digests); resumed, it goes on from them.
 class VtpStage final : public Stage {
 public:
     BoundedQueue<Snapshot>& queue() { return queue_; }
     std::string start(const RunContext& ctx) override;
+    void before_checkpoint(const RunContext& ctx) override;
+    void after_checkpoint(const RunContext& ctx) override;
+    CheckpointSection* checkpoint() override { return &section_; }
     void finish(const RunContext& ctx, RunEnd& end, Json& s) override;
 
 private:
     BoundedQueue<Snapshot> queue_{16};
     std::unique_ptr<VtpSeriesWriter> writer_;
+    VtpCheckpoint section_;
+    std::int64_t waits_ = 0;
 };
 
 // --- helpers ---

@@ -81,12 +81,25 @@ std::string pvd_file(const std::vector<std::pair<double, std::string>>& series) 
     return f;
 }
 
-TrajectoryWriter::TrajectoryWriter(std::filesystem::path file, const Geometry& g,
-                                   BoundedQueue<Snapshot>& queue)
-    : file_(std::move(file)), geometry_(g), queue_(queue) {
+TrajectoryWriter::TrajectoryWriter(std::filesystem::path file, const Geometry& g, BoundedQueue<Snapshot>& queue,
+                                   const XyzCheckpoint* resume)
+    : file_(std::move(file)), geometry_(g), queue_(queue), resumed_(resume != nullptr) {
     tmp_ = file_;
     tmp_ += ".tmp";
-    out_.open(tmp_, std::ios::binary | std::ios::trunc);
+    if (resume) {
+        // Where the stopped run left it: under its temporary name (killed), or moved into place
+        // (stopped by a signal, or finished and now continued); its end past the checkpoint goes.
+        std::error_code ec;
+        if (!std::filesystem::exists(tmp_, ec)) std::filesystem::rename(file_, tmp_, ec);
+        if (!ec) std::filesystem::resize_file(tmp_, resume->written.size, ec);
+        if (ec) error_ = tmp_.string() + ": cannot take up the trajectory: " + ec.message();
+        out_.open(tmp_, std::ios::binary | std::ios::app);
+        frames_ = resume->frames;
+        written_ = resume->written;
+    } else {
+        out_.open(tmp_, std::ios::binary | std::ios::trunc);
+    }
+    if (error_.empty() && !out_) error_ = tmp_.string() + ": cannot open";
     thread_ = std::thread([this] { loop(); });
 }
 
@@ -94,8 +107,10 @@ TrajectoryWriter::~TrajectoryWriter() {
     if (!finished_) {
         queue_.close();
         if (thread_.joinable()) thread_.join();
+        // Never leave a half-written file behind; but a resumed run's file is its checkpoint's
+        // too, which can resume again.
         std::error_code ec;
-        std::filesystem::remove(tmp_, ec);  // never leave a half-written file behind
+        if (!resumed_) std::filesystem::remove(tmp_, ec);
     }
 }
 
@@ -103,8 +118,23 @@ void TrajectoryWriter::loop() {
     while (auto s = queue_.pop()) {
         const std::string frame = xyz_frame(*s, geometry_);
         out_.write(frame.data(), static_cast<std::streamsize>(frame.size()));
+        written_.hash = digest_more(written_.hash, frame.data(), frame.size());
+        written_.size += frame.size();
         ++frames_;
     }
+}
+
+std::string TrajectoryWriter::pause() {
+    queue_.close();
+    if (thread_.joinable()) thread_.join();
+    out_.flush();
+    if (!out_) return tmp_.string() + ": write failed (disk full?)";
+    return {};
+}
+
+void TrajectoryWriter::carry_on() {
+    queue_.reopen();
+    thread_ = std::thread([this] { loop(); });
 }
 
 std::string TrajectoryWriter::finish() {
@@ -125,25 +155,56 @@ std::string TrajectoryWriter::finish() {
 }
 
 VtpSeriesWriter::VtpSeriesWriter(std::filesystem::path dir, std::filesystem::path index,
-                                 BoundedQueue<Snapshot>& queue)
-    : dir_(std::move(dir)), index_(std::move(index)), queue_(queue) {
+                                 BoundedQueue<Snapshot>& queue, const VtpCheckpoint* resume)
+    : dir_(std::move(dir)), index_(std::move(index)), queue_(queue), resumed_(resume != nullptr) {
     tmp_dir_ = dir_;
     tmp_dir_ += ".tmp";
     tmp_index_ = index_;
     tmp_index_ += ".tmp";
-    std::error_code ec;
-    std::filesystem::remove_all(tmp_dir_, ec);  // a previous run's leftovers (killed with -9)
-    if (!std::filesystem::create_directories(tmp_dir_, ec) || ec)
-        error_ = tmp_dir_.string() + ": cannot create: " + (ec ? ec.message() : "exists");
+    if (resume) {
+        take_up(*resume);
+    } else {
+        std::error_code ec;
+        std::filesystem::remove_all(tmp_dir_, ec);  // a previous run's leftovers (killed with -9)
+        if (!std::filesystem::create_directories(tmp_dir_, ec) || ec)
+            error_ = tmp_dir_.string() + ": cannot create: " + (ec ? ec.message() : "exists");
+    }
     // The thread runs even after a failure: it must drain the queue, or the engine would wait.
     thread_ = std::thread([this] { loop(); });
+}
+
+// The series as a stopped run left it, under its temporary name again (killed: still there;
+// stopped by a signal, or finished and now continued: moved into place, with an index that goes
+// until the end), less the frames written after the checkpoint.
+void VtpSeriesWriter::take_up(const VtpCheckpoint& resume) {
+    std::error_code ec;
+    if (!std::filesystem::is_directory(tmp_dir_, ec)) std::filesystem::rename(dir_, tmp_dir_, ec);
+    if (ec) {
+        error_ = dir_.string() + ": cannot take up the trajectory: " + ec.message();
+        return;
+    }
+    std::filesystem::remove(index_, ec);
+    std::filesystem::remove(tmp_index_, ec);
+    const std::size_t n = resume.frames.size();
+    std::vector<std::filesystem::path> later;
+    for (const auto& e : std::filesystem::directory_iterator(tmp_dir_, ec)) {
+        const std::string name = e.path().filename().string();
+        std::size_t k = 0;
+        char tail = 0;
+        if (std::sscanf(name.c_str(), "frame_%zu.vt%c", &k, &tail) == 2 && k >= n) later.push_back(e.path());
+    }
+    for (const auto& f : later) std::filesystem::remove(f, ec);
+    for (std::size_t k = 0; k < n; ++k) {
+        series_.emplace_back(resume.frames[k].time, dir_.filename().string() + "/" + vtp_frame_name(k));
+        digests_.push_back(resume.frames[k].file);
+    }
 }
 
 VtpSeriesWriter::~VtpSeriesWriter() {
     if (!finished_) {
         queue_.close();
         if (thread_.joinable()) thread_.join();
-        discard();  // never leave a half-written series behind
+        if (!resumed_) discard();  // never leave a half-written series behind (as TrajectoryWriter)
     }
 }
 
@@ -154,10 +215,9 @@ void VtpSeriesWriter::discard() {
 }
 
 void VtpSeriesWriter::loop() {
-    char name[32];
     while (auto s = queue_.pop()) {
         if (!error_.empty()) continue;
-        std::snprintf(name, sizeof name, "frame_%06zu.vtp", series_.size());
+        const std::string name = vtp_frame_name(series_.size());
         const std::string text = vtp_file(*s);
         std::ofstream out(tmp_dir_ / name, std::ios::binary | std::ios::trunc);
         out.write(text.data(), static_cast<std::streamsize>(text.size()));
@@ -167,7 +227,25 @@ void VtpSeriesWriter::loop() {
             continue;
         }
         series_.emplace_back(s->t, dir_.filename().string() + "/" + name);
+        digests_.push_back({text.size(), digest_more(kDigestStart, text.data(), text.size())});
     }
+}
+
+std::string VtpSeriesWriter::pause() {
+    queue_.close();
+    if (thread_.joinable()) thread_.join();
+    return error_;
+}
+
+void VtpSeriesWriter::carry_on() {
+    queue_.reopen();
+    thread_ = std::thread([this] { loop(); });
+}
+
+std::vector<VtpCheckpoint::Frame> VtpSeriesWriter::written() const {
+    std::vector<VtpCheckpoint::Frame> v;
+    for (std::size_t k = 0; k < series_.size(); ++k) v.push_back({series_[k].first, digests_[k]});
+    return v;
 }
 
 std::string VtpSeriesWriter::finish() {
