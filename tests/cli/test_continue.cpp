@@ -276,3 +276,29 @@ TEST_CASE("continue: a finished run with a .vtp trajectory, continued, equals on
     CHECK(fs::exists(a / "trajectory" / "frame_000039.vtp"));
     CHECK(slurp(a / "trajectory.pvd").find("frame_000039.vtp") != std::string::npos);
 }
+
+TEST_CASE("checkpoint: one of an older format is refused in one line naming its format", "[cli]") {
+    const fs::path run = scratch("old-format");
+    interrupted_run("--events 100000000 --set run.discard=1000 --set run.discard_replacements=0 --set analysis.window=100 "
+                    "--set output.movie=false --checkpoint-every 10000 -q",
+                    run, "KILL");
+    std::string bytes = slurp(run / "checkpoint.bin");
+    // The magic (after its 8-byte length) made format 3's, and the file sealed again with its
+    // 64-bit FNV-1a checksum, computed here: a well-formed checkpoint of the older format.
+    const std::string now = "IMPULSE-CHECKPOINT-4\n", old = "IMPULSE-CHECKPOINT-3\n";
+    REQUIRE(bytes.size() > 8 + now.size() + 8);
+    REQUIRE(bytes.compare(8, now.size(), now) == 0);
+    bytes.replace(8, old.size(), old);
+    bytes.resize(bytes.size() - 8);
+    std::uint64_t h = 1469598103934665603ull;
+    for (unsigned char c : bytes) h = (h ^ c) * 1099511628211ull;
+    bytes.append(reinterpret_cast<const char*>(&h), sizeof h);
+    std::ofstream(run / "checkpoint.bin", std::ios::binary | std::ios::trunc) << bytes;
+    const auto before = contents(run);
+    const Result r = impulse("run --resume " + run.string());
+    CHECK(r.code == 2);
+    CHECK(count_lines(r.err) == 1);
+    CHECK(r.err.find("a checkpoint of format 3, from another version of impulse (this one reads format 4)") !=
+          std::string::npos);
+    CHECK(contents(run) == before);
+}

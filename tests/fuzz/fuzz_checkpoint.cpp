@@ -1,7 +1,7 @@
 // libFuzzer target for the checkpoint reader: any bytes, sealed with a valid checksum first (so
 // that mutations reach the section parsers instead of stopping at the seal), read as
 // `impulse run --resume` reads them: the magic, the scene as TOML, the engine built from that
-// scene and the observers `impulse run` gives it, then every section into them. Each input
+// scene, the observers and the stages' sections `impulse run` gives it, then every section into them. Each input
 // must end in a one-line refusal or a loaded run: never a crash, an escaped exception, a
 // multi-line message, or an allocation the input's own size does not bound (libFuzzer's RSS and
 // malloc limits catch those). tools/fuzz.sh seeds it with real checkpoints made at fuzz time.
@@ -57,15 +57,16 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     if (scene.scene.output.trajectory != "none") queues.push_back(&trajectory);
     RunObservers observers = make_observers(scene.scene, *engine, queues);
     // The stages' sections, as assemble_pipeline gives the scene its stages.
+    FrameCheckpoint frame_section;
     XyzCheckpoint xyz;
     VtpCheckpoint vtp;
-    std::vector<CheckpointSection*> sections;
+    std::vector<CheckpointSection*> sections{&frame_section};
     if (scene.scene.output.trajectory == "xyz") sections.push_back(&xyz);
     if (scene.scene.output.trajectory == "vtp") sections.push_back(&vtp);
     RunProgress progress;
     try {
         CheckpointReader in(bytes);
-        read_checkpoint_state(in, scene.scene, scene.scene.output.movie, progress, *engine, observers.list, sections);
+        read_checkpoint_state(in, scene.scene, progress, *engine, observers.list, sections);
     } catch (const CheckpointError& e) {
         one_line(e.what());
     }

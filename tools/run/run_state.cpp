@@ -56,7 +56,7 @@ RunObservers make_observers(const SceneDef& scene, const Engine& eng, std::vecto
 
 namespace {
 
-// The fields of the simulate.v3 section in their order, for the writer (a const progress) and
+// The fields of the simulate.v4 section in their order, for the writer (a const progress) and
 // the reader alike: one list, so the two cannot drift apart.
 template <class IO, class P>
 void progress_fields(IO& io, P& p) {
@@ -65,11 +65,6 @@ void progress_fields(IO& io, P& p) {
     io.pod(p.done);
     io.pod(p.discarded);
     io.pod(p.energy);
-    io.pod(p.frames_before);
-    io.pod(p.pngs_before);
-    io.pod(p.movie_part);
-    io.vec(p.parts);
-    io.pod(p.movie);
 }
 
 }  // namespace
@@ -80,7 +75,7 @@ std::string checkpoint_bytes(const std::string& scene_toml, const RunProgress& p
     CheckpointWriter w;
     w.str(kCheckpointMagic);
     w.str(scene_toml);
-    w.section("simulate.v3");
+    w.section("simulate.v4");
     progress_fields(w, p);
     eng.save(w);
     for (const Observer* o : observers) o->save(w);
@@ -92,19 +87,15 @@ std::string checkpoint_bytes(const std::string& scene_toml, const RunProgress& p
     return w.bytes();
 }
 
-void read_checkpoint_state(CheckpointReader& in, const SceneDef& scene, bool movie_parts, RunProgress& p,
+void read_checkpoint_state(CheckpointReader& in, const SceneDef& scene, RunProgress& p,
                            Engine& eng, const std::vector<Observer*>& observers,
                            const std::vector<CheckpointSection*>& sections) {
     in.str();  // magic, checked by read_checkpoint
     in.str();  // the scene, parsed by the caller
-    in.section("simulate.v3");
+    in.section("simulate.v4");
     progress_fields(in, p);
-    // A run without checkpoints has a final state (final.bin) but no movie parts.
-    movie_parts = movie_parts && p.checkpoint_every > 0;
-    if (p.checkpoint_every < 0 || p.done < 0 || p.done > scene.run.events || p.discarded < -1 ||
-        p.discarded > p.done || p.frames_before < 0 || p.pngs_before < 0 || p.movie_part < 0 ||
-        (movie_parts ? p.parts.size() != static_cast<std::size_t>(p.movie_part) : !p.parts.empty()) ||
-        (movie_parts && p.movie.size != 0))
+    // A finished run without checkpoints keeps a final state too (final.bin): its interval is 0.
+    if (p.checkpoint_every < 0 || p.done < 0 || p.done > scene.run.events || p.discarded < -1 || p.discarded > p.done)
         throw CheckpointError("checkpoint: its progress does not make sense for its scene");
     eng.load(in);
     for (Observer* o : observers) o->load(in);
@@ -133,6 +124,44 @@ PartDigest file_digest(const std::filesystem::path& path, std::uint64_t limit) {
 }
 
 // --- the stages' own sections ---
+
+void FrameCheckpoint::save(CheckpointWriter& w) const {
+    w.pod(frames_before);
+    w.pod(pngs_before);
+    w.pod(movie_part);
+    w.vec(parts);
+    w.pod(movie);
+}
+
+void FrameCheckpoint::load(CheckpointReader& in, const SceneDef& scene, const RunProgress& p) {
+    in.pod(frames_before);
+    in.pod(pngs_before);
+    in.pod(movie_part);
+    in.vec(parts);
+    in.pod(movie);
+    // With checkpoints the movie is in parts, one digest per part closed; without, a final state
+    // may hold the digest of its movie.mp4.
+    const bool movie_parts = scene.output.movie && p.checkpoint_every > 0;
+    if (frames_before < 0 || pngs_before < 0 || movie_part < 0 ||
+        (movie_parts ? parts.size() != static_cast<std::size_t>(movie_part) : !parts.empty()) ||
+        ((movie_parts || !scene.output.movie) && movie.size != 0))
+        throw CheckpointError("checkpoint: its frame counts or movie parts do not make sense for its scene");
+}
+
+std::string FrameCheckpoint::check_folder(const std::filesystem::path& dir) const {
+    for (std::size_t k = 0; k < parts.size(); ++k) {
+        const PartDigest d = file_digest(dir / movie_part_name(static_cast<std::int32_t>(k)));
+        if (d.size != parts[k].size || d.hash != parts[k].hash)
+            return movie_part_name(static_cast<std::int32_t>(k)) +
+                   " is missing or not the part this run wrote: the movie cannot be resumed";
+    }
+    if (movie.size != 0) {
+        const PartDigest d = file_digest(dir / "movie.mp4");
+        if (d.size != movie.size || d.hash != movie.hash)
+            return "movie.mp4 is missing or not the movie this run wrote: the movie cannot be continued";
+    }
+    return {};
+}
 
 void XyzCheckpoint::save(CheckpointWriter& w) const {
     w.pod(frames);
@@ -245,17 +274,6 @@ std::string check_run_folder(const std::filesystem::path& dir, const SceneDef& s
     if (without_comment_lines(read_small_file(dir / "scene.resolved.toml", ok)) != without_comment_lines(resolved_toml(scene)) || !ok)
         return where + "its scene (size, seed or another key) differs from this folder's scene.resolved.toml: "
                        "not this folder's run";
-    for (std::size_t k = 0; k < p.parts.size(); ++k) {
-        const PartDigest d = file_digest(dir / movie_part_name(static_cast<std::int32_t>(k)));
-        if (d.size != p.parts[k].size || d.hash != p.parts[k].hash)
-            return where + movie_part_name(static_cast<std::int32_t>(k)) +
-                   " is missing or not the part this run wrote: the movie cannot be resumed";
-    }
-    if (p.movie.size != 0) {
-        const PartDigest d = file_digest(dir / "movie.mp4");
-        if (d.size != p.movie.size || d.hash != p.movie.hash)
-            return where + "movie.mp4 is missing or not the movie this run wrote: the movie cannot be continued";
-    }
     return {};
 }
 

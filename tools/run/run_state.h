@@ -1,7 +1,7 @@
 // What `impulse run` keeps beside the engine, shared with the checkpoint fuzzer
-// (tests/fuzz/fuzz_checkpoint.cpp): the observers a scene asks for, and the checkpoint's own
-// section (simulate.v3): the run's identity, where the run stands, and a digest of every movie
-// part written so far, so a checkpoint resumes only in the folder of the run that wrote it; and
+// (tests/fuzz/fuzz_checkpoint.cpp): the observers a scene asks for, the driver's section of the
+// checkpoint (simulate.v4: the run's identity and where the run stands), the stages' sections
+// (the frames' and the trajectories': what a resumed run needs of their files); and
 // the run folder's own files (run.id, scene.resolved.toml, the summary's reserve) with the check
 // that a folder is the checkpoint's.
 #pragma once
@@ -70,12 +70,6 @@ struct RunProgress {
     std::int64_t done = 0;             // collisions simulated
     std::int64_t discarded = -1;       // collisions discarded, once the discard is over
     double energy = 0;                 // the energy watchdog's reference
-    std::int64_t frames_before = 0, pngs_before = 0;
-    std::int32_t movie_part = 0;
-    std::vector<PartDigest> parts;     // movie.part000.mp4 .. as they were at the checkpoint
-    // The finished movie.mp4 of a run without movie parts (size 0: none): a continued run
-    // renders its frames into a part of its own and appends it to this file.
-    PartDigest movie;
     // Not in the checkpoint: the run goes on from a checkpoint or a final state (set by the
     // driver before the stages start, so that they take up their files where it left them).
     bool resumed = false;
@@ -98,6 +92,20 @@ public:
     virtual void load(CheckpointReader& in, const SceneDef& scene, const RunProgress& progress) = 0;
     // An error (one line, after the state file's name), empty when folder `dir` holds its files.
     virtual std::string check_folder(const std::filesystem::path& dir) const = 0;
+};
+
+// The frame stage's section: the frame and PNG counts, the movie parts closed so far (with
+// checkpoints: one per interval, joined at the end) and the digest of the finished movie.mp4 a
+// continued run without checkpoints appends to.
+struct FrameCheckpoint final : CheckpointSection {
+    std::int64_t frames_before = 0, pngs_before = 0;
+    std::int32_t movie_part = 0;
+    std::vector<PartDigest> parts;  // movie.part000.mp4 .. as they were at the checkpoint
+    PartDigest movie;               // size 0: none
+    const char* name() const override { return "frames.v1"; }
+    void save(CheckpointWriter& out) const override;
+    void load(CheckpointReader& in, const SceneDef& scene, const RunProgress& progress) override;
+    std::string check_folder(const std::filesystem::path& dir) const override;
 };
 
 // The xyz trajectory stage's section: the frames and bytes of trajectory.xyz written so far; a
@@ -139,9 +147,8 @@ std::string checkpoint_bytes(const std::string& scene_toml, const RunProgress& p
 
 // Reads a whole checkpoint into `engine` (built from its scene), `observers` and `sections`: the
 // magic and the scene are skipped (read_checkpoint checked them), every later field is checked
-// for sense. `movie_parts`: the scene writes the movie in parts (one digest per part expected).
-// Throws CheckpointError with a one-line reason.
-void read_checkpoint_state(CheckpointReader& in, const SceneDef& scene, bool movie_parts, RunProgress& progress,
+// for sense. Throws CheckpointError with a one-line reason.
+void read_checkpoint_state(CheckpointReader& in, const SceneDef& scene, RunProgress& progress,
                            Engine& engine, const std::vector<Observer*>& observers,
                            const std::vector<CheckpointSection*>& sections);
 
@@ -158,8 +165,9 @@ std::string movie_part_name(std::int32_t k);
 // The resolved scene as written beside the results (scene.resolved.toml).
 std::string resolved_toml(const SceneDef& scene);
 
-// A checkpoint resumes only in the folder of the run that wrote it: the folder's run.id, its
-// scene.resolved.toml (the scene and seed) and its movie parts must be what the checkpoint says.
+// A checkpoint resumes only in the folder of the run that wrote it: the folder's run.id and its
+// scene.resolved.toml (the scene and seed) must be what the checkpoint says (and each stage's
+// files what its section says: CheckpointSection::check_folder).
 // Returns an error message, empty when the folder is the checkpoint's.
 // `file`: the state file checked (checkpoint.bin, or final.bin for --continue), for the messages.
 std::string check_run_folder(const std::filesystem::path& dir, const SceneDef& scene, const RunProgress& p,

@@ -32,7 +32,7 @@ std::string resume(const SimulateOptions& opt, const RunContext& ctx, const Pipe
     const char* file = opt.extend ? kFinalStateFile : "checkpoint.bin";
     try {
         CheckpointReader in(opt.resume);
-        read_checkpoint_state(in, ctx.scene, ctx.scene.output.movie, ctx.progress, ctx.engine, pipe.observers(),
+        read_checkpoint_state(in, ctx.scene, ctx.progress, ctx.engine, pipe.observers(),
                               pipe.sections());
     } catch (const CheckpointError& e) {
         return (opt.out / file).string() + ": " + e.what();

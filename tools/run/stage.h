@@ -20,7 +20,7 @@
 namespace impulse::cli {
 
 // What every stage sees of the run: the scene, the output folder, the engine and where the run
-// stands (RunProgress, the checkpoint's simulate.v3 section).
+// stands (RunProgress, the checkpoint's simulate.v4 section).
 struct RunContext {
     const SceneDef& scene;
     const std::filesystem::path& out;
@@ -47,7 +47,7 @@ public:
     // Returns an error message (the run stops, exit 1), empty on success.
     virtual std::string start(const RunContext&) { return {}; }
     // Around each checkpoint.bin: before it is written the stage brings its output to a state
-    // a resumed run can continue from and records that in the progress; after, it carries on.
+    // a resumed run can continue from and records that in its section; after, it carries on.
     // Both throw on failure (the run's error).
     virtual void before_checkpoint(const RunContext&) {}
     virtual void after_checkpoint(const RunContext&) {}

@@ -53,7 +53,7 @@ std::string FrameStage::start(const RunContext& ctx) {
 
 void FrameStage::start_sink(const RunContext& ctx) {
     const OutputDef& o = ctx.scene.output;
-    const RunProgress& st = ctx.progress;
+    const FrameCheckpoint& st = section_;
     render::SinkOptions so;
     so.style = frame_style(o);
     // A run that continues a finished movie.mp4 renders into a part of its own, appended at the end.
@@ -71,8 +71,9 @@ void FrameStage::start_sink(const RunContext& ctx) {
 
 // Finishes the current sink (all frames written, the movie part closed) and counts what it did,
 // once (the sink is gone afterwards). Returns an error.
-std::string FrameStage::finish_sink(RunProgress& st) {
+std::string FrameStage::finish_sink() {
     if (!sink_) return {};
+    FrameCheckpoint& st = section_;
     std::string err = sink_->finish();
     st.frames_before += sink_->frames();
     st.pngs_before += sink_->png_frames();
@@ -87,9 +88,9 @@ std::string FrameStage::finish_sink(RunProgress& st) {
 // At a checkpoint the render pipeline is drained (frames written, the movie part closed, its
 // digest taken) and a new part started after.
 void FrameStage::before_checkpoint(const RunContext& ctx) {
-    RunProgress& st = ctx.progress;
+    FrameCheckpoint& st = section_;
     const bool had_sink = sink_ != nullptr;
-    if (auto err = finish_sink(st); !err.empty()) throw InvariantError("rendering: " + err);
+    if (auto err = finish_sink(); !err.empty()) throw InvariantError("rendering: " + err);
     if (had_sink) {
         if (movie_parts_) st.parts.push_back(file_digest(ctx.out / movie_part_name(st.movie_part)));
         ++st.movie_part;
@@ -105,8 +106,8 @@ void FrameStage::finish(const RunContext& ctx, RunEnd& end, Json& s) {
         s.add("frames", std::int64_t{0});
         return;
     }
-    RunProgress& st = ctx.progress;
-    if (auto err = finish_sink(st); !err.empty()) end.fail("rendering: " + err);
+    const FrameCheckpoint& st = section_;
+    if (auto err = finish_sink(); !err.empty()) end.fail("rendering: " + err);
     if (ctx.scene.output.movie && end.error.empty()) {
         try {
             join_movie(ctx, end);
@@ -128,18 +129,19 @@ void FrameStage::finish(const RunContext& ctx, RunEnd& end, Json& s) {
 // what a continued run goes on from: it keeps its parts (the longer movie is joined from them),
 // or movie.mp4's digest.
 void FrameStage::join_movie(const RunContext& ctx, const RunEnd& end) {
-    RunProgress& st = ctx.progress;
+    FrameCheckpoint& st = section_;
+    const bool final_state = ctx.progress.final_state;
     const std::filesystem::path movie = ctx.out / "movie.mp4";
     if (movie_parts_) {
-        if (st.final_state) {
+        if (final_state) {
             st.parts.push_back(file_digest(ctx.out / movie_part_name(st.movie_part)));
             ++st.movie_part;
         }
-        const std::int32_t n = st.final_state ? st.movie_part : st.movie_part + 1;
+        const std::int32_t n = final_state ? st.movie_part : st.movie_part + 1;
         std::vector<std::filesystem::path> parts;
         for (std::int32_t k = 0; k < n; ++k) parts.push_back(ctx.out / movie_part_name(k));
         render::concat_movies(parts, movie);
-        if (end.signal == 0 && !st.final_state)
+        if (end.signal == 0 && !final_state)
             for (const auto& part : parts) std::filesystem::remove(part);
         return;
     }
@@ -148,7 +150,7 @@ void FrameStage::join_movie(const RunContext& ctx, const RunEnd& end) {
         render::concat_movies({movie, part}, movie);
         std::filesystem::remove(part);
     }
-    if (st.final_state) st.movie = file_digest(movie);
+    if (final_state) st.movie = file_digest(movie);
 }
 
 // A resumed run takes the file up where its checkpoint left it (cut back: an interrupted run

@@ -107,8 +107,8 @@ private:
 // --- the snapshot consumers (stage_frames.cpp), each with its own bounded queue ---
 
 // The renderer: movie.mp4 (in parts joined at the end when the run makes checkpoints) and PNG
-// frames. Its checkpoint part is the progress's frame counts, movie part and part digests.
-// Without output.movie or output.frames it only reports "frames": 0.
+// frames. Its checkpoint section (FrameCheckpoint) is the frame counts, the movie parts and
+// their digests. Without output.movie or output.frames it only reports "frames": 0.
 class FrameStage final : public Stage {
 public:
     explicit FrameStage(bool renders) : renders_(renders) {}
@@ -116,16 +116,18 @@ public:
     std::string start(const RunContext& ctx) override;
     void before_checkpoint(const RunContext& ctx) override;
     void after_checkpoint(const RunContext& ctx) override;
+    CheckpointSection* checkpoint() override { return &section_; }
     void finish(const RunContext& ctx, RunEnd& end, Json& s) override;
 
 private:
     void start_sink(const RunContext& ctx);
-    std::string finish_sink(RunProgress& progress);
+    std::string finish_sink();
     void join_movie(const RunContext& ctx, const RunEnd& end);
     const bool renders_;
     bool movie_parts_ = false;
     BoundedQueue<Snapshot> queue_{16};
     std::unique_ptr<render::FrameSink> sink_;
+    FrameCheckpoint section_;
     int width_ = 0, height_ = 0;
     double render_seconds_ = 0;
     std::int64_t snapshot_waits_ = 0;
