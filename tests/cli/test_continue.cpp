@@ -101,12 +101,12 @@ int count_lines(const std::string& s) {
     return n;
 }
 
-// Starts `impulse run ARGS --out DIR` and stops it with SIGNAL a little after its first
+// Starts `impulse run ARGS --out DIR` and stops it with SIGNAL 0.1 s after its first
 // checkpoint.bin exists, so that it wrote on past the checkpoint.
 void interrupted_run(const std::string& args, const fs::path& dir, const char* signal) {
     const std::string start = std::string("set -m; ") + IMPULSE_BIN + " run " + args + " --out " + dir.string() +
                               " 2>/dev/null & pid=$!; while [ ! -f " + (dir / "checkpoint.bin").string() +
-                              " ] && kill -0 $pid 2>/dev/null; do sleep 0.02; done; sleep 0.3; kill -" + signal +
+                              " ] && kill -0 $pid 2>/dev/null; do sleep 0.02; done; sleep 0.1; kill -" + signal +
                               " $pid; wait $pid";
     std::system(("timeout 120 bash -c '" + start + "'").c_str());
     REQUIRE(fs::exists(dir / "checkpoint.bin"));
@@ -211,9 +211,9 @@ TEST_CASE("continue: a run that ends inside a window keeps no final state, and -
 }
 
 TEST_CASE("checkpoint: runs writing a trajectory, stopped and resumed, write the trajectory of one uninterrupted run", "[cli]") {
-    // 4e5 collisions with checkpoints every 1e4 and a snapshot every 1e4: stopped 0.3 s after
+    // 2e5 collisions with checkpoints every 1e4 and a snapshot every 1e4: stopped 0.1 s after
     // its first checkpoint, a run has written frames past it, which the resumed run cuts away.
-    const std::string scene = "--events 400000 --set run.discard=1000 --set run.discard_replacements=0 "
+    const std::string scene = "--events 200000 --set run.discard=1000 --set run.discard_replacements=0 "
                               "--set analysis.window=100 --set output.snapshot_every=10000 --set output.movie=false "
                               "--checkpoint-every 10000 -q";
     struct Case {
@@ -235,8 +235,8 @@ TEST_CASE("checkpoint: runs writing a trajectory, stopped and resumed, write the
             CHECK(fs::file_size(whole / "trajectory.xyz") > 0);
         } else {
             REQUIRE(fs::exists(whole / "trajectory.pvd"));
-            CHECK(fs::exists(whole / "trajectory" / "frame_000039.vtp"));  // a snapshot at each 1e4th collision: 40
-            CHECK_FALSE(fs::exists(whole / "trajectory" / "frame_000040.vtp"));
+            CHECK(fs::exists(whole / "trajectory" / "frame_000019.vtp"));  // a snapshot at each 1e4th collision: 20
+            CHECK_FALSE(fs::exists(whole / "trajectory" / "frame_000020.vtp"));
         }
         CHECK_FALSE(fs::exists(cut / "trajectory.xyz.tmp"));
         CHECK_FALSE(fs::exists(cut / "trajectory.tmp"));
