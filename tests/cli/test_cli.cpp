@@ -215,8 +215,7 @@ TEST_CASE("bad input: one line naming the key or path, exit 2, no output folder"
         {"run --events -5", "run.events"},
         {"run --nonsense", "--nonsense"},
         // Options that refuse each other, and addresses: refused before the folder is created.
-        {"run --trajectory xyz --checkpoint-every 100000", "cannot be combined with checkpoints"},
-        {"run --trajectory vtp --checkpoint-every 100000", "cannot be combined with checkpoints"},
+        {"run --resume out --events 5", "--resume takes the scene from the checkpoint"},
         {"run --set output.trajectory=pdb", "output.trajectory=pdb: expected \"none\", \"xyz\" or \"vtp\""},
         // Snapshots happen at window ends: 250 used to give one frame per 1000 collisions, silently.
         {"run --set output.movie=true --set output.snapshot_every=250",
@@ -1034,7 +1033,8 @@ TEST_CASE("checkpoint: a run interrupted and resumed gives the same summary, his
     const fs::path whole = scratch("ckpt-whole"), cut = scratch("ckpt-cut");
     REQUIRE(impulse("run " + args + " --out " + whole.string()).code == 0);
     CHECK_FALSE(fs::exists(whole / "checkpoint.bin"));  // a finished run leaves none behind
-    CHECK_FALSE(fs::exists(whole / "movie.part000.mp4"));
+    CHECK(fs::exists(whole / "final.bin"));  // but its final state, and the movie parts, for --continue
+    CHECK(fs::exists(whole / "movie.part000.mp4"));
     // Interrupt once the first checkpoint exists (wherever the run then is, it resumes from the
     // last checkpoint, so the outcome does not depend on timing).
     const fs::path base = scratch("ckpt-io");
@@ -1186,10 +1186,10 @@ TEST_CASE("checkpoint: one of another run (size, seed, scene kind, opening) is r
             fs::remove_all(victim);
         }
     }
-    // A folder without run.id (a run made without checkpoints, or a finished one) takes none.
+    // A folder without run.id (a finished run that kept no final state) takes none.
     const fs::path plain = scratch("foreign-plain");
     REQUIRE(impulse("run " + kShort + " --set output.movie=false --out " + plain.string()).code == 0);
-    CHECK_FALSE(fs::exists(plain / "run.id"));
+    fs::remove(plain / "run.id");
     fs::copy_file(own / "checkpoint.bin", plain / "checkpoint.bin");
     const Result r = impulse("run --resume " + plain.string() + " -q");
     CHECK(r.code == 2);
@@ -1245,9 +1245,9 @@ TEST_CASE("continue: no finished run, no final state, too few events, another sc
                    empty = scratch("cont-empty");
     REQUIRE(impulse("run --events 20000 " + scene + " --checkpoint-every 20000 --out " + done.string()).code == 0);
     REQUIRE(fs::exists(done / "final.bin"));
-    REQUIRE(impulse("run --events 20000 " + scene + " --out " + plain.string()).code == 0);
-    // 25000: the last chunk is cut short, where a longer run writes no checkpoint: nothing kept.
-    REQUIRE(impulse("run --events 25000 " + scene + " --checkpoint-every 20000 --out " + off.string()).code == 0);
+    // 20050 and 25050: the last window of 100 is cut short, which a longer run does not do: nothing kept.
+    REQUIRE(impulse("run --events 20050 " + scene + " --out " + plain.string()).code == 0);
+    REQUIRE(impulse("run --events 25050 " + scene + " --checkpoint-every 20000 --out " + off.string()).code == 0);
     CHECK_FALSE(fs::exists(off / "final.bin"));
     CHECK_FALSE(fs::exists(off / "run.id"));
     fs::create_directories(empty);

@@ -20,7 +20,7 @@
 namespace impulse::cli {
 
 // What every stage sees of the run: the scene, the output folder, the engine and where the run
-// stands (RunProgress, the checkpoint's simulate.v3 section).
+// stands (RunProgress, the checkpoint's simulate.v4 section).
 struct RunContext {
     const SceneDef& scene;
     const std::filesystem::path& out;
@@ -47,10 +47,13 @@ public:
     // Returns an error message (the run stops, exit 1), empty on success.
     virtual std::string start(const RunContext&) { return {}; }
     // Around each checkpoint.bin: before it is written the stage brings its output to a state
-    // a resumed run can continue from and records that in the progress; after, it carries on.
+    // a resumed run can continue from and records that in its section; after, it carries on.
     // Both throw on failure (the run's error).
     virtual void before_checkpoint(const RunContext&) {}
     virtual void after_checkpoint(const RunContext&) {}
+    // Its own section of the checkpoint (what a resumed run needs of its files), or none. The
+    // driver loads it before start, so a resumed run starts where the section says.
+    virtual CheckpointSection* checkpoint() { return nullptr; }
     // Its files and its fields of summary.json, in the stage order; a failure goes to end.fail.
     virtual void finish(const RunContext&, RunEnd&, Json&) {}
 };
@@ -59,10 +62,10 @@ public:
 // fields), and the observers they own, in the order they observe and are checkpointed.
 class Pipeline {
 public:
-    // Options that no stage can honour (checked before the engine is built): an error, or empty.
-    static std::string refuse(const SceneDef& scene, const SimulateOptions& options);
-
     const std::vector<Observer*>& observers() const { return observers_.list; }
+    // The stages' own checkpoint sections, in the stage order.
+    std::vector<CheckpointSection*> sections() const;
+    std::vector<const CheckpointSection*> const_sections() const;
     std::string start(const RunContext& ctx);
     void before_checkpoint(const RunContext& ctx);
     void after_checkpoint(const RunContext& ctx);

@@ -53,10 +53,12 @@ std::string FrameStage::start(const RunContext& ctx) {
 
 void FrameStage::start_sink(const RunContext& ctx) {
     const OutputDef& o = ctx.scene.output;
-    const RunProgress& st = ctx.progress;
+    const FrameCheckpoint& st = section_;
     render::SinkOptions so;
     so.style = frame_style(o);
-    if (o.movie) so.movie = ctx.out / (movie_parts_ ? movie_part_name(st.movie_part) : "movie.mp4");
+    // A run that continues a finished movie.mp4 renders into a part of its own, appended at the end.
+    if (o.movie)
+        so.movie = ctx.out / (movie_parts_ || st.movie.size != 0 ? movie_part_name(st.movie_part) : "movie.mp4");
     if (o.frames) so.frames_dir = ctx.out / "frames";
     so.frame_every = static_cast<int>(o.frame_every);
     so.first_index = st.frames_before;
@@ -69,8 +71,9 @@ void FrameStage::start_sink(const RunContext& ctx) {
 
 // Finishes the current sink (all frames written, the movie part closed) and counts what it did,
 // once (the sink is gone afterwards). Returns an error.
-std::string FrameStage::finish_sink(RunProgress& st) {
+std::string FrameStage::finish_sink() {
     if (!sink_) return {};
+    FrameCheckpoint& st = section_;
     std::string err = sink_->finish();
     st.frames_before += sink_->frames();
     st.pngs_before += sink_->png_frames();
@@ -85,9 +88,9 @@ std::string FrameStage::finish_sink(RunProgress& st) {
 // At a checkpoint the render pipeline is drained (frames written, the movie part closed, its
 // digest taken) and a new part started after.
 void FrameStage::before_checkpoint(const RunContext& ctx) {
-    RunProgress& st = ctx.progress;
+    FrameCheckpoint& st = section_;
     const bool had_sink = sink_ != nullptr;
-    if (auto err = finish_sink(st); !err.empty()) throw InvariantError("rendering: " + err);
+    if (auto err = finish_sink(); !err.empty()) throw InvariantError("rendering: " + err);
     if (had_sink) {
         if (movie_parts_) st.parts.push_back(file_digest(ctx.out / movie_part_name(st.movie_part)));
         ++st.movie_part;
@@ -103,18 +106,11 @@ void FrameStage::finish(const RunContext& ctx, RunEnd& end, Json& s) {
         s.add("frames", std::int64_t{0});
         return;
     }
-    RunProgress& st = ctx.progress;
-    if (auto err = finish_sink(st); !err.empty()) end.fail("rendering: " + err);
-    if (movie_parts_ && end.error.empty()) {
-        std::vector<std::filesystem::path> parts;
-        // A run that keeps its final state closed its last part for it (before_checkpoint), and
-        // keeps the parts: a continued run's movie is joined from them.
-        const std::int32_t n = st.final_state ? st.movie_part : st.movie_part + 1;
-        for (std::int32_t k = 0; k < n; ++k) parts.push_back(ctx.out / movie_part_name(k));
+    const FrameCheckpoint& st = section_;
+    if (auto err = finish_sink(); !err.empty()) end.fail("rendering: " + err);
+    if (ctx.scene.output.movie && end.error.empty()) {
         try {
-            render::concat_movies(parts, ctx.out / "movie.mp4");
-            if (end.signal == 0 && !st.final_state)
-                for (const auto& part : parts) std::filesystem::remove(part);
+            join_movie(ctx, end);
         } catch (const std::exception& e) {
             end.fail(std::string("joining the movie parts: ") + e.what());
         }
@@ -128,20 +124,59 @@ void FrameStage::finish(const RunContext& ctx, RunEnd& end, Json& s) {
     if (ctx.scene.output.frames) s.add("png_frames", st.pngs_before);
 }
 
-std::string TrajectoryStage::refuse(const SceneDef& scene, const SimulateOptions& opt) {
-    if ((opt.checkpoint_every > 0 || !opt.resume.empty()) && scene.output.trajectory != "none")
-        return "output.trajectory cannot be combined with checkpoints yet (the trajectory file is not resumable)";
-    return {};
+// movie.mp4 from what this run rendered: its parts (with checkpoints), or the movie.mp4 of the
+// run it continues and the part it rendered after it. A run that keeps its final state records
+// what a continued run goes on from: it keeps its parts (the longer movie is joined from them),
+// or movie.mp4's digest.
+void FrameStage::join_movie(const RunContext& ctx, const RunEnd& end) {
+    FrameCheckpoint& st = section_;
+    const bool final_state = ctx.progress.final_state;
+    const std::filesystem::path movie = ctx.out / "movie.mp4";
+    if (movie_parts_) {
+        if (final_state) {
+            st.parts.push_back(file_digest(ctx.out / movie_part_name(st.movie_part)));
+            ++st.movie_part;
+        }
+        const std::int32_t n = final_state ? st.movie_part : st.movie_part + 1;
+        std::vector<std::filesystem::path> parts;
+        for (std::int32_t k = 0; k < n; ++k) parts.push_back(ctx.out / movie_part_name(k));
+        render::concat_movies(parts, movie);
+        if (end.signal == 0 && !final_state)
+            for (const auto& part : parts) std::filesystem::remove(part);
+        return;
+    }
+    if (st.movie.size != 0) {  // continued: the earlier movie, then this run's part
+        const std::filesystem::path part = ctx.out / movie_part_name(st.movie_part);
+        render::concat_movies({movie, part}, movie);
+        std::filesystem::remove(part);
+    }
+    if (final_state) st.movie = file_digest(movie);
 }
 
+// A resumed run takes the file up where its checkpoint left it (cut back: an interrupted run
+// wrote on past it).
 std::string TrajectoryStage::start(const RunContext& ctx) {
-    writer_ = std::make_unique<TrajectoryWriter>(ctx.out / "trajectory.xyz", ctx.engine.geometry(), queue_);
-    return {};
+    writer_ = std::make_unique<TrajectoryWriter>(ctx.out / "trajectory.xyz", ctx.engine.geometry(), queue_,
+                                                 ctx.progress.resumed ? &section_ : nullptr);
+    return writer_->open_error();
 }
+
+// Every snapshot so far written and flushed: the file is what the section says.
+void TrajectoryStage::before_checkpoint(const RunContext&) {
+    if (auto err = writer_->pause(); !err.empty()) throw InvariantError(err);
+    section_.frames = writer_->frames();
+    section_.written = writer_->written();
+    waits_ += queue_.waits();
+}
+
+void TrajectoryStage::after_checkpoint(const RunContext&) { writer_->carry_on(); }
 
 void TrajectoryStage::finish(const RunContext&, RunEnd& end, Json& s) {
+    const std::int64_t waits = waits_ + queue_.waits();
     if (auto err = writer_->finish(); !err.empty()) end.fail(err);
-    s.add("trajectory_waits", queue_.waits()).add("trajectory", "trajectory.xyz");
+    section_.frames = writer_->frames();  // the final state's: the whole file
+    section_.written = writer_->written();
+    s.add("trajectory_waits", waits).add("trajectory", "trajectory.xyz");
 }
 
 }  // namespace impulse::cli
