@@ -150,7 +150,10 @@ async function main() {
     let asked = 0;
     page.on("request", (r) => { if (r.url().startsWith(base)) ++asked; });
     await page.click("#quit");
-    await until("the page says the server stopped", () => page.textContent("#state").then((t) => t === "server stopped"));
+    // Up to three missed polls when the quit reply is lost with the server: 30 s leaves room for a
+    // loaded machine (8 s timed out once beside other test suites).
+    await until("the page says the server stopped", () => page.textContent("#state").then((t) => t === "server stopped"),
+                30000);
     await until("the server is gone", () => fetch(base + "/api/progress").then(() => false, () => true));
     const quitAsks = asked;
     await sleep(2500);
