@@ -1,6 +1,7 @@
 // A snapshot: the state the renderer and trajectory writers see, decoupled from engine internals.
 #pragma once
 #include <cstdint>
+#include <limits>
 #include <vector>
 
 #include "vec.h"
@@ -17,6 +18,7 @@ struct Snapshot {
     std::vector<Vec2> velocities;
     std::vector<DiskClass> classes;  // filled by the frequent-collider observer when present
     std::vector<float> last_impulse; // each disk's latest disk-disk impulse; only when asked for
+    double flow_velocity = std::numeric_limits<double>::quiet_NaN();  // v_f so far (a hopper's flow observer), for the frame's label
 };
 
 }  // namespace impulse

@@ -15,6 +15,23 @@ int round_up_even(double x) {
 }
 }  // namespace
 
+namespace {
+double sieve_length(const SceneView& v) {
+    for (const Wall& w : v.walls)
+        if (w.kind == WallKind::Sieve) return w.length;
+    return 0;
+}
+}  // namespace
+
+float label_font_size(int height) { return std::max(10.0f, static_cast<float>(height) / 64.0f); }
+
+float label_band_height(const SceneView& v, const FrameStyle& style, int height) {
+    if (!style.show_time) return 0;
+    const int rows = sieve_length(v) > 0 ? 3 : 2;
+    const float band = label_font_size(height) * (1.5f * static_cast<float>(rows) + 0.4f);
+    return band <= 0.25f * static_cast<float>(height) ? std::ceil(band) : 0.0f;
+}
+
 void frame_size(const SceneView& v, const FrameStyle& style, int& width, int& height) {
     height = round_up_even(style.height);
     if (style.width > 0) {
@@ -23,17 +40,20 @@ void frame_size(const SceneView& v, const FrameStyle& style, int& width, int& he
     }
     const double m = 2 * kMargin * v.diameter;
     const double aspect = (v.hi.x() - v.lo.x() + m) / (v.hi.y() - v.lo.y() + m);
-    width = round_up_even(height * aspect);
+    width = round_up_even((height - label_band_height(v, style, height)) * aspect);
 }
 
 DiskRenderer::DiskRenderer(SceneView view, FrameStyle style) : view_(std::move(view)), style_(style) {
     frame_size(view_, style_, width_, height_);
+    band_ = label_band_height(view_, style_, height_);
+    opening_ = sieve_length(view_) / view_.diameter;
     const double m = kMargin * view_.diameter;
     const double lx = view_.hi.x() - view_.lo.x() + 2 * m, ly = view_.hi.y() - view_.lo.y() + 2 * m;
-    scale_ = std::min(width_ / lx, height_ / ly);
-    // Centre the scene; world y up becomes pixel y down.
+    const double scene_h = height_ - band_;
+    scale_ = std::min(width_ / lx, scene_h / ly);
+    // Centre the scene below the band; world y up becomes pixel y down.
     x0_ = 0.5 * (width_ - scale_ * (view_.hi.x() - view_.lo.x())) - scale_ * view_.lo.x();
-    y0_ = 0.5 * (height_ + scale_ * (view_.hi.y() - view_.lo.y())) + scale_ * view_.lo.y();
+    y0_ = band_ + 0.5 * (scene_h + scale_ * (view_.hi.y() - view_.lo.y())) + scale_ * view_.lo.y();
 }
 
 P2 DiskRenderer::to_pixels(const Vec2& r) const {
@@ -72,34 +92,55 @@ Rgba DiskRenderer::colour_of(const Snapshot& s, std::size_t i) const {
     return kRare;
 }
 
-void DiskRenderer::colour_bar(Canvas& canvas) const {
-    const float w = static_cast<float>(width_), h = static_cast<float>(height_);
-    const float font = std::max(10.0f, h / 64.0f), pad = font * 0.4f;
+// The legend row: the two classes' disks and names, or the colour scale as a horizontal bar
+// from 0 to its top value with the quantity it shows.
+void DiskRenderer::legend(Canvas& canvas, float x, float y, float font) const {
+    const float mid = y + 0.5f * font, r = 0.42f * font, gap = font;
+    if (style_.colour_by == ColourBy::Class) {
+        canvas.disk({x + r, mid}, r, kFrequent, kFrequentEdge, 1);
+        x += 2 * r + 0.3f * font;
+        x += canvas.text("frequent collider", {x, mid}, font, kWall, Align::Start, Align::Centre) + gap;
+        canvas.disk({x + r, mid}, r, kRare, kRareEdge, 1);
+        x += 2 * r + 0.3f * font;
+        canvas.text("rare", {x, mid}, font, kWall, Align::Start, Align::Centre);
+        return;
+    }
     const bool speed = style_.colour_by == ColourBy::Speed;
     const double top_value = style_.colour_max > 0 ? style_.colour_max : speed ? 4.0 : 3.0;
-    const std::string title = speed ? "speed / √(gd)" : "impulse / ⟨I⟩";
-    const float bar_w = std::max(6.0f, font * 0.8f), bar_h = h * 0.2f;
-    const float label_w = canvas.text_width("0.00", font);
-    const float x1 = w - 2 * pad - label_w - 4, x0 = x1 - bar_w, top = 3.2f * font;
-    // A white panel keeps the bar readable over the disks.
-    const float panel_x0 = std::min(x0, w - canvas.text_width(title, font) - 2 * pad) - pad;
-    canvas.rect(panel_x0, top - 1.6f * font, w, top + bar_h + font, Rgba{255, 255, 255, 220});
-    canvas.layer();
+    char label[32];
+    std::snprintf(label, sizeof label, "%g", top_value);
+    x += canvas.text(speed ? "speed / √(gd)" : "last impulse / ⟨I⟩", {x, mid}, font, kWall, Align::Start,
+                     Align::Centre) + 0.6f * font;
+    x += canvas.text("0", {x, mid}, font, kWall, Align::Start, Align::Centre) + 0.3f * font;
+    const float right_label = canvas.text_width(label, font) + 0.3f * font;
+    const float bar_w = std::max(4 * font, static_cast<float>(width_) - x - right_label - 0.5f * font);
     const int steps = 64;
     for (int k = 0; k < steps; ++k) {
-        const float y0 = top + bar_h * (1 - static_cast<float>(k + 1) / steps);
-        const float y1 = top + bar_h * (1 - static_cast<float>(k) / steps);
-        canvas.rect(x0, y0, x1, y1 + 0.5f, viridis((k + 0.5) / steps));
+        const float x0 = x + bar_w * static_cast<float>(k) / steps, x1 = x + bar_w * static_cast<float>(k + 1) / steps;
+        canvas.rect(x0, mid - 0.4f * font, x1 + 0.5f, mid + 0.4f * font, viridis((k + 0.5) / steps));
     }
-    canvas.layer();
-    char label[32];
-    for (int k = 0; k <= 2; ++k) {
-        std::snprintf(label, sizeof label, "%g", top_value * k / 2);
-        const float y = top + bar_h * (1 - static_cast<float>(k) / 2);
-        canvas.segment({x1, y}, {x1 + 4, y}, 1, kWall, false);
-        canvas.text(label, {x1 + 6, y}, font, kWall, Align::Start, Align::Centre);
+    canvas.text(label, {x + bar_w + 0.3f * font, mid}, font, kWall, Align::Start, Align::Centre);
+}
+
+// The band above the scene: row 1 the time, row 2 (a hopper) the opening and v_f measured so
+// far (left out until the flow observer has measured a window), row 3 the legend; a thin rule
+// below it separates it from the scene.
+void DiskRenderer::label_band(Canvas& canvas, const Snapshot& s) const {
+    const float font = label_font_size(height_), pad = 0.4f * font, row = 1.5f * font;
+    float y = pad;
+    char label[128];
+    std::snprintf(label, sizeof label, "t = %.1f   event %lld", s.t, static_cast<long long>(s.event));
+    canvas.text(label, {pad, y}, font, kWall);
+    y += row;
+    if (opening_ > 0) {
+        const int n = std::snprintf(label, sizeof label, "opening %g d", std::round(opening_ * 100) / 100);
+        if (std::isfinite(s.flow_velocity) && n > 0)
+            std::snprintf(label + n, sizeof label - n, "   v_f = %.2f √(gd)", s.flow_velocity / view_.speed_scale);
+        canvas.text(label, {pad, y}, font, kWall);
+        y += row;
     }
-    canvas.text(title, {w - pad, top - 0.5f * font}, font, kWall, Align::End, Align::End);
+    legend(canvas, pad, y, font);
+    canvas.segment({0, band_ - 0.5f}, {static_cast<float>(width_), band_ - 0.5f}, 1, Rgba{190, 190, 190, 255}, false);
 }
 
 void DiskRenderer::draw(Canvas& canvas, const Snapshot& s, Image& out) {
@@ -144,16 +185,9 @@ void DiskRenderer::draw_only(Canvas& canvas, const Snapshot& s) {
             canvas.segment(to_pixels(a), to_pixels(b), stroke, kSieve, false);
         }
     }
-    if (style_.colour_by != ColourBy::Class) colour_bar(canvas);
-    if (style_.show_time) {
-        char label[96];
-        std::snprintf(label, sizeof label, "t = %.1f   event %lld", s.t, static_cast<long long>(s.event));
-        const float font = std::max(10.0f, static_cast<float>(height_) / 64.0f);
-        const float pad = font * 0.3f;
+    if (band_ > 0) {
         canvas.layer();
-        canvas.rect(0, 0, canvas.text_width(label, font) + 4 * pad, font * 1.4f + 2 * pad, Rgba{255, 255, 255, 200});
-        canvas.layer();
-        canvas.text(label, {2 * pad, pad}, font, kWall);
+        label_band(canvas, s);
     }
 }
 

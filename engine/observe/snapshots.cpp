@@ -20,6 +20,7 @@ void SnapshotObserver::on_window(const Window& w) {
     while (next_ <= end) next_ += every_;
     Snapshot s = w.engine.snapshot(end);
     if (classes_) classes_->classify(s);
+    if (flow_ && flow_->measured_time() > 0) s.flow_velocity = flow_->flow_velocity().value;
     if (track_impulses_) {
         const double mean = impulse_n_ > 0 ? impulse_sum_ / static_cast<double>(impulse_n_) : 1.0;
         s.last_impulse.resize(last_impulse_.size());

@@ -6,6 +6,7 @@
 #pragma once
 #include <vector>
 
+#include "observe/flow.h"
 #include "observe/measurements.h"
 #include "observe/observer.h"
 #include "snapshot.h"
@@ -22,11 +23,13 @@ public:
     void save(CheckpointWriter& out) const override;
     void load(CheckpointReader& in) override;
     std::int64_t taken() const { return taken_; }
+    void show_flow(const FlowObserver* flow) { flow_ = flow; }  // v_f measured so far into each snapshot
 
 private:
     std::int64_t every_;
     std::vector<BoundedQueue<Snapshot>*> queues_;
     const Measurements* classes_;
+    const FlowObserver* flow_ = nullptr;
     bool track_impulses_;
     std::vector<float> last_impulse_;
     double impulse_sum_ = 0;

@@ -156,3 +156,47 @@ TEST_CASE("viridis is matplotlib's: its published colours at 0, 1/4, 1/2, 3/4 an
         CHECK(std::abs(v.b - c.b) <= 3);
     }
 }
+
+TEST_CASE("the label band sits above the scene: the frame keeps its height, a disk at the ceiling stays whole") {
+    SceneView v;
+    v.lo = {0, 0};
+    v.hi = {10, 20};
+    v.walls = {impulse::make_wall({0, 0}, {10, 0}, 1, 1), impulse::make_wall({10, 0}, {10, 20}, 1, 1),
+               impulse::make_wall({10, 20}, {0, 20}, 1, 1), impulse::make_wall({0, 20}, {0, 0}, 1, 1)};
+    FrameStyle st;
+    st.height = 640;
+    // A box: two rows (time, legend) of 1.5 font sizes and 0.4 of padding, font 640 / 64 = 10 px.
+    CHECK(label_band_height(v, st, 640) == 34);
+    int w = 0, h = 0;
+    frame_size(v, st, w, h);
+    CHECK(h == 640);
+    CHECK(w == 322);  // (640 - 34) x 11.2 / 21.2 = 320.2, rounded up to even
+    // With a sieve (a hopper) a third row, for the opening and v_f.
+    SceneView hopper = v;
+    hopper.walls[0].kind = impulse::WallKind::Sieve;
+    CHECK(label_band_height(hopper, st, 640) == 49);
+    // Too small a frame for the band gets none; so does show_time = false.
+    CHECK(label_band_height(v, st, 100) == 0);
+    st.show_time = false;
+    CHECK(label_band_height(v, st, 640) == 0);
+    st.show_time = true;
+
+    // A disk touching the ceiling in the top-left corner: its fill is untouched by any label.
+    impulse::Snapshot s;
+    s.radius = 0.5;
+    s.positions = {{0.5, 19.5}};
+    s.classes = {impulse::DiskClass::Rare};
+    DiskRenderer r(v, st);
+    Image img;
+    r.draw(canvas(), s, img);
+    const double scale = std::min(322 / 11.2, (640 - 34) / 21.2);
+    const double x0 = 0.5 * (322 - scale * 10), y_top = 34 + 0.5 * (606 - scale * 20);
+    const double cx = x0 + scale * 0.5, cy = y_top + scale * 0.5, rad = scale * 0.5;
+    for (const double dy : {0.0, -0.7 * rad, 0.7 * rad}) {
+        const std::uint8_t* p = img.pixel(static_cast<int>(cx), static_cast<int>(cy + dy));
+        INFO("dy " << dy << ": " << int(p[0]) << "," << int(p[1]) << "," << int(p[2]));
+        CHECK((p[0] == kRare.r && p[1] == kRare.g && p[2] == kRare.b));
+    }
+    // And the ceiling lies below the band.
+    CHECK(y_top > 34);
+}

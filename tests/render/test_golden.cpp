@@ -121,7 +121,9 @@ TEST_CASE("golden: hopper walls and the dashed sieve alone") {
 TEST_CASE("golden: fixed-seed hopper at event 20000, frequent colliders coloured") {
     FrameStyle st;
     st.height = 640;
-    check_golden("hopper_seed1_event20000", draw(view_of(hopper_geometry()), hopper_snapshot(20000, 1), st), kFrame);
+    Snapshot s = hopper_snapshot(20000, 1);
+    s.flow_velocity = 0.976;  // as the flow observer would set it: the label shows v_f = 0.98
+    check_golden("hopper_seed1_event20000", draw(view_of(hopper_geometry()), s, st), kFrame);
 }
 
 TEST_CASE("golden: hopper coloured by speed with a colour bar, 4x multisampled") {

@@ -47,6 +47,7 @@ RunObservers make_observers(const SceneDef& scene, const Engine& eng, std::vecto
         o.snapper = std::make_unique<SnapshotObserver>(scene.output.snapshot_every, std::move(queues), o.measure.get(),
                                                        scene.output.colour_by == FrameColour::Impulse ||
                                                            scene.output.trajectory != "none");  // a trajectory column
+        o.snapper->show_flow(o.flow.get());
         o.list.push_back(o.snapper.get());  // after the measurements: classes are fresh
     }
     return o;
