@@ -3,6 +3,7 @@
 # into build/ (Release). Safe to run again: it does only what is left to do.
 #   tools/setup.sh            install + build
 #   BUILD_DIR=dir tools/setup.sh   build elsewhere (BUILD_TYPE, CMAKE_ARGS likewise)
+#   BUILD_TARGETS=impulse tools/setup.sh   build only these targets (tools/demo.sh: no tests)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -39,4 +40,5 @@ fi
 build="${BUILD_DIR:-build}"
 # CMAKE_ARGS: extra configure options, e.g. CMAKE_ARGS=-DIMPULSE_SANITIZE=ON (see .ci/run).
 cmake -S . -B "$build" -DCMAKE_BUILD_TYPE="${BUILD_TYPE:-Release}" ${CMAKE_ARGS:-} >/dev/null
-cmake --build "$build" -j "$(nproc)"
+# shellcheck disable=SC2086  # BUILD_TARGETS is a space-separated list of targets
+cmake --build "$build" -j "$(nproc)" ${BUILD_TARGETS:+--target $BUILD_TARGETS}

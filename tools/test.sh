@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
-# Sets up (tools/setup.sh), then runs the whole test suite with ctest. Extra arguments go to
-# ctest (e.g. tools/test.sh -L engine).
+# Sets up (tools/setup.sh builds every target, the test binaries included), then runs the whole
+# test suite with ctest. Extra arguments go to ctest (e.g. tools/test.sh -L engine).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 tools/setup.sh
