@@ -284,8 +284,8 @@ std::vector<SceneKey> build_keys() {
     k.push_back(make_key("output.height", "px", "frame height", &S::output, &OutputDef::height));
     k.push_back(make_key("output.fps", "1/s", "movie frame rate", &S::output, &OutputDef::fps));
     k.push_back(make_key("output.video_preset", "-",
-                         "x264 preset: ultrafast (fastest; see impulse bench render), superfast, "
-                         "veryfast, faster, fast, medium (smaller files, slower)",
+                         "x264 preset: ultrafast (fastest, 3x the file), superfast, veryfast (default), "
+                         "faster, fast, medium (smaller files, slower)",
                          &S::output, &OutputDef::video_preset));
     k.push_back(make_key("output.video_crf", "-", "x264 constant quality: 0 lossless .. 51 worst (23 default)",
                          &S::output, &OutputDef::video_crf));

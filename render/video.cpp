@@ -219,6 +219,10 @@ struct VideoEncoder::Impl {
             err = av_opt_set(codec->priv_data, "preset", o.preset, 0);
             if (err < 0) fail(path, std::string("libx264 preset \"") + o.preset + "\"", err);
         }
+        if (o.tune && *o.tune) {
+            err = av_opt_set(codec->priv_data, "tune", o.tune, 0);
+            if (err < 0) fail(path, std::string("libx264 tune \"") + o.tune + "\"", err);
+        }
         err = av_opt_set_double(codec->priv_data, "crf", o.crf, 0);
         if (err < 0) fail(path, "libx264 crf " + std::to_string(o.crf), err);
 

@@ -16,9 +16,14 @@ namespace impulse::render {
 
 struct VideoOptions {
     int fps = 30;
-    // libx264 settings: "ultrafast" keeps the encoder ahead of the engine on two cores; crf 23
-    // is x264's default quality.
-    const char* preset = "ultrafast";
+    // libx264 settings (the scene's output.video_preset and output.video_crf). x264's
+    // "animation" tune suits the frames' flat colours and sharp edges: stronger deblocking and
+    // more reference frames remove the faint ghost outlines a moved disk leaves behind, and
+    // more B-frames cost little. "ultrafast" turns deblocking and CABAC off and made a 510x1280
+    // hopper movie 12 Mbit/s with visible ghosts; "veryfast" with this tune makes it 3.7 Mbit/s
+    // (README, outputs).
+    const char* preset = "veryfast";
+    const char* tune = "animation";  // empty or null: none
     int crf = 23;
     // Two: measured 152 frames/s for the whole 720x1280 pipeline against 126 with one (bench
     // render); the engine mostly waits on the snapshot queue meanwhile, so the cores are free.

@@ -140,6 +140,7 @@ int bench_render(const std::filesystem::path& out, int repeats, bool quick) {
     // and x264's next-slower presets (smaller files).
     render::VideoOptions defaults, two_threads, superfast, veryfast;
     two_threads.threads = 1;  // the alternative to the default's two
+    defaults.preset = two_threads.preset = "ultrafast";  // what these rows were measured and are labelled with
     superfast.preset = "superfast";
     veryfast.preset = "veryfast";
     std::vector<double> png_fps, mp4_fps, two_fps, superfast_fps, veryfast_fps;
