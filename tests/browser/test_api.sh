@@ -23,7 +23,9 @@ post '{"command":"pause"}' 200 | grep -q paused || fail "pause"
 [ "$(stat running)" = "false" ] || fail "pause did not stop the run"
 e1=$(stat event); sleep 0.3; [ "$(stat event)" = "$e1" ] || fail "events went on while paused"
 post '{"command":"run"}' 200 | grep -q running || fail "run"
-sleep 0.3; [ "$(stat event)" != "$e1" ] || fail "run did not go on"
+# Waits for the run to go on (up to 10 s) rather than for a fixed time a loaded machine may not keep.
+t0=$SECONDS; while [ "$(stat event)" = "$e1" ] && [ $((SECONDS - t0)) -lt 10 ]; do sleep 0.1; done
+[ "$(stat event)" != "$e1" ] || fail "run did not go on within 10 s"
 post '{"command":"rate","value":20000}' 200 >/dev/null; [ "$(stat rate_cap)" = "20000.0" ] || fail "rate"
 e1=$(stat event); sleep 1; e2=$(stat event)
 [ $((e2 - e1)) -le 40000 ] || fail "the rate cap of 20000/s let $((e2 - e1)) collisions through in 1 s"

@@ -353,17 +353,50 @@ TEST_CASE("scene files are TOML 1.0: every form a scene uses is read to its valu
     CHECK(uncommented(slurp(out3 / "scene.resolved.toml")) == uncommented(set));
 }
 
-TEST_CASE("shipped scenes load, run and validate", "[cli]") {
-    for (const auto& f : fs::directory_iterator(fs::path(IMPULSE_SOURCE_DIR) / "media" / "scenes")) {
+TEST_CASE("shipped scenes load, run and give what their physics says", "[cli]") {
+    const fs::path dir = fs::path(IMPULSE_SOURCE_DIR) / "media" / "scenes";
+    std::map<std::string, std::string> summaries;
+    for (const auto& f : fs::directory_iterator(dir)) {
         if (f.path().extension() != ".toml") continue;
         INFO(f.path());
         const fs::path out = scratch("shipped");
-        const Result r = impulse("run " + f.path().string() + " " + kShort + " --out " + out.string());
+        const Result r = impulse("run " + f.path().string() + " " + kShort + " --set output.movie=false --out " +
+                                 out.string());
         CHECK(r.code == 0);
         CHECK(r.err.empty());
         // The first line of every shipped scene says what it shows.
         CHECK(slurp(f.path()).rfind("# ", 0) == 0);
+        const std::string s = slurp(out / "summary.json");
+        CHECK(s.find("\"completed\": true") != std::string::npos);
+        CHECK(json_number(s, "events") == 20000);
+        CHECK(json_number(s, "max_overlap") < 1e-9);
+        summaries[f.path().stem().string()] = s;
     }
+    REQUIRE(summaries.size() == 6);
+    // Elastic box: energy conserved exactly (T stays 1), the virial Z and the collision rate of a
+    // hard-disk gas at packing fraction 0.2 (Z = 1.5704 from the virial series, omega = 1.287 per
+    // disk at T = 1; 15000 measured collisions give them to better than 1%).
+    const std::string& box = summaries["elastic-box"];
+    CHECK(json_number(box, "temperature") == Approx(1.0).epsilon(1e-9));
+    CHECK(json_number(box, "compressibility") == Approx(1.5704).epsilon(0.02));
+    CHECK(json_number(box, "collision_rate") == Approx(1.287).epsilon(0.03));
+    // slow-flow is the default scene (9 d): the same run, state_hash included.
+    CHECK(reproducible(summaries["slow-flow"]) == reproducible(summaries["paper"]));
+    // Beverloo's law in two dimensions, Q ~ (D - k d)^(3/2) with k between 0 and 2.5: the 14.5 d
+    // opening discharges (14.5 - k)^1.5 / (9 - k)^1.5 = 2.04 to 2.51 times faster than 9 d.
+    const double q_ratio =
+        json_number(summaries["fast-flow"], "discharge_rate") / json_number(summaries["slow-flow"], "discharge_rate");
+    CHECK(q_ratio > 2.0);
+    CHECK(q_ratio < 2.6);
+    // mu = 0.5 with TC: a sizeable share of collisions made elastic; at mu = 0.9 almost none.
+    CHECK(json_number(summaries["collapse-demo"], "regularised_fraction") > 0.05);
+    CHECK(json_number(summaries["collapse-demo"], "regularised_fraction") < 0.6);
+    CHECK(json_number(summaries["paper"], "regularised_fraction") < 0.01);
+    // Cooling box at its own length (C = 20 collisions per disk, mu = 0.9): Haff's law
+    // T = exp(-(1 - mu^2) C / 2) = 0.1496.
+    const fs::path cool = scratch("cooling");
+    REQUIRE(impulse("run " + (dir / "cooling-box.toml").string() + " -q --out " + cool.string()).code == 0);
+    CHECK(json_number(slurp(cool / "summary.json"), "temperature") == Approx(std::exp(-(1 - 0.81) * 20 / 2)).epsilon(0.05));
 }
 
 TEST_CASE("the paper scene file is the embedded default", "[cli]") {

@@ -46,6 +46,19 @@ inline std::int64_t flat_mismatches(const render::Image& actual, const render::I
     return bad;
 }
 
+// Whether `actual` passes against `expected` under `t` (d, flat and flat_bad: the details).
+inline bool within(const render::Image& actual, const render::Image& expected, GoldenThreshold t,
+                   const render::ImageDiff& d, std::int64_t& flat, std::int64_t& flat_bad) {
+    flat = flat_bad = 0;
+    if (d.same_size && t.flat_exact) flat_bad = flat_mismatches(actual, expected, flat);
+    return d.same_size && d.max <= t.max && d.mean <= t.mean && flat_bad == 0 &&
+           (t.max_differing < 0 || d.differing <= t.max_differing);
+}
+inline bool within(const render::Image& actual, const render::Image& expected, GoldenThreshold t) {
+    std::int64_t flat = 0, flat_bad = 0;
+    return within(actual, expected, t, render::compare(actual, expected), flat, flat_bad);
+}
+
 inline void check_golden(const std::string& name, const render::Image& actual, GoldenThreshold t) {
     const std::filesystem::path golden = std::filesystem::path(IMPULSE_SOURCE_DIR) / "media/golden" / (name + ".png");
     const char* update = std::getenv("IMPULSE_UPDATE_GOLDEN");
@@ -59,9 +72,7 @@ inline void check_golden(const std::string& name, const render::Image& actual, G
     const render::Image expected = render::read_png(golden);
     const render::ImageDiff d = render::compare(actual, expected);
     std::int64_t flat = 0, flat_bad = 0;
-    if (d.same_size && t.flat_exact) flat_bad = flat_mismatches(actual, expected, flat);
-    const bool ok = d.same_size && d.max <= t.max && d.mean <= t.mean && flat_bad == 0 &&
-                    (t.max_differing < 0 || d.differing <= t.max_differing);
+    const bool ok = within(actual, expected, t, d, flat, flat_bad);
     if (!ok) {
         const std::filesystem::path dir = std::filesystem::path(IMPULSE_BINARY_DIR) / "golden-failures";
         std::filesystem::create_directories(dir);

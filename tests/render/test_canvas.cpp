@@ -79,14 +79,27 @@ TEST_CASE("the image's top row is the top of the drawing") {
     CHECK(img.pixel(8, 14)[0] == 255);
 }
 
-TEST_CASE("text is drawn and measured") {
+TEST_CASE("text is drawn and measured at its size: DejaVu Sans' own metrics") {
+    // DejaVu Sans (2048 units per em): every digit advances 1303 units, a capital H stands 1493
+    // units above the baseline (the font's hmtx and glyf tables). At 40 px: ten digits 254.5 px
+    // (hinting rounds each advance to whole pixels: 25 or 26), H 29.2 px of ink. A font size
+    // 10% off moves the width by 25 px and the ink by 3 rows, beyond the tolerances below.
     Canvas& c = canvas();
-    const float w = c.text_width("P(I) / ⟨I⟩", 20);
-    CHECK(w > 60);
-    CHECK(w < 140);
-    c.begin(200, 50, Rgba{255, 255, 255, 255});
-    c.text("P(I) / ⟨I⟩", {10, 10}, 20, Rgba{0, 0, 0, 255});
-    CHECK(covered(c.end()) > 50);  // some ink
+    const float size = 40;
+    CHECK(c.text_width("0123456789", size) == Approx(10 * 1303.0 / 2048 * size).margin(6));
+    CHECK(c.text_width("P(I) / ⟨I⟩", 20) > 60);
+    c.begin(200, 80, Rgba{255, 255, 255, 255}, Antialias::Smooth);
+    c.text("H", {20, 10}, size, Rgba{0, 0, 0, 255});
+    const Image img = c.end();
+    int top = -1, bottom = -1;  // rows with ink (more than half covered somewhere)
+    for (int y = 0; y < img.height; ++y)
+        for (int x = 0; x < img.width; ++x)
+            if (img.pixel(x, y)[0] < 128) {
+                if (top < 0) top = y;
+                bottom = y;
+            }
+    REQUIRE(top >= 0);
+    CHECK(bottom - top + 1 == Approx(1493.0 / 2048 * size).margin(1.5));
 }
 
 TEST_CASE("a shader that does not compile throws with its name and the GLSL log") {

@@ -5,6 +5,7 @@
 // width changing rasterisation order at edges (1-2 levels on antialiased edge pixels).
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <cmath>
 
 #include "canvas.h"
@@ -138,9 +139,35 @@ TEST_CASE("golden: a very small frame") {
     FrameStyle st;
     st.height = 32;
     st.show_time = false;
-    const Image img = draw(view_of(hopper_geometry()), hopper_snapshot(5000, 2), st);
+    const Snapshot s = hopper_snapshot(5000, 2);
+    const Image img = draw(view_of(hopper_geometry()), s, st);
     CHECK(img.height == 32);
-    check_golden("frame_tiny", img, {24, 0.5});  // a disk is 1 pixel: edge shifts move whole pixels
+    // A disk is about a pixel, so no disk has a flat interior: the background must match
+    // exactly, and at most one pixel may differ at all (0 differ on the machine that made the
+    // golden; a fill one step off changes every disk's pixels, a missing disk 2 of them). On
+    // another CPU whose rasterisation moves more than one edge pixel, regenerate this golden.
+    constexpr impulse::test::GoldenThreshold kTiny{24, 0.5, true, 1};
+    check_golden("frame_tiny", img, kTiny);
+    // The threshold can fail: the same frame with every pixel that is not background one level
+    // darker (what a fill one step off does to the disks' pixels), and with one disk left out
+    // (each of three), is out of it.
+    Image darker = img;
+    for (std::size_t k = 0; k < darker.rgba.size(); k += 4)
+        if (darker.rgba[k] != 255 || darker.rgba[k + 1] != 255 || darker.rgba[k + 2] != 255)
+            for (int c = 0; c < 3; ++c) darker.rgba[k + c] = static_cast<std::uint8_t>(std::max(0, darker.rgba[k + c] - 1));
+    CHECK_FALSE(impulse::test::within(darker, img, kTiny));
+    std::vector<std::size_t> drawn;  // parked disks are not drawn: leaving one out changes nothing
+    for (std::size_t i = 0; i < s.positions.size(); ++i)
+        if (s.classes[i] != DiskClass::Parked) drawn.push_back(i);
+    REQUIRE(drawn.size() > 100);
+    for (std::size_t gone : {drawn.front(), drawn[drawn.size() / 2], drawn.back()}) {
+        Snapshot fewer = s;
+        fewer.positions.erase(fewer.positions.begin() + static_cast<std::ptrdiff_t>(gone));
+        fewer.velocities.erase(fewer.velocities.begin() + static_cast<std::ptrdiff_t>(gone));
+        fewer.classes.erase(fewer.classes.begin() + static_cast<std::ptrdiff_t>(gone));
+        INFO("disk " << gone << " left out: " << render::compare(draw(view_of(hopper_geometry()), fewer, st), img).differing << " pixels differ");
+        CHECK_FALSE(impulse::test::within(draw(view_of(hopper_geometry()), fewer, st), img, kTiny));
+    }
 }
 
 TEST_CASE("golden: a large frame") {
