@@ -226,7 +226,8 @@ TEST_CASE("the SVG is well-formed and holds what the layout drew (Python's XML p
         const char *log_x, *log_y;  // "null": the inset's axes differ from the figure's, not checked
     };
     const std::vector<Case> cases = {
-        {"impulse", cli::impulse_plot(synthetic_results(), 0.0075, "P(I), synthetic"), "false", "true"},
+        // Its inset has a logarithmic I axis: the x labels are of two kinds, not checked.
+        {"impulse", cli::impulse_plot(synthetic_results(), 0.0075, "P(I), synthetic"), "null", "true"},
         {"clusters", cli::cluster_plot(synthetic_results(), "clusters, synthetic"), "false", "true"},
         {"ratio", cli::ratio_plot(kRatio, "ratio, fixed points"), "false", "false"},
         {"inset", inset_figure(), "null", "null"},

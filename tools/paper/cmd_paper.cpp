@@ -301,6 +301,7 @@ render::PlotSpec point_figure(const Paper& d, const PointResult& p, const char* 
     fill(m.p_all, "p_all");
     fill(m.p_frequent, "p_frequent");
     fill(m.p_rare, "p_rare");
+    if (p.impulse.count("p_mixed")) fill(m.p_mixed, "p_mixed");  // the title's "mixed"
     m.mean_impulse = p.mean_i;
     m.ratio.value = p.ratio;
     m.ratio.error = p.ratio_err;

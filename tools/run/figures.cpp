@@ -3,6 +3,7 @@
 #include <cmath>
 #include <cstdio>
 #include <algorithm>
+#include <memory>
 
 #include "gl_context.h"
 #include "run/output.h"
@@ -53,6 +54,47 @@ PlotSpec impulse_plot(const MeasureResults& m, double i_min, const std::string& 
     p.series.push_back(histogram_series(m.p_frequent, "frequent", 1));
     p.series.push_back(histogram_series(m.p_rare, "rare", 7));
     p.series[2].dashed = true;
+    if (!m.p_mixed.centre.empty()) p.series.push_back(histogram_series(m.p_mixed, "mixed", 2));
+    // The small-I region the ratio reads (I_min is a few thousandths of <I>) lies inside the
+    // first pixel of the linear axis: an inset shows it on a logarithmic I axis, from I_min / 3
+    // to <I>, with I_min marked.
+    auto inset = std::make_shared<PlotSpec>();
+    inset->x.title = "I / ⟨I⟩ (log)";
+    inset->x.log = true;
+    inset->x.lo = i_min / 3;
+    inset->x.hi = 1;
+    inset->y.log = true;
+    double y_lo = HUGE_VAL, y_hi = 0;
+    for (Series s : p.series) {
+        Series small;
+        small.colour = s.colour;
+        small.dashed = s.dashed;
+        small.width = s.width;
+        for (std::size_t k = 0; k < s.x.size(); ++k)
+            if (s.x[k] <= 1 && std::isfinite(s.y[k])) {
+                small.x.push_back(s.x[k]);
+                small.y.push_back(s.y[k]);
+                y_lo = std::min(y_lo, s.y[k]);
+                y_hi = std::max(y_hi, s.y[k]);
+            }
+        if (!small.x.empty()) inset->series.push_back(small);
+    }
+    if (!inset->series.empty() && i_min > 0) {
+        Series mark;  // I_min as a thin dashed vertical line over the curves' range
+        mark.x = {i_min, i_min};
+        mark.y = {y_lo, y_hi};
+        mark.colour = render::Rgba{120, 120, 120, 255};
+        mark.dashed = true;
+        mark.width = 1.5f;
+        inset->series.push_back(mark);
+        p.inset = inset;
+        // Bottom left, below where a run's frequent and mixed curves fall (they reach 1e-3 only
+        // past 2.4 <I>), clear of the legend.
+        p.inset_x0 = 0.05f;
+        p.inset_y0 = 0.62f;
+        p.inset_x1 = 0.40f;
+        p.inset_y1 = 0.97f;
+    }
     p.notes.push_back(sprint("⟨I⟩ = %.4g", m.mean_impulse));
     p.notes.push_back(sprint("P(I_peak)/P(I_min) = %.3g ± %.2g", m.ratio.value, m.ratio.error));
     p.notes.push_back(sprint("I_min = %.4g ⟨I⟩", i_min));
