@@ -40,7 +40,7 @@ void frame_size(const SceneView& v, const FrameStyle& style, int& width, int& he
     }
     const double m = 2 * kMargin * v.diameter;
     const double aspect = (v.hi.x() - v.lo.x() + m) / (v.hi.y() - v.lo.y() + m);
-    width = round_up_even((height - label_band_height(v, style, height)) * aspect);
+    width = round_up_even((static_cast<double>(height) - label_band_height(v, style, height)) * aspect);
 }
 
 DiskRenderer::DiskRenderer(SceneView view, FrameStyle style) : view_(std::move(view)), style_(style) {
@@ -49,7 +49,7 @@ DiskRenderer::DiskRenderer(SceneView view, FrameStyle style) : view_(std::move(v
     opening_ = sieve_length(view_) / view_.diameter;
     const double m = kMargin * view_.diameter;
     const double lx = view_.hi.x() - view_.lo.x() + 2 * m, ly = view_.hi.y() - view_.lo.y() + 2 * m;
-    const double scene_h = height_ - band_;
+    const double scene_h = static_cast<double>(height_) - band_;
     scale_ = std::min(width_ / lx, scene_h / ly);
     // Centre the scene below the band; world y up becomes pixel y down.
     x0_ = 0.5 * (width_ - scale_ * (view_.hi.x() - view_.lo.x())) - scale_ * view_.lo.x();
