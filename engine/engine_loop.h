@@ -312,7 +312,9 @@ private:
     // Time to leave the current cell, and through which face. Computed at every prediction, so
     // it is kept cheap: along an axis without acceleration only the face the disk moves towards
     // can be reached (one division); along an axis with acceleration both faces are tried.
-    void cell_crossing(std::uint32_t i) {
+    // Flattened: GCC otherwise keeps predict_gap_closing out of line here, a call per face on
+    // every prediction.
+    [[gnu::flatten]] void cell_crossing(std::uint32_t i) {
         const DiskState& d = e_.disk_[i];
         const CellGrid& cg = e_.cells_;
         const Vec2 lo = cg.cell_lo(d.cell);
