@@ -32,13 +32,23 @@ public:
         rebuild();
     }
 
+    // The new winner of each level is carried up in registers and played against the sibling
+    // alone (one node read per level, not both children), with the same tie rule as winner():
+    // the left one wins a tie, whichever of the two the carried winner is.
     void set(std::uint32_t i, double t) {
         std::size_t p = leaves_ + i;
         node_[p].t = t;
-        for (p >>= 1; p >= 1; p >>= 1) {
-            const Node w = winner(node_[2 * p], node_[2 * p + 1]);
-            if (w.i == node_[p].i && w.t == node_[p].t) break;  // unchanged: so is all above
-            node_[p] = w;
+        Node w{t, i};
+        for (; p > 1; p >>= 1) {
+            const Node& s = node_[p ^ 1];
+            if (p & 1) {  // w is the right child
+                if (!(w.t < s.t)) w = s;
+            } else if (s.t < w.t) {
+                w = s;
+            }
+            Node& up = node_[p >> 1];
+            if (w.i == up.i && w.t == up.t) break;  // unchanged: so is all above
+            up = w;
         }
     }
 
