@@ -16,36 +16,18 @@
 #include <regex>
 #include <sstream>
 
+#include "cli_run.h"
+
 namespace fs = std::filesystem;
 
 namespace {
 
-struct Result {
-    int code;
-    std::string out, err;
-};
+using namespace cli_run;
 
-std::string slurp(const fs::path& p) {
-    std::ifstream in(p);
-    std::stringstream s;
-    s << in.rdbuf();
-    return s.str();
-}
-
-fs::path scratch(const std::string& name) {
-    const fs::path d = fs::temp_directory_path() / ("impulse-cli-" + std::to_string(getpid())) / name;
-    fs::remove_all(d);
-    fs::create_directories(d.parent_path());
-    return d;
-}
+fs::path scratch(const std::string& name) { return scratch_in("impulse-cli", name); }
 
 Result impulse(const std::string& args, const std::string& input = "/dev/null") {
-    const fs::path base = scratch("io");
-    fs::create_directories(base);
-    const std::string cmd = std::string(IMPULSE_BIN) + " " + args + " > " + (base / "out").string() +
-                            " 2> " + (base / "err").string() + " < " + input;
-    const int status = std::system(cmd.c_str());
-    return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, slurp(base / "out"), slurp(base / "err")};
+    return run_impulse(scratch("io"), args, input);
 }
 
 int lines(const std::string& s) {
@@ -81,24 +63,7 @@ double json_number(const std::string& json, const std::string& key) {
     return std::stod(m[1]);
 }
 
-// summary.json without what differs from one run of the same scene to the next: wall-clock
-// fields and provenance (command line, start time). Parsed strictly, so a damaged file fails.
-std::string reproducible(const std::string& summary) {
-    auto j = nlohmann::ordered_json::parse(summary);
-    for (const char* k : {"wall_seconds", "events_per_second", "render_seconds", "snapshot_waits", "trajectory_waits",
-                          "provenance"})
-        j.erase(k);
-    return j.dump(2);
-}
 
-// A text without its comment lines (scene.resolved.toml's provenance).
-std::string uncommented(const std::string& text) {
-    std::stringstream in(text);
-    std::string o;
-    for (std::string line; std::getline(in, line);)
-        if (line.rfind("#", 0) != 0) o += line + "\n";
-    return o;
-}
 
 // An RGBA PNG written by hand (stored deflate blocks, CRC-32 and Adler-32 computed here), so the
 // images `impulse diff` compares do not come from the libpng code under test.

@@ -14,55 +14,19 @@
 #include <string>
 #include <vector>
 
+#include "cli_run.h"
+
 namespace fs = std::filesystem;
 
 namespace {
 
-struct Result {
-    int code;
-    std::string out, err;
-};
+using namespace cli_run;
 
-std::string slurp(const fs::path& p) {
-    std::ifstream in(p, std::ios::binary);
-    std::stringstream s;
-    s << in.rdbuf();
-    return s.str();
-}
+fs::path scratch(const std::string& name) { return scratch_in("impulse-continue", name); }
 
-fs::path scratch(const std::string& name) {
-    const fs::path d = fs::temp_directory_path() / ("impulse-continue-" + std::to_string(getpid())) / name;
-    fs::remove_all(d);
-    fs::create_directories(d.parent_path());
-    return d;
-}
+Result impulse(const std::string& args) { return run_impulse(scratch("io"), args, "/dev/null"); }
 
-Result impulse(const std::string& args) {
-    const fs::path base = scratch("io");
-    fs::create_directories(base);
-    const std::string cmd = std::string(IMPULSE_BIN) + " " + args + " > " + (base / "out").string() + " 2> " +
-                            (base / "err").string() + " < /dev/null";
-    const int status = std::system(cmd.c_str());
-    return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, slurp(base / "out"), slurp(base / "err")};
-}
 
-// summary.json without the wall-clock fields and the provenance, which differ from run to run.
-std::string reproducible(const std::string& summary) {
-    auto j = nlohmann::ordered_json::parse(summary);
-    for (const char* k : {"wall_seconds", "events_per_second", "render_seconds", "snapshot_waits", "trajectory_waits",
-                          "provenance"})
-        j.erase(k);
-    return j.dump(2);
-}
-
-// A text without its comment lines (scene.resolved.toml's provenance).
-std::string uncommented(const std::string& text) {
-    std::stringstream in(text);
-    std::string o;
-    for (std::string line; std::getline(in, line);)
-        if (line.rfind("#", 0) != 0) o += line + "\n";
-    return o;
-}
 
 // Every file under a folder with its bytes.
 std::map<std::string, std::string> contents(const fs::path& dir) {
