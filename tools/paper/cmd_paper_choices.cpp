@@ -79,13 +79,6 @@ double read_quantity(const std::string& summary, const std::string& key) {
     return summary_number(summary, key);
 }
 
-// A quantity's seed statistics over the runs that reported it (NaN where one did not).
-SeedStats stat(const std::vector<double>& x) {
-    std::vector<double> v;
-    for (double e : x)
-        if (std::isfinite(e)) v.push_back(e);
-    return seed_stats(v);
-}
 
 
 // The runs: every choice over the same seeds.
@@ -151,7 +144,7 @@ void collect(Choices& d, std::size_t c) {
         ++pooled;
     }
     for (auto& v : curve.p) v /= std::max(pooled, 1);
-    for (std::size_t q = 0; q < kQ; ++q) d.stats[c][q] = stat(values[q]);
+    for (std::size_t q = 0; q < kQ; ++q) d.stats[c][q] = finite_seed_stats(values[q]);
     d.unsteady[c] = not_stationary;
     if (pooled > 0) d.curves.push_back(curve);
 }

@@ -135,10 +135,7 @@ Result read_result(const std::vector<fs::path>& dirs, const StudyPoint& at) {
     average_columns(r.impulse, r.runs);
     average_columns(r.every, r.runs);
     auto stat = [](const std::vector<double>& x, double& mean, double& se) {
-        std::vector<double> f;
-        for (double e : x)
-            if (std::isfinite(e)) f.push_back(e);
-        const SeedStats st = seed_stats(f);
+        const SeedStats st = finite_seed_stats(x);
         mean = st.mean;
         se = st.se;
     };

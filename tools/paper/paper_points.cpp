@@ -1,6 +1,7 @@
 #include "paper/paper_points.h"
 
 #include <algorithm>
+#include <cmath>
 #include <iostream>
 #include <thread>
 
@@ -55,6 +56,13 @@ PointRun read_point_run(const fs::path& dir) {
     r.stationary = summary_field(s, "stationary") != "false";
     r.impulse = read_csv(dir / "impulse.csv");
     return r;
+}
+
+SeedStats finite_seed_stats(const std::vector<double>& values) {
+    std::vector<double> v;
+    for (double e : values)
+        if (std::isfinite(e)) v.push_back(e);
+    return seed_stats(v);
 }
 
 std::string plot_link(const std::string& alt, const std::string& png) {

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "plot.h"
+#include "bench/bench_measure.h"
 #include "run/results_io.h"
 #include "scene.h"
 
@@ -44,6 +45,9 @@ struct PointRun {
     Columns impulse;
 };
 PointRun read_point_run(const std::filesystem::path& dir);
+
+// Seed statistics over the runs that reported a value (the NaNs of those that did not are left out).
+SeedStats finite_seed_stats(const std::vector<double>& values);
 
 // A plot's Markdown image link with a link to its vector twin: "![alt](NAME.png) ([SVG](NAME.svg))"
 // (write_plots writes both).
