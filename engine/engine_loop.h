@@ -201,6 +201,26 @@ private:
         e_.queue_.set(i, pe.t_cell < pe.t_coll ? pe.t_cell : pe.t_coll);
     }
 
+    // Disk j (state b) as the partner of a disk at ra with velocity va, both at time `now`: j is
+    // brought to now and the pair's contact time replaces the best so far only if strictly
+    // sooner. Both neighbour scans evaluate every pair here, so the arithmetic, and with it the
+    // tie-breaking, is the same on either path. Forced inline: it is the innermost loop body.
+    [[gnu::always_inline]] static void consider_pair(const DiskState& b, std::uint32_t j, const Vec2& ra,
+                                                     const Vec2& va, const Vec2& g, double now,
+                                                     double sigma2, Candidate& best) {
+        const double dt = now - b.t;
+        Vec2 rb, vb;
+        if constexpr (Gravity) {
+            rb = flight_position(b.r, b.v, g, dt);
+            vb = flight_velocity(b.v, g, dt);
+        } else {
+            rb = b.r + dt * b.v;
+            vb = b.v;
+        }
+        const double tau = predict_disk_disk(ra - rb, va - vb, sigma2, best.tau);
+        if (tau < best.tau) best = {tau, j, b.count, EventKind::Disk};
+    }
+
     // The cells at `offsets` (n of them) from `cell`, all inside the grid (cell is interior, so no
     // neighbour is clipped or wrapped), as partners of disk i, which is at the current time: the
     // fast path of the neighbour scan, one pass where scan_cells needs a call per row with its
@@ -219,18 +239,7 @@ private:
         for (int k = 0; k < n; ++k) {
             for (std::int32_t j = head[cell + offsets[k]]; j >= 0; j = next[j]) {
                 if (static_cast<std::uint32_t>(j) == i) continue;
-                const DiskState& b = disk[j];
-                const double dt = now - b.t;
-                Vec2 rb, vb;
-                if constexpr (Gravity) {
-                    rb = flight_position(b.r, b.v, g, dt);
-                    vb = flight_velocity(b.v, g, dt);
-                } else {
-                    rb = b.r + dt * b.v;
-                    vb = b.v;
-                }
-                const double tau = predict_disk_disk(ra - rb, va - vb, sigma2, best.tau);
-                if (tau < best.tau) best = {tau, static_cast<std::uint32_t>(j), b.count, EventKind::Disk};
+                consider_pair(disk[j], static_cast<std::uint32_t>(j), ra, va, g, now, sigma2, best);
             }
         }
         best_out = best;
@@ -268,19 +277,7 @@ private:
                 }
                 for (int j = cg.head(cg.index(xx, yy)); j >= 0; j = cg.next(j)) {
                     if (static_cast<std::uint32_t>(j) == i) continue;
-                    const DiskState& b = e_.disk_[j];
-                    const double dt = now - b.t;
-                    Vec2 rb, vb;
-                    if constexpr (Gravity) {
-                        rb = flight_position(b.r, b.v, g_, dt);
-                        vb = flight_velocity(b.v, g_, dt);
-                    } else {
-                        rb = b.r + dt * b.v;
-                        vb = b.v;
-                    }
-                    const double tau = predict_disk_disk(ra - rb, va - vb, sigma2, best.tau);
-                    if (tau < best.tau)
-                        best = {tau, static_cast<std::uint32_t>(j), b.count, EventKind::Disk};
+                    consider_pair(e_.disk_[j], static_cast<std::uint32_t>(j), ra, va, g_, now, sigma2, best);
                 }
             }
         }
