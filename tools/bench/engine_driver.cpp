@@ -7,17 +7,25 @@
 // counts and the state hash. Under callgrind:
 //   valgrind --tool=callgrind --toggle-collect=measured_run build/tools/impulse_engine_driver hopper
 // counts only the E measured collisions; instructions per collision = Ir / E.
+#include <chrono>
 #include <cstdint>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <string>
+#include <time.h>
 
 #include "engine.h"
 
 // Outside any namespace and never inlined, so that callgrind's --toggle-collect can name it.
 extern "C" __attribute__((noinline)) void measured_run(impulse::Engine* e, std::int64_t events) {
     e->run(events);
+}
+
+static double thread_cpu_seconds() {
+    timespec ts{};
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+    return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
 }
 
 int main(int argc, char** argv) {
@@ -48,12 +56,20 @@ int main(int argc, char** argv) {
     }
     Engine e(s);
     e.run(discard);
+    // Wall time, and this thread's CPU time, which a loaded machine stretches far less (it still
+    // shares the caches with whatever else runs).
+    const auto t0 = std::chrono::steady_clock::now();
+    const double c0 = thread_cpu_seconds();
     measured_run(&e, events);
+    const double cpu = thread_cpu_seconds() - c0;
+    const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     const EventCounts& c = e.counts();
     std::printf("collisions %lld disk %lld wall %lld sieve %lld cell %lld stale %lld graze %lld\n",
                 static_cast<long long>(c.collisions()), static_cast<long long>(c.disk),
                 static_cast<long long>(c.wall), static_cast<long long>(c.sieve_reflect + c.sieve_exit),
                 static_cast<long long>(c.cell), static_cast<long long>(c.stale), static_cast<long long>(c.graze));
+    std::printf("rate %.0f collisions/s wall, %.0f collisions/s cpu (measured run)\n",
+                static_cast<double>(events) / secs, static_cast<double>(events) / cpu);
     std::printf("time %.17g hash %016llx\n", e.time(), static_cast<unsigned long long>(e.state_hash()));
     return 0;
 }
