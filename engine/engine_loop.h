@@ -144,7 +144,9 @@ public:
 
 private:
     // --- state at the current time -------------------------------------------------------------
-    void advance(std::uint32_t i) {
+    // Flattened: GCC otherwise keeps flight_position out of line here (collide_pair's and
+    // cross_cell's calls, about five per collision in the hopper).
+    [[gnu::flatten]] void advance(std::uint32_t i) {
         DiskState& d = e_.disk_[i];
         const double dt = e_.now_ - d.t;
         if (dt != 0) {
@@ -283,7 +285,9 @@ private:
         }
     }
 
-    void scan_walls(std::uint32_t i, int cell, Candidate& best) {
+    // Flattened like cell_crossing: predict_gap_closing and the flight of the contact point are
+    // otherwise calls of their own on every prediction near a wall.
+    [[gnu::flatten]] void scan_walls(std::uint32_t i, int cell, Candidate& best) {
         const DiskState& d = e_.disk_[i];
         const auto& walls = e_.geometry_.walls;
         for (const std::uint16_t* w = e_.cells_.walls_begin(cell); w != e_.cells_.walls_end(cell); ++w) {
