@@ -1,5 +1,5 @@
 // The render pipeline of a run: the engine pushes snapshots into a bounded queue; a render
-// thread draws each (DiskRenderer) and reads it back; an encoder thread converts (swscale) and
+// thread draws each (DiskRenderer) and reads it back; an encoder thread converts (rgba_to_yuv420) and
 // encodes them into movie.mp4, and two PNG threads write frames/ (every n-th snapshot; zlib is
 // the slowest stage, ~11 ms a 720x1280 frame). Each hand-off
 // is a bounded queue too, so drawing, encoding and compressing overlap on the two cores while
@@ -8,7 +8,8 @@
 //
 // Converting to yuv420p on the GL side instead (a fragment pass writing the three planes, 1.5
 // bytes a pixel to read back) was tried and measured slower on llvmpipe: 5 ms a 720x1280 frame
-// on two threads (12 ms on one) against ~2.5 ms for swscale on the encoder thread.
+// on two threads (12 ms on one) against ~2.5 ms for swscale (now 0.75 ms, rgba_to_yuv420) on the
+// encoder thread.
 #pragma once
 #include <atomic>
 #include <filesystem>

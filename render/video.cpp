@@ -77,7 +77,8 @@ using SwsPtr = std::unique_ptr<SwsContext, SwsFree>;
 // BT.709 in limited ("TV") range for every movie: it is what browsers and players assume for
 // untagged HD-sized H.264, and the stream is tagged with it too, so none of them has to guess.
 // swscale's own default would be BT.601, which shifts reds and greens visibly when a player
-// decodes with 709. The decoder below uses the same matrix, so round trips stay close.
+// decodes with 709. The encoder's own conversion (rgba_to_yuv420) and the decoder below use the
+// same matrix, so round trips stay close.
 constexpr int kSwsMatrix = SWS_CS_ITU709;
 constexpr AVColorSpace kColorSpace = AVCOL_SPC_BT709;
 constexpr AVColorPrimaries kPrimaries = AVCOL_PRI_BT709;
@@ -87,19 +88,16 @@ constexpr AVColorRange kRange = AVCOL_RANGE_MPEG;
 // swscale's 16.16 fixed-point defaults: no brightness change, unit contrast and saturation.
 constexpr int kBrightness = 0, kContrast = 1 << 16, kSaturation = 1 << 16;
 
-// The conversions run at equal size, so the filter only decides how chroma is subsampled
-// (encode) or upsampled (decode). Both filters average horizontal pairs, but SWS_POINT keeps only
-// one of each two chroma rows, which puts coloured fringes on the top or bottom edge of every
-// disk; bilinear averages the rows too. Measured at 720x1280 on the 2-core box: ~2-3 ms a frame
-// against ~1.3-2 ms for SWS_POINT, small beside libx264's own time.
+// The decoding conversion runs at equal size, so the filter only decides how chroma is
+// upsampled. SWS_POINT repeats each chroma row, which puts coloured fringes on the top or bottom
+// edge of every disk; bilinear interpolates the rows too.
 constexpr int kSwsFlags = SWS_BILINEAR;
 
-// swscale's x86 code works in blocks of pixels and strays past the end of a tightly packed RGBA
-// row: measured with a guard page on FFmpeg 5.1, RGBA -> yuv420p reads past the source for
-// widths below 8, and yuv420p -> RGBA writes past the destination (heap corruption) whenever
-// width % 16 >= 8. Rows padded to 64 bytes (16 pixels) keep both inside memory we own.
+// swscale's x86 code works in blocks of pixels and strays past the end of a tightly packed row:
+// measured with a guard page on FFmpeg 5.1, yuv420p -> RGBA writes past the destination (heap
+// corruption) whenever width % 16 >= 8. Rows padded to 64 bytes (16 pixels) keep it inside
+// memory we own.
 constexpr int kRowAlign = 64;
-int padded_stride(int width) { return (4 * width + kRowAlign - 1) / kRowAlign * kRowAlign; }
 
 // libx264 and the mp4 muxer report a dozen AV_LOG_INFO lines per movie (CPU flags, option
 // string, statistics), which would bury the simulator's own stderr; failures reach the caller as
@@ -135,7 +133,63 @@ void open_mp4_output(AVFormatContext* fmt, const std::filesystem::path& tmp) {
     if (err < 0) fail(tmp, "cannot write the mp4 header", err);
     if (av_dict_count(opts.d) != 0) fail(tmp, "the mp4 muxer did not accept movflags=+faststart");
 }
+// BT.709 limited range in 16-bit fixed point, scaled from full-range RGB: Y = 16 + 219 (Kr R +
+// Kg G + Kb B) / 255, Cb and Cr = 128 + 224 (B - Y') / (2 (1 - Kb)) / 255 and the same with R
+// and Kr. Rounded to the nearest integer, so a flat colour converts to the value the closed
+// form gives (up to a tie).
+namespace yuv709 {
+constexpr double kKr = 0.2126, kKb = 0.0722, kKg = 1 - kKr - kKb;
+constexpr int kBits = 16;
+constexpr int fixed(double v) { return static_cast<int>(v * (1 << kBits) + (v < 0 ? -0.5 : 0.5)); }
+constexpr double kYs = 219.0 / 255, kCs = 224.0 / 255;
+constexpr int kYR = fixed(kYs * kKr), kYG = fixed(kYs * kKg), kYB = fixed(kYs * kKb);
+constexpr int kUR = fixed(-kCs * kKr / (2 * (1 - kKb))), kUG = fixed(-kCs * kKg / (2 * (1 - kKb))),
+              kUB = fixed(kCs / 2);
+constexpr int kVR = fixed(kCs / 2), kVG = fixed(-kCs * kKg / (2 * (1 - kKr))),
+              kVB = fixed(-kCs * kKb / (2 * (1 - kKr)));
+constexpr int kYOffset = (16 << kBits) + (1 << (kBits - 1));
+// Chroma is computed from the sum of a 2x2 block, hence two more bits.
+constexpr int kCOffset = (128 << (kBits + 2)) + (1 << (kBits + 1));
+
+// One row of Y. Plain loops over bytes, which the compiler vectorises.
+inline void luma_row(const std::uint8_t* __restrict p, std::uint8_t* __restrict y, int w) {
+    for (int x = 0; x < w; ++x)
+        y[x] = static_cast<std::uint8_t>((kYR * p[4 * x] + kYG * p[4 * x + 1] + kYB * p[4 * x + 2] + kYOffset) >>
+                                         kBits);
+}
+
+// One row of U and V from rows p0 and p1: each sample from the average of its 2x2 block.
+inline void chroma_row(const std::uint8_t* __restrict p0, const std::uint8_t* __restrict p1,
+                       std::uint8_t* __restrict u, std::uint8_t* __restrict v, int half_w) {
+    for (int x = 0; x < half_w; ++x) {
+        const int r = p0[8 * x] + p0[8 * x + 4] + p1[8 * x] + p1[8 * x + 4];
+        const int g = p0[8 * x + 1] + p0[8 * x + 5] + p1[8 * x + 1] + p1[8 * x + 5];
+        const int b = p0[8 * x + 2] + p0[8 * x + 6] + p1[8 * x + 2] + p1[8 * x + 6];
+        u[x] = static_cast<std::uint8_t>((kUR * r + kUG * g + kUB * b + kCOffset) >> (kBits + 2));
+        v[x] = static_cast<std::uint8_t>((kVR * r + kVG * g + kVB * b + kCOffset) >> (kBits + 2));
+    }
+}
+}  // namespace yuv709
 }  // namespace
+
+void rgba_to_yuv420(const Image& image, std::uint8_t* y, int y_stride, std::uint8_t* u, std::uint8_t* v,
+                    int uv_stride) {
+    const int w = image.width, h = image.height;
+    if (w <= 0 || h <= 0 || w % 2 != 0 || h % 2 != 0 ||
+        image.rgba.size() != static_cast<std::size_t>(w) * static_cast<std::size_t>(h) * 4)
+        throw RenderError("rgba_to_yuv420 needs a whole image of positive, even width and height, got " +
+                          std::to_string(w) + "x" + std::to_string(h));
+    if (y_stride < w || uv_stride < w / 2) throw RenderError("rgba_to_yuv420: a plane's stride is below its width");
+    for (int row = 0; row < h; row += 2) {
+        const std::uint8_t* p0 = image.pixel(0, row);
+        const std::uint8_t* p1 = image.pixel(0, row + 1);
+        std::uint8_t* y0 = y + static_cast<std::ptrdiff_t>(row) * y_stride;
+        yuv709::luma_row(p0, y0, w);
+        yuv709::luma_row(p1, y0 + y_stride, w);
+        const std::ptrdiff_t c = static_cast<std::ptrdiff_t>(row / 2) * uv_stride;
+        yuv709::chroma_row(p0, p1, u + c, v + c, w / 2);
+    }
+}
 
 struct VideoEncoder::Impl {
     enum class State { Open, Finished, Failed };
@@ -147,9 +201,6 @@ struct VideoEncoder::Impl {
     CodecPtr codec;
     FramePtr frame;
     PacketPtr packet;
-    SwsPtr sws;
-    std::vector<std::uint8_t> staging;  // padded copy of the input, for widths swscale overruns
-    int staging_stride = 0;
     std::int64_t count = 0;
     State state = State::Open;
     bool tmp_created = false;
@@ -255,20 +306,6 @@ struct VideoEncoder::Impl {
         err = av_frame_get_buffer(frame.get(), 0);
         if (err < 0) fail(path, "cannot allocate a frame", err);
 
-        sws.reset(sws_getContext(w, h, AV_PIX_FMT_RGBA, w, h, AV_PIX_FMT_YUV420P, kSwsFlags,
-                                 nullptr, nullptr, nullptr));
-        if (!sws) fail(path, "cannot set up the RGBA to yuv420p conversion");
-        const int* matrix = sws_getCoefficients(kSwsMatrix);
-        // Source range 1: RGBA is full range; destination range 0: limited, as tagged above.
-        if (sws_setColorspaceDetails(sws.get(), matrix, 1, matrix, 0, kBrightness, kContrast,
-                                     kSaturation) < 0)
-            fail(path, "swscale refused the BT.709 conversion");
-        // Widths that are a multiple of 16 (720, 1280, 1920) convert straight from the Image.
-        if (w % 16 != 0) {
-            staging_stride = padded_stride(w);
-            staging.resize(static_cast<std::size_t>(staging_stride) * h + kRowAlign);
-        }
-
         tmp_created = true;  // from here on removed if anything fails (a file not made is no harm)
         open_mp4_output(fmt.get(), tmp);
     }
@@ -331,19 +368,8 @@ struct VideoEncoder::Impl {
                            std::to_string(width) + "x" + std::to_string(height));
         guarded([&] {
             make_writable();
-            const std::uint8_t* src[4] = {image.rgba.data(), nullptr, nullptr, nullptr};
-            int src_stride[4] = {4 * width, 0, 0, 0};
-            if (!staging.empty()) {
-                for (int row = 0; row < height; ++row)
-                    std::memcpy(staging.data() + static_cast<std::ptrdiff_t>(row) * staging_stride,
-                                image.pixel(0, row), static_cast<std::size_t>(4 * width));
-                src[0] = staging.data();
-                src_stride[0] = staging_stride;
-            }
-            const int rows =
-                sws_scale(sws.get(), src, src_stride, 0, height, frame->data, frame->linesize);
-            if (rows != height)
-                fail(path, "RGBA to yuv420p conversion failed", rows < 0 ? rows : AVERROR_BUG);
+            rgba_to_yuv420(image, frame->data[0], frame->linesize[0], frame->data[1], frame->data[2],
+                           frame->linesize[1]);
             submit();
         });
     }
@@ -384,7 +410,6 @@ struct VideoEncoder::Impl {
             if (ec) fail(path, "cannot rename " + tmp.string() + " into place: " + ec.message());
         });
         state = State::Finished;
-        sws.reset();
         frame.reset();
         packet.reset();
         codec.reset();

@@ -53,6 +53,14 @@ private:
     std::unique_ptr<Impl> impl_;
 };
 
+// The encoder's colour conversion: RGBA (alpha ignored) to yuv420p, BT.709 in limited range,
+// each chroma sample the average of its 2x2 block. Width and height must be even; strides in
+// bytes. Its own code rather than swscale's: measured 0.75 ms a 494x1280 frame against 1.8 ms for
+// swscale's bilinear path (which also needed a padded copy for narrow widths), and the same
+// values within one step. Throws RenderError for odd sizes or short strides.
+void rgba_to_yuv420(const Image& image, std::uint8_t* y, int y_stride, std::uint8_t* u, std::uint8_t* v,
+                    int uv_stride);
+
 // Joins MP4 movies made by VideoEncoder with the same size and frame rate into one, without
 // re-encoding (stream copy; each part starts with a key frame), timestamps continuing from one
 // part to the next. Written to "<out>.tmp" and renamed. Throws RenderError naming the part that

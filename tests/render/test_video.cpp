@@ -80,7 +80,100 @@ void encode_frames(const fs::path& movie, int n, const render::VideoOptions& opt
     enc.finish();
 }
 
+// BT.709 in limited range as the standard writes it (ITU-R BT.709 and BT.601's scaling to
+// 16..235 and 16..240), in double: the independent truth for the encoder's own conversion.
+struct Yuv {
+    double y, u, v;
+};
+Yuv bt709_limited(double r, double g, double b) {
+    const double kr = 0.2126, kb = 0.0722, kg = 1 - kr - kb;
+    const double luma = kr * r + kg * g + kb * b;
+    return {16 + 219 * luma / 255, 128 + 224 * (b - luma) / (2 * (1 - kb)) / 255,
+            128 + 224 * (r - luma) / (2 * (1 - kr)) / 255};
+}
+
+render::Image flat_image(int w, int h, const std::uint8_t (&c)[3]) {
+    render::Image img(w, h);
+    for (std::size_t i = 0; i < img.rgba.size(); i += 4) {
+        img.rgba[i] = c[0];
+        img.rgba[i + 1] = c[1];
+        img.rgba[i + 2] = c[2];
+        img.rgba[i + 3] = 255;
+    }
+    return img;
+}
+
 }  // namespace
+
+TEST_CASE("rgba_to_yuv420 gives BT.709 limited range, rounded, for flat colours", "[video][yuv]") {
+    // The primaries are where a BT.601 matrix would show (red's Y is 81 there, not 63); the
+    // frames' own colours (rare grey, frequent red) are what the movies are made of.
+    const std::uint8_t colours[][3] = {{255, 255, 255}, {0, 0, 0},       {255, 0, 0},    {0, 255, 0},
+                                       {0, 0, 255},     {200, 120, 40},  {178, 178, 178}, {214, 39, 40}};
+    const int w = 6, h = 4;
+    for (const auto& c : colours) {
+        INFO("colour " << int(c[0]) << " " << int(c[1]) << " " << int(c[2]));
+        std::vector<std::uint8_t> y(w * h), u(w / 2 * h / 2), v(u.size());
+        render::rgba_to_yuv420(flat_image(w, h, c), y.data(), w, u.data(), v.data(), w / 2);
+        const Yuv e = bt709_limited(c[0], c[1], c[2]);
+        for (std::uint8_t s : y) CHECK(int(s) == int(std::lround(e.y)));
+        for (std::uint8_t s : u) CHECK(int(s) == int(std::lround(e.u)));
+        for (std::uint8_t s : v) CHECK(int(s) == int(std::lround(e.v)));
+    }
+}
+
+TEST_CASE("rgba_to_yuv420 averages each 2x2 block for chroma and keeps luma per pixel", "[video][yuv]") {
+    // Blocks of 2x2 pixels, each block red and blue in a checkerboard and the next block white:
+    // a chroma sample is the conversion of its own block's mean colour, untouched by its
+    // neighbours, and every luma sample its own pixel's. Planes are written with strides wider
+    // than the rows, and the bytes past each row stay as they were.
+    const int w = 8, h = 4, ys = 11, cs = 7;
+    render::Image img(w, h);
+    for (int row = 0; row < h; ++row)
+        for (int x = 0; x < w; ++x) {
+            std::uint8_t* p = img.pixel(x, row);
+            const bool white = (x / 2) % 2 == 1;
+            const bool red = (x + row) % 2 == 0;
+            p[0] = white || red ? 255 : 0;
+            p[1] = white ? 255 : 0;
+            p[2] = white || !red ? 255 : 0;
+            p[3] = 255;
+        }
+    std::vector<std::uint8_t> y(ys * h, 7), u(cs * h / 2, 7), v(cs * h / 2, 7);
+    render::rgba_to_yuv420(img, y.data(), ys, u.data(), v.data(), cs);
+    for (int row = 0; row < h; ++row)
+        for (int x = 0; x < ys; ++x) {
+            INFO("luma " << x << "," << row);
+            if (x >= w) {
+                CHECK(int(y[row * ys + x]) == 7);
+                continue;
+            }
+            const std::uint8_t* p = img.pixel(x, row);
+            CHECK(int(y[row * ys + x]) == int(std::lround(bt709_limited(p[0], p[1], p[2]).y)));
+        }
+    const Yuv mixed = bt709_limited(127.5, 0, 127.5), white = bt709_limited(255, 255, 255);
+    for (int row = 0; row < h / 2; ++row)
+        for (int x = 0; x < cs; ++x) {
+            INFO("chroma " << x << "," << row);
+            if (x >= w / 2) {
+                CHECK(int(u[row * cs + x]) == 7);
+                CHECK(int(v[row * cs + x]) == 7);
+                continue;
+            }
+            const Yuv& e = x % 2 == 1 ? white : mixed;
+            CHECK(int(u[row * cs + x]) == int(std::lround(e.u)));
+            CHECK(int(v[row * cs + x]) == int(std::lround(e.v)));
+        }
+}
+
+TEST_CASE("rgba_to_yuv420 refuses odd sizes and short strides", "[video][yuv]") {
+    std::vector<std::uint8_t> planes(64 * 64, 0);
+    std::uint8_t* p = planes.data();
+    CHECK_THROWS_AS(render::rgba_to_yuv420(render::Image(5, 4), p, 5, p, p, 3), render::RenderError);
+    CHECK_THROWS_AS(render::rgba_to_yuv420(render::Image(4, 3), p, 4, p, p, 2), render::RenderError);
+    CHECK_THROWS_AS(render::rgba_to_yuv420(render::Image(8, 4), p, 7, p, p, 4), render::RenderError);
+    CHECK_THROWS_AS(render::rgba_to_yuv420(render::Image(8, 4), p, 8, p, p, 3), render::RenderError);
+}
 
 TEST_CASE("ten frames round-trip through an H.264 MP4", "[video]") {
     TempDir dir;
@@ -173,7 +266,8 @@ TEST_CASE("add_yuv honours the frame's line stride", "[video]") {
 
 TEST_CASE("movies of narrow widths convert without overrunning rows", "[video]") {
     // swscale's SIMD strays past packed RGBA rows for some widths (below 8 on input, width % 16
-    // >= 8 on output); this used to corrupt the heap in decode_video at width 40.
+    // >= 8 on output); this used to corrupt the heap in decode_video at width 40. The encoder
+    // now converts with its own code, which reads exactly each row.
     TempDir dir;
     for (int w : {2, 6, 8, 10, 24, 40, 58, 72, 718}) {
         INFO("width " << w);
