@@ -113,8 +113,8 @@ struct OutputDef {
     std::int64_t width = 0;          // 0: from the height and the scene's aspect ratio
     std::int64_t height = 1280;
     std::int64_t fps = 30;
-    std::string video_preset = "veryfast";  // libx264 preset: speed against file size (render/video.h)
-    std::int64_t video_crf = 23;             // libx264 constant quality, 0 (lossless) .. 51
+    std::string video_preset = "superfast";  // libx264 preset: speed against file size (render/video.h)
+    std::int64_t video_crf = 25;              // libx264 constant quality, 0 (lossless) .. 51
     FrameColour colour_by = FrameColour::Class;
     double colour_max = 0;           // top of the speed / impulse colour scale; 0: 4 sqrt(g d), 3 <I>
     FrameAntialias antialias = FrameAntialias::Smooth;

@@ -16,15 +16,18 @@ namespace impulse::render {
 
 struct VideoOptions {
     int fps = 30;
-    // libx264 settings (the scene's output.video_preset and output.video_crf). x264's
-    // "animation" tune suits the frames' flat colours and sharp edges: stronger deblocking and
-    // more reference frames remove the faint ghost outlines a moved disk leaves behind, and
-    // more B-frames cost little. "ultrafast" turns deblocking and CABAC off and made a 510x1280
-    // hopper movie 12 Mbit/s with visible ghosts; "veryfast" with this tune makes it 3.7 Mbit/s
-    // (README, outputs).
-    const char* preset = "veryfast";
-    const char* tune = "animation";  // empty or null: none
-    int crf = 23;
+    // libx264 settings (the scene's output.video_preset and output.video_crf). Measured on 440
+    // frames of the default run (494x1280, 30 frames/s; CPU time of the encoder alone, 2 threads):
+    // superfast at crf 25 makes 3.8 Mbit/s at 7.3-7.6 ms a frame, PSNR 36.2 dB; veryfast with
+    // x264's "animation" tune at crf 23, the previous default, 3.8 Mbit/s at 16-17 ms, 38.4 dB;
+    // superfast with the tune at crf 26 3.7 Mbit/s at 8.1-8.3 ms, 35.9 dB; ultrafast at crf 23
+    // 11 Mbit/s at 3.7-4 ms, 40.2 dB, with faint ghost outlines of moved disks on the white
+    // (it turns deblocking, CABAC, B-frames and sub-pixel motion off). So the default is
+    // superfast, crf 25, no tune: the encoder's cost halved for the same bitrate, and no ghosts
+    // or blocks to be seen in the sparse gas at the top (README, outputs).
+    const char* preset = "superfast";
+    const char* tune = "";  // empty or null: none ("animation", "stillimage", ...)
+    int crf = 25;
     // Two: measured 152 frames/s for the whole 720x1280 pipeline against 126 with one (bench
     // render); the engine mostly waits on the snapshot queue meanwhile, so the cores are free.
     int threads = 2;
