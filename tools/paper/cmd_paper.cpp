@@ -88,9 +88,9 @@ bool plan_points(const PaperPlan& plan, bool quick, const fs::path& out, Planned
         std::vector<std::string> sets = common_sets(plan);
         sets.push_back("hopper.opening=" + format_double(o));
         if (o == plan.fast || o == plan.slow) {
+            // The default encoder settings (superfast, crf 25: 3.8 Mbit/s, bench render), as a
+            // user's run of the same scene makes them.
             sets.push_back("output.movie=true");
-            // superfast: movies 2.5x smaller than ultrafast's (bench render) for a few seconds more.
-            sets.push_back("output.video_preset=superfast");
             sets.push_back("output.frames=true");
             sets.push_back("output.frame_every=" + std::string(quick ? "50" : "500"));
         }
