@@ -1,9 +1,14 @@
-// impulse bench render: frames per second of the renderer at 720x1280 with the paper's 500
-// disks, median of N runs of F frames each, for (1) drawing + read-back only, (2) a PNG file per
-// frame and (3) movie.mp4, both through the whole pipeline of `impulse run`: snapshots pushed into
-// the bounded queue, the render thread drawing, the PNG or encoder thread writing (timed from the
-// first push to the finished files). The frames are 50 successive snapshots of a fixed-seed hopper run
-// (1000 events apart, as in a run), cycled, so the encoder sees real motion.
+// impulse bench render: frames per second of the renderer at the default scene's frame size
+// (494x1280) with the paper's 500 disks, median of N runs of F frames each, and the CPU time each
+// frame costs all threads together (what bounds a run on two cores, and what a loaded machine
+// changes least). The parts one at a time on one thread: (1) drawing + read-back, (2) that and
+// the conversion to yuv420p; then the whole pipeline of `impulse run`, snapshots pushed into the
+// bounded queue, the render thread drawing, the PNG or encoder thread writing (timed from the
+// first push to the finished files): (3) movie.mp4 with the default x264 settings and with two
+// others for comparison, (4) a PNG file per frame. The frames are 50 successive snapshots of a
+// fixed-seed hopper run (1000 events apart, as in a run), cycled, so the encoder sees real motion.
+#include <sys/resource.h>
+
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
@@ -16,6 +21,7 @@
 #include "gl_context.h"
 #include "observe/measurements.h"
 #include "run/output.h"
+#include "run/stages.h"
 
 namespace impulse::cli {
 
@@ -43,35 +49,59 @@ RenderInput render_input() {
         in.snaps.push_back(eng.snapshot(scene.run.discard + 1000 * (k + 1)));
         classes.classify(in.snaps.back());
     }
-    in.view.lo = eng.geometry().lo;
-    in.view.hi = eng.geometry().hi;
-    in.view.walls = eng.geometry().walls;
+    in.view = scene_view(scene, eng.geometry());
     return in;
 }
 
-// Frames per second of drawing and reading back alone, one figure per repeat.
-std::vector<double> draw_rates(const RenderInput& in, const render::FrameStyle& style, int frames, int repeats) {
-    std::vector<double> fps;
+// CPU seconds of the whole process so far, every thread (llvmpipe's, x264's) included.
+double process_cpu_seconds() {
+    rusage u{};
+    getrusage(RUSAGE_SELF, &u);
+    return static_cast<double>(u.ru_utime.tv_sec + u.ru_stime.tv_sec) +
+           1e-6 * static_cast<double>(u.ru_utime.tv_usec + u.ru_stime.tv_usec);
+}
+
+// One row's figures: frames per second and CPU milliseconds a frame, one of each per repeat.
+struct Rates {
+    std::vector<double> fps, cpu_ms;
+    void add(int frames, double wall_s, double cpu_s) {
+        fps.push_back(frames / wall_s);
+        cpu_ms.push_back(1e3 * cpu_s / frames);
+    }
+};
+
+// Drawing and reading back on this thread, and with `convert` each frame also converted to
+// yuv420p as the encoder does; no files.
+Rates draw_rates(const RenderInput& in, const render::FrameStyle& style, int frames, int repeats, bool convert) {
+    Rates rates;
     render::GlContext gl;
     render::Canvas canvas;
     render::DiskRenderer r(in.view, style);
     render::Image img;
     r.draw(canvas, in.snaps[0], img);  // warm-up: shader JIT, font atlas
+    const std::size_t w = static_cast<std::size_t>(img.width), h = static_cast<std::size_t>(img.height);
+    std::vector<std::uint8_t> yuv(w * h * 3 / 2);
     for (int rep = 0; rep < repeats; ++rep) {
+        const double c0 = process_cpu_seconds();
         auto t0 = std::chrono::steady_clock::now();
-        for (int f = 0; f < frames; ++f) r.draw(canvas, in.snaps[f % in.snaps.size()], img);
-        double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-        fps.push_back(frames / s);
+        for (int f = 0; f < frames; ++f) {
+            r.draw(canvas, in.snaps[f % in.snaps.size()], img);
+            if (convert)
+                render::rgba_to_yuv420(img, yuv.data(), img.width, yuv.data() + w * h, yuv.data() + w * h * 5 / 4,
+                                       img.width / 2);
+        }
+        const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+        rates.add(frames, s, process_cpu_seconds() - c0);
     }
-    return fps;
+    return rates;
 }
 
 // One of the run's two file paths through the real pipeline (FrameSink): snapshots pushed into
 // the bounded queue, timed from the first push to the last file closed. Frames per second; the
 // movie's size into `bytes` when given.
-double pipeline_rate(const RenderInput& in, const render::FrameStyle& style, int frames,
-                     const std::filesystem::path& scratch, bool movie, const render::VideoOptions& vo,
-                     double* bytes) {
+void pipeline_rate(const RenderInput& in, const render::FrameStyle& style, int frames,
+                   const std::filesystem::path& scratch, bool movie, const render::VideoOptions& vo, double* bytes,
+                   Rates& rates) {
     BoundedQueue<Snapshot> queue(16);
     render::SinkOptions so;
     so.style = style;
@@ -79,43 +109,57 @@ double pipeline_rate(const RenderInput& in, const render::FrameStyle& style, int
     if (movie) so.movie = scratch / "movie.mp4";
     else so.frames_dir = scratch / "frames";
     render::FrameSink sink(in.view, so, queue);
+    const double c0 = process_cpu_seconds();
     const auto t0 = std::chrono::steady_clock::now();
     for (int f = 0; f < frames; ++f) queue.push(in.snaps[f % in.snaps.size()]);
     const std::string err = sink.finish();
     const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     if (!err.empty()) throw render::RenderError(err);
+    rates.add(frames, s, process_cpu_seconds() - c0);
     if (bytes) *bytes = static_cast<double>(std::filesystem::file_size(scratch / "movie.mp4"));
-    return frames / s;
 }
 
 struct Row {
-    const char* name;
-    const std::vector<double>* fps;
+    std::string name;
+    const Rates* rates;
     double target;
     double bytes;
 };
 
+// "x264 veryfast + animation tune, crf 23, 2 threads": what a row's movie was encoded with.
+std::string x264_label(const render::VideoOptions& vo) {
+    std::string s = std::string("x264 ") + vo.preset;
+    if (vo.tune && *vo.tune) s += std::string(" + ") + vo.tune + " tune";
+    return s + ", crf " + std::to_string(vo.crf) + ", " + std::to_string(vo.threads) +
+           (vo.threads == 1 ? " thread" : " threads");
+}
+
 // Prints the table; returns the CSV.
-std::string render_table(const std::vector<Row>& rows, int frames, int repeats) {
+std::string render_table(const std::vector<Row>& rows, int width, int height, int frames, int repeats) {
     const std::string machine = machine_description();
-    std::cout << "impulse bench render: 720x1280, 500 disks, " << frames << " frames, median of " << repeats
-              << " runs\nmachine: " << machine << "\n\n"
-              << "| path | median frames/s | min | max | target | median / target | ms/frame | movie Mbit/s at 30 fps |\n"
-              << "|---|---|---|---|---|---|---|---|\n";
-    std::string csv = "case,median_fps,min_fps,max_fps,target_fps,mbit_per_s_at_30fps,repeats,frames,machine\n";
+    std::cout << "impulse bench render: " << width << "x" << height << " (the default frame), 500 disks, " << frames
+              << " frames, median of " << repeats << " runs\nmachine: " << machine << "\n\n"
+              << "| path | median frames/s | min | max | target | median / target | ms/frame | CPU ms/frame | movie "
+                 "Mbit/s at 30 fps |\n"
+              << "|---|---|---|---|---|---|---|---|---|\n";
+    std::string csv =
+        "case,median_fps,min_fps,max_fps,target_fps,cpu_ms_per_frame,mbit_per_s_at_30fps,repeats,frames,width,height,"
+        "machine\n";
     for (const Row& r : rows) {
-        const double med = median(*r.fps);
-        const double lo = *std::min_element(r.fps->begin(), r.fps->end());
-        const double hi = *std::max_element(r.fps->begin(), r.fps->end());
+        const std::vector<double>& fps = r.rates->fps;
+        const double med = median(fps);
+        const double cpu = median(r.rates->cpu_ms);
+        const double lo = *std::min_element(fps.begin(), fps.end());
+        const double hi = *std::max_element(fps.begin(), fps.end());
         const double mbit = r.bytes * 8 / frames * 30 / 1e6;
         char rate[32] = "-";
         if (r.bytes > 0) std::snprintf(rate, sizeof rate, "%.1f", mbit);
         char line[768];
-        std::snprintf(line, sizeof line, "| %s | %.0f | %.0f | %.0f | %.0f | %.2f | %.2f | %s |\n", r.name, med, lo, hi,
-                      r.target, med / r.target, 1e3 / med, rate);
+        std::snprintf(line, sizeof line, "| %s | %.0f | %.0f | %.0f | %.0f | %.2f | %.2f | %.2f | %s |\n",
+                      r.name.c_str(), med, lo, hi, r.target, med / r.target, 1e3 / med, cpu, rate);
         std::cout << line;
-        std::snprintf(line, sizeof line, "\"%s\",%.6g,%.6g,%.6g,%.6g,%.4g,%d,%d,\"%s\"\n", r.name, med, lo, hi,
-                      r.target, mbit, repeats, frames, machine.c_str());
+        std::snprintf(line, sizeof line, "\"%s\",%.6g,%.6g,%.6g,%.6g,%.4g,%.4g,%d,%d,%d,%d,\"%s\"\n", r.name.c_str(),
+                      med, lo, hi, r.target, cpu, mbit, repeats, frames, width, height, machine.c_str());
         csv += line;
     }
     return csv;
@@ -125,9 +169,9 @@ std::string render_table(const std::vector<Row>& rows, int frames, int repeats) 
 
 int bench_render(const std::filesystem::path& out, int repeats, bool quick) {
     const RenderInput in = render_input();
-    render::FrameStyle style;
-    style.width = 720;
-    style.height = 1280;
+    const render::FrameStyle style = frame_style(SceneDef{}.output);  // the default frame
+    int width = 0, height = 0;
+    render::frame_size(in.view, style, width, height);
     const int frames = quick ? 40 : 300;
     if (auto err = make_output_dir(out); !err.empty()) {
         std::cerr << "impulse: " << err << "\n";
@@ -135,39 +179,45 @@ int bench_render(const std::filesystem::path& out, int repeats, bool quick) {
     }
     const std::filesystem::path scratch = out / "bench-render-scratch";
     std::filesystem::create_directories(scratch);
-    const std::vector<double> draw_fps = draw_rates(in, style, frames, repeats);
-    // The default encoder settings, then the alternatives a user can weigh: one x264 thread,
-    // and x264's next-slower presets (smaller files).
-    render::VideoOptions defaults, two_threads, superfast, veryfast;
-    two_threads.threads = 1;  // the alternative to the default's two
-    defaults.preset = two_threads.preset = "ultrafast";  // what these rows were measured and are labelled with
-    superfast.preset = "superfast";
+    const Rates draw = draw_rates(in, style, frames, repeats, false);
+    const Rates draw_convert = draw_rates(in, style, frames, repeats, true);
+    // The default encoder settings (a default scene's), then two to weigh them against: the
+    // previous default, veryfast with the animation tune at crf 23 (about the same bitrate, twice
+    // the encoder time), and ultrafast at crf 23 (faster, three times the bitrate, with ghost
+    // outlines).
+    render::VideoOptions defaults, veryfast, ultrafast;
+    defaults.preset = SceneDef{}.output.video_preset.c_str();
+    defaults.crf = static_cast<int>(SceneDef{}.output.video_crf);
     veryfast.preset = "veryfast";
-    std::vector<double> png_fps, mp4_fps, two_fps, superfast_fps, veryfast_fps;
-    double mp4_bytes = 0, two_bytes = 0, superfast_bytes = 0, veryfast_bytes = 0;
-    auto rate = [&](bool movie, const render::VideoOptions& vo, double* bytes) {
-        return pipeline_rate(in, style, frames, scratch, movie, vo, bytes);
+    veryfast.tune = "animation";
+    veryfast.crf = 23;
+    ultrafast.preset = "ultrafast";
+    ultrafast.crf = 23;
+    Rates png, mp4, mp4_veryfast, mp4_ultrafast;
+    double mp4_bytes = 0, veryfast_bytes = 0, ultrafast_bytes = 0;
+    auto rate = [&](bool movie, const render::VideoOptions& vo, double* bytes, Rates& rates) {
+        pipeline_rate(in, style, frames, scratch, movie, vo, bytes, rates);
     };
+    // Interleaved, so that a change in the machine's load falls on every row alike.
     for (int rep = 0; rep < repeats; ++rep) {
-        png_fps.push_back(rate(false, defaults, nullptr));
-        mp4_fps.push_back(rate(true, defaults, &mp4_bytes));
-        two_fps.push_back(rate(true, two_threads, &two_bytes));
-        superfast_fps.push_back(rate(true, superfast, &superfast_bytes));
-        veryfast_fps.push_back(rate(true, veryfast, &veryfast_bytes));
+        rate(false, defaults, nullptr, png);
+        rate(true, defaults, &mp4_bytes, mp4);
+        rate(true, veryfast, &veryfast_bytes, mp4_veryfast);
+        rate(true, ultrafast, &ultrafast_bytes, mp4_ultrafast);
     }
     std::filesystem::remove_all(scratch);
+    const std::string pipeline = " (queue, render thread, encoder thread)";
     const std::string csv = render_table(
-        {{"render only (draw + read-back)", &draw_fps, 300, 0},
-         {"render + PNG file per frame (the run's pipeline: queue, render thread, 2 PNG threads)", &png_fps, 100, 0},
-         {"render + MP4, default: x264 ultrafast, 2 threads (queue, render thread, encoder thread)", &mp4_fps, 200,
-          mp4_bytes},
-         {"render + MP4, x264 ultrafast, 1 thread", &two_fps, 200, two_bytes},
-         {"render + MP4, x264 superfast, 2 threads (smaller file)", &superfast_fps, 200, superfast_bytes},
-         {"render + MP4, x264 veryfast, 2 threads (smaller still)", &veryfast_fps, 200, veryfast_bytes}},
-        frames, repeats);
+        {{"render only (draw + read-back, one thread)", &draw, 350, 0},
+         {"render + yuv420p conversion (one thread)", &draw_convert, 350, 0},
+         {"render + MP4, default: " + x264_label(defaults) + pipeline, &mp4, 350, mp4_bytes},
+         {"render + MP4, " + x264_label(veryfast) + pipeline, &mp4_veryfast, 350, veryfast_bytes},
+         {"render + MP4, " + x264_label(ultrafast) + pipeline, &mp4_ultrafast, 350, ultrafast_bytes},
+         {"render + PNG file per frame (queue, render thread, 2 PNG threads)", &png, 150, 0}},
+        width, height, frames, repeats);
     std::printf("\nA 2000-frame movie (2e6 events) takes %.1f s to render and encode at the default's median "
-                "rate (target: 10 s).\n",
-                2000 / median(mp4_fps));
+                "rate (target: %.1f s).\n",
+                2000 / median(mp4.fps), 2000 / 350.0);
     write_file_atomic(out / "bench_render.csv", csv);
     std::cout << "wrote " << (out / "bench_render.csv").string() << "\n";
     return 0;
