@@ -23,8 +23,8 @@ struct VideoOptions {
     // superfast with the tune at crf 26 3.7 Mbit/s at 8.1-8.3 ms, 35.9 dB; ultrafast at crf 23
     // 11 Mbit/s at 3.7-4 ms, 40.2 dB, with faint ghost outlines of moved disks on the white
     // (it turns deblocking, CABAC, B-frames and sub-pixel motion off). So the default is
-    // superfast, crf 25, no tune: the encoder's cost halved for the same bitrate, and no ghosts
-    // or blocks to be seen in the sparse gas at the top (README, outputs).
+    // superfast, crf 25, no tune: the encoder's cost halved for the same bitrate, and no blocks
+    // in the sparse gas at the top (frames viewed at 2x: at most a faint smudge on the white).
     const char* preset = "superfast";
     const char* tune = "";  // empty or null: none ("animation", "stillimage", ...)
     int crf = 25;
