@@ -125,13 +125,36 @@ private:
     Canvas& c_;
     PlotDrawing& d_;
 };
+// Where one plot (the figure or an inset) lies: its plot rectangle in pixels, the axes' mappings
+// into it, the scale f of every size (1 at the reference height of 700) and whether it is an
+// inset (narrower margins, a white background).
+struct Area {
+    float left, top, right, bottom;
+    Mapping mx, my;
+    float f;
+    bool inset;
+    float line() const { return std::max(1.0f, 1.2f * f); }  // grid, tick and frame width
+    P2 point(double x, double y) const { return {mx(x), my(y)}; }
+};
+
+Area place_area(const PlotSpec& spec, float X0, float Y0, float X1, float Y1, float f, bool inset) {
+    const float left = X0 + (inset ? 62 : 92) * f, right = X1 - (inset ? 10 : 28) * f;
+    const float top = Y0 + (spec.title.empty() ? 16 : 46) * f, bottom = Y1 - (inset ? 46 : 72) * f;
+    return {left,
+            top,
+            right,
+            bottom,
+            {spec.x.lo, spec.x.hi, spec.x.log, left, right},
+            {spec.y.lo, spec.y.hi, spec.y.log, bottom, top},
+            f,
+            inset};
+}
 
 // A series' curve as polylines inside the plot rectangle: a polyline ends where a point is
 // unusable or the curve leaves the rectangle; each starts at its distance along the whole curve,
 // so dashes run on across the gaps.
-void curve(Out& o, const Series& s, const PlotSpec& spec, const Mapping& mx, const Mapping& my, float f,
-           float left, float top, float right, float bottom) {
-    DrawLine cur{Role::Curve, {}, s.width * f, s.colour, !s.dashed, s.dashed ? 10 * f : 0.0f};
+void curve(Out& o, const Series& s, const PlotSpec& spec, const Area& a) {
+    DrawLine cur{Role::Curve, {}, s.width * a.f, s.colour, !s.dashed, s.dashed ? 10 * a.f : 0.0f};
     auto flush = [&] {
         o.line(cur);
         cur.points.clear();
@@ -143,169 +166,178 @@ void curve(Out& o, const Series& s, const PlotSpec& spec, const Mapping& mx, con
             flush();
             continue;
         }
-        const P2 a0{mx(s.x[k - 1]), my(s.y[k - 1])}, b0{mx(s.x[k]), my(s.y[k])};
-        P2 a = a0, b = b0;
+        const P2 a0 = a.point(s.x[k - 1], s.y[k - 1]), b0 = a.point(s.x[k], s.y[k]);
+        P2 p = a0, q = b0;
         const float len = std::hypot(b0.x - a0.x, b0.y - a0.y);
-        if (!clip(a, b, left, top, right, bottom)) {
+        if (!clip(p, q, a.left, a.top, a.right, a.bottom)) {
             flush();
             run += len;
             continue;
         }
-        const bool cut_start = a.x != a0.x || a.y != a0.y, cut_end = b.x != b0.x || b.y != b0.y;
+        const bool cut_start = p.x != a0.x || p.y != a0.y, cut_end = q.x != b0.x || q.y != b0.y;
         if (cur.points.empty() || cut_start) {
             flush();
-            cur.dash_offset = run + std::hypot(a.x - a0.x, a.y - a0.y);
-            cur.points.push_back(a);
+            cur.dash_offset = run + std::hypot(p.x - a0.x, p.y - a0.y);
+            cur.points.push_back(p);
         }
-        cur.points.push_back(b);
+        cur.points.push_back(q);
         run += len;
         if (cut_end) flush();
     }
     flush();
 }
 
-void draw_into(Out& c, PlotSpec spec, float X0, float Y0, float X1, float Y1, float f, bool inset) {
-    auto_range(spec.x, spec.series, true);
-    auto_range(spec.y, spec.series, false);
-    const float tick_font = 16 * f, title_font = 19 * f;
-    const float left = X0 + (inset ? 62 : 92) * f, right = X1 - (inset ? 10 : 28) * f;
-    const float top = Y0 + (spec.title.empty() ? 16 : 46) * f, bottom = Y1 - (inset ? 46 : 72) * f;
-    if (inset) {
-        c.layer();
-        c.rect(Role::Background, X0, Y0, X1, Y1, kWhite);
-    }
-    if (!spec.title.empty())
-        c.text(Role::Title, spec.title, {0.5f * (left + right), Y0 + 12 * f}, 20 * f, kInk, Align::Centre,
-               Align::Start);
-    const Mapping mx{spec.x.lo, spec.x.hi, spec.x.log, left, right};
-    const Mapping my{spec.y.lo, spec.y.hi, spec.y.log, bottom, top};
+bool in_range(const Axis& a, double v) {
+    const double eps = 1e-9 * (a.log ? v : std::max(std::fabs(a.hi - a.lo), 1e-300));
+    return v >= a.lo - eps && v <= a.hi + eps;
+}
 
-    // Grid and ticks.
-    auto ticks_of = [](const Axis& a) { return a.log ? log_ticks(a.lo, a.hi) : linear_ticks(a.lo, a.hi); };
+std::vector<double> ticks_of(const Axis& a) { return a.log ? log_ticks(a.lo, a.hi) : linear_ticks(a.lo, a.hi); }
+
+// The grid under everything, then (a layer up) the major ticks with their labels on both axes
+// and the minor ticks of log axes. Returns the widest y tick label, for the y axis title.
+float grid_and_ticks(Out& c, const PlotSpec& spec, const Area& a) {
     const auto xt = ticks_of(spec.x), yt = ticks_of(spec.y);
     const double xs = xt.size() > 1 ? xt[1] - xt[0] : 1, ys = yt.size() > 1 ? yt[1] - yt[0] : 1;
-    const float major = 8 * f, minor = 4 * f, line = std::max(1.0f, 1.2f * f);
-    auto in_range = [](const Axis& a, double v) {
-        const double eps = 1e-9 * (a.log ? v : std::max(std::fabs(a.hi - a.lo), 1e-300));
-        return v >= a.lo - eps && v <= a.hi + eps;
-    };
-    for (double v : xt) {
-        if (!in_range(spec.x, v)) continue;
-        const float px = mx(v);
-        c.segment(Role::Grid, {px, top}, {px, bottom}, line, kGrid, false);
-    }
-    for (double v : yt) {
-        if (!in_range(spec.y, v)) continue;
-        const float py = my(v);
-        c.segment(Role::Grid, {left, py}, {right, py}, line, kGrid, false);
-    }
+    const float major = 8 * a.f, tick_font = 16 * a.f, line = a.line();
+    for (double v : xt)
+        if (in_range(spec.x, v)) c.segment(Role::Grid, {a.mx(v), a.top}, {a.mx(v), a.bottom}, line, kGrid, false);
+    for (double v : yt)
+        if (in_range(spec.y, v)) c.segment(Role::Grid, {a.left, a.my(v)}, {a.right, a.my(v)}, line, kGrid, false);
     c.layer();
     for (double v : xt) {
         if (!in_range(spec.x, v)) continue;
-        const float px = mx(v);
-        c.segment(Role::Tick, {px, bottom}, {px, bottom - major}, line, kInk, false);
-        c.segment(Role::Tick, {px, top}, {px, top + major}, line, kInk, false);
-        c.text(Role::TickLabelX, tick_label(v, xs, spec.x.log), {px, bottom + 6 * f}, tick_font, kInk,
+        const float px = a.mx(v);
+        c.segment(Role::Tick, {px, a.bottom}, {px, a.bottom - major}, line, kInk, false);
+        c.segment(Role::Tick, {px, a.top}, {px, a.top + major}, line, kInk, false);
+        c.text(Role::TickLabelX, tick_label(v, xs, spec.x.log), {px, a.bottom + 6 * a.f}, tick_font, kInk,
                Align::Centre, Align::Start);
     }
     float widest = 0;
     for (double v : yt) {
         if (!in_range(spec.y, v)) continue;
-        const float py = my(v);
-        c.segment(Role::Tick, {left, py}, {left + major, py}, line, kInk, false);
-        c.segment(Role::Tick, {right, py}, {right - major, py}, line, kInk, false);
-        widest = std::max(widest, c.text(Role::TickLabelY, tick_label(v, ys, spec.y.log), {left - 6 * f, py},
+        const float py = a.my(v);
+        c.segment(Role::Tick, {a.left, py}, {a.left + major, py}, line, kInk, false);
+        c.segment(Role::Tick, {a.right, py}, {a.right - major, py}, line, kInk, false);
+        widest = std::max(widest, c.text(Role::TickLabelY, tick_label(v, ys, spec.y.log), {a.left - 6 * a.f, py},
                                          tick_font, kInk, Align::End, Align::Centre));
     }
-    auto minor_ticks = [&](const Axis& a, bool is_x) {
-        if (!a.log) return;
-        for (double d = std::pow(10.0, std::floor(std::log10(a.lo))); d < a.hi; d *= 10)
+    auto minor_ticks = [&](const Axis& axis, bool is_x) {
+        if (!axis.log) return;
+        const float minor = 4 * a.f;
+        for (double d = std::pow(10.0, std::floor(std::log10(axis.lo))); d < axis.hi; d *= 10)
             for (int m = 2; m <= 9; ++m) {
                 const double v = d * m;
-                if (v <= a.lo || v >= a.hi) continue;
-                if (is_x) {
-                    const float px = mx(v);
-                    c.segment(Role::Tick, {px, bottom}, {px, bottom - minor}, line, kInk, false);
-                } else {
-                    const float py = my(v);
-                    c.segment(Role::Tick, {left, py}, {left + minor, py}, line, kInk, false);
-                }
+                if (v <= axis.lo || v >= axis.hi) continue;
+                if (is_x)
+                    c.segment(Role::Tick, {a.mx(v), a.bottom}, {a.mx(v), a.bottom - minor}, line, kInk, false);
+                else
+                    c.segment(Role::Tick, {a.left, a.my(v)}, {a.left + minor, a.my(v)}, line, kInk, false);
             }
     };
     minor_ticks(spec.x, true);
     minor_ticks(spec.y, false);
-    c.segment(Role::Frame, {left, top}, {right, top}, line, kInk, false);
-    c.segment(Role::Frame, {left, bottom}, {right, bottom}, line, kInk, false);
-    c.segment(Role::Frame, {left, top}, {left, bottom}, line, kInk, false);
-    c.segment(Role::Frame, {right, top}, {right, bottom}, line, kInk, false);
-    c.text(Role::AxisTitle, spec.x.title, {0.5f * (left + right), bottom + (inset ? 24 : 32) * f}, title_font,
-           kInk, Align::Centre, Align::Start);
-    c.text(Role::AxisTitle, spec.y.title, {left - widest - 14 * f, 0.5f * (top + bottom)}, title_font, kInk,
-           Align::Centre, Align::End, 90);
+    return widest;
+}
 
-    // Curves, then markers and error bars over them.
+// The frame round the plot rectangle and the axis titles (the y title clear of its widest label).
+void frame_and_axis_titles(Out& c, const PlotSpec& spec, const Area& a, float widest) {
+    const float line = a.line(), title_font = 19 * a.f;
+    c.segment(Role::Frame, {a.left, a.top}, {a.right, a.top}, line, kInk, false);
+    c.segment(Role::Frame, {a.left, a.bottom}, {a.right, a.bottom}, line, kInk, false);
+    c.segment(Role::Frame, {a.left, a.top}, {a.left, a.bottom}, line, kInk, false);
+    c.segment(Role::Frame, {a.right, a.top}, {a.right, a.bottom}, line, kInk, false);
+    c.text(Role::AxisTitle, spec.x.title, {0.5f * (a.left + a.right), a.bottom + (a.inset ? 24 : 32) * a.f},
+           title_font, kInk, Align::Centre, Align::Start);
+    c.text(Role::AxisTitle, spec.y.title, {a.left - widest - 14 * a.f, 0.5f * (a.top + a.bottom)}, title_font, kInk,
+           Align::Centre, Align::End, 90);
+}
+
+// Curves, then (a layer up) markers and error bars over them.
+void series_marks(Out& c, const PlotSpec& spec, const Area& a) {
+    const float f = a.f;
     c.layer();
-    auto point = [&](double x, double y) { return P2{mx(x), my(y)}; };
     for (const auto& s : spec.series)
-        if (s.line) curve(c, s, spec, mx, my, f, left, top, right, bottom);
+        if (s.line) curve(c, s, spec, a);
     c.layer();
     for (const auto& s : spec.series) {
         for (std::size_t k = 0; k < s.x.size() && k < s.y.size(); ++k) {
             if (!usable(s.x[k], spec.x.log) || !usable(s.y[k], spec.y.log)) continue;
-            const P2 p = point(s.x[k], s.y[k]);
-            if (p.x < left - 1 || p.x > right + 1 || p.y < top - 1 || p.y > bottom + 1) continue;
+            const P2 p = a.point(s.x[k], s.y[k]);
+            if (p.x < a.left - 1 || p.x > a.right + 1 || p.y < a.top - 1 || p.y > a.bottom + 1) continue;
             if (k < s.y_error.size() && std::isfinite(s.y_error[k]) && s.y_error[k] > 0) {
                 double lo = s.y[k] - s.y_error[k];
                 if (spec.y.log && lo <= 0) lo = spec.y.lo;
-                P2 a = point(s.x[k], lo), b = point(s.x[k], s.y[k] + s.y_error[k]);
-                if (clip(a, b, left, top, right, bottom)) {
-                    c.segment(Role::ErrorBar, a, b, 1.5f * f, s.colour, false);
-                    c.segment(Role::ErrorBar, {p.x - 5 * f, a.y}, {p.x + 5 * f, a.y}, 1.5f * f, s.colour, false);
-                    c.segment(Role::ErrorBar, {p.x - 5 * f, b.y}, {p.x + 5 * f, b.y}, 1.5f * f, s.colour, false);
+                P2 e0 = a.point(s.x[k], lo), e1 = a.point(s.x[k], s.y[k] + s.y_error[k]);
+                if (clip(e0, e1, a.left, a.top, a.right, a.bottom)) {
+                    c.segment(Role::ErrorBar, e0, e1, 1.5f * f, s.colour, false);
+                    c.segment(Role::ErrorBar, {p.x - 5 * f, e0.y}, {p.x + 5 * f, e0.y}, 1.5f * f, s.colour, false);
+                    c.segment(Role::ErrorBar, {p.x - 5 * f, e1.y}, {p.x + 5 * f, e1.y}, 1.5f * f, s.colour, false);
                 }
             }
             if (s.markers) c.disk(Role::Marker, p, 4.5f * f, s.colour, kInk, 1.0f * f);
         }
     }
+}
 
-    if (spec.inset) {
-        const float iw = right - left, ih = bottom - top;
-        draw_into(c, *spec.inset, left + spec.inset_x0 * iw, top + spec.inset_y0 * ih, left + spec.inset_x1 * iw,
-                  top + spec.inset_y1 * ih, f * 0.8f, true);
-    }
-    // Legend and notes, over the inset. Each swatch is drawn as its curve is: dashed with the
-    // curve's dash, a marker for marker-only series, line and marker for both.
+// Legend and notes in their corner, a layer up. Each swatch is drawn as its curve is: dashed with
+// the curve's dash, a marker for marker-only series, line and marker for both.
+void legend(Out& c, const PlotSpec& spec, const Area& a) {
     std::vector<const Series*> entries;
     for (const auto& s : spec.series)
         if (!s.label.empty()) entries.push_back(&s);
-    if (!entries.empty() || !spec.notes.empty()) {
-        c.layer();
-        const float lf = (inset ? 14 : 16) * f, row = lf * 1.5f, sample = 28 * f;
-        float wmax = 0;
-        for (auto* e : entries) wmax = std::max(wmax, sample + 8 * f + c.text_width(e->label, lf));
-        for (const auto& n : spec.notes) wmax = std::max(wmax, c.text_width(n, lf));
-        const float bw = wmax + 20 * f, bh = row * static_cast<float>(entries.size() + spec.notes.size()) + 12 * f;
-        const bool at_right = spec.legend == Corner::TopRight || spec.legend == Corner::BottomRight;
-        const bool at_top = spec.legend == Corner::TopRight || spec.legend == Corner::TopLeft;
-        const float bx = at_right ? right - bw - 10 * f : left + 10 * f;
-        const float by = at_top ? top + 10 * f : bottom - bh - 10 * f;
-        c.rect(Role::Legend, bx, by, bx + bw, by + bh, Rgba{255, 255, 255, 235});
-        c.layer();
-        float y = by + 6 * f + 0.5f * row;
-        for (auto* e : entries) {
-            const float x = bx + 10 * f;
-            if (e->line)
-                c.line(DrawLine{Role::Swatch, {{x, y}, {x + sample, y}}, e->width * f, e->colour, !e->dashed,
-                                e->dashed ? 10 * f : 0.0f});
-            if (e->markers) c.disk(Role::Swatch, {x + 0.5f * sample, y}, 4.5f * f, e->colour, kInk, 1.0f * f);
-            c.text(Role::LegendText, e->label, {x + sample + 8 * f, y}, lf, kInk, Align::Start, Align::Centre);
-            y += row;
-        }
-        for (const auto& n : spec.notes) {
-            c.text(Role::Note, n, {bx + 10 * f, y}, lf, kInk, Align::Start, Align::Centre);
-            y += row;
-        }
+    if (entries.empty() && spec.notes.empty()) return;
+    const float f = a.f;
+    c.layer();
+    const float lf = (a.inset ? 14 : 16) * f, row = lf * 1.5f, sample = 28 * f;
+    float wmax = 0;
+    for (auto* e : entries) wmax = std::max(wmax, sample + 8 * f + c.text_width(e->label, lf));
+    for (const auto& n : spec.notes) wmax = std::max(wmax, c.text_width(n, lf));
+    const float bw = wmax + 20 * f, bh = row * static_cast<float>(entries.size() + spec.notes.size()) + 12 * f;
+    const bool at_right = spec.legend == Corner::TopRight || spec.legend == Corner::BottomRight;
+    const bool at_top = spec.legend == Corner::TopRight || spec.legend == Corner::TopLeft;
+    const float bx = at_right ? a.right - bw - 10 * f : a.left + 10 * f;
+    const float by = at_top ? a.top + 10 * f : a.bottom - bh - 10 * f;
+    c.rect(Role::Legend, bx, by, bx + bw, by + bh, Rgba{255, 255, 255, 235});
+    c.layer();
+    float y = by + 6 * f + 0.5f * row;
+    for (auto* e : entries) {
+        const float x = bx + 10 * f;
+        if (e->line)
+            c.line(DrawLine{Role::Swatch, {{x, y}, {x + sample, y}}, e->width * f, e->colour, !e->dashed,
+                            e->dashed ? 10 * f : 0.0f});
+        if (e->markers) c.disk(Role::Swatch, {x + 0.5f * sample, y}, 4.5f * f, e->colour, kInk, 1.0f * f);
+        c.text(Role::LegendText, e->label, {x + sample + 8 * f, y}, lf, kInk, Align::Start, Align::Centre);
+        y += row;
     }
+    for (const auto& n : spec.notes) {
+        c.text(Role::Note, n, {bx + 10 * f, y}, lf, kInk, Align::Start, Align::Centre);
+        y += row;
+    }
+}
+
+// One plot into the box (X0, Y0)-(X1, Y1): its ranges, background (an inset's), title, grid and
+// ticks, frame, curves and marks, then its inset, and the legend over all of them.
+void draw_into(Out& c, PlotSpec spec, float X0, float Y0, float X1, float Y1, float f, bool inset) {
+    auto_range(spec.x, spec.series, true);
+    auto_range(spec.y, spec.series, false);
+    const Area a = place_area(spec, X0, Y0, X1, Y1, f, inset);
+    if (inset) {
+        c.layer();
+        c.rect(Role::Background, X0, Y0, X1, Y1, kWhite);
+    }
+    if (!spec.title.empty())
+        c.text(Role::Title, spec.title, {0.5f * (a.left + a.right), Y0 + 12 * f}, 20 * f, kInk, Align::Centre,
+               Align::Start);
+    const float widest = grid_and_ticks(c, spec, a);
+    frame_and_axis_titles(c, spec, a, widest);
+    series_marks(c, spec, a);
+    if (spec.inset) {
+        const float iw = a.right - a.left, ih = a.bottom - a.top;
+        draw_into(c, *spec.inset, a.left + spec.inset_x0 * iw, a.top + spec.inset_y0 * ih,
+                  a.left + spec.inset_x1 * iw, a.top + spec.inset_y1 * ih, f * 0.8f, true);
+    }
+    legend(c, spec, a);
 }
 
 }  // namespace

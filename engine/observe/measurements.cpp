@@ -734,120 +734,162 @@ Ratio streamed_ratio(double i_min, double unit, std::initializer_list<const Fine
 
 }  // namespace
 
+// The base blocks as the streamed results read them: the rows filled so far (the block being
+// filled counts once it holds a collision), a sum or a count of row b, and a sum's column.
+struct Measurements::Blocks {
+    const Measurements& m;
+    std::size_t rows;
+    explicit Blocks(const Measurements& of)
+        : m(of),
+          rows(of.block_ + (of.block_sums_[of.block_ * kDoubles + kN] > 0 || of.block_sums_[of.block_ * kDoubles + kWalls] > 0)) {
+    }
+    double sum(std::size_t b, std::size_t c) const { return m.block_sums_[b * kDoubles + c]; }
+    double count(std::size_t b, std::size_t c) const { return static_cast<double>(m.block_counts_[b * m.count_width_ + c]); }
+    std::vector<double> column(std::size_t c) const {
+        std::vector<double> v(rows);
+        for (std::size_t b = 0; b < rows; ++b) v[b] = sum(b, c);
+        return v;
+    }
+};
+
+// After the warm-up every result comes from the fine histograms and the base blocks, in the
+// steps below; those of disk-disk collisions only when there were any.
 void Measurements::results_streamed(MeasureResults& r) const {
-    const std::size_t rows = block_ + (block_sums_[block_ * kDoubles + kN] > 0 || block_sums_[block_ * kDoubles + kWalls] > 0);
-    const auto sum_at = [&](std::size_t b, std::size_t c) { return block_sums_[b * kDoubles + c]; };
-    const auto count_at = [&](std::size_t b, std::size_t c) { return static_cast<double>(block_counts_[b * count_width_ + c]); };
-    const std::size_t nb = static_cast<std::size_t>(cfg_.bins.count);
+    const Blocks blocks(*this);
     if (n_disk_ > 0) {
-        const double n_all = static_cast<double>(n_disk_);
-        r.disk_collisions = n_disk_;
-        r.mean_impulse = sum_impulse_ / n_all;
-        r.mean_speed = sum_speed_ / n_all;
-        std::vector<double> impulse_sums(2 * rows);
-        for (std::size_t b = 0; b < rows; ++b) {
-            impulse_sums[2 * b] = sum_at(b, kSumI);
-            impulse_sums[2 * b + 1] = sum_at(b, kN);
-        }
-        const auto mean_of = [](std::span<const double> s) { return s[1] > 0 ? s[0] / s[1] : std::nan(""); };
-        r.mean_impulse_error = blocked_jackknife(impulse_sums, 2, mean_of).error;
-        r.mean_impulse_halves = compare_halves(impulse_sums, 2, mean_of);
-        const double I = r.mean_impulse;
-        // Thresholds in units of <I>: zero impulses, the small-impulse fractions, the slope range.
-        const double lo = 1e-3, hi = 3e-2;
-        const std::vector<double> marks{1e-12 * I, 1e-9 * I, 1e-6 * I, 1e-3 * I, 3e-2 * I};
-        double below[5] = {0, 0, 0, 0, 0}, part_n[3] = {0, 0, 0}, sum_log = 0;
-        for (std::size_t p = 0; p < 3; ++p) {
-            const std::vector<double> f = part_[p].below(marks);
-            for (int k = 0; k < 5; ++k) below[k] += f[k];
-            part_n[p] = static_cast<double>(n_part_[p]) - f[0];
-            sum_log += part_[p].sum_log(lo * I, hi * I);
-        }
-        r.zero_impulses = std::llround(below[0]);
-        const double nonzero = n_all - below[0];
-        for (int k = 0; k < 4; ++k) r.fraction_below[k] = below[3 - k] / n_all;
-        {
-            const double n_in = below[4] - below[3];
-            const double mean_ln = n_in > 0 ? sum_log / n_in - std::log(I) : 0;
-            power_law_fit(lo, hi, n_in, mean_ln, r.small_slope, r.small_slope_error);
-        }
-        // P(I): each part rebinned in units of <I>, errors blocked in units of the provisional s.
-        std::vector<double> nonzero_s(rows, 0.0), part_s[3];
-        for (std::size_t p = 0; p < 3; ++p) {
-            part_s[p].resize(rows);
-            for (std::size_t b = 0; b < rows; ++b) {
-                part_s[p][b] = sum_at(b, kNonzero0 + p);
-                nonzero_s[b] += part_s[p][b];
-            }
-        }
-        const double min_samples = 2.0 * HistogramBuilder::kBaseBlocks;
-        std::vector<double> all_count(nb, 0.0);
-        Histogram* parts[3] = {&r.p_rare, &r.p_mixed, &r.p_frequent};
-        for (std::size_t p = 0; p < 3; ++p) {
-            std::vector<double> c = rebin(cfg_.bins, I, {&part_[p]}, 1e-12);
-            for (std::size_t k = 0; k < nb; ++k) all_count[k] += c[k];
-            *parts[p] = make_histogram(cfg_.bins, std::move(c), nonzero, std::llround(part_n[p]));
-            block_errors(*parts[p], rows, [&](std::size_t b, int k) { return count_at(b, p * nb + k); }, part_s[p],
-                         min_samples);
-        }
-        r.p_all = make_histogram(cfg_.bins, std::move(all_count), nonzero, std::llround(nonzero));
-        block_errors(r.p_all, rows,
-                     [&](std::size_t b, int k) { return count_at(b, k) + count_at(b, nb + k) + count_at(b, 2 * nb + k); },
-                     nonzero_s, min_samples);
-        // Ratios: values rebinned, errors (and the halves) from the blocks.
-        constexpr std::size_t kw = RatioBuilder::kWidthSums;
-        auto ratio_blocks = [&](std::initializer_list<std::size_t> ps) {
-            std::vector<double> s(rows * kw, 0.0);
-            for (std::size_t b = 0; b < rows; ++b)
-                for (std::size_t p : ps) {
-                    s[b * kw] += sum_at(b, kNonzero0 + p);
-                    for (std::size_t c = 0; c <= static_cast<std::size_t>(RatioBuilder::kBins); ++c)
-                        s[b * kw + 1 + c] += count_at(b, off_ratio_ + p * (RatioBuilder::kBins + 1) + c);
-                }
-            return RatioBuilder(cfg_.i_min, std::move(s));
-        };
-        const RatioBuilder all_blocks = ratio_blocks({0, 1, 2});
-        r.ratio = streamed_ratio(cfg_.i_min, I, {&part_[0], &part_[1], &part_[2]}, all_blocks);
-        r.ratio_halves = all_blocks.halves();
-        r.ratio_rare = streamed_ratio(cfg_.i_min, I, {&part_[0]}, ratio_blocks({0}));
-        r.ratio_frequent = streamed_ratio(cfg_.i_min, I, {&part_[2]}, ratio_blocks({2}));
-        // Approach speeds in units of the mean speed (bins of raw speed up to 8 <v>).
-        const Bins vb{false, 0, 8 * r.mean_speed, static_cast<int>(kSpeedBins)};
-        const double n_mixed = speed_mixed_.total();
-        std::vector<double> all_m(rows), mixed_m(rows);
-        for (std::size_t b = 0; b < rows; ++b) {
-            all_m[b] = sum_at(b, kN);
-            mixed_m[b] = sum_at(b, kMixed);
-        }
-        r.speed_all = make_histogram(vb, rebin(vb, 1.0, {&speed_all_}), n_all, n_disk_);
-        block_errors(r.speed_all, rows, [&](std::size_t b, int k) { return count_at(b, off_speed_ + k); }, all_m,
+        streamed_means(r, blocks);
+        double part_n[3] = {0, 0, 0};
+        const double nonzero = streamed_small_impulses(r, part_n);
+        streamed_histograms(r, blocks, nonzero, part_n);
+        streamed_ratios(r, blocks);
+        streamed_speeds(r, blocks);
+    }
+    if (r.mean_impulse > 0) streamed_every_collision(r);
+    if (n_wall_ > 0) streamed_wall(r, blocks);
+}
+
+// <I> and <v> of disk-disk collisions, <I>'s blocked error and its halves.
+void Measurements::streamed_means(MeasureResults& r, const Blocks& blocks) const {
+    const double n_all = static_cast<double>(n_disk_);
+    r.disk_collisions = n_disk_;
+    r.mean_impulse = sum_impulse_ / n_all;
+    r.mean_speed = sum_speed_ / n_all;
+    std::vector<double> impulse_sums(2 * blocks.rows);
+    for (std::size_t b = 0; b < blocks.rows; ++b) {
+        impulse_sums[2 * b] = blocks.sum(b, kSumI);
+        impulse_sums[2 * b + 1] = blocks.sum(b, kN);
+    }
+    const auto mean_of = [](std::span<const double> s) { return s[1] > 0 ? s[0] / s[1] : std::nan(""); };
+    r.mean_impulse_error = blocked_jackknife(impulse_sums, 2, mean_of).error;
+    r.mean_impulse_halves = compare_halves(impulse_sums, 2, mean_of);
+}
+
+// Zero impulses, the fractions below 1e-3 ... 1e-12 <I> and the power law between 1e-3 and 3e-2
+// <I>. Fills each part's nonzero count and returns all of them.
+double Measurements::streamed_small_impulses(MeasureResults& r, double part_n[3]) const {
+    const double n_all = static_cast<double>(n_disk_), I = r.mean_impulse;
+    // Thresholds in units of <I>: zero impulses, the small-impulse fractions, the slope range.
+    const double lo = 1e-3, hi = 3e-2;
+    const std::vector<double> marks{1e-12 * I, 1e-9 * I, 1e-6 * I, 1e-3 * I, 3e-2 * I};
+    double below[5] = {0, 0, 0, 0, 0}, sum_log = 0;
+    for (std::size_t p = 0; p < 3; ++p) {
+        const std::vector<double> f = part_[p].below(marks);
+        for (int k = 0; k < 5; ++k) below[k] += f[k];
+        part_n[p] = static_cast<double>(n_part_[p]) - f[0];
+        sum_log += part_[p].sum_log(lo * I, hi * I);
+    }
+    r.zero_impulses = std::llround(below[0]);
+    for (int k = 0; k < 4; ++k) r.fraction_below[k] = below[3 - k] / n_all;
+    const double n_in = below[4] - below[3];
+    const double mean_ln = n_in > 0 ? sum_log / n_in - std::log(I) : 0;
+    power_law_fit(lo, hi, n_in, mean_ln, r.small_slope, r.small_slope_error);
+    return n_all - below[0];
+}
+
+// P(I): each part rebinned in units of <I>, errors blocked in units of the provisional scale.
+void Measurements::streamed_histograms(MeasureResults& r, const Blocks& blocks, double nonzero,
+                                       const double part_n[3]) const {
+    const std::size_t rows = blocks.rows, nb = static_cast<std::size_t>(cfg_.bins.count);
+    std::vector<double> nonzero_s(rows, 0.0), part_s[3];
+    for (std::size_t p = 0; p < 3; ++p) {
+        part_s[p] = blocks.column(kNonzero0 + p);
+        for (std::size_t b = 0; b < rows; ++b) nonzero_s[b] += part_s[p][b];
+    }
+    const double min_samples = 2.0 * HistogramBuilder::kBaseBlocks;
+    std::vector<double> all_count(nb, 0.0);
+    Histogram* parts[3] = {&r.p_rare, &r.p_mixed, &r.p_frequent};
+    for (std::size_t p = 0; p < 3; ++p) {
+        std::vector<double> c = rebin(cfg_.bins, r.mean_impulse, {&part_[p]}, 1e-12);
+        for (std::size_t k = 0; k < nb; ++k) all_count[k] += c[k];
+        *parts[p] = make_histogram(cfg_.bins, std::move(c), nonzero, std::llround(part_n[p]));
+        block_errors(*parts[p], rows, [&](std::size_t b, int k) { return blocks.count(b, p * nb + k); }, part_s[p],
                      min_samples);
-        r.speed_rare_on_frequent =
-            make_histogram(vb, rebin(vb, 1.0, {&speed_mixed_}), n_mixed, static_cast<std::int64_t>(n_mixed));
-        block_errors(r.speed_rare_on_frequent, rows, [&](std::size_t b, int k) { return count_at(b, off_mixed_ + k); },
-                     mixed_m, min_samples);
-        choose_speed_fit(r, static_cast<double>(n_mixed));
     }
-    if (r.mean_impulse > 0) {
-        // Every collision's impulse in units of the disk-disk <I>: counting errors only.
-        const double n = static_cast<double>(n_disk_ + n_wall_);
-        Histogram& h = r.p_every;
-        h = make_histogram(cfg_.bins, rebin(cfg_.bins, r.mean_impulse, {&part_[0], &part_[1], &part_[2], &wall_}), n,
-                           n_disk_ + n_wall_);
-        for (std::size_t k = 0; k < nb; ++k) {
-            const double w = cfg_.bins.edge(static_cast<int>(k) + 1) - cfg_.bins.edge(static_cast<int>(k));
-            h.error[k] = std::sqrt(h.count[k]) / (n * w);
-        }
+    r.p_all = make_histogram(cfg_.bins, std::move(all_count), nonzero, std::llround(nonzero));
+    block_errors(
+        r.p_all, rows,
+        [&](std::size_t b, int k) { return blocks.count(b, k) + blocks.count(b, nb + k) + blocks.count(b, 2 * nb + k); },
+        nonzero_s, min_samples);
+}
+
+// The ratios of all, rare and frequent collisions: values rebinned, errors (and the halves) from
+// the blocks.
+void Measurements::streamed_ratios(MeasureResults& r, const Blocks& blocks) const {
+    constexpr std::size_t kw = RatioBuilder::kWidthSums;
+    auto ratio_blocks = [&](std::initializer_list<std::size_t> ps) {
+        std::vector<double> s(blocks.rows * kw, 0.0);
+        for (std::size_t b = 0; b < blocks.rows; ++b)
+            for (std::size_t p : ps) {
+                s[b * kw] += blocks.sum(b, kNonzero0 + p);
+                for (std::size_t c = 0; c <= static_cast<std::size_t>(RatioBuilder::kBins); ++c)
+                    s[b * kw + 1 + c] += blocks.count(b, off_ratio_ + p * (RatioBuilder::kBins + 1) + c);
+            }
+        return RatioBuilder(cfg_.i_min, std::move(s));
+    };
+    const double I = r.mean_impulse;
+    const RatioBuilder all_blocks = ratio_blocks({0, 1, 2});
+    r.ratio = streamed_ratio(cfg_.i_min, I, {&part_[0], &part_[1], &part_[2]}, all_blocks);
+    r.ratio_halves = all_blocks.halves();
+    r.ratio_rare = streamed_ratio(cfg_.i_min, I, {&part_[0]}, ratio_blocks({0}));
+    r.ratio_frequent = streamed_ratio(cfg_.i_min, I, {&part_[2]}, ratio_blocks({2}));
+}
+
+// Approach speeds in units of the mean speed (bins of raw speed up to 8 <v>), all and rare on
+// frequent, and which of them the P(v) fit is to use.
+void Measurements::streamed_speeds(MeasureResults& r, const Blocks& blocks) const {
+    const double min_samples = 2.0 * HistogramBuilder::kBaseBlocks;
+    const Bins vb{false, 0, 8 * r.mean_speed, static_cast<int>(kSpeedBins)};
+    const double n_mixed = speed_mixed_.total();
+    r.speed_all = make_histogram(vb, rebin(vb, 1.0, {&speed_all_}), static_cast<double>(n_disk_), n_disk_);
+    block_errors(r.speed_all, blocks.rows, [&](std::size_t b, int k) { return blocks.count(b, off_speed_ + k); },
+                 blocks.column(kN), min_samples);
+    r.speed_rare_on_frequent =
+        make_histogram(vb, rebin(vb, 1.0, {&speed_mixed_}), n_mixed, static_cast<std::int64_t>(n_mixed));
+    block_errors(r.speed_rare_on_frequent, blocks.rows,
+                 [&](std::size_t b, int k) { return blocks.count(b, off_mixed_ + k); }, blocks.column(kMixed),
+                 min_samples);
+    choose_speed_fit(r, static_cast<double>(n_mixed));
+}
+
+// Every collision's impulse in units of the disk-disk <I>: counting errors only.
+void Measurements::streamed_every_collision(MeasureResults& r) const {
+    const double n = static_cast<double>(n_disk_ + n_wall_);
+    Histogram& h = r.p_every;
+    h = make_histogram(cfg_.bins, rebin(cfg_.bins, r.mean_impulse, {&part_[0], &part_[1], &part_[2], &wall_}), n,
+                       n_disk_ + n_wall_);
+    for (std::size_t k = 0; k < static_cast<std::size_t>(cfg_.bins.count); ++k) {
+        const double w = cfg_.bins.edge(static_cast<int>(k) + 1) - cfg_.bins.edge(static_cast<int>(k));
+        h.error[k] = std::sqrt(h.count[k]) / (n * w);
     }
-    if (n_wall_ > 0) {
-        r.mean_wall_impulse = sum_wall_ / static_cast<double>(n_wall_);
-        r.p_wall = make_histogram(cfg_.bins, rebin(cfg_.bins, r.mean_wall_impulse, {&wall_}),
-                                  static_cast<double>(n_wall_), n_wall_);
-        std::vector<double> m(rows);
-        for (std::size_t b = 0; b < rows; ++b) m[b] = sum_at(b, kWalls);
-        block_errors(r.p_wall, rows, [&](std::size_t b, int k) { return count_at(b, off_wall_ + k); }, m,
-                     2.0 * HistogramBuilder::kBaseBlocks);
-    }
+}
+
+// The walls' (and sieve reflections') P(I) in units of their own mean, errors blocked.
+void Measurements::streamed_wall(MeasureResults& r, const Blocks& blocks) const {
+    r.mean_wall_impulse = sum_wall_ / static_cast<double>(n_wall_);
+    r.p_wall = make_histogram(cfg_.bins, rebin(cfg_.bins, r.mean_wall_impulse, {&wall_}),
+                              static_cast<double>(n_wall_), n_wall_);
+    block_errors(r.p_wall, blocks.rows, [&](std::size_t b, int k) { return blocks.count(b, off_wall_ + k); },
+                 blocks.column(kWalls), 2.0 * HistogramBuilder::kBaseBlocks);
 }
 
 }  // namespace impulse

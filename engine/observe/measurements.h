@@ -114,6 +114,17 @@ private:
     void stream_disk(double impulse, double speed, Attribution a);
     void stream_wall(double impulse);
     void results_streamed(MeasureResults& r) const;
+    // The parts of results_streamed, over the base blocks (Blocks): <I> and <v>, the
+    // small-impulse statistics, the disk-disk histograms, the ratios, the speeds, every
+    // collision's P(I), the walls' P(I).
+    struct Blocks;
+    void streamed_means(MeasureResults& r, const Blocks& blocks) const;
+    double streamed_small_impulses(MeasureResults& r, double part_n[3]) const;
+    void streamed_histograms(MeasureResults& r, const Blocks& blocks, double nonzero, const double part_n[3]) const;
+    void streamed_ratios(MeasureResults& r, const Blocks& blocks) const;
+    void streamed_speeds(MeasureResults& r, const Blocks& blocks) const;
+    void streamed_every_collision(MeasureResults& r) const;
+    void streamed_wall(MeasureResults& r, const Blocks& blocks) const;
     void results_exact(MeasureResults& r) const;
     // The parts of results_exact: <I> and the speeds (pass 1), the small-impulse statistics,
     // the disk-disk histograms and ratios (pass 2), every collision's P(I), the walls' P(I).
