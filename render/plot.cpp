@@ -317,7 +317,7 @@ void legend(Out& c, const PlotSpec& spec, const Area& a) {
 }
 
 // One plot into the box (X0, Y0)-(X1, Y1): its ranges, background (an inset's), title, grid and
-// ticks, frame, curves and marks, then its inset, and the legend over all of them.
+// ticks, frame, curves and marks, then its insets, and the legend over all of them.
 void draw_into(Out& c, PlotSpec spec, float X0, float Y0, float X1, float Y1, float f, bool inset) {
     auto_range(spec.x, spec.series, true);
     auto_range(spec.y, spec.series, false);
@@ -332,11 +332,11 @@ void draw_into(Out& c, PlotSpec spec, float X0, float Y0, float X1, float Y1, fl
     const float widest = grid_and_ticks(c, spec, a);
     frame_and_axis_titles(c, spec, a, widest);
     series_marks(c, spec, a);
-    if (spec.inset) {
-        const float iw = a.right - a.left, ih = a.bottom - a.top;
-        draw_into(c, *spec.inset, a.left + spec.inset_x0 * iw, a.top + spec.inset_y0 * ih,
-                  a.left + spec.inset_x1 * iw, a.top + spec.inset_y1 * ih, f * 0.8f, true);
-    }
+    const float iw = a.right - a.left, ih = a.bottom - a.top;
+    for (const Inset& i : spec.insets)
+        if (i.spec)
+            draw_into(c, *i.spec, a.left + i.x0 * iw, a.top + i.y0 * ih, a.left + i.x1 * iw, a.top + i.y1 * ih,
+                      f * 0.8f, true);
     legend(c, spec, a);
 }
 
@@ -397,6 +397,11 @@ std::vector<TextRun> text_runs(const std::string& s) {
     };
     for (std::size_t i = 0; i < s.size();) {
         const char ch = s[i];
+        if (ch == '\\' && i + 1 < s.size() && (s[i + 1] == '_' || s[i + 1] == '^')) {
+            plain += s[i + 1];
+            i += 2;
+            continue;
+        }
         if ((ch == '_' || ch == '^') && i + 1 < s.size()) {
             const int shift = ch == '_' ? -1 : 1;
             std::string script;
@@ -427,6 +432,15 @@ std::vector<TextRun> text_runs(const std::string& s) {
     push(std::move(plain), 0);
     if (runs.empty()) runs.push_back({"", 0});
     return runs;
+}
+
+std::string literal_label(const std::string& text) {
+    std::string out;
+    for (char ch : text) {
+        if (ch == '_' || ch == '^') out += '\\';
+        out += ch;
+    }
+    return out;
 }
 
 // Scripts at 70 % of the text size, a subscript's baseline 0.2 em down, a superscript's 0.36 em

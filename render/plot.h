@@ -1,5 +1,5 @@
 // Plots drawn by the renderer itself: linear or logarithmic axes with ticks, tick labels, axis
-// titles, a legend, curves, markers and error bars, and an optional inset. Used for impulse.png
+// titles, a legend, curves, markers and error bars, and insets. Used for impulse.png
 // (semi-log P(I)), clusters.png (S P(S)), the sweep's ratio plot and the paper's figures.
 //
 // One layout pass (layout_plot) turns a PlotSpec into a PlotDrawing: a list of primitives in
@@ -10,6 +10,7 @@
 // Text in labels is lightly marked up: "_x" sets x as a subscript up to a space or one of
 // ( ) , / _ ^ (or "_{x y}" up to the closing brace), "^x" / "^{x}" likewise as a superscript, so
 // "P(I_peak)" prints I with a subscript "peak" and a log axis labels its decades "10^{−3}".
+// "\_" and "\^" print the mark itself (literal_label escapes a text so, e.g. a scene key).
 #pragma once
 #include <limits>
 #include <memory>
@@ -42,6 +43,14 @@ struct Axis {
 
 enum class Corner : std::uint8_t { TopRight, TopLeft, BottomRight, BottomLeft };
 
+struct PlotSpec;
+// A plot drawn inside another's plot area, over its curves and under its legend, in the box
+// x0..x1, y0..y1 given in fractions of that area (x from the left, y from the top).
+struct Inset {
+    std::shared_ptr<PlotSpec> spec;
+    float x0 = 0.55f, y0 = 0.08f, x1 = 0.95f, y1 = 0.5f;
+};
+
 struct PlotSpec {
     std::string title;
     Axis x, y;
@@ -49,8 +58,7 @@ struct PlotSpec {
     std::vector<std::string> notes;  // lines of text under the legend (e.g. fitted values)
     Corner legend = Corner::TopRight;
     int width = 1000, height = 700;
-    std::shared_ptr<PlotSpec> inset;   // drawn inside the plot area
-    float inset_x0 = 0.55f, inset_y0 = 0.08f, inset_x1 = 0.95f, inset_y1 = 0.5f;  // fractions of the plot area
+    std::vector<Inset> insets;  // drawn in order, each over the one before
 };
 
 // What a primitive is part of: SVG elements carry it as their class, and tests count by it.
@@ -124,6 +132,8 @@ void render_plot(Canvas& canvas, const PlotSpec& spec, Image& out);
 
 // Label markup to runs (see the top of this file). Plain text is one run.
 std::vector<TextRun> text_runs(const std::string& label);
+// `text` as a label that prints as it is: each '_' and '^' escaped.
+std::string literal_label(const std::string& text);
 // Size and baseline offset (pixels, down positive) of a run at text size `size`.
 float run_size(const TextRun& r, float size);
 float run_rise(const TextRun& r, float size);

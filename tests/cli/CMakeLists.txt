@@ -28,3 +28,11 @@ target_link_libraries(continue_tests PRIVATE test_main)
 target_compile_definitions(continue_tests PRIVATE IMPULSE_BIN="$<TARGET_FILE:impulse>")
 add_dependencies(continue_tests impulse)
 catch_discover_tests(continue_tests TEST_PREFIX "cli: " EXTRA_ARGS --warn NoTests PROPERTIES LABELS cli ENVIRONMENT "${IMPULSE_TEST_ENV}")
+
+# The plots through the binary, read back from their SVG: a sweep over two keys (one fit per
+# value of the second), and the small-I region's log view in impulse.svg and the paper's fig1.
+add_executable(plots_tests test_plots.cpp)
+target_link_libraries(plots_tests PRIVATE test_main)
+target_compile_definitions(plots_tests PRIVATE IMPULSE_BIN="$<TARGET_FILE:impulse>")
+add_dependencies(plots_tests impulse)
+catch_discover_tests(plots_tests TEST_PREFIX "cli: " EXTRA_ARGS --warn NoTests PROPERTIES LABELS cli ENVIRONMENT "${IMPULSE_TEST_ENV}")

@@ -88,6 +88,9 @@ TEST_CASE("label markup: subscripts end at a space, ')' or a closing brace, lone
     CHECK(same(text_runs("10^{−3}"), R{{"10", 0}, {"−3", 1}}));
     CHECK(same(text_runs("a_ b_"), R{{"a_ b_", 0}}));  // nothing to lower: printed as written
     CHECK(same(text_runs("plain"), R{{"plain", 0}}));
+    // Escaped marks print as themselves: a scene key in a legend.
+    CHECK(same(text_runs(literal_label("hopper.sieve_reflect=0.4")), R{{"hopper.sieve_reflect=0.4", 0}}));
+    CHECK(same(text_runs(literal_label("a^b") + "_c"), R{{"a^b", 0}, {"c", -1}}));
 }
 
 TEST_CASE("log axes label every decade 10^k, linear axes plain numbers") {
@@ -196,12 +199,56 @@ TEST_CASE("legend swatches are drawn as their curves: dashes with gaps, markers,
     CHECK(dash_gap >= 5);
 }
 
+TEST_CASE("a ratio plot of groups: each group's points and fit in its colour, the fit through collinear points; one group is ratio_plot") {
+    // Two groups on straight lines, ratio = 2 + 10 v_f and 5 + 8 v_f, so each weighted fit passes
+    // through its own points whatever their errors.
+    std::vector<cli::RatioGroup> groups(2);
+    groups[0].label = "a=1";
+    groups[1].label = "a=2";
+    for (double v : {0.5, 1.0, 1.5, 2.0}) groups[0].points.push_back({v, 0.02, 2 + 10 * v, 0.5 + v});
+    for (double v : {0.7, 1.3, 2.2}) groups[1].points.push_back({v, 0.02, 5 + 8 * v, 1.0});
+    const PlotDrawing d = layout_plot(canvas(), cli::ratio_groups_plot(groups, "groups"));
+    const auto fits = items<DrawLine>(d, Role::Curve);
+    REQUIRE(fits.size() == 2);
+    const auto markers = items<DrawDisk>(d, Role::Marker);
+    CHECK(markers.size() == 7);
+    auto same_colour = [](Rgba a, Rgba b) { return a.r == b.r && a.g == b.g && a.b == b.b && a.a == b.a; };
+    CHECK(!same_colour(fits[0]->colour, fits[1]->colour));
+    for (std::size_t g = 0; g < 2; ++g) {
+        INFO("group " << g);
+        const DrawLine& f = *fits[g];
+        CHECK(f.dash > 0);
+        int own = 0;
+        for (const DrawDisk* m : markers) {
+            if (!same_colour(m->fill, f.colour)) continue;
+            ++own;
+            const P2 a = f.points.front(), b = f.points.back();
+            const float off = std::fabs((b.y - a.y) * (m->centre.x - a.x) - (b.x - a.x) * (m->centre.y - a.y)) /
+                              std::hypot(b.x - a.x, b.y - a.y);
+            CHECK(off < 0.05f);
+        }
+        CHECK(own == static_cast<int>(groups[g].points.size()));
+    }
+    std::vector<std::string> legend;
+    for (const DrawText* t : items<DrawText>(d, Role::LegendText)) legend.push_back(t->source);
+    REQUIRE(legend.size() == 4);  // each group's points, then its fit
+    CHECK(legend[0] == "a=1");
+    CHECK(legend[1].find("weighted linear fit") == 0);
+    CHECK(legend[2] == "a=2");
+    // One group (a sweep over one key) keeps the single plot's look: blue "simulation" points
+    // and a red fit (the golden plot_ratio holds its pixels).
+    const PlotDrawing one = layout_plot(canvas(), cli::ratio_groups_plot({{"a=1", kRatio}}, "one"));
+    CHECK(items<DrawText>(one, Role::LegendText).front()->source == "simulation");
+    CHECK(same_colour(items<DrawDisk>(one, Role::Marker).front()->fill, series_colour(0)));
+    CHECK(same_colour(items<DrawLine>(one, Role::Curve).front()->colour, series_colour(1)));
+}
+
 TEST_CASE("the SVG is well-formed and holds what the layout drew (Python's XML parser)") {
     auto inset_figure = [] {
         PlotSpec f = cli::impulse_family_plot({{"v_f = 1.2", {0.5, 1, 2, 3}, {0.5, 0.3, 0.05, 0.01}},
                                                {"v_f = 2.4", {0.5, 1, 2, 3}, {0.4, 0.35, 0.08, 0.02}}},
                                               "family & inset <with> \"quotes\"");
-        f.inset = std::make_shared<PlotSpec>(cli::ratio_plot(kRatio, ""));
+        f.insets.push_back({std::make_shared<PlotSpec>(cli::ratio_plot(kRatio, ""))});
         return f;
     };
     auto loglog_figure = [] {  // like the small-impulse study's figure (a): both axes logarithmic

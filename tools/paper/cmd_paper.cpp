@@ -2,7 +2,8 @@
 // (impulse paper --study NAME ...: cmd_paper_study.cpp.)
 // Every figure of the paper from one command: a flow-velocity sweep over hopper openings
 // (2e6 events each, 1.5e5 discarded, as in the paper; --quick: 2e5 and 3e4, fewer points, for
-// CI), then Fig. 1 (P(I) for every flow velocity, ratio against v_f with its extrapolation),
+// CI), then Fig. 1 (P(I) for every flow velocity; insets: the ratio against v_f with its
+// extrapolation, and the small-I region on a logarithmic I axis),
 // Fig. 2a/b (snapshots with frequent disks coloured at the two velocities nearest the paper's
 // 2.03 and 0.96, and their movies), Fig. 2c/d (P(I) of all, frequent and rare collisions there),
 // Fig. 3a (S P(S) for three flow rates with the fitted S_max), Fig. 3b (the model's P(I) for
@@ -271,12 +272,8 @@ void gather(Paper& d, const PaperPlan& plan, bool quick, const fs::path& out, co
 // An inset in the top left corner, where P(I) < 0.01 holds no data at small I; the legend top
 // right.
 void place_inset(render::PlotSpec& f, std::shared_ptr<render::PlotSpec> inset) {
-    f.inset = std::move(inset);
+    f.insets.push_back({std::move(inset), 0.03f, 0.5f, 0.52f, 0.97f});
     f.legend = render::Corner::TopRight;
-    f.inset_x0 = 0.03f;
-    f.inset_y0 = 0.5f;
-    f.inset_x1 = 0.52f;
-    f.inset_y1 = 0.97f;
 }
 
 render::PlotSpec fig1(const Paper& d) {
@@ -288,6 +285,9 @@ render::PlotSpec fig1(const Paper& d) {
     inset->x.title = "v_f";
     inset->y.title = "ratio";
     place_inset(f, inset);
+    // The small-I region, where the ratio's P(I_min) is read, on a logarithmic I axis: top
+    // middle, above the curves (past 2.2 <I> they are below 0.15) and left of the legend.
+    if (auto view = small_impulse_view(f.series, d.i_min)) f.insets.push_back({view, 0.37f, 0.015f, 0.80f, 0.38f});
     return f;
 }
 

@@ -55,17 +55,27 @@ PlotSpec impulse_plot(const MeasureResults& m, double i_min, const std::string& 
     p.series.push_back(histogram_series(m.p_rare, "rare", 7));
     p.series[2].dashed = true;
     if (!m.p_mixed.centre.empty()) p.series.push_back(histogram_series(m.p_mixed, "mixed", 2));
+    // Bottom left, below where a run's frequent and mixed curves fall (they reach 1e-3 only past
+    // 2.4 <I>), clear of the legend.
+    if (auto view = small_impulse_view(p.series, i_min)) p.insets.push_back({view, 0.05f, 0.62f, 0.40f, 0.97f});
+    p.notes.push_back(sprint("⟨I⟩ = %.4g", m.mean_impulse));
+    p.notes.push_back(sprint("P(I_peak)/P(I_min) = %.3g ± %.2g", m.ratio.value, m.ratio.error));
+    p.notes.push_back(sprint("I_min = %.4g ⟨I⟩", i_min));
+    return p;
+}
+
+std::shared_ptr<PlotSpec> small_impulse_view(const std::vector<Series>& series, double i_min) {
     // The small-I region the ratio reads (I_min is a few thousandths of <I>) lies inside the
-    // first pixel of the linear axis: an inset shows it on a logarithmic I axis, from I_min / 3
-    // to <I>, with I_min marked.
-    auto inset = std::make_shared<PlotSpec>();
-    inset->x.title = "I / ⟨I⟩ (log)";
-    inset->x.log = true;
-    inset->x.lo = i_min / 3;
-    inset->x.hi = 1;
-    inset->y.log = true;
+    // first pixel of a linear I axis: this view shows it on a logarithmic one, from I_min / 3 to
+    // <I>, with I_min marked.
+    auto view = std::make_shared<PlotSpec>();
+    view->x.title = "I / ⟨I⟩ (log)";
+    view->x.log = true;
+    view->x.lo = i_min / 3;
+    view->x.hi = 1;
+    view->y.log = true;
     double y_lo = HUGE_VAL, y_hi = 0;
-    for (Series s : p.series) {
+    for (const Series& s : series) {
         Series small;
         small.colour = s.colour;
         small.dashed = s.dashed;
@@ -77,28 +87,17 @@ PlotSpec impulse_plot(const MeasureResults& m, double i_min, const std::string& 
                 y_lo = std::min(y_lo, s.y[k]);
                 y_hi = std::max(y_hi, s.y[k]);
             }
-        if (!small.x.empty()) inset->series.push_back(small);
+        if (!small.x.empty()) view->series.push_back(small);
     }
-    if (!inset->series.empty() && i_min > 0) {
-        Series mark;  // I_min as a thin dashed vertical line over the curves' range
-        mark.x = {i_min, i_min};
-        mark.y = {y_lo, y_hi};
-        mark.colour = render::Rgba{120, 120, 120, 255};
-        mark.dashed = true;
-        mark.width = 1.5f;
-        inset->series.push_back(mark);
-        p.inset = inset;
-        // Bottom left, below where a run's frequent and mixed curves fall (they reach 1e-3 only
-        // past 2.4 <I>), clear of the legend.
-        p.inset_x0 = 0.05f;
-        p.inset_y0 = 0.62f;
-        p.inset_x1 = 0.40f;
-        p.inset_y1 = 0.97f;
-    }
-    p.notes.push_back(sprint("⟨I⟩ = %.4g", m.mean_impulse));
-    p.notes.push_back(sprint("P(I_peak)/P(I_min) = %.3g ± %.2g", m.ratio.value, m.ratio.error));
-    p.notes.push_back(sprint("I_min = %.4g ⟨I⟩", i_min));
-    return p;
+    if (view->series.empty() || !(i_min > 0)) return nullptr;
+    Series mark;  // I_min as a thin dashed vertical line over the curves' range
+    mark.x = {i_min, i_min};
+    mark.y = {y_lo, y_hi};
+    mark.colour = render::Rgba{120, 120, 120, 255};
+    mark.dashed = true;
+    mark.width = 1.5f;
+    view->series.push_back(mark);
+    return view;
 }
 
 PlotSpec cluster_plot(const MeasureResults& m, const std::string& title) {
@@ -217,26 +216,34 @@ RatioFit fit_ratio(const std::vector<RatioPoint>& pts) {
 }
 
 PlotSpec ratio_plot(const std::vector<RatioPoint>& pts, const std::string& title) {
+    return ratio_groups_plot({{"", pts}}, title);
+}
+
+PlotSpec ratio_groups_plot(const std::vector<RatioGroup>& groups, const std::string& title) {
     PlotSpec p;
     p.title = title;
     p.x.title = "flow velocity v_f / √(gd)";
     p.y.title = "P(I_peak) / P(I_min)";
     p.legend = Corner::TopLeft;
-    Series s;
-    s.label = "simulation";
-    s.line = false;
-    s.markers = true;
-    for (const auto& q : pts) {
-        s.x.push_back(q.v_f);
-        s.y.push_back(q.ratio);
-        s.y_error.push_back(q.ratio_error);
-    }
-    p.series.push_back(s);
-    const RatioFit f = fit_ratio(pts);
-    if (f.ok) {
+    const bool one = groups.size() == 1;
+    for (std::size_t g = 0; g < groups.size(); ++g) {
+        // One group: blue points, a red fit. Several: each group's points and fit in its colour.
+        Series s;
+        s.label = one ? "simulation" : groups[g].label;
+        s.line = false;
+        s.markers = true;
+        s.colour = render::series_colour(static_cast<int>(g));
+        for (const auto& q : groups[g].points) {
+            s.x.push_back(q.v_f);
+            s.y.push_back(q.ratio);
+            s.y_error.push_back(q.ratio_error);
+        }
+        p.series.push_back(s);
+        const RatioFit f = fit_ratio(groups[g].points);
+        if (!f.ok) continue;
         Series line;
         line.dashed = true;
-        line.colour = render::series_colour(1);
+        line.colour = one ? render::series_colour(1) : s.colour;
         double lo = *std::min_element(s.x.begin(), s.x.end()), hi = *std::max_element(s.x.begin(), s.x.end());
         if (std::isfinite(f.v_at_one) && f.v_at_one < lo && f.v_at_one > 0) lo = f.v_at_one;
         line.x = {std::max(0.0, lo), hi};

@@ -4,6 +4,7 @@
 #pragma once
 #include <cstdint>
 #include <filesystem>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -15,6 +16,10 @@ namespace impulse::cli {
 // P(I) against I/<I>, semi-log: all, frequent and rare collisions (parts normalised by the count
 // of all, so all = frequent + rare + mixed), with I_min marked.
 render::PlotSpec impulse_plot(const MeasureResults& m, double i_min, const std::string& title);
+// The small-I region on a logarithmic I axis, from I_min / 3 to <I>, with I_min as a dashed
+// line: the part at I <= <I> of each series (colour, dash and width kept, no labels), for an inset
+// of a P(I) figure. Null when no series has a point there or i_min is not positive.
+std::shared_ptr<render::PlotSpec> small_impulse_view(const std::vector<render::Series>& series, double i_min);
 // S P(S) against S, semi-log, with exp(-S/S_max) through the data (P(S) ~ exp(-S/S_max)/S).
 render::PlotSpec cluster_plot(const MeasureResults& m, const std::string& title);
 
@@ -32,6 +37,14 @@ struct RatioFit {
 };
 RatioFit fit_ratio(const std::vector<RatioPoint>& points);
 render::PlotSpec ratio_plot(const std::vector<RatioPoint>& points, const std::string& title);
+// The same for groups of points (a sweep over several keys: one group per value of the keys after
+// the first), each group's points and fit in its own colour, its label (plot markup) in the
+// legend. One group is ratio_plot.
+struct RatioGroup {
+    std::string label;
+    std::vector<RatioPoint> points;
+};
+render::PlotSpec ratio_groups_plot(const std::vector<RatioGroup>& groups, const std::string& title);
 
 // Several P(I) curves (e.g. one per flow velocity) on one semi-log plot.
 struct ImpulseCurve {

@@ -1,5 +1,6 @@
 #include "run/sweep.h"
 
+#include <algorithm>
 #include <fstream>
 #include <iostream>
 #include <sstream>
@@ -127,6 +128,28 @@ void write_seed_replicas(const fs::path& dir, const std::vector<Vary>& vary, con
     write_file_atomic(dir / "sweep_seeds.csv", csv);
 }
 
+// The points of the sweep's plot, the ratio against flow velocity, where a point measured both:
+// one group per value of the varied keys after the first ("key=value, key=value", in the order
+// the points first have it), so that the first key runs along each group's line; a sweep over
+// one key is one group. `rows` are sweep.csv's rows as text, in its order.
+std::vector<RatioGroup> ratio_groups(const fs::path& dir, const std::vector<Vary>& vary,
+                                     const std::vector<std::vector<std::string>>& rows) {
+    std::vector<RatioGroup> groups;
+    const Columns c = read_csv(dir / "sweep.csv");
+    if (!c.count("flow_velocity") || !c.count("ratio_peak_min")) return groups;
+    for (std::size_t k = 0; k < c.at("flow_velocity").size() && k < rows.size(); ++k) {
+        if (!std::isfinite(c.at("flow_velocity")[k]) || !std::isfinite(c.at("ratio_peak_min")[k])) continue;
+        std::string label;
+        for (std::size_t v = 1; v < vary.size(); ++v)
+            label += (v > 1 ? ", " : "") + render::literal_label(vary[v].key + "=" + rows[k][v]);
+        auto g = std::find_if(groups.begin(), groups.end(), [&](const RatioGroup& x) { return x.label == label; });
+        if (g == groups.end()) g = groups.insert(groups.end(), {label, {}});
+        g->points.push_back({c.at("flow_velocity")[k], c.at("flow_velocity_error")[k], c.at("ratio_peak_min")[k],
+                             c.at("ratio_error")[k]});
+    }
+    return groups;
+}
+
 }  // namespace
 
 // sweep.csv from the plan and whatever points have finished (and sweep_seeds.csv when the seed is
@@ -172,17 +195,10 @@ int merge(const fs::path& dir, bool quiet) {
     }
     write_file_atomic(dir / "sweep.csv", csv);
     write_seed_replicas(dir, vary, rows);
-    // The sweep's plot: the ratio against flow velocity, when the points measured both.
-    std::vector<RatioPoint> pts;
-    const Columns c = read_csv(dir / "sweep.csv");
-    if (c.count("flow_velocity") && c.count("ratio_peak_min"))
-        for (std::size_t k = 0; k < c.at("flow_velocity").size(); ++k)
-            if (std::isfinite(c.at("flow_velocity")[k]) && std::isfinite(c.at("ratio_peak_min")[k]))
-                pts.push_back({c.at("flow_velocity")[k], c.at("flow_velocity_error")[k], c.at("ratio_peak_min")[k],
-                               c.at("ratio_error")[k]});
-    if (!pts.empty()) {
+    const std::vector<RatioGroup> groups = ratio_groups(dir, vary, rows);
+    if (!groups.empty()) {
         try {
-            write_plots({{ratio_plot(pts, "P(I_peak)/P(I_min) against flow velocity"), dir / "ratio.png"}});
+            write_plots({{ratio_groups_plot(groups, "P(I_peak)/P(I_min) against flow velocity"), dir / "ratio.png"}});
         } catch (const std::exception& e) {
             std::cerr << "impulse: ratio.png not written: " << e.what() << "\n";
         }
