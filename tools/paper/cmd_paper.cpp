@@ -286,8 +286,10 @@ render::PlotSpec fig1(const Paper& d) {
     inset->y.title = "ratio";
     place_inset(f, inset);
     // The small-I region, where the ratio's P(I_min) is read, on a logarithmic I axis: top
-    // middle, above the curves (past 2.2 <I> they are below 0.15) and left of the legend.
-    if (auto view = small_impulse_view(f.series, d.i_min)) f.insets.push_back({view, 0.37f, 0.015f, 0.80f, 0.38f});
+    // middle, left of the legend and above the curves (past 2.4 <I> they are below 0.1, which
+    // lies at least a third of the way down whether the axis reaches 1e-4 or, in a full run's
+    // tail, 1e-5).
+    if (auto view = small_impulse_view(f.series, d.i_min)) f.insets.push_back({view, 0.40f, 0.015f, 0.80f, 0.33f});
     return f;
 }
 
