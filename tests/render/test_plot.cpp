@@ -199,7 +199,7 @@ TEST_CASE("legend swatches are drawn as their curves: dashes with gaps, markers,
     CHECK(dash_gap >= 5);
 }
 
-TEST_CASE("a ratio plot of groups: each group's points and fit in its colour, the fit through collinear points; one group is ratio_plot") {
+TEST_CASE("a ratio plot of groups: each group's points and fit in its colour, the fit through collinear points, one group as ratio_plot") {
     // Two groups on straight lines, ratio = 2 + 10 v_f and 5 + 8 v_f, so each weighted fit passes
     // through its own points whatever their errors.
     std::vector<cli::RatioGroup> groups(2);
