@@ -398,20 +398,108 @@ TEST_CASE("README lists every scene key", "[cli]") {
     CHECK(n > 30);
 }
 
+// <S> of P(S) = q^S / (S Z), q = exp(-1/S_max), summed term by term (the series itself, not the
+// closed form the engine uses), and the S_max whose <S> is `mean` by bisection.
+double series_mean_cluster(double s_max) {
+    const double q = std::exp(-1.0 / s_max);
+    double z = 0, sum_s = 0, term = 1;  // term = q^S
+    for (int s = 1; s < 100000000 && term > 1e-18; ++s) {
+        term *= q;
+        z += term / s;
+        sum_s += term;  // S P(S) Z = q^S
+    }
+    return sum_s / z;
+}
+double series_smax(double mean) {
+    double lo = 0.01, hi = 1e5;
+    for (int k = 0; k < 100; ++k) (series_mean_cluster(std::sqrt(lo * hi)) < mean ? lo : hi) = std::sqrt(lo * hi);
+    return std::sqrt(lo * hi);
+}
+
+TEST_CASE("the series P(S) the S_max check sums gives docs/physics.md's values", "[cli]") {
+    // docs/physics.md §5: Z(20) = 3.020628, <S>(20) = 6.457.
+    const double q = std::exp(-1.0 / 20);
+    CHECK(-std::log(1 - q) == Approx(3.020628).margin(5e-7));
+    CHECK(series_mean_cluster(20) == Approx(6.457).margin(5e-4));
+    CHECK(series_smax(series_mean_cluster(20)) == Approx(20).epsilon(1e-9));
+}
+
 TEST_CASE("run writes the measurement files, and model fits them", "[cli]") {
     const fs::path out = scratch("measure");
-    REQUIRE(impulse("run --events 200000 --set run.discard=50000 --set run.discard_replacements=0 -q --out " + out.string()).code == 0);
+    // 8000 bins of 0.005 <I> up to 40 <I>: P(I) holds every impulse (some approach speeds exceed
+    // 8 <v>), the ratio's I_min bin [0.005, 0.01] <I> is one bin and each of its 0.02-wide peak
+    // bins four. The cutoff remedy makes only collisions slower than 1e-4 elastic, so every
+    // other disk-disk impulse is m (1 + mu)/2 = 0.95 times its approach speed.
+    REQUIRE(impulse("run --events 200000 --set run.discard=50000 --set run.discard_replacements=0 "
+                    "--set analysis.bin_count=8000 --set analysis.i_max=40 --set physics.regularise=cutoff "
+                    "--set physics.v_cutoff=1e-4 --set physics.restitution=0.9 --set particles.mass=1 -q --out " +
+                    out.string()).code == 0);
     for (const char* f : {"impulse.csv", "impulse_wall.csv", "velocity.csv", "clusters.csv"}) {
         INFO(f);
         CHECK(fs::exists(out / f));
     }
     const std::string csv = slurp(out / "impulse.csv");
     CHECK(csv.rfind("i,count_all,p_all,err_all,count_frequent,p_frequent,", 0) == 0);
-    CHECK(lines(csv) == 401);  // header + 400 bins
+    CHECK(lines(csv) == 8001);  // header + 8000 bins
     const std::string s = slurp(out / "summary.json");
-    CHECK(json_number(s, "mean_impulse") > 0);
-    CHECK(json_number(s, "s_max") > 0);
-    CHECK(json_number(s, "ratio_peak_min") > 0);
+    const double mean_i = json_number(s, "mean_impulse"), mean_v = json_number(s, "mean_approach_speed");
+    const double n = json_number(s, "impulse_collisions") - json_number(s, "zero_impulses");
+    REQUIRE(n > 10000);
+
+    // <I> = 0.95 <v>, but for the regularised collisions (v < 1e-4), which each add at most
+    // m (1 - mu)/2 1e-4.
+    CHECK(json_number(s, "regularised_fraction") < 0.01);
+    CHECK(std::fabs(mean_i - 0.95 * mean_v) <= 0.05 * 1e-4 + 1e-9 * mean_i);
+    // P(I) is in units of <I>: the mean of its bin centres, weighted by their counts, is 1.
+    const Columns imp = read_csv(out / "impulse.csv");
+    const auto& c = imp.at("count_all");
+    const auto& i = imp.at("i");
+    REQUIRE(c.size() == 8000);
+    double sum_i = 0, n_i = 0, sum_i8 = 0, n_i8 = 0;
+    for (std::size_t k = 0; k < c.size(); ++k) {
+        sum_i += c[k] * i[k];
+        n_i += c[k];
+        if (k < 1600) sum_i8 += c[k] * i[k], n_i8 += c[k];  // below 8 <I>
+    }
+    CHECK(n_i == Approx(n).margin(2));
+    CHECK(sum_i / n == Approx(1).margin(0.002));
+    // velocity.csv bins the approach speeds up to 8 <v>, in which P(v) is P(I) below 8 <I>:
+    // the same collisions, and the same sum of speeds, with the summary's <v> as the unit.
+    const Columns vel = read_csv(out / "velocity.csv");
+    double sum_v = 0, n_v = 0;
+    for (std::size_t k = 0; k < vel.at("v").size(); ++k) {
+        sum_v += vel.at("count_all")[k] * vel.at("v")[k];
+        n_v += vel.at("count_all")[k];
+    }
+    CHECK(n_v == Approx(n_i8).margin(2));
+    CHECK(sum_v == Approx(sum_i8 * mean_v).epsilon(1e-4));
+
+    // P(I_peak)/P(I_min) as the README and docs/physics.md define it: P(I_min) over [0.005, 0.01]
+    // <I>, P(I_peak) the fullest bin of width 0.02 <I> above I_min.
+    const double in_min = c[1];
+    double peak = 0;
+    int peak_bin = -1;
+    for (int k = 0; k < 400; ++k) {
+        const double x = c[4 * k] + c[4 * k + 1] + c[4 * k + 2] + c[4 * k + 3];
+        if (x > peak) {
+            peak = x;
+            peak_bin = k;
+        }
+    }
+    REQUIRE(in_min > 0);
+    CHECK(json_number(s, "ratio_peak_min") == Approx((peak / 0.02) / (in_min / 0.005)).epsilon(1e-6));
+    CHECK(json_number(s, "i_peak") == Approx((peak_bin + 0.5) * 0.02).epsilon(1e-9));
+
+    // S_max: the maximum-likelihood value, the one whose <S> is clusters.csv's mean.
+    const Columns cl = read_csv(out / "clusters.csv");
+    double ns = 0, ss = 0;
+    for (std::size_t k = 0; k < cl.at("s").size(); ++k) {
+        ns += cl.at("count")[k];
+        ss += cl.at("count")[k] * cl.at("s")[k];
+    }
+    REQUIRE(ns > 100);
+    CHECK(json_number(s, "mean_cluster_size") == Approx(ss / ns).epsilon(1e-12));
+    CHECK(json_number(s, "s_max") == Approx(series_smax(ss / ns)).epsilon(1e-6));
 
     const fs::path mod = scratch("model");
     const Result m = impulse("model --from " + out.string() + " --smax 5,20 --out " + mod.string());
