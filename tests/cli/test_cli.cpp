@@ -983,6 +983,147 @@ TEST_CASE("diff: exit 0 for equal images, 1 beyond the thresholds, 2 for a missi
     CHECK(lines(r.err) == 1);
 }
 
+// The line of report.md that gives the verdict on the paper's statement `words`.
+std::string statement_line(const std::string& report, const std::string& words) {
+    const auto at = report.find("- *" + words + "* ");
+    if (at == std::string::npos) return "";
+    return report.substr(at, report.find('\n', at) - at);
+}
+
+// The first number after `label` in `text` (NaN when the label is not there).
+double number_after(const std::string& text, const std::string& label) {
+    const auto at = text.find(label);
+    return at == std::string::npos ? std::nan("") : std::strtod(text.c_str() + at + label.size(), nullptr);
+}
+
+// Each verdict of report.md's "Against the paper's statements", decided again here from the
+// files the report was made from (sweep.csv, each point's impulse.csv and summary.json,
+// model_vs_simulation.csv) by the rule the report states beside it, so that a verdict printed
+// whatever its numbers say, or numbers the report gets wrong, fail.
+void check_paper_verdicts(const fs::path& out, const std::string& report) {
+    struct Point {
+        std::string dir;
+        double v_f, ratio, ratio_err, s_max, s_max_err, aspect;
+        Columns impulse;
+    };
+    std::vector<Point> pts;
+    for (const char* dir : {"hopper.opening=9.0", "hopper.opening=11.5", "hopper.opening=14.5"}) {
+        const std::string s = slurp(out / dir / "summary.json");
+        pts.push_back({dir, json_number(s, "flow_velocity"), json_number(s, "ratio_peak_min"), json_number(s, "ratio_error"),
+                       json_number(s, "s_max"), json_number(s, "s_max_error"), json_number(s, "cluster_aspect"),
+                       read_csv(out / dir / "impulse.csv")});
+    }
+    std::sort(pts.begin(), pts.end(), [](const Point& a, const Point& b) { return a.v_f < b.v_f; });
+
+    // "The tail collapses": the mean over bins (where every curve is positive) of the spread
+    // max - min of log10 P(I) is smaller for I/<I> in [1.5, 4] than in [0, 0.1].
+    auto spread = [&](double lo, double hi) {
+        double sum = 0;
+        int n = 0;
+        const auto& i = pts[0].impulse.at("i");
+        for (std::size_t k = 0; k < i.size(); ++k) {
+            if (i[k] < lo || i[k] > hi) continue;
+            double a = INFINITY, b = -INFINITY;
+            bool all = true;
+            for (const auto& p : pts) {
+                const double x = p.impulse.at("p_all")[k];
+                all = all && x > 0;
+                if (x > 0) a = std::min(a, std::log10(x)), b = std::max(b, std::log10(x));
+            }
+            if (all) sum += b - a, ++n;
+        }
+        return sum / n;
+    };
+    const double tail = spread(1.5, 4), small = spread(0, 0.1);
+    {
+        const std::string line = statement_line(report, "The tail collapses when scaled by <I>.");
+        INFO(line);
+        CHECK(line.find(tail < small ? "* **Yes**: the curves lie " : "* **No**: the curves lie ") != std::string::npos);
+        CHECK(number_after(line, "the curves lie ") == Approx(tail).margin(0.0006));
+        CHECK(number_after(line, "decades apart in the tail against ") == Approx(small).margin(0.0006));
+    }
+    // "Fills up": the straight line through (v_f, ratio), weighted by 1/sigma^2 with sigma the
+    // ratio's error but at least 1% of it, rises with v_f; where it reaches ratio 1 decides
+    // whether that agrees with the paper (a positive v_f) or not.
+    double sw = 0, sx = 0, sy = 0, sxx = 0, sxy = 0;
+    for (const auto& p : pts) {
+        REQUIRE(std::isfinite(p.ratio_err));
+        const double sigma = std::max(p.ratio_err, 0.01 * p.ratio), w = 1 / (sigma * sigma);
+        sw += w, sx += w * p.v_f, sy += w * p.ratio, sxx += w * p.v_f * p.v_f, sxy += w * p.v_f * p.ratio;
+    }
+    const double slope = (sw * sxy - sx * sy) / (sw * sxx - sx * sx), intercept = (sy - slope * sx) / sw;
+    const double v_at_one = (1 - intercept) / slope;
+    {
+        const std::string line =
+            statement_line(report, "P(I) fills up at small I as the flow slows (the ratio falls as v_f falls).");
+        INFO(line);
+        CHECK(line.find(slope > 0 ? "* **Yes**: slope " : "* **No**: slope ") != std::string::npos);
+        CHECK(number_after(line, "slope ") == Approx(slope).margin(0.006));
+        CHECK(line.find(v_at_one > 0 ? "as the paper says" : "**unlike the paper**") != std::string::npos);
+        CHECK(number_after(line, "at v_f = ") == Approx(v_at_one).margin(0.006));
+    }
+    // "Linear clusters that grow": mean aspect ratio below 0.5; S_max never higher at the
+    // faster of two neighbouring points by more than twice the larger of their errors.
+    double aspect = 0;
+    bool growing = true;
+    for (std::size_t k = 0; k < pts.size(); ++k) {
+        aspect += pts[k].aspect / static_cast<double>(pts.size());
+        if (k > 0 && pts[k].s_max > pts[k - 1].s_max + 2 * std::max(pts[k].s_max_err, pts[k - 1].s_max_err)) growing = false;
+    }
+    {
+        const std::string line = statement_line(report, "Frequent colliders form linear clusters that grow as the flow slows.");
+        INFO(line);
+        CHECK(line.find(aspect < 0.5 ? "Linear: **yes**" : "Linear: **no**") != std::string::npos);
+        CHECK(number_after(line, "mean aspect ratio ") == Approx(aspect).margin(0.006));
+        CHECK(line.find(growing ? "Growing: **yes**" : "Growing: **not monotone**") != std::string::npos);
+    }
+    // "The model predicts the ratio": within 3 sigma (or 5%) of the simulated ratio at every
+    // point, and within 25% at the points nearest v_f = 1 and 2: Yes when both hold, Partly when
+    // any point passes either, else No.
+    const Columns mvs = read_csv(out / "model_vs_simulation.csv");
+    const auto& mv = mvs.at("flow_velocity");
+    REQUIRE(mv.size() == pts.size());
+    int matched = 0, compared = 0, near_ok = 0;
+    for (std::size_t k = 0; k < mv.size(); ++k) {
+        const double sim = mvs.at("ratio_simulated")[k], model = mvs.at("ratio_model")[k];
+        if (!std::isfinite(model) || !std::isfinite(sim)) continue;
+        ++compared;
+        matched += std::fabs(model - sim) <= 3 * std::max(mvs.at("ratio_error")[k], 0.05 * sim);
+    }
+    for (double target : {1.0, 2.0}) {
+        std::size_t best = 0;
+        for (std::size_t k = 1; k < mv.size(); ++k)
+            if (std::fabs(mv[k] - target) < std::fabs(mv[best] - target)) best = k;
+        const double sim = mvs.at("ratio_simulated")[best], model = mvs.at("ratio_model")[best];
+        near_ok += std::isfinite(model) && sim > 0 && std::fabs(model - sim) <= 0.25 * sim;
+    }
+    {
+        const std::string line = statement_line(report, "The model predicts the ratio from S_max.");
+        INFO(line);
+        const char* verdict = near_ok == 2 && compared > 0 && matched == compared ? "* **Yes**, with"
+                              : near_ok > 0 || matched > 0                       ? "* **Partly**, with"
+                                                                                 : "* **No**, with";
+        CHECK(line.find(verdict) != std::string::npos);
+        CHECK(line.find("; " + std::to_string(matched) + " of " + std::to_string(compared) + " points within 3 sigma") !=
+              std::string::npos);
+    }
+    // "Frequent colliders make the small-I excess": at the slow point (opening 9) the frequent
+    // colliders' ratio is below the rare ones'.
+    {
+        const std::string s = slurp(out / "hopper.opening=9.0" / "summary.json");
+        // null (no peak) reads as NaN, as the report reads it.
+        auto ratio = [&](const std::string& key) {
+            return s.find("\"" + key + "\": null") != std::string::npos ? std::nan("") : json_number(s, key);
+        };
+        const double f = ratio("ratio_peak_min_frequent"), r = ratio("ratio_peak_min_rare");
+        const std::string line = statement_line(report, "Frequent colliders make the small-I excess (Fig. 2c/d).");
+        INFO(line);
+        CHECK(line.find(f < r ? ": **yes**, the frequent part" : ": **no**.") != std::string::npos);
+        if (std::isfinite(f)) CHECK(number_after(line, "frequent-collider P(I) is ") == Approx(f).margin(0.006));
+        if (std::isfinite(r)) CHECK(number_after(line, " against ") == Approx(r).margin(0.006));
+    }
+}
+
 TEST_CASE("paper --quick writes every figure as a PNG, report.md names them and its table matches sweep.csv", "[cli]") {
     const fs::path out = scratch("paper");
     const Result r = impulse("paper --quick -q --out " + out.string());
@@ -1018,11 +1159,7 @@ TEST_CASE("paper --quick writes every figure as a PNG, report.md names them and 
         ++rows;
     }
     CHECK(rows == 3);
-    // The comparison says something definite about each statement.
-    for (const char* s : {"tail collapses", "fills up at small I", "linear clusters", "model predicts"}) {
-        INFO(s);
-        CHECK(report.find(s) != std::string::npos);
-    }
+    check_paper_verdicts(out, report);
     // Run again: every point is complete, nothing is re-run, and the report is rebuilt the same.
     const Result again = impulse("paper --quick --out " + out.string());
     REQUIRE(again.code == 0);
