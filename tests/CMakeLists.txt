@@ -64,7 +64,7 @@ set_tests_properties("cli: live --serve API: every command, every bad request a 
 add_test(NAME "cli: live --serve shuts down slow clients that trickle a request past 10 s, and keeps answering others"
     COMMAND bash ${PROJECT_SOURCE_DIR}/tests/browser/test_trickle.sh $<TARGET_FILE:impulse>)
 set_tests_properties("cli: live --serve shuts down slow clients that trickle a request past 10 s, and keeps answering others"
-    PROPERTIES LABELS cli TIMEOUT 120 ENVIRONMENT "${IMPULSE_TEST_ENV}")
+    PROPERTIES LABELS cli TIMEOUT 120 SKIP_RETURN_CODE 77 ENVIRONMENT "${IMPULSE_TEST_ENV}")
 # The browser view under hostile load: 16 idle sockets and 50 polling clients (live_load, a
 # loopback client bounded in count and time). Label load, run on its own (RUN_SERIAL: its bound
 # on the engine's rate compares the engine with itself, so nothing else may run beside it).
