@@ -38,9 +38,13 @@ mutations=(
 "cluster-size-series|engine/observe/frequent.cpp|return q / ((1 - q) * z);|return q / ((1 - q) * z) * (1 + 1e-9);|engine_tests|engine|S_max"
 "ratio-bias-5pct|engine/observe/histogram.cpp|r.value = r.p_peak / r.p_min;|r.value = 1.05 * r.p_peak / r.p_min;|engine_tests|engine|ratio"
 "ratio-imin-bin|engine/observe/histogram.cpp|lo_(i_min * 2.0 / 3.0), hi_(i_min * 4.0 / 3.0),|lo_(i_min * 0.7), hi_(i_min * 4.0 / 3.0),|engine_tests|engine|ratio"
+"mean-impulse-5pct|engine/observe/measurements.cpp|r.mean_impulse = sum_impulse_ / n_all;|r.mean_impulse = 1.05 * sum_impulse_ / n_all;|impulse cli_tests|cli|measurement files"
+"ratio-streamed-5pct|engine/observe/measurements.cpp|r.value = r.p_peak / r.p_min;|r.value = 1.05 * r.p_peak / r.p_min;|impulse cli_tests|cli|measurement files"
 "frequent-factor-40|engine/observe/measurements.h|double frequent_factor = 50;|double frequent_factor = 40;|engine_tests|engine|frequent"
 "frequent-red-215|render/disk_renderer.h|kFrequent{214, 39, 40, 255}|kFrequent{215, 39, 40, 255}|render_tests|render|golden"
 "atomic-no-temporary|tools/run/output.cpp|tmp += \".tmp\";|;|output_tests|cli|atomic"
+"summary-smax-5pct|tools/run/stage_measure.cpp|.add(\"s_max\", m.s_max)|.add(\"s_max\", 1.05 * m.s_max)|impulse cli_tests|cli|measurement files"
+"paper-collapse-flipped|tools/paper/cmd_paper.cpp|d.tail < d.small ? \"**Yes**\"|d.tail > d.small ? \"**Yes**\"|impulse cli_tests|cli|paper --quick writes"
 "energy-watchdog-off|tools/run/simulate.cpp|check_energy();|(void)0;|impulse cli_tests|cli|watchdogs"
 "flow-observer-unlisted|tools/run/run_state.cpp|o.list.push_back(o.flow.get());|(void)0;|impulse cli_tests|cli|watchdogs"
 )
