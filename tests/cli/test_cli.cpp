@@ -398,20 +398,108 @@ TEST_CASE("README lists every scene key", "[cli]") {
     CHECK(n > 30);
 }
 
+// <S> of P(S) = q^S / (S Z), q = exp(-1/S_max), summed term by term (the series itself, not the
+// closed form the engine uses), and the S_max whose <S> is `mean` by bisection.
+double series_mean_cluster(double s_max) {
+    const double q = std::exp(-1.0 / s_max);
+    double z = 0, sum_s = 0, term = 1;  // term = q^S
+    for (int s = 1; s < 100000000 && term > 1e-18; ++s) {
+        term *= q;
+        z += term / s;
+        sum_s += term;  // S P(S) Z = q^S
+    }
+    return sum_s / z;
+}
+double series_smax(double mean) {
+    double lo = 0.01, hi = 1e5;
+    for (int k = 0; k < 100; ++k) (series_mean_cluster(std::sqrt(lo * hi)) < mean ? lo : hi) = std::sqrt(lo * hi);
+    return std::sqrt(lo * hi);
+}
+
+TEST_CASE("the series P(S) the S_max check sums gives docs/physics.md's values", "[cli]") {
+    // docs/physics.md §5: Z(20) = 3.020628, <S>(20) = 6.457.
+    const double q = std::exp(-1.0 / 20);
+    CHECK(-std::log(1 - q) == Approx(3.020628).margin(5e-7));
+    CHECK(series_mean_cluster(20) == Approx(6.457).margin(5e-4));
+    CHECK(series_smax(series_mean_cluster(20)) == Approx(20).epsilon(1e-9));
+}
+
 TEST_CASE("run writes the measurement files, and model fits them", "[cli]") {
     const fs::path out = scratch("measure");
-    REQUIRE(impulse("run --events 200000 --set run.discard=50000 --set run.discard_replacements=0 -q --out " + out.string()).code == 0);
+    // 8000 bins of 0.005 <I> up to 40 <I>: P(I) holds every impulse (some approach speeds exceed
+    // 8 <v>), the ratio's I_min bin [0.005, 0.01] <I> is one bin and each of its 0.02-wide peak
+    // bins four. The cutoff remedy makes only collisions slower than 1e-4 elastic, so every
+    // other disk-disk impulse is m (1 + mu)/2 = 0.95 times its approach speed.
+    REQUIRE(impulse("run --events 200000 --set run.discard=50000 --set run.discard_replacements=0 "
+                    "--set analysis.bin_count=8000 --set analysis.i_max=40 --set physics.regularise=cutoff "
+                    "--set physics.v_cutoff=1e-4 --set physics.restitution=0.9 --set particles.mass=1 -q --out " +
+                    out.string()).code == 0);
     for (const char* f : {"impulse.csv", "impulse_wall.csv", "velocity.csv", "clusters.csv"}) {
         INFO(f);
         CHECK(fs::exists(out / f));
     }
     const std::string csv = slurp(out / "impulse.csv");
     CHECK(csv.rfind("i,count_all,p_all,err_all,count_frequent,p_frequent,", 0) == 0);
-    CHECK(lines(csv) == 401);  // header + 400 bins
+    CHECK(lines(csv) == 8001);  // header + 8000 bins
     const std::string s = slurp(out / "summary.json");
-    CHECK(json_number(s, "mean_impulse") > 0);
-    CHECK(json_number(s, "s_max") > 0);
-    CHECK(json_number(s, "ratio_peak_min") > 0);
+    const double mean_i = json_number(s, "mean_impulse"), mean_v = json_number(s, "mean_approach_speed");
+    const double n = json_number(s, "impulse_collisions") - json_number(s, "zero_impulses");
+    REQUIRE(n > 10000);
+
+    // <I> = 0.95 <v>, but for the regularised collisions (v < 1e-4), which each add at most
+    // m (1 - mu)/2 1e-4.
+    CHECK(json_number(s, "regularised_fraction") < 0.01);
+    CHECK(std::fabs(mean_i - 0.95 * mean_v) <= 0.05 * 1e-4 + 1e-9 * mean_i);
+    // P(I) is in units of <I>: the mean of its bin centres, weighted by their counts, is 1.
+    const Columns imp = read_csv(out / "impulse.csv");
+    const auto& c = imp.at("count_all");
+    const auto& i = imp.at("i");
+    REQUIRE(c.size() == 8000);
+    double sum_i = 0, n_i = 0, sum_i8 = 0, n_i8 = 0;
+    for (std::size_t k = 0; k < c.size(); ++k) {
+        sum_i += c[k] * i[k];
+        n_i += c[k];
+        if (k < 1600) sum_i8 += c[k] * i[k], n_i8 += c[k];  // below 8 <I>
+    }
+    CHECK(n_i == Approx(n).margin(2));
+    CHECK(sum_i / n == Approx(1).margin(0.002));
+    // velocity.csv bins the approach speeds up to 8 <v>, in which P(v) is P(I) below 8 <I>:
+    // the same collisions, and the same sum of speeds, with the summary's <v> as the unit.
+    const Columns vel = read_csv(out / "velocity.csv");
+    double sum_v = 0, n_v = 0;
+    for (std::size_t k = 0; k < vel.at("v").size(); ++k) {
+        sum_v += vel.at("count_all")[k] * vel.at("v")[k];
+        n_v += vel.at("count_all")[k];
+    }
+    CHECK(n_v == Approx(n_i8).margin(2));
+    CHECK(sum_v == Approx(sum_i8 * mean_v).epsilon(1e-4));
+
+    // P(I_peak)/P(I_min) as the README and docs/physics.md define it: P(I_min) over [0.005, 0.01]
+    // <I>, P(I_peak) the fullest bin of width 0.02 <I> above I_min.
+    const double in_min = c[1];
+    double peak = 0;
+    int peak_bin = -1;
+    for (int k = 0; k < 400; ++k) {
+        const double x = c[4 * k] + c[4 * k + 1] + c[4 * k + 2] + c[4 * k + 3];
+        if (x > peak) {
+            peak = x;
+            peak_bin = k;
+        }
+    }
+    REQUIRE(in_min > 0);
+    CHECK(json_number(s, "ratio_peak_min") == Approx((peak / 0.02) / (in_min / 0.005)).epsilon(1e-6));
+    CHECK(json_number(s, "i_peak") == Approx((peak_bin + 0.5) * 0.02).epsilon(1e-9));
+
+    // S_max: the maximum-likelihood value, the one whose <S> is clusters.csv's mean.
+    const Columns cl = read_csv(out / "clusters.csv");
+    double ns = 0, ss = 0;
+    for (std::size_t k = 0; k < cl.at("s").size(); ++k) {
+        ns += cl.at("count")[k];
+        ss += cl.at("count")[k] * cl.at("s")[k];
+    }
+    REQUIRE(ns > 100);
+    CHECK(json_number(s, "mean_cluster_size") == Approx(ss / ns).epsilon(1e-12));
+    CHECK(json_number(s, "s_max") == Approx(series_smax(ss / ns)).epsilon(1e-6));
 
     const fs::path mod = scratch("model");
     const Result m = impulse("model --from " + out.string() + " --smax 5,20 --out " + mod.string());
@@ -895,6 +983,147 @@ TEST_CASE("diff: exit 0 for equal images, 1 beyond the thresholds, 2 for a missi
     CHECK(lines(r.err) == 1);
 }
 
+// The line of report.md that gives the verdict on the paper's statement `words`.
+std::string statement_line(const std::string& report, const std::string& words) {
+    const auto at = report.find("- *" + words + "* ");
+    if (at == std::string::npos) return "";
+    return report.substr(at, report.find('\n', at) - at);
+}
+
+// The first number after `label` in `text` (NaN when the label is not there).
+double number_after(const std::string& text, const std::string& label) {
+    const auto at = text.find(label);
+    return at == std::string::npos ? std::nan("") : std::strtod(text.c_str() + at + label.size(), nullptr);
+}
+
+// Each verdict of report.md's "Against the paper's statements", decided again here from the
+// files the report was made from (sweep.csv, each point's impulse.csv and summary.json,
+// model_vs_simulation.csv) by the rule the report states beside it, so that a verdict printed
+// whatever its numbers say, or numbers the report gets wrong, fail.
+void check_paper_verdicts(const fs::path& out, const std::string& report) {
+    struct Point {
+        std::string dir;
+        double v_f, ratio, ratio_err, s_max, s_max_err, aspect;
+        Columns impulse;
+    };
+    std::vector<Point> pts;
+    for (const char* dir : {"hopper.opening=9.0", "hopper.opening=11.5", "hopper.opening=14.5"}) {
+        const std::string s = slurp(out / dir / "summary.json");
+        pts.push_back({dir, json_number(s, "flow_velocity"), json_number(s, "ratio_peak_min"), json_number(s, "ratio_error"),
+                       json_number(s, "s_max"), json_number(s, "s_max_error"), json_number(s, "cluster_aspect"),
+                       read_csv(out / dir / "impulse.csv")});
+    }
+    std::sort(pts.begin(), pts.end(), [](const Point& a, const Point& b) { return a.v_f < b.v_f; });
+
+    // "The tail collapses": the mean over bins (where every curve is positive) of the spread
+    // max - min of log10 P(I) is smaller for I/<I> in [1.5, 4] than in [0, 0.1].
+    auto spread = [&](double lo, double hi) {
+        double sum = 0;
+        int n = 0;
+        const auto& i = pts[0].impulse.at("i");
+        for (std::size_t k = 0; k < i.size(); ++k) {
+            if (i[k] < lo || i[k] > hi) continue;
+            double a = INFINITY, b = -INFINITY;
+            bool all = true;
+            for (const auto& p : pts) {
+                const double x = p.impulse.at("p_all")[k];
+                all = all && x > 0;
+                if (x > 0) a = std::min(a, std::log10(x)), b = std::max(b, std::log10(x));
+            }
+            if (all) sum += b - a, ++n;
+        }
+        return sum / n;
+    };
+    const double tail = spread(1.5, 4), small = spread(0, 0.1);
+    {
+        const std::string line = statement_line(report, "The tail collapses when scaled by <I>.");
+        INFO(line);
+        CHECK(line.find(tail < small ? "* **Yes**: the curves lie " : "* **No**: the curves lie ") != std::string::npos);
+        CHECK(number_after(line, "the curves lie ") == Approx(tail).margin(0.0006));
+        CHECK(number_after(line, "decades apart in the tail against ") == Approx(small).margin(0.0006));
+    }
+    // "Fills up": the straight line through (v_f, ratio), weighted by 1/sigma^2 with sigma the
+    // ratio's error but at least 1% of it, rises with v_f; where it reaches ratio 1 decides
+    // whether that agrees with the paper (a positive v_f) or not.
+    double sw = 0, sx = 0, sy = 0, sxx = 0, sxy = 0;
+    for (const auto& p : pts) {
+        REQUIRE(std::isfinite(p.ratio_err));
+        const double sigma = std::max(p.ratio_err, 0.01 * p.ratio), w = 1 / (sigma * sigma);
+        sw += w, sx += w * p.v_f, sy += w * p.ratio, sxx += w * p.v_f * p.v_f, sxy += w * p.v_f * p.ratio;
+    }
+    const double slope = (sw * sxy - sx * sy) / (sw * sxx - sx * sx), intercept = (sy - slope * sx) / sw;
+    const double v_at_one = (1 - intercept) / slope;
+    {
+        const std::string line =
+            statement_line(report, "P(I) fills up at small I as the flow slows (the ratio falls as v_f falls).");
+        INFO(line);
+        CHECK(line.find(slope > 0 ? "* **Yes**: slope " : "* **No**: slope ") != std::string::npos);
+        CHECK(number_after(line, "slope ") == Approx(slope).margin(0.006));
+        CHECK(line.find(v_at_one > 0 ? "as the paper says" : "**unlike the paper**") != std::string::npos);
+        CHECK(number_after(line, "at v_f = ") == Approx(v_at_one).margin(0.006));
+    }
+    // "Linear clusters that grow": mean aspect ratio below 0.5; S_max never higher at the
+    // faster of two neighbouring points by more than twice the larger of their errors.
+    double aspect = 0;
+    bool growing = true;
+    for (std::size_t k = 0; k < pts.size(); ++k) {
+        aspect += pts[k].aspect / static_cast<double>(pts.size());
+        if (k > 0 && pts[k].s_max > pts[k - 1].s_max + 2 * std::max(pts[k].s_max_err, pts[k - 1].s_max_err)) growing = false;
+    }
+    {
+        const std::string line = statement_line(report, "Frequent colliders form linear clusters that grow as the flow slows.");
+        INFO(line);
+        CHECK(line.find(aspect < 0.5 ? "Linear: **yes**" : "Linear: **no**") != std::string::npos);
+        CHECK(number_after(line, "mean aspect ratio ") == Approx(aspect).margin(0.006));
+        CHECK(line.find(growing ? "Growing: **yes**" : "Growing: **not monotone**") != std::string::npos);
+    }
+    // "The model predicts the ratio": within 3 sigma (or 5%) of the simulated ratio at every
+    // point, and within 25% at the points nearest v_f = 1 and 2: Yes when both hold, Partly when
+    // any point passes either, else No.
+    const Columns mvs = read_csv(out / "model_vs_simulation.csv");
+    const auto& mv = mvs.at("flow_velocity");
+    REQUIRE(mv.size() == pts.size());
+    int matched = 0, compared = 0, near_ok = 0;
+    for (std::size_t k = 0; k < mv.size(); ++k) {
+        const double sim = mvs.at("ratio_simulated")[k], model = mvs.at("ratio_model")[k];
+        if (!std::isfinite(model) || !std::isfinite(sim)) continue;
+        ++compared;
+        matched += std::fabs(model - sim) <= 3 * std::max(mvs.at("ratio_error")[k], 0.05 * sim);
+    }
+    for (double target : {1.0, 2.0}) {
+        std::size_t best = 0;
+        for (std::size_t k = 1; k < mv.size(); ++k)
+            if (std::fabs(mv[k] - target) < std::fabs(mv[best] - target)) best = k;
+        const double sim = mvs.at("ratio_simulated")[best], model = mvs.at("ratio_model")[best];
+        near_ok += std::isfinite(model) && sim > 0 && std::fabs(model - sim) <= 0.25 * sim;
+    }
+    {
+        const std::string line = statement_line(report, "The model predicts the ratio from S_max.");
+        INFO(line);
+        const char* verdict = near_ok == 2 && compared > 0 && matched == compared ? "* **Yes**, with"
+                              : near_ok > 0 || matched > 0                       ? "* **Partly**, with"
+                                                                                 : "* **No**, with";
+        CHECK(line.find(verdict) != std::string::npos);
+        CHECK(line.find("; " + std::to_string(matched) + " of " + std::to_string(compared) + " points within 3 sigma") !=
+              std::string::npos);
+    }
+    // "Frequent colliders make the small-I excess": at the slow point (opening 9) the frequent
+    // colliders' ratio is below the rare ones'.
+    {
+        const std::string s = slurp(out / "hopper.opening=9.0" / "summary.json");
+        // null (no peak) reads as NaN, as the report reads it.
+        auto ratio = [&](const std::string& key) {
+            return s.find("\"" + key + "\": null") != std::string::npos ? std::nan("") : json_number(s, key);
+        };
+        const double f = ratio("ratio_peak_min_frequent"), r = ratio("ratio_peak_min_rare");
+        const std::string line = statement_line(report, "Frequent colliders make the small-I excess (Fig. 2c/d).");
+        INFO(line);
+        CHECK(line.find(f < r ? ": **yes**, the frequent part" : ": **no**.") != std::string::npos);
+        if (std::isfinite(f)) CHECK(number_after(line, "frequent-collider P(I) is ") == Approx(f).margin(0.006));
+        if (std::isfinite(r)) CHECK(number_after(line, " against ") == Approx(r).margin(0.006));
+    }
+}
+
 TEST_CASE("paper --quick writes every figure as a PNG, report.md names them and its table matches sweep.csv", "[cli]") {
     const fs::path out = scratch("paper");
     const Result r = impulse("paper --quick -q --out " + out.string());
@@ -930,11 +1159,7 @@ TEST_CASE("paper --quick writes every figure as a PNG, report.md names them and 
         ++rows;
     }
     CHECK(rows == 3);
-    // The comparison says something definite about each statement.
-    for (const char* s : {"tail collapses", "fills up at small I", "linear clusters", "model predicts"}) {
-        INFO(s);
-        CHECK(report.find(s) != std::string::npos);
-    }
+    check_paper_verdicts(out, report);
     // Run again: every point is complete, nothing is re-run, and the report is rebuilt the same.
     const Result again = impulse("paper --quick --out " + out.string());
     REQUIRE(again.code == 0);
