@@ -285,11 +285,12 @@ render::PlotSpec fig1(const Paper& d) {
     inset->x.title = "v_f";
     inset->y.title = "ratio";
     place_inset(f, inset);
-    // The small-I region, where the ratio's P(I_min) is read, on a logarithmic I axis: top
-    // middle, left of the legend and above the curves (past 2.4 <I> they are below 0.1, which
-    // lies at least a third of the way down whether the axis reaches 1e-4 or, in a full run's
-    // tail, 1e-5).
-    if (auto view = small_impulse_view(f.series, d.i_min)) f.insets.push_back({view, 0.40f, 0.015f, 0.80f, 0.33f});
+    // The small-I region, where the ratio's P(I_min) is read, on a logarithmic I axis: bottom
+    // right, beside the ratio and under the tail. In the full paper (2e6 collisions a point)
+    // the tail reaches 1e-5 and stays above ~2e-3 up to 6 <I>, so both insets sit in empty
+    // space; top middle hid the curves between 2.3 and 3 <I>. --quick's shorter runs end their
+    // tail around 1e-2 and cross it: a CI check, not a figure to read.
+    if (auto view = small_impulse_view(f.series, d.i_min)) f.insets.push_back({view, 0.585f, 0.60f, 0.975f, 0.965f});
     return f;
 }
 
