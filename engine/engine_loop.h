@@ -37,7 +37,10 @@ class EventLoop {
 
 public:
     explicit EventLoop(Engine& e)
-        : e_(e), g_(Gravity ? e.p_.gravity : Vec2(0, 0)), period_(e.cells_.extent()) {
+        : e_(e),
+          g_(Gravity ? e.p_.gravity : Vec2(0, 0)),
+          g_max_(std::max(std::abs(g_.x()), std::abs(g_.y()))),
+          period_(e.cells_.extent()) {
         const int nx = e.cells_.nx();
         block_ = {0, -nx - 1, -nx, -nx + 1, -1, 1, nx - 1, nx, nx + 1};
     }
@@ -186,7 +189,7 @@ private:
         }
         if constexpr (!Periodic) scan_walls(i, c, best);
         store(i, best);
-        cell_crossing(i);
+        cell_crossing(i, best.tau);
         schedule(i);
     }
 
@@ -310,17 +313,37 @@ private:
         }
     }
 
-    // Time to leave the current cell, and through which face. Computed at every prediction, so
-    // it is kept cheap: along an axis without acceleration only the face the disk moves towards
-    // can be reached (one division); along an axis with acceleration both faces are tried.
-    // Flattened: GCC otherwise keeps predict_gap_closing out of line here, a call per face on
-    // every prediction.
-    [[gnu::flatten]] void cell_crossing(std::uint32_t i) {
+    // Time to leave the current cell, and through which face, for a disk whose next collision
+    // candidate is `tau_coll` from now. Along an axis without acceleration only the face the disk
+    // moves towards can be reached (one division); along an axis with acceleration both faces
+    // are tried. Flattened: GCC otherwise keeps predict_gap_closing out of line here, a call per
+    // face on every prediction.
+    //
+    // Skipped when the disk cannot reach any face before its collision candidate: the crossing
+    // then never becomes the disk's next event, because every way that event can end (a
+    // collision, a stale or grazing candidate, a sieve exit) predicts the disk again. In the
+    // dense pile that is nearly every prediction (the disks barely move between collisions).
+    // The test bounds the displacement along either axis by max|v| tau + max|g| tau^2 / 2 and
+    // asks it to stay below the nearest face by a relative 1e-9, far more than the rounding of
+    // the exact crossing time, so a skipped crossing is one the exact computation would have put
+    // after the candidate: the event sequence is the same bit for bit.
+    [[gnu::flatten]] void cell_crossing(std::uint32_t i, double tau_coll) {
         const DiskState& d = e_.disk_[i];
         const CellGrid& cg = e_.cells_;
         const Vec2 lo = cg.cell_lo(d.cell);
         const Vec2 hi = lo + cg.side();
         PendingEvent& pe = e_.pending_[i];
+        if (tau_coll < kInf) {
+            const double gap = std::min(std::min(d.r.x() - lo.x(), hi.x() - d.r.x()),
+                                        std::min(d.r.y() - lo.y(), hi.y() - d.r.y()));
+            const double speed = std::max(std::abs(d.v.x()), std::abs(d.v.y()));
+            const double reach = tau_coll * (speed + 0.5 * g_max_ * tau_coll);
+            if (reach < gap * (1 - 1e-9)) {
+                pe.t_cell = kInf;
+                pe.cell_dx = pe.cell_dy = 0;
+                return;
+            }
+        }
         double best = kInf;
         std::int8_t fx = 0, fy = 0;
         auto axis = [&](double x, double v, double a, double lo_x, double hi_x, std::int8_t dx,
@@ -393,7 +416,7 @@ private:
         }
         if constexpr (!Periodic) scan_walls(i, cell, best);
         store(i, best);
-        cell_crossing(i);
+        cell_crossing(i, best.tau);
         schedule(i);
     }
 
@@ -600,6 +623,7 @@ private:
 
     Engine& e_;
     const Vec2 g_;
+    const double g_max_;  // the larger component of |g|: bounds the acceleration along either axis
     const Vec2 period_;  // periodic box side lengths
     // The 3 x 3 block as index offsets from its centre cell, in scan order: own cell (the
     // likeliest partners first give a tight bound early, predict.h), the row below, left,
