@@ -180,6 +180,9 @@ private:
         // Own cell first: the likeliest partners give a tight bound early (predict.h).
         if (e_.cells_.interior(cx, cy)) {
             scan_block(i, c, block_.data(), 9, best);
+        } else if constexpr (!Periodic) {
+            int offsets[9];
+            scan_block(i, c, offsets, clip_to_grid(cx, cy, kBlockSteps, 9, offsets), best);
         } else {
             scan_cells(i, cx, cx, cy, cy, best);
             scan_cells(i, cx - 1, cx + 1, cy - 1, cy - 1, best);
@@ -210,9 +213,10 @@ private:
     // brought to now and the pair's contact time replaces the best so far only if strictly
     // sooner. Both neighbour scans evaluate every pair here, so the arithmetic, and with it the
     // tie-breaking, is the same on either path. Forced inline: it is the innermost loop body.
+    // `factor` is bound_factor(best.tau), kept up to date with best (predict.h).
     [[gnu::always_inline]] static void consider_pair(const DiskState& b, std::uint32_t j, const Vec2& ra,
                                                      const Vec2& va, const Vec2& g, double now,
-                                                     double sigma2, Candidate& best) {
+                                                     double sigma2, Candidate& best, double& factor) {
         const double dt = now - b.t;
         Vec2 rb, vb;
         if constexpr (Gravity) {
@@ -222,8 +226,11 @@ private:
             rb = b.r + dt * b.v;
             vb = b.v;
         }
-        const double tau = predict_disk_disk(ra - rb, va - vb, sigma2, best.tau);
-        if (tau < best.tau) best = {tau, j, b.count, EventKind::Disk};
+        const double tau = predict_disk_disk_factor(ra - rb, va - vb, sigma2, factor);
+        if (tau < best.tau) {
+            best = {tau, j, b.count, EventKind::Disk};
+            factor = bound_factor(tau);
+        }
     }
 
     // The cells at `offsets` (n of them) from `cell`, all inside the grid (cell is interior, so no
@@ -241,13 +248,29 @@ private:
         const Vec2 ra = disk[i].r, va = disk[i].v, g = g_;
         const double now = e_.now_, sigma2 = e_.p_.sigma2;
         Candidate best = best_out;  // a local copy stays in registers; a reference is reloaded after every store
+        double factor = bound_factor(best.tau);
         for (int k = 0; k < n; ++k) {
             for (std::int32_t j = head[cell + offsets[k]]; j >= 0; j = next[j]) {
                 if (static_cast<std::uint32_t>(j) == i) continue;
-                consider_pair(disk[j], static_cast<std::uint32_t>(j), ra, va, g, now, sigma2, best);
+                consider_pair(disk[j], static_cast<std::uint32_t>(j), ra, va, g, now, sigma2, best, factor);
             }
         }
         best_out = best;
+    }
+
+    // The steps (dx, dy) from cell (x, y) that stay on the grid, written to `offsets` as index
+    // offsets in the order given; returns how many. An edge cell of a grid with walls then takes
+    // the same single pass as an interior one (scan_block), over its clipped block: the cells
+    // left out are the ones scan_cells' clipping leaves out, and the order is the same.
+    int clip_to_grid(int x, int y, const int (*steps)[2], int n, int* offsets) const {
+        const CellGrid& cg = e_.cells_;
+        int kept = 0;
+        for (int k = 0; k < n; ++k) {
+            const int xx = x + steps[k][0], yy = y + steps[k][1];
+            if (xx >= 0 && yy >= 0 && xx < cg.nx() && yy < cg.ny())
+                offsets[kept++] = steps[k][1] * cg.nx() + steps[k][0];
+        }
+        return kept;
     }
 
     // Disks of the cells [x0, x1] x [y0, y1] (wrapped in a periodic box, clipped otherwise) as
@@ -264,6 +287,7 @@ private:
         const DiskState& a = e_.disk_[i];
         const Vec2 va = a.v;
         const double now = e_.now_, sigma2 = e_.p_.sigma2;
+        double factor = bound_factor(best.tau);
         for (int y = y0; y <= y1; ++y) {
             int yy = y;
             double shift_y = 0;
@@ -282,7 +306,7 @@ private:
                 }
                 for (int j = cg.head(cg.index(xx, yy)); j >= 0; j = cg.next(j)) {
                     if (static_cast<std::uint32_t>(j) == i) continue;
-                    consider_pair(e_.disk_[j], static_cast<std::uint32_t>(j), ra, va, g_, now, sigma2, best);
+                    consider_pair(e_.disk_[j], static_cast<std::uint32_t>(j), ra, va, g_, now, sigma2, best, factor);
                 }
             }
         }
@@ -322,7 +346,9 @@ private:
     // Skipped when the disk cannot reach any face before its collision candidate: the crossing
     // then never becomes the disk's next event, because every way that event can end (a
     // collision, a stale or grazing candidate, a sieve exit) predicts the disk again. In the
-    // dense pile that is nearly every prediction (the disks barely move between collisions).
+    // hopper's dense pile that is 86% of the predictions (the disks barely move between
+    // collisions). Only under gravity: a straight flight's crossing is one division an axis,
+    // no dearer than the test (box N = 4096: +4% instructions with it).
     // The test bounds the displacement along either axis by max|v| tau + max|g| tau^2 / 2 and
     // asks it to stay below the nearest face by a relative 1e-9, far more than the rounding of
     // the exact crossing time, so a skipped crossing is one the exact computation would have put
@@ -333,7 +359,7 @@ private:
         const Vec2 lo = cg.cell_lo(d.cell);
         const Vec2 hi = lo + cg.side();
         PendingEvent& pe = e_.pending_[i];
-        if (tau_coll < kInf) {
+        if (Gravity && tau_coll < kInf) {
             const double gap = std::min(std::min(d.r.x() - lo.x(), hi.x() - d.r.x()),
                                         std::min(d.r.y() - lo.y(), hi.y() - d.r.y()));
             const double speed = std::max(std::abs(d.v.x()), std::abs(d.v.y()));
@@ -409,6 +435,16 @@ private:
             if (dy != 0) {
                 const int strip[3] = {dy * nx - 1, dy * nx, dy * nx + 1};
                 scan_block(i, cell, strip, 3, best);
+            }
+        } else if constexpr (!Periodic) {
+            int offsets[3];
+            if (dx != 0) {
+                const int steps[3][2] = {{dx, -1}, {dx, 0}, {dx, 1}};
+                scan_block(i, cell, offsets, clip_to_grid(x, y, steps, 3, offsets), best);
+            }
+            if (dy != 0) {
+                const int steps[3][2] = {{-1, dy}, {0, dy}, {1, dy}};
+                scan_block(i, cell, offsets, clip_to_grid(x, y, steps, 3, offsets), best);
             }
         } else {
             if (dx != 0) scan_cells(i, x + dx, x + dx, y - 1, y + 1, best);
@@ -629,6 +665,9 @@ private:
     // likeliest partners first give a tight bound early, predict.h), the row below, left,
     // right, the row above.
     std::array<int, 9> block_{};
+    // The same block as steps (dx, dy), for edge cells (clip_to_grid).
+    static constexpr int kBlockSteps[9][2] = {{0, 0},  {-1, -1}, {0, -1}, {1, -1}, {-1, 0},
+                                              {1, 0},  {-1, 1},  {0, 1},  {1, 1}};
 };
 
 }  // namespace impulse

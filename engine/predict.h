@@ -27,22 +27,33 @@ namespace impulse {
 // sqrt(disc) <= |b|, tau >= c / (2|b|); when that lower bound already reaches `bound` the
 // square root and the division are skipped and kInf returned. The margin of 1e-12 keeps the
 // shortcut from ever deciding a near-tie that full evaluation would decide the other way by
-// rounding. Events sooner than the bound come out bit-identical to the unbounded call.
+// rounding (it is also far more than the rounding of the test itself, however it is grouped).
+// Events sooner than the bound come out bit-identical to the unbounded call.
 //
 // The three rejections (receding, cannot beat the bound, miss) are combined into one branch:
 // each alone is a coin flip for the branch predictor, and one mispredicted branch costs more
 // than the few multiplications computed for nothing (measured: +6% collisions/s in the hopper).
-inline double predict_disk_disk(const Vec2& dr, const Vec2& dv, double sigma2,
-                                double bound = kInf) {
+//
+// The neighbour scan keeps the bound as `bound_factor(bound)`, computed once each time its best
+// candidate changes instead of once per pair, and calls predict_disk_disk_factor.
+inline double bound_factor(double bound) { return -2.0 * (1.0 + 1e-12) * bound; }
+
+inline double predict_disk_disk_factor(const Vec2& dr, const Vec2& dv, double sigma2,
+                                       double factor) {
     const double b = dr.dot(dv);
     const double c = dr.squaredNorm() - sigma2;
     const double a = dv.squaredNorm();
     const double disc = b * b - a * c;
     const bool receding = b >= 0;  // or sliding past: never an event
-    const bool too_late = (c > 0) & (c >= -2.0 * b * bound * (1.0 + 1e-12));  // cannot beat bound
+    const bool too_late = (c > 0) & (c >= b * factor);  // c / (2|b|) >= bound: cannot beat it
     const bool miss = disc <= 0;
     if (receding | too_late | miss) return kInf;
     return std::max(0.0, c / (-b + std::sqrt(disc)));
+}
+
+inline double predict_disk_disk(const Vec2& dr, const Vec2& dv, double sigma2,
+                                double bound = kInf) {
+    return predict_disk_disk_factor(dr, dv, sigma2, bound_factor(bound));
 }
 
 // The first time the gap h(tau) = h0 + h1 tau + h2 tau^2 / 2 closes (reaches 0 from above while
