@@ -10,6 +10,9 @@
 // (the record buffer is reserved up front), no I/O.
 #pragma once
 #include <array>
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 #include <cmath>
 #include <sstream>
 
@@ -249,14 +252,103 @@ private:
         const double now = e_.now_, sigma2 = e_.p_.sigma2;
         Candidate best = best_out;  // a local copy stays in registers; a reference is reloaded after every store
         double factor = bound_factor(best.tau);
+#if defined(__SSE2__)
+        // Partners are taken two at a time, in scan order (consider_two); an odd one left at
+        // the end goes alone.
+        const TwoWide w(ra, va, g, now, sigma2);
+        std::int32_t held = -1;
+        for (int k = 0; k < n; ++k) {
+            for (std::int32_t j = head[cell + offsets[k]]; j >= 0; j = next[j]) {
+                if (static_cast<std::uint32_t>(j) == i) continue;
+                if (held < 0) {
+                    held = j;
+                    continue;
+                }
+                consider_two(disk[held], static_cast<std::uint32_t>(held), disk[j], static_cast<std::uint32_t>(j), w,
+                             best, factor);
+                held = -1;
+            }
+        }
+        if (held >= 0) consider_pair(disk[held], static_cast<std::uint32_t>(held), ra, va, g, now, sigma2, best, factor);
+#else
         for (int k = 0; k < n; ++k) {
             for (std::int32_t j = head[cell + offsets[k]]; j >= 0; j = next[j]) {
                 if (static_cast<std::uint32_t>(j) == i) continue;
                 consider_pair(disk[j], static_cast<std::uint32_t>(j), ra, va, g, now, sigma2, best, factor);
             }
         }
+#endif
         best_out = best;
     }
+
+#if defined(__SSE2__)
+    // Disk i's state, the clock and the constants, each broadcast to both lanes.
+    struct TwoWide {
+        __m128d rx, ry, vx, vy, gx, gy, now, sigma2;
+        TwoWide(const Vec2& ra, const Vec2& va, const Vec2& g, double t, double s2)
+            : rx(_mm_set1_pd(ra.x())), ry(_mm_set1_pd(ra.y())), vx(_mm_set1_pd(va.x())),
+              vy(_mm_set1_pd(va.y())), gx(_mm_set1_pd(g.x())), gy(_mm_set1_pd(g.y())),
+              now(_mm_set1_pd(t)), sigma2(_mm_set1_pd(s2)) {}
+    };
+
+    // consider_pair for two partners at once, one per SSE2 lane (p then q). Each lane performs
+    // the very operations consider_pair performs, in the same order (the flight as
+    // flight_position/flight_velocity write it, the dot products as lane x plus lane y, the
+    // three rejections of predict_disk_disk_factor), so every value is bit-identical to it;
+    // only the shuffles are new. The lanes are then taken in order, p before q, each replacing
+    // the best only if strictly sooner: the outcome, ties included, is consider_pair(p) then
+    // consider_pair(q). Lane q's rejection was decided against the bound before p, which can
+    // only be looser, and a lane not rejected is still compared with the best in full.
+    // Measured: in the hopper 82% of pairs are rejected, and two lanes usually go together.
+    [[gnu::always_inline]] static void consider_two(const DiskState& p, std::uint32_t jp, const DiskState& q,
+                                                    std::uint32_t jq, const TwoWide& w, Candidate& best,
+                                                    double& factor) {
+        const __m128d rp = _mm_loadu_pd(p.r.data()), rq = _mm_loadu_pd(q.r.data());
+        const __m128d vp = _mm_loadu_pd(p.v.data()), vq = _mm_loadu_pd(q.v.data());
+        __m128d x = _mm_unpacklo_pd(rp, rq), y = _mm_unpackhi_pd(rp, rq);
+        __m128d vx = _mm_unpacklo_pd(vp, vq), vy = _mm_unpackhi_pd(vp, vq);
+        const __m128d dt = _mm_sub_pd(w.now, _mm_set_pd(q.t, p.t));
+        if constexpr (Gravity) {
+            const __m128d half = _mm_mul_pd(_mm_set1_pd(0.5), dt);
+            x = _mm_add_pd(x, _mm_mul_pd(dt, _mm_add_pd(vx, _mm_mul_pd(half, w.gx))));
+            y = _mm_add_pd(y, _mm_mul_pd(dt, _mm_add_pd(vy, _mm_mul_pd(half, w.gy))));
+            vx = _mm_add_pd(vx, _mm_mul_pd(dt, w.gx));
+            vy = _mm_add_pd(vy, _mm_mul_pd(dt, w.gy));
+        } else {
+            x = _mm_add_pd(x, _mm_mul_pd(dt, vx));
+            y = _mm_add_pd(y, _mm_mul_pd(dt, vy));
+        }
+        const __m128d drx = _mm_sub_pd(w.rx, x), dry = _mm_sub_pd(w.ry, y);
+        const __m128d dvx = _mm_sub_pd(w.vx, vx), dvy = _mm_sub_pd(w.vy, vy);
+        const __m128d b = _mm_add_pd(_mm_mul_pd(drx, dvx), _mm_mul_pd(dry, dvy));
+        const __m128d c = _mm_sub_pd(_mm_add_pd(_mm_mul_pd(drx, drx), _mm_mul_pd(dry, dry)), w.sigma2);
+        const __m128d a = _mm_add_pd(_mm_mul_pd(dvx, dvx), _mm_mul_pd(dvy, dvy));
+        const __m128d disc = _mm_sub_pd(_mm_mul_pd(b, b), _mm_mul_pd(a, c));
+        const __m128d zero = _mm_setzero_pd();
+        const __m128d receding = _mm_cmpge_pd(b, zero);
+        const __m128d too_late = _mm_and_pd(_mm_cmpgt_pd(c, zero), _mm_cmpge_pd(c, _mm_mul_pd(b, _mm_set1_pd(factor))));
+        const __m128d miss = _mm_cmple_pd(disc, zero);
+        const int rejected = _mm_movemask_pd(_mm_or_pd(_mm_or_pd(receding, too_late), miss));
+        if (rejected == 3) return;
+        if (!(rejected & 1)) {
+            const double bp = _mm_cvtsd_f64(b), cp = _mm_cvtsd_f64(c), dp = _mm_cvtsd_f64(disc);
+            const double tau = std::max(0.0, cp / (-bp + std::sqrt(dp)));
+            if (tau < best.tau) {
+                best = {tau, jp, p.count, EventKind::Disk};
+                factor = bound_factor(tau);
+            }
+        }
+        if (!(rejected & 2)) {
+            const double bq = _mm_cvtsd_f64(_mm_unpackhi_pd(b, b)), cq = _mm_cvtsd_f64(_mm_unpackhi_pd(c, c)),
+                         dq = _mm_cvtsd_f64(_mm_unpackhi_pd(disc, disc));
+            const double tau = std::max(0.0, cq / (-bq + std::sqrt(dq)));
+            if (tau < best.tau) {
+                best = {tau, jq, q.count, EventKind::Disk};
+                factor = bound_factor(tau);
+            }
+        }
+    }
+#endif
 
     // The steps (dx, dy) from cell (x, y) that stay on the grid, written to `offsets` as index
     // offsets in the order given; returns how many. An edge cell of a grid with walls then takes
