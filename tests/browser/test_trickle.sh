@@ -18,12 +18,12 @@ impulse=$(readlink -f "$1")
 fail() { echo "test_trickle: $*" >&2; exit 1; }
 serve_start "$impulse" --set output.height=200 || fail "the server did not come up"
 request='GET /api/stats HTTP/1.1\r\nHost: 127.0.0.1\r\nX-Padding: aaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaa\r\n\r\n'
-# Microseconds of $EPOCHREALTIME, as an integer.
-now_us() { local t=${EPOCHREALTIME/[.,]/}; echo $((10#$t)); }
+# Microseconds of $EPOCHREALTIME, as an integer, into the variable named $1 (no subshell, so no
+# process is started per byte).
+now_us() { local t=${EPOCHREALTIME/[.,]/}; printf -v "$1" '%d' "$((10#$t))"; }
 # One slow client: writes a byte a second for at most 40 s, then writes "lasted longest_pause"
 # (microseconds, from its connection) to trickle.N. A write to a connection the server shut
-# down fails (or SIGPIPE ends the subshell; then only the time of the last byte sent is known,
-# which is earlier than the close).
+# down fails (SIGPIPE is ignored), which ends the client.
 trickle() {
     local text
     text=$(printf "$request")
@@ -32,17 +32,17 @@ trickle() {
         exec 3<>"/dev/tcp/127.0.0.1/$port" || exit 0
         exec 4<> <(:)  # read -t on this pipe is a sleep without a new process
         local t0 last now pause=0
-        t0=$(now_us)
+        now_us t0
         last=$t0
         for ((k = 0; k < ${#text}; ++k)); do
-            now=$(now_us)
+            now_us now
             ((now - last > pause)) && pause=$((now - last))
             printf '%s' "${text:k:1}" >&3 2>/dev/null || break
             last=$now
             ((now - t0 < 40000000)) || break
             read -r -t 1 -u 4 || true
         done
-        now=$(now_us)
+        now_us now
         echo "$((now - t0)) $pause" >"$work/trickle.$1.tmp"
         mv "$work/trickle.$1.tmp" "$work/trickle.$1"
     )

@@ -63,8 +63,6 @@ double json_number(const std::string& json, const std::string& key) {
     return std::stod(m[1]);
 }
 
-
-
 // An RGBA PNG written by hand (stored deflate blocks, CRC-32 and Adler-32 computed here), so the
 // images `impulse diff` compares do not come from the libpng code under test.
 void write_rgba_png(const fs::path& path, int w, int h, const std::vector<std::uint8_t>& rgba) {
@@ -416,14 +414,6 @@ double series_smax(double mean) {
     return std::sqrt(lo * hi);
 }
 
-TEST_CASE("the series P(S) the S_max check sums gives docs/physics.md's values", "[cli]") {
-    // docs/physics.md §5: Z(20) = 3.020628, <S>(20) = 6.457.
-    const double q = std::exp(-1.0 / 20);
-    CHECK(-std::log(1 - q) == Approx(3.020628).margin(5e-7));
-    CHECK(series_mean_cluster(20) == Approx(6.457).margin(5e-4));
-    CHECK(series_smax(series_mean_cluster(20)) == Approx(20).epsilon(1e-9));
-}
-
 TEST_CASE("run writes the measurement files, and model fits them", "[cli]") {
     const fs::path out = scratch("measure");
     // 8000 bins of 0.005 <I> up to 40 <I>: P(I) holds every impulse (some approach speeds exceed
@@ -499,6 +489,11 @@ TEST_CASE("run writes the measurement files, and model fits them", "[cli]") {
     }
     REQUIRE(ns > 100);
     CHECK(json_number(s, "mean_cluster_size") == Approx(ss / ns).epsilon(1e-12));
+    // The series first checked against docs/physics.md §5 (Z(20) = 3.020628, <S>(20) = 6.457),
+    // so that a wrong sum here cannot pass for a right S_max.
+    REQUIRE(-std::log(1 - std::exp(-1.0 / 20)) == Approx(3.020628).margin(5e-7));
+    REQUIRE(series_mean_cluster(20) == Approx(6.457).margin(5e-4));
+    REQUIRE(series_smax(series_mean_cluster(20)) == Approx(20).epsilon(1e-9));
     CHECK(json_number(s, "s_max") == Approx(series_smax(ss / ns)).epsilon(1e-6));
 
     const fs::path mod = scratch("model");
@@ -1077,8 +1072,8 @@ void check_paper_verdicts(const fs::path& out, const std::string& report) {
         CHECK(number_after(line, "mean aspect ratio ") == Approx(aspect).margin(0.006));
         CHECK(line.find(growing ? "Growing: **yes**" : "Growing: **not monotone**") != std::string::npos);
     }
-    // "The model predicts the ratio": within 3 sigma (or 5%) of the simulated ratio at every
-    // point, and within 25% at the points nearest v_f = 1 and 2: Yes when both hold, Partly when
+    // "The model predicts the ratio": within 3 sigma (sigma counted as at least 5% of the ratio)
+    // of the simulated ratio at every point, and within 25% at the points nearest v_f = 1 and 2: Yes when both hold, Partly when
     // any point passes either, else No.
     const Columns mvs = read_csv(out / "model_vs_simulation.csv");
     const auto& mv = mvs.at("flow_velocity");

@@ -1,9 +1,6 @@
 // Continuing runs through the real binary: a finished run extended with `run --continue`, and
 // runs that write a trajectory interrupted and resumed from their checkpoints, each compared
 // file by file with one uninterrupted run of the same scene.
-#include <sys/wait.h>
-#include <unistd.h>
-
 #include <catch2/catch.hpp>
 #include <cstdlib>
 #include <filesystem>
@@ -25,8 +22,6 @@ using namespace cli_run;
 fs::path scratch(const std::string& name) { return scratch_in("impulse-continue", name); }
 
 Result impulse(const std::string& args) { return run_impulse(scratch("io"), args, "/dev/null"); }
-
-
 
 // Every file under a folder with its bytes.
 std::map<std::string, std::string> contents(const fs::path& dir) {

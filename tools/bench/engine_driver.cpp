@@ -10,6 +10,7 @@
 #include <chrono>
 #include <cstdint>
 #include <cstdio>
+#include <cmath>
 #include <cstdlib>
 #include <cstring>
 #include <string>
@@ -37,7 +38,14 @@ int main(int argc, char** argv) {
     const bool box = std::strcmp(argv[1], "box") == 0;
     std::int64_t n = 4096, discard = box ? 100000 : 150000, events = 200000;
     for (int a = 2; a + 1 < argc; a += 2) {
-        const std::int64_t v = std::strtoll(argv[a + 1], nullptr, 10);
+        // strtod, so that 1e6 means a million; anything left over after the number is refused.
+        char* end = nullptr;
+        const double parsed = std::strtod(argv[a + 1], &end);
+        if (end == argv[a + 1] || *end != '\0' || !(parsed >= 0 && parsed <= 9e18) || parsed != std::floor(parsed)) {
+            std::fprintf(stderr, "%s: not a whole number: %s\n", argv[a], argv[a + 1]);
+            return 2;
+        }
+        const auto v = static_cast<std::int64_t>(parsed);
         if (std::strcmp(argv[a], "--n") == 0) n = v;
         else if (std::strcmp(argv[a], "--discard") == 0) discard = v;
         else if (std::strcmp(argv[a], "--events") == 0) events = v;

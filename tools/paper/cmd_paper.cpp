@@ -269,8 +269,8 @@ void gather(Paper& d, const PaperPlan& plan, bool quick, const fs::path& out, co
 
 // ---- The figures, one declaration each.
 
-// An inset in the top left corner, where P(I) < 0.01 holds no data at small I; the legend top
-// right.
+// An inset in the bottom left corner, where P(I) < 0.01 holds no data at small I; the legend
+// top right.
 void place_inset(render::PlotSpec& f, std::shared_ptr<render::PlotSpec> inset) {
     f.insets.push_back({std::move(inset), 0.03f, 0.5f, 0.52f, 0.97f});
     f.legend = render::Corner::TopRight;
@@ -586,7 +586,8 @@ std::string clusters_check(const Paper& d) {
 }
 
 // Within 25% of the simulated ratio at the points nearest v_f = 1 and v_f = 2, and within 3
-// sigma (or 5%) at every point.
+// sigma at every point, sigma counted as at least 5% of the ratio (so 15% always passes: the
+// model's own inputs, S_max and P(v), carry errors the ratio's sigma does not include).
 std::string model_check(const Paper& d) {
     const auto& pts = d.pts;
     int matched = 0, compared = 0;
@@ -616,7 +617,7 @@ std::string model_check(const Paper& d) {
     return std::string(all_near && all_matched ? "**Yes**" : near_ok > 0 || matched > 0 ? "**Partly**" : "**No**") +
            ", with each point's measured P(v): " + near_words + "; " + std::to_string(matched) + " of " +
            std::to_string(compared) +
-           " points within 3 sigma (or 5%). The model's trend (ratio falling as S_max grows) is the paper's; its "
+           " points within 3 sigma (sigma counted as at least 5% of the ratio). The model's trend (ratio falling as S_max grows) is the paper's; its "
            "level depends on P(v) near v = 0 (the parametric fit, finite there, gives far smaller ratios, see the "
            "table) and on I_min's bin.";
 }

@@ -79,8 +79,6 @@ double read_quantity(const std::string& summary, const std::string& key) {
     return summary_number(summary, key);
 }
 
-
-
 // The runs: every choice over the same seeds.
 struct Choices {
     std::vector<Choice> choices;
