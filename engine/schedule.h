@@ -34,18 +34,20 @@ public:
 
     // The new winner of each level is carried up in registers and played against the sibling
     // alone (one node read per level, not both children), with the same tie rule as winner():
-    // the left one wins a tie, whichever of the two the carried winner is.
+    // the left one wins a tie, whichever of the two the carried winner is. The match is decided
+    // without a branch (times are never NaN, so "not sooner" is "later or equal"): which side w
+    // comes from and which time is smaller are both coin flips, and a mispredicted branch per
+    // level cost more than the selects (measured with the engine driver's CPU-time rate).
     void set(std::uint32_t i, double t) {
         std::size_t p = leaves_ + i;
         node_[p].t = t;
         Node w{t, i};
         for (; p > 1; p >>= 1) {
             const Node& s = node_[p ^ 1];
-            if (p & 1) {  // w is the right child
-                if (!(w.t < s.t)) w = s;
-            } else if (s.t < w.t) {
-                w = s;
-            }
+            const bool w_is_left = !(p & 1);
+            const bool w_wins = (w.t < s.t) | (w_is_left & (w.t == s.t));
+            w.t = w_wins ? w.t : s.t;
+            w.i = w_wins ? w.i : s.i;
             Node& up = node_[p >> 1];
             if (w.i == up.i && w.t == up.t) break;  // unchanged: so is all above
             up = w;
