@@ -1,7 +1,8 @@
 # cmake -DROOT=<source tree> -P check_includes.cmake
 # The layering the libraries promise, checked on the sources themselves (the linker only sees
 # what is linked, not a header included for its inline code):
-#   engine/  the C++ standard library, Eigen and engine's own headers, nothing else;
+#   engine/  the C++ standard library, Eigen, the compiler's SSE2 intrinsics (<emmintrin.h>, the
+#            neighbour scan's two lanes) and engine's own headers, nothing else;
 #   render/  its own headers and engine's (the plain structs it draws), the standard library and
 #            the system libraries it wraps (GL, FFmpeg, libpng, FreeType), never the
 #            application layer (tools/: run, cli, live, paper, bench, analysis) nor CLI11,
@@ -67,10 +68,10 @@ scan_includes(engine engine_includes)
 foreach(e IN LISTS engine_includes)
     unpack_include("${e}")
     if(delim STREQUAL "<")
-        if(name IN_LIST STD_HEADERS OR name MATCHES "^Eigen/")
+        if(name IN_LIST STD_HEADERS OR name MATCHES "^Eigen/" OR name STREQUAL "emmintrin.h")
             continue()
         endif()
-        list(APPEND bad "${file}:${line}: #include <${name}>: engine/ may include only the standard library, Eigen and its own headers")
+        list(APPEND bad "${file}:${line}: #include <${name}>: engine/ may include only the standard library, Eigen, <emmintrin.h> and its own headers")
     elseif(EXISTS "${here}/${name}" OR EXISTS "${ROOT}/engine/${name}")
         continue()
     else()
