@@ -12,6 +12,8 @@
 #include <filesystem>
 #include <iostream>
 #include <memory>
+#include <thread>
+#include <time.h>
 
 #include "analysis/speed_fit.h"
 #include "bench/bench_table.h"
@@ -21,7 +23,6 @@
 #include "observe/measurements.h"
 #include "observe/snapshots.h"
 #include "frame_sink.h"
-#include <thread>
 #include "run/output.h"
 
 namespace impulse::cli {
@@ -36,7 +37,20 @@ struct Case {
     double target;  // collisions/s the engine issue asks for, 0 if none
 };
 
-double time_case(const Case& c) {
+// Collisions per second by the clock and by this thread's CPU time (the engine and its observers
+// run on the calling thread). On a loaded machine the CPU-time rate scatters far less: the wall
+// rate counts the time the thread waited for a core.
+struct Rate {
+    double wall, cpu;
+};
+
+double thread_cpu_seconds() {
+    timespec ts{};
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+    return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
+
+Rate time_case(const Case& c) {
     Engine eng(c.scene);
     std::unique_ptr<FlowObserver> flow;
     std::unique_ptr<Measurements> impulses;
@@ -53,13 +67,15 @@ double time_case(const Case& c) {
     }
     eng.run(c.warmup);
     const auto t0 = std::chrono::steady_clock::now();
+    const double c0 = thread_cpu_seconds();
     eng.run(c.timed, obs);
     if (impulses) {  // histograms, ratio and the P(v) fit: part of the cost
         MeasureResults m = impulses->results();
         analysis::fit_speed_model(m);
     }
     const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    return static_cast<double>(c.timed) / s;
+    const double cpu = thread_cpu_seconds() - c0;
+    return {static_cast<double>(c.timed) / s, static_cast<double>(c.timed) / cpu};
 }
 
 int bench_events(const std::filesystem::path& out, int repeats, bool quick) {
@@ -67,7 +83,7 @@ int bench_events(const std::filesystem::path& out, int repeats, bool quick) {
     {
         SceneDef s;  // the paper's hopper
         cases.push_back({"hopper N=500 (paper), impulse observer on", s, 150000, quick ? 200000 : 1000000,
-                         true, 3.0e6});
+                         true, 3.5e6});
     }
     const std::vector<std::int64_t> sizes =
         quick ? std::vector<std::int64_t>{500, 4096} : std::vector<std::int64_t>{500, 4096, 65536, 1000000};
@@ -79,7 +95,8 @@ int bench_events(const std::filesystem::path& out, int repeats, bool quick) {
         s.physics.gravity = 0;
         s.physics.restitution = 1.0;
         const std::int64_t timed = quick ? 200000 : std::max<std::int64_t>(1000000, 2 * n);
-        const double target = n == 4096 ? 2.5e6 : (n == 1000000 ? 1.25e6 : 0.0);
+        // N = 1e6's target is half the N = 4096 rate of the same run (memory locality), set below.
+        const double target = n == 4096 ? 3.0e6 : 0.0;
         cases.push_back({"box N=" + std::to_string(n) + " eta=0.5 elastic", s, std::max<std::int64_t>(n, 100000),
                          timed, false, target});
     }
@@ -90,23 +107,36 @@ int bench_events(const std::filesystem::path& out, int repeats, bool quick) {
     const std::string machine = machine_description();
     std::cout << "impulse bench events: collisions per second, median of " << repeats
               << " runs\nmachine: " << machine << "\n\n"
-              << "| case | median collisions/s | min | max | target | median / target |\n"
-              << "|---|---|---|---|---|---|\n";
-    std::string csv = "case,median_per_s,min_per_s,max_per_s,target_per_s,repeats,timed_collisions,machine\n";
-    for (const auto& c : cases) {
-        std::vector<double> rates;
-        for (int r = 0; r < repeats; ++r) rates.push_back(time_case(c));
-        const double med = median(rates);
+              << "| case | median collisions/s | min | max | median by CPU time | target | median / target |\n"
+              << "|---|---|---|---|---|---|---|\n";
+    std::string csv =
+        "case,median_per_s,min_per_s,max_per_s,median_cpu_per_s,target_per_s,repeats,timed_collisions,machine\n";
+    Rate box4096{0, 0};
+    for (auto c : cases) {
+        if (c.scene.particles.count == 1000000 && box4096.wall > 0) c.target = 0.5 * box4096.wall;
+        std::vector<double> rates, cpu_rates;
+        for (int r = 0; r < repeats; ++r) {
+            const Rate rate = time_case(c);
+            rates.push_back(rate.wall);
+            cpu_rates.push_back(rate.cpu);
+        }
+        const double med = median(rates), med_cpu = median(cpu_rates);
+        if (c.scene.scene.kind == SceneKind::Box && c.scene.particles.count == 4096) box4096 = {med, med_cpu};
         const double lo = *std::min_element(rates.begin(), rates.end());
         const double hi = *std::max_element(rates.begin(), rates.end());
         char line[512];
-        std::snprintf(line, sizeof line, "| %s | %.3g | %.3g | %.3g | %s | %s |\n", c.name.c_str(),
-                      med, lo, hi, c.target > 0 ? std::to_string(c.target / 1e6).substr(0, 4).append("M").c_str() : "-",
+        std::snprintf(line, sizeof line, "| %s | %.3g | %.3g | %.3g | %.3g | %s | %s |\n", c.name.c_str(), med, lo,
+                      hi, med_cpu,
+                      c.target > 0 ? std::to_string(c.target / 1e6).substr(0, 4).append("M").c_str() : "-",
                       c.target > 0 ? std::to_string(med / c.target).substr(0, 4).c_str() : "-");
         std::cout << line << std::flush;
-        std::snprintf(line, sizeof line, "\"%s\",%.6g,%.6g,%.6g,%.6g,%d,%lld,\"%s\"\n", c.name.c_str(),
-                      med, lo, hi, c.target, repeats, static_cast<long long>(c.timed), machine.c_str());
+        std::snprintf(line, sizeof line, "\"%s\",%.6g,%.6g,%.6g,%.6g,%.6g,%d,%lld,\"%s\"\n", c.name.c_str(), med,
+                      lo, hi, med_cpu, c.target, repeats, static_cast<long long>(c.timed), machine.c_str());
         csv += line;
+        if (c.scene.particles.count == 1000000 && box4096.wall > 0)
+            std::cout << "\nN=1000000 against N=4096: " << std::to_string(med / box4096.wall).substr(0, 4)
+                      << " by the clock, " << std::to_string(med_cpu / box4096.cpu).substr(0, 4)
+                      << " by CPU time (target 0.5)\n";
     }
     write_file_atomic(out / "bench_events.csv", csv);
     std::cout << "\nwrote " << (out / "bench_events.csv").string() << "\n";
