@@ -24,6 +24,7 @@
 #include "observe/snapshots.h"
 #include "frame_sink.h"
 #include "run/output.h"
+#include "run/stages.h"
 
 namespace impulse::cli {
 
@@ -160,7 +161,7 @@ const std::vector<ObserverCase> kObserverCases = {
     {"clusters (with classification)", false, false, true},
     {"all observers", true, true, true},
     {"snapshots every 1000 (a consumer thread that drops them)", false, false, false, 1},
-    {"snapshots rendered into movie.mp4 (720x1280 pipeline)", false, false, false, 2}};
+    {"snapshots rendered into movie.mp4 (the default run's frame and encoder)", false, false, false, 2}};
 
 // Collisions per second of `timed` collisions of the paper's hopper after its discard, with the
 // case's observers; the end-of-run work (results, the P(v) fit, the movie's finish) is timed too.
@@ -188,8 +189,11 @@ double observer_case_rate(const ObserverCase& oc, std::int64_t timed, const std:
         view.lo = eng.geometry().lo;
         view.hi = eng.geometry().hi;
         view.walls = eng.geometry().walls;
-        render::SinkOptions so;
-        so.style.width = 720;
+        render::SinkOptions so;  // as `impulse run` makes them for the default scene
+        so.style = frame_style(s.output);
+        so.video.fps = static_cast<int>(s.output.fps);
+        so.video.preset = s.output.video_preset.c_str();  // s outlives the sink
+        so.video.crf = static_cast<int>(s.output.video_crf);
         so.movie = out / "bench-effects-movie.mp4";
         make_output_dir(out);
         sink = std::make_unique<render::FrameSink>(view, so, queue);
