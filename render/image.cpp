@@ -3,8 +3,10 @@
 #include <png.h>
 
 #include <algorithm>
+#include <bit>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <memory>
 
 namespace impulse::render {
@@ -27,6 +29,25 @@ using File = std::unique_ptr<std::FILE, FileCloser>;
 }
 void png_quiet(png_structp, png_const_charp) {}
 
+// Whether every pixel's alpha is 255: eight bytes (two pixels) at a time, so it costs ~0.1 ms
+// a frame against the milliseconds zlib spends on the fourth byte (gcc -O2 does not vectorise
+// the byte loop).
+bool opaque(const Image& image) {
+    // Bytes 3 and 7 of the word, wherever the machine's byte order puts them.
+    constexpr std::uint64_t kAlpha =
+        std::endian::native == std::endian::little ? 0xFF000000FF000000ull : 0x000000FF000000FFull;
+    const std::uint8_t* p = image.rgba.data();
+    const std::size_t words = image.rgba.size() / 8;
+    std::uint64_t all = ~0ull;
+    for (std::size_t k = 0; k < words; ++k) {
+        std::uint64_t w;
+        std::memcpy(&w, p + 8 * k, 8);
+        all &= w;
+    }
+    if ((all & kAlpha) != kAlpha) return false;
+    return image.rgba.size() % 8 == 0 || image.rgba.back() == 255;  // an odd pixel count's last
+}
+
 // One PNG being written (to a file or to memory): the libpng structs, freed however it ends, and
 // the RGBA rows of an image. `where` names it in libpng's errors and must outlive the writer.
 class PngWriter {
@@ -43,12 +64,19 @@ public:
     PngWriter(const PngWriter&) = delete;
     PngWriter& operator=(const PngWriter&) = delete;
     png_structp png() const { return png_; }
-    void write(const Image& image, int compression, bool no_filter) {
-        png_set_compression_level(png_, compression);
-        if (no_filter) png_set_filter(png_, PNG_FILTER_TYPE_BASE, PNG_FILTER_NONE);
+    void write(const Image& image, const PngOptions& opt) {
+        png_set_compression_level(png_, opt.compression);
+        if (opt.strategy >= 0) png_set_compression_strategy(png_, opt.strategy);
+        const int filters[] = {PNG_FILTER_NONE, PNG_FILTER_SUB, PNG_FILTER_UP, PNG_FILTER_PAETH, PNG_ALL_FILTERS};
+        png_set_filter(png_, PNG_FILTER_TYPE_BASE, filters[static_cast<int>(opt.filter)]);
+        // Opaque images lose nothing as RGB; libpng drops the fourth byte of each pixel itself
+        // (png_set_filler on a write strips it), so the rows are passed as they are.
+        const bool rgb = opt.rgb_when_opaque && opaque(image);
         png_set_IHDR(png_, info_, static_cast<png_uint_32>(image.width), static_cast<png_uint_32>(image.height), 8,
-                     PNG_COLOR_TYPE_RGBA, PNG_INTERLACE_NONE, PNG_COMPRESSION_TYPE_BASE, PNG_FILTER_TYPE_BASE);
+                     rgb ? PNG_COLOR_TYPE_RGB : PNG_COLOR_TYPE_RGBA, PNG_INTERLACE_NONE, PNG_COMPRESSION_TYPE_BASE,
+                     PNG_FILTER_TYPE_BASE);
         png_write_info(png_, info_);
+        if (rgb) png_set_filler(png_, 0, PNG_FILLER_AFTER);
         for (int y = 0; y < image.height; ++y) png_write_row(png_, image.pixel(0, y));
         png_write_end(png_, nullptr);
     }
@@ -70,7 +98,7 @@ void write_png(const std::filesystem::path& path, const Image& image, const PngO
         try {
             PngWriter w(where);
             png_init_io(w.png(), f.get());
-            w.write(image, opt.compression, opt.no_filter);
+            w.write(image, opt);
         } catch (...) {
             f.reset();
             std::filesystem::remove(tmp);
@@ -90,7 +118,7 @@ void write_png(const std::filesystem::path& path, const Image& image, const PngO
     }
 }
 
-std::string encode_png(const Image& image) {
+std::string encode_png(const Image& image, const PngOptions& opt) {
     if (image.width <= 0 || image.height <= 0) throw RenderError("cannot encode an empty image");
     std::string out;
     const std::string where = "in memory";
@@ -101,7 +129,7 @@ std::string encode_png(const Image& image) {
             static_cast<std::string*>(png_get_io_ptr(p))->append(reinterpret_cast<const char*>(data), n);
         },
         [](png_structp) {});
-    w.write(image, 1, true);
+    w.write(image, opt);
     return out;
 }
 

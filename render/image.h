@@ -27,19 +27,27 @@ struct Image {
     }
 };
 
-// zlib level 1 and no row filter: for a 720x1280 frame measured 10.9 ms and 223 kB, against
-// 49 ms and 328 kB for libpng's defaults (level 6, adaptive filters) and 14 ms for level 1 with
-// the "up" filter; frames are flat colour, where filters only add entropy. (Measured with the
-// other core busy; the Z_RLE strategy was slower and larger.)
+// zlib level 1 and no row filter: frames are flat colour, where filters only add entropy.
+// `impulse bench render` encodes its 50 default frames (494x1280) with each setting on one
+// thread: this one 6.8-9.1 CPU ms and 198 kB a frame (five runs at load 5-7); level 2 +3%
+// time for 191 kB, level 3 +35% for 181 kB; the sub, up and paeth filters +10-55% and larger
+// files; zlib's Z_RLE strategy 10-15% faster but 278 kB; libpng's defaults (level 6, adaptive
+// filters) 37-49 ms. An image whose alpha is 255 everywhere (every frame: the background is
+// opaque) is written as 8-bit RGB, losslessly: 3-7% less CPU than RGBA and 3% smaller.
+enum class PngFilter : std::uint8_t { None, Sub, Up, Paeth, Adaptive };  // Adaptive: libpng picks per row
 struct PngOptions {
-    int compression = 1;
-    bool no_filter = true;  // false: libpng's adaptive filter choice
+    int compression = 1;  // zlib level
+    PngFilter filter = PngFilter::None;
+    // zlib's strategy (Z_DEFAULT_STRATEGY = 0, Z_FILTERED = 1, Z_RLE = 3, Z_FIXED = 4); -1:
+    // libpng's choice (Z_FILTERED with filters, the default strategy without).
+    int strategy = -1;
+    bool rgb_when_opaque = true;  // false: always RGBA (for comparison)
 };
 
 // Writes to "<path>.tmp" and renames into place. Throws RenderError naming the path.
 void write_png(const std::filesystem::path& path, const Image& image, const PngOptions& = {});
-// The same PNG as bytes in memory (for the browser view), level 1, no filter.
-std::string encode_png(const Image& image);
+// The same PNG as bytes in memory (for the browser view), with the default options.
+std::string encode_png(const Image& image, const PngOptions& = {});
 // Reads any 8-bit PNG (grey, RGB, palette, with or without alpha) as RGBA. Throws RenderError.
 Image read_png(const std::filesystem::path& path);
 

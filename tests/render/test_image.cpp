@@ -1,8 +1,12 @@
 // PNG round trips and the image comparison, against images that differ by known amounts.
 #include <catch2/catch.hpp>
 
+#include <cstdio>
+#include <cstdlib>
 #include <filesystem>
+#include <fstream>
 
+#include "fixtures.h"
 #include "image.h"
 
 using namespace impulse::render;
@@ -29,7 +33,7 @@ Image gradient(int w, int h) {
 
 TEST_CASE("PNG write then read gives the same pixels at every compression setting") {
     const Image img = gradient(37, 21);  // odd sizes: no row padding assumptions
-    for (PngOptions o : {PngOptions{1, true}, PngOptions{6, false}, PngOptions{9, false}}) {
+    for (PngOptions o : {PngOptions{1, PngFilter::None}, PngOptions{6, PngFilter::Adaptive}, PngOptions{9, PngFilter::Adaptive}}) {
         const auto path = temp_file("roundtrip.png");
         write_png(path, img, o);
         CHECK_FALSE(std::filesystem::exists(path.string() + ".tmp"));
@@ -38,6 +42,74 @@ TEST_CASE("PNG write then read gives the same pixels at every compression settin
         REQUIRE(back.height == 21);
         CHECK(back.rgba == img.rgba);
     }
+}
+
+namespace {
+// The colour type byte of a PNG's IHDR (2 RGB, 6 RGBA): the first chunk, at a fixed offset.
+int colour_type(const std::filesystem::path& path) {
+    std::ifstream f(path, std::ios::binary);
+    char head[26] = {};
+    f.read(head, sizeof head);
+    return static_cast<unsigned char>(head[25]);
+}
+// check_png.py's verdict: the file decoded by Python's zlib alone equals `img`, as colour type
+// `colour`.
+int python_check(const std::filesystem::path& png, const Image& img, int colour) {
+    const auto raw = png.string() + ".rgba";
+    std::ofstream(raw, std::ios::binary)
+        .write(reinterpret_cast<const char*>(img.rgba.data()), static_cast<std::streamsize>(img.rgba.size()));
+    const std::string cmd = std::string(IMPULSE_PYTHON) + " " + IMPULSE_SOURCE_DIR + "/tests/render/check_png.py " +
+                            png.string() + " " + raw + " " + std::to_string(img.width) + " " +
+                            std::to_string(img.height) + " " + std::to_string(colour);
+    return std::system(cmd.c_str());
+}
+}  // namespace
+
+TEST_CASE("an opaque image is written as RGB, one with any translucent pixel as RGBA, both lossless") {
+    Image opaque = gradient(37, 21);
+    Image translucent = opaque;
+    translucent.pixel(36, 20)[3] = 254;  // the very last pixel: the word-wise scan's tail
+    const auto path = temp_file("colour.png");
+    for (PngOptions o : {PngOptions{}, PngOptions{6, PngFilter::Adaptive}, PngOptions{1, PngFilter::Paeth, 3}}) {
+        write_png(path, opaque, o);
+        CHECK(colour_type(path) == 2);
+        CHECK(read_png(path).rgba == opaque.rgba);
+        CHECK(python_check(path, opaque, 2) == 0);
+        write_png(path, translucent, o);
+        CHECK(colour_type(path) == 6);
+        CHECK(read_png(path).rgba == translucent.rgba);
+        CHECK(python_check(path, translucent, 6) == 0);
+    }
+    PngOptions rgba;
+    rgba.rgb_when_opaque = false;
+    write_png(path, opaque, rgba);
+    CHECK(colour_type(path) == 6);
+    CHECK(python_check(path, opaque, 6) == 0);
+    // The independent reader can fail: told the wrong colour type, or shown other pixels.
+    CHECK(python_check(path, opaque, 2) != 0);
+    Image other = opaque;
+    other.pixel(3, 4)[1] ^= 1;
+    CHECK(python_check(path, other, 6) != 0);
+}
+
+TEST_CASE("a rendered frame's PNG decodes to the rendered buffer, pixel for pixel") {
+    Canvas& c = impulse::test::shared_canvas();
+    c.begin(160, 120, Rgba{255, 255, 255, 255});
+    c.disk({40, 50}, 21.5f, Rgba{214, 39, 40, 255}, Rgba{120, 16, 16, 255}, 2);
+    c.disk({75, 60}, 18.3f, Rgba{178, 178, 178, 255}, Rgba{110, 110, 110, 255}, 2);
+    c.segment({5, 110}, {150, 90}, 3, Rgba{40, 40, 40, 255});
+    c.layer();
+    c.text("t = 1.5", {100, 8}, 14, Rgba{40, 40, 40, 255});
+    const Image frame = c.end();
+    const auto path = temp_file("frame.png");
+    write_png(path, frame);
+    CHECK(colour_type(path) == 2);  // the canvas's background is opaque, so is every frame
+    CHECK(read_png(path).rgba == frame.rgba);
+    CHECK(python_check(path, frame, 2) == 0);
+    std::string bytes = encode_png(frame);
+    std::ifstream f(path, std::ios::binary);
+    const std::string file((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
+    CHECK(bytes == file);  // the browser view's PNG is the same as the file's
 }
 
 TEST_CASE("reading a file that is not a PNG names the file") {
