@@ -77,13 +77,23 @@ void FrameSink::render_loop(std::promise<void> ready) {
         if (failed_) continue;
         try {
             const bool png = (!opt_.frames_dir.empty() && index % opt_.frame_every == 0) || !opt_.latest.empty();
-            if (video_)
+            // Buffers come back from the encoder and PNG threads: a fresh 2.5 MB image a frame
+            // would be zero-filled and page-faulted in each time.
+            if (frame.rgba.empty())
                 if (auto recycled = free_frames_.try_pop()) frame = std::move(*recycled);
             const auto t0 = std::chrono::steady_clock::now();
             renderer->draw(*canvas, *s, frame);
             render_s_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-            if (png) to_png_.push(Picture{index, video_ ? frame : std::move(frame)});
+            if (png && video_) {
+                Image copy;
+                if (auto recycled = free_frames_.try_pop()) copy = std::move(*recycled);
+                copy = frame;  // reuses the recycled buffer's storage
+                to_png_.push(Picture{index, std::move(copy)});
+            } else if (png) {
+                to_png_.push(Picture{index, std::move(frame)});
+            }
             if (video_) to_encoder_.push(std::move(frame));
+            frame = Image();  // moved-from: empty, so the next frame takes a recycled one
             ++index;
             ++frames_;
         } catch (const std::exception& e) {
@@ -115,13 +125,14 @@ void FrameSink::png_loop() {
             if (!opt_.frames_dir.empty() && p->index % opt_.frame_every == 0) {
                 char name[32];
                 std::snprintf(name, sizeof name, "frame_%06lld.png", static_cast<long long>(p->index));
-                write_png(opt_.frames_dir / name, p->image);
+                write_png(opt_.frames_dir / name, p->image, opt_.png);
                 ++pngs_;
             }
-            if (!opt_.latest.empty()) write_png(opt_.latest, p->image);
+            if (!opt_.latest.empty()) write_png(opt_.latest, p->image, opt_.png);
         } catch (const std::exception& e) {
             fail(e.what());
         }
+        free_frames_.try_push(std::move(p->image));
     }
 }
 

@@ -1,7 +1,8 @@
 // The render pipeline of a run: the engine pushes snapshots into a bounded queue; a render
 // thread draws each (DiskRenderer) and reads it back; an encoder thread converts (rgba_to_yuv420) and
 // encodes them into movie.mp4, and two PNG threads write frames/ (every n-th snapshot; zlib is
-// the slowest stage, ~11 ms a 720x1280 frame). Each hand-off
+// the slowest stage, 7-9 CPU ms a 494x1280 frame). Images go back to the render thread from
+// the encoder and PNG threads to be drawn into again. Each hand-off
 // is a bounded queue too, so drawing, encoding and compressing overlap on the two cores while
 // nothing is ever dropped; the engine waits only when the first queue is full (counted by it).
 // The GL context lives on the render thread.
@@ -30,6 +31,7 @@ struct SinkOptions {
     std::filesystem::path frames_dir; // empty: no PNG frames
     int frame_every = 1;              // PNG for every n-th snapshot
     VideoOptions video;
+    PngOptions png;                   // for frames/ and the live image
     std::filesystem::path latest;     // empty, or a PNG rewritten (atomically) with each frame
     std::int64_t first_index = 0;     // index of the first snapshot (a run resumed from a checkpoint)
 };
