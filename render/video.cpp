@@ -274,6 +274,10 @@ struct VideoEncoder::Impl {
             err = av_opt_set(codec->priv_data, "tune", o.tune, 0);
             if (err < 0) fail(path, std::string("libx264 tune \"") + o.tune + "\"", err);
         }
+        if (o.x264_params && *o.x264_params) {
+            err = av_opt_set(codec->priv_data, "x264-params", o.x264_params, 0);
+            if (err < 0) fail(path, std::string("libx264 options \"") + o.x264_params + "\"", err);
+        }
         err = av_opt_set_double(codec->priv_data, "crf", o.crf, 0);
         if (err < 0) fail(path, "libx264 crf " + std::to_string(o.crf), err);
 

@@ -28,6 +28,15 @@ struct VideoOptions {
     const char* preset = "superfast";
     const char* tune = "";  // empty or null: none ("animation", "stillimage", ...)
     int crf = 25;
+    // Extra libx264 options ("key=value:key=value", x264's own syntax; empty or null: none).
+    // FFmpeg 5.1 only warns (on stderr) about a key x264 does not know, and goes on without it.
+    // b-adapt=0 places superfast's B-frames at fixed positions instead of weighing each
+    // candidate in the lookahead: measured on the 225 frames of a 3e5-collision default run
+    // (ffmpeg's libx264 on their yuv420p, crf 25, 2 threads, 5 interleaved runs) 8.4 CPU ms a
+    // frame against 9.4, 3.77 Mbit/s against 3.80, PSNR 36.29 dB against 36.37. Turning B-frames
+    // off instead costs a quarter of the time but 4.75 Mbit/s at crf 25, and at crf 27 (3.70
+    // Mbit/s) 35.5 dB with visibly softer disk outlines.
+    const char* x264_params = "b-adapt=0";
     // Two: measured 152 frames/s for the whole 720x1280 pipeline against 126 with one (bench
     // render); the engine mostly waits on the snapshot queue meanwhile, so the cores are free.
     int threads = 2;

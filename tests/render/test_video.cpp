@@ -399,6 +399,39 @@ TEST_CASE("an unknown x264 preset is reported and leaves no file", "[video]") {
 }
 
 namespace {
+// The whole file as bytes: x264 writes its settings as text into the first frame's SEI.
+std::string file_bytes(const fs::path& p) {
+    std::FILE* f = std::fopen(p.c_str(), "rb");
+    REQUIRE(f);
+    std::string s;
+    char buf[4096];
+    for (std::size_t n; (n = std::fread(buf, 1, sizeof buf, f)) > 0;) s.append(buf, n);
+    std::fclose(f);
+    return s;
+}
+}  // namespace
+
+TEST_CASE("the x264 options reach the encoder: B-frames at fixed places by default", "[video]") {
+    TempDir dir;
+    const fs::path fixed = dir.path / "fixed.mp4", adaptive = dir.path / "adaptive.mp4";
+    encode_frames(fixed, 12);  // the defaults: superfast, b-adapt=0
+    render::VideoOptions options;
+    options.x264_params = "";
+    encode_frames(adaptive, 12, options);
+    // x264's own record of what it ran with, read from the stream it wrote.
+    CHECK(file_bytes(fixed).find("b_adapt=0") != std::string::npos);
+    CHECK(file_bytes(adaptive).find("b_adapt=1") != std::string::npos);
+    CHECK(file_bytes(adaptive).find("b_adapt=0") == std::string::npos);
+    // Still B-frames (superfast's 3), so the movie reorders and keeps k / fps.
+    CHECK(file_bytes(fixed).find("bframes=3") != std::string::npos);
+    const render::DecodedVideo v = render::decode_video(fixed);
+    REQUIRE(v.frames.size() == 12);
+    for (std::size_t k = 0; k < v.frames.size(); ++k)
+        CHECK(mean_rgb_difference(v.frames[k], test_frame(static_cast<int>(k))) < 3.0);
+
+}
+
+namespace {
 
 // Part p of a joined movie: `n` flat frames, frame k of the whole movie in colour `first + k`,
 // so every decoded frame says which input frame it came from.
