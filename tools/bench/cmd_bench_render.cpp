@@ -7,7 +7,9 @@
 // first push to the finished files): (3) movie.mp4 with the default x264 settings and with two
 // others for comparison, (4) a PNG file per frame. The frames are 50 successive snapshots of a
 // fixed-seed hopper run (1000 events apart, as in a run), cycled, so the encoder sees real motion.
+// Then the PNG writer's settings on those frames, one thread, in memory (bench_render_png.csv).
 #include <sys/resource.h>
+#include <time.h>
 
 #include <chrono>
 #include <cstdio>
@@ -101,13 +103,15 @@ Rates draw_rates(const RenderInput& in, const render::FrameStyle& style, int fra
 // movie's size into `bytes` when given.
 void pipeline_rate(const RenderInput& in, const render::FrameStyle& style, int frames,
                    const std::filesystem::path& scratch, bool movie, const render::VideoOptions& vo, double* bytes,
-                   Rates& rates) {
+                   Rates& rates, const render::PngOptions& po = {}) {
     BoundedQueue<Snapshot> queue(16);
     render::SinkOptions so;
     so.style = style;
     so.video = vo;
+    so.png = po;
     if (movie) so.movie = scratch / "movie.mp4";
     else so.frames_dir = scratch / "frames";
+    if (!movie) std::filesystem::remove_all(so.frames_dir);
     render::FrameSink sink(in.view, so, queue);
     const double c0 = process_cpu_seconds();
     const auto t0 = std::chrono::steady_clock::now();
@@ -119,6 +123,89 @@ void pipeline_rate(const RenderInput& in, const render::FrameStyle& style, int f
     if (bytes) *bytes = static_cast<double>(std::filesystem::file_size(scratch / "movie.mp4"));
 }
 
+// The PNG writer's settings on the rendered frames themselves: every distinct frame (the 50
+// snapshots) drawn once, then encoded in memory on this thread with each setting, the settings
+// interleaved round by round; the CPU time of this thread alone a frame (the compression, none of
+// the pipeline's hand-offs or file writes) and the bytes a frame.
+struct PngSetting {
+    std::string name;
+    render::PngOptions options;
+    std::vector<double> cpu_ms;
+    double bytes = 0;
+};
+
+double thread_cpu_seconds() {
+    timespec t{};
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+    return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
+}
+
+std::vector<PngSetting> png_settings(const RenderInput& in, const render::FrameStyle& style, int repeats) {
+    using render::PngFilter;
+    std::vector<render::Image> frames;
+    {
+        render::GlContext gl;
+        render::Canvas canvas;
+        render::DiskRenderer r(in.view, style);
+        for (const Snapshot& s : in.snaps) {
+            frames.emplace_back();
+            r.draw(canvas, s, frames.back());
+        }
+    }
+    auto opt = [](int level, PngFilter f, int strategy, bool rgb) {
+        render::PngOptions o;
+        o.compression = level;
+        o.filter = f;
+        o.strategy = strategy;
+        o.rgb_when_opaque = rgb;
+        return o;
+    };
+    constexpr int kDefault = 0, kRle = 3, kFixed = 4;  // zlib's Z_DEFAULT_STRATEGY, Z_RLE, Z_FIXED
+    std::vector<PngSetting> set = {
+        {"default: RGB (alpha is opaque), level 1, no filter", render::PngOptions{}, {}, 0},
+        {"RGBA, level 1, no filter (the previous default)", opt(1, PngFilter::None, -1, false), {}, 0},
+        {"RGB, level 2, no filter", opt(2, PngFilter::None, -1, true), {}, 0},
+        {"RGB, level 3, no filter", opt(3, PngFilter::None, -1, true), {}, 0},
+        {"RGB, level 1, no filter, Z_RLE", opt(1, PngFilter::None, kRle, true), {}, 0},
+        {"RGB, level 1, no filter, Z_FIXED", opt(1, PngFilter::None, kFixed, true), {}, 0},
+        {"RGB, level 1, sub filter", opt(1, PngFilter::Sub, kDefault, true), {}, 0},
+        {"RGB, level 1, sub filter, Z_RLE", opt(1, PngFilter::Sub, kRle, true), {}, 0},
+        {"RGB, level 1, up filter", opt(1, PngFilter::Up, kDefault, true), {}, 0},
+        {"RGB, level 1, up filter, Z_RLE", opt(1, PngFilter::Up, kRle, true), {}, 0},
+        {"RGB, level 1, paeth filter", opt(1, PngFilter::Paeth, kDefault, true), {}, 0},
+        {"RGBA, libpng's defaults (level 6, adaptive filters)", opt(6, PngFilter::Adaptive, -1, false), {}, 0},
+    };
+    for (int rep = 0; rep < repeats; ++rep)
+        for (PngSetting& p : set) {
+            double bytes = 0;
+            const double c0 = thread_cpu_seconds();
+            for (const render::Image& f : frames) bytes += static_cast<double>(render::encode_png(f, p.options).size());
+            p.cpu_ms.push_back(1e3 * (thread_cpu_seconds() - c0) / static_cast<double>(frames.size()));
+            p.bytes = bytes / static_cast<double>(frames.size());
+        }
+    return set;
+}
+
+// Prints the PNG settings' table; returns its CSV.
+std::string png_table(const std::vector<PngSetting>& set, int width, int height, int repeats) {
+    const std::string machine = machine_description();
+    std::cout << "\nPNG settings, " << width << "x" << height << ", the 50 frames encoded in memory on one thread, median of "
+              << repeats << " rounds:\n\n| setting | CPU ms/frame | min | max | kB/frame |\n|---|---|---|---|---|\n";
+    std::string csv = "setting,cpu_ms_per_frame,min_cpu_ms,max_cpu_ms,kbytes_per_frame,repeats,frames,width,height,machine\n";
+    for (const PngSetting& p : set) {
+        const double med = median(p.cpu_ms);
+        const double lo = *std::min_element(p.cpu_ms.begin(), p.cpu_ms.end());
+        const double hi = *std::max_element(p.cpu_ms.begin(), p.cpu_ms.end());
+        char line[512];
+        std::snprintf(line, sizeof line, "| %s | %.2f | %.2f | %.2f | %.1f |\n", p.name.c_str(), med, lo, hi, p.bytes / 1e3);
+        std::cout << line;
+        std::snprintf(line, sizeof line, "\"%s\",%.4g,%.4g,%.4g,%.4g,%d,50,%d,%d,\"%s\"\n", p.name.c_str(), med, lo, hi,
+                      p.bytes / 1e3, repeats, width, height, machine.c_str());
+        csv += line;
+    }
+    return csv;
+}
+
 struct Row {
     std::string name;
     const Rates* rates;
@@ -126,10 +213,11 @@ struct Row {
     double bytes;
 };
 
-// "x264 veryfast + animation tune, crf 23, 2 threads": what a row's movie was encoded with.
+// "x264 superfast b-adapt=0, crf 25, 2 threads": what a row's movie was encoded with.
 std::string x264_label(const render::VideoOptions& vo) {
     std::string s = std::string("x264 ") + vo.preset;
     if (vo.tune && *vo.tune) s += std::string(" + ") + vo.tune + " tune";
+    if (vo.x264_params && *vo.x264_params) s += std::string(" ") + vo.x264_params;
     return s + ", crf " + std::to_string(vo.crf) + ", " + std::to_string(vo.threads) +
            (vo.threads == 1 ? " thread" : " threads");
 }
@@ -182,27 +270,29 @@ int bench_render(const std::filesystem::path& out, int repeats, bool quick) {
     const Rates draw = draw_rates(in, style, frames, repeats, false);
     const Rates draw_convert = draw_rates(in, style, frames, repeats, true);
     // The default encoder settings (a default scene's), then two to weigh them against: the
-    // previous default, veryfast with the animation tune at crf 23 (about the same bitrate, twice
-    // the encoder time), and ultrafast at crf 23 (faster, three times the bitrate, with ghost
-    // outlines).
-    render::VideoOptions defaults, veryfast, ultrafast;
+    // previous default, the same without b-adapt=0 (x264 choosing where B-frames go), and
+    // ultrafast at crf 23 (faster, three times the bitrate, with ghost outlines).
+    render::VideoOptions defaults, adaptive, ultrafast;
     defaults.preset = SceneDef{}.output.video_preset.c_str();
     defaults.crf = static_cast<int>(SceneDef{}.output.video_crf);
-    veryfast.preset = "veryfast";
-    veryfast.tune = "animation";
-    veryfast.crf = 23;
+    adaptive = defaults;
+    adaptive.x264_params = "";
     ultrafast.preset = "ultrafast";
     ultrafast.crf = 23;
-    Rates png, mp4, mp4_veryfast, mp4_ultrafast;
-    double mp4_bytes = 0, veryfast_bytes = 0, ultrafast_bytes = 0;
+    ultrafast.x264_params = "";  // no B-frames to place
+    Rates png, png_rle, mp4, mp4_adaptive, mp4_ultrafast;
+    render::PngOptions rle;
+    rle.strategy = 3;  // zlib's Z_RLE: the fastest setting of the table below, 40% larger files
+    double mp4_bytes = 0, adaptive_bytes = 0, ultrafast_bytes = 0;
     auto rate = [&](bool movie, const render::VideoOptions& vo, double* bytes, Rates& rates) {
         pipeline_rate(in, style, frames, scratch, movie, vo, bytes, rates);
     };
     // Interleaved, so that a change in the machine's load falls on every row alike.
     for (int rep = 0; rep < repeats; ++rep) {
         rate(false, defaults, nullptr, png);
+        pipeline_rate(in, style, frames, scratch, false, defaults, nullptr, png_rle, rle);
         rate(true, defaults, &mp4_bytes, mp4);
-        rate(true, veryfast, &veryfast_bytes, mp4_veryfast);
+        rate(true, adaptive, &adaptive_bytes, mp4_adaptive);
         rate(true, ultrafast, &ultrafast_bytes, mp4_ultrafast);
     }
     std::filesystem::remove_all(scratch);
@@ -211,15 +301,19 @@ int bench_render(const std::filesystem::path& out, int repeats, bool quick) {
         {{"render only (draw + read-back, one thread)", &draw, 350, 0},
          {"render + yuv420p conversion (one thread)", &draw_convert, 350, 0},
          {"render + MP4, default: " + x264_label(defaults) + pipeline, &mp4, 350, mp4_bytes},
-         {"render + MP4, " + x264_label(veryfast) + pipeline, &mp4_veryfast, 350, veryfast_bytes},
+         {"render + MP4, previous default: " + x264_label(adaptive) + " (adaptive B-frames)" + pipeline, &mp4_adaptive, 350, adaptive_bytes},
          {"render + MP4, " + x264_label(ultrafast) + pipeline, &mp4_ultrafast, 350, ultrafast_bytes},
-         {"render + PNG file per frame (queue, render thread, 2 PNG threads)", &png, 150, 0}},
+         {"render + PNG file per frame (queue, render thread, 2 PNG threads)", &png, 150, 0},
+         {"render + PNG file per frame, zlib Z_RLE (queue, render thread, 2 PNG threads)", &png_rle, 150, 0}},
         width, height, frames, repeats);
     std::printf("\nA 2000-frame movie (2e6 events) takes %.1f s to render and encode at the default's median "
                 "rate (target: %.1f s).\n",
                 2000 / median(mp4.fps), 2000 / 350.0);
     write_file_atomic(out / "bench_render.csv", csv);
-    std::cout << "wrote " << (out / "bench_render.csv").string() << "\n";
+    const std::string png_csv = png_table(png_settings(in, style, repeats), width, height, repeats);
+    write_file_atomic(out / "bench_render_png.csv", png_csv);
+    std::cout << "wrote " << (out / "bench_render.csv").string() << " and " << (out / "bench_render_png.csv").string()
+              << "\n";
     return 0;
 }
 
