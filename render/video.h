@@ -30,13 +30,16 @@ struct VideoOptions {
     int crf = 25;
     // Extra libx264 options ("key=value:key=value", x264's own syntax; empty or null: none).
     // FFmpeg 5.1 only warns (on stderr) about a key x264 does not know, and goes on without it.
-    // b-adapt=0 places superfast's B-frames at fixed positions instead of weighing each
-    // candidate in the lookahead: measured on the 225 frames of a 3e5-collision default run
-    // (ffmpeg's libx264 on their yuv420p, crf 25, 2 threads, 5 interleaved runs) 8.4 CPU ms a
-    // frame against 9.4, 3.77 Mbit/s against 3.80, PSNR 36.29 dB against 36.37. Turning B-frames
-    // off instead costs a quarter of the time but 4.75 Mbit/s at crf 25, and at crf 27 (3.70
-    // Mbit/s) 35.5 dB with visibly softer disk outlines.
-    const char* x264_params = "b-adapt=0";
+    // The default, measured by tools/bench/x264_options.sh (ffmpeg's libx264 on the 225 frames of
+    // a 3e5-collision default run, crf 25, 2 threads, interleaved rounds; README's Performance):
+    // b-adapt=0 places superfast's B-frames at fixed positions instead of weighing each in the
+    // lookahead, no-8x8dct drops the 8x8 transform (nothing to gain on these flat frames) and
+    // scenecut=0 the scene-cut test (a simulation has none; key frames stay every 2 s): 8.2 CPU
+    // ms a frame against 9.4 for superfast as it is, 3.78 Mbit/s against 3.80, PSNR 36.41 dB
+    // against 36.37, disk outlines as crisp; in bench render's pipeline 11.0 against 12.4 ms.
+    // Turning B-frames off instead saves about as much but makes 4.75 Mbit/s at crf 25, and at
+    // crf 27 (3.70 Mbit/s) 35.5 dB with visibly softer outlines; cabac=0 4.1 Mbit/s.
+    const char* x264_params = "b-adapt=0:no-8x8dct=1:scenecut=0";
     // Two: measured 152 frames/s for the whole 720x1280 pipeline against 126 with one (bench
     // render); the engine mostly waits on the snapshot queue meanwhile, so the cores are free.
     int threads = 2;

@@ -411,15 +411,18 @@ std::string file_bytes(const fs::path& p) {
 }
 }  // namespace
 
-TEST_CASE("the x264 options reach the encoder: B-frames at fixed places by default", "[video]") {
+TEST_CASE("the x264 options reach the encoder: fixed B-frames, no 8x8 transform, no scene cuts by default", "[video]") {
     TempDir dir;
     const fs::path fixed = dir.path / "fixed.mp4", adaptive = dir.path / "adaptive.mp4";
-    encode_frames(fixed, 12);  // the defaults: superfast, b-adapt=0
+    encode_frames(fixed, 12);  // the defaults: superfast, b-adapt=0, no 8x8 transform, no scene cuts
     render::VideoOptions options;
     options.x264_params = "";
     encode_frames(adaptive, 12, options);
     // x264's own record of what it ran with, read from the stream it wrote.
     CHECK(file_bytes(fixed).find("b_adapt=0") != std::string::npos);
+    CHECK(file_bytes(fixed).find("8x8dct=0") != std::string::npos);
+    CHECK(file_bytes(fixed).find("scenecut=0") != std::string::npos);
+    CHECK(file_bytes(adaptive).find("8x8dct=1") != std::string::npos);
     CHECK(file_bytes(adaptive).find("b_adapt=1") != std::string::npos);
     CHECK(file_bytes(adaptive).find("b_adapt=0") == std::string::npos);
     // Still B-frames (superfast's 3), so the movie reorders and keeps k / fps.
