@@ -1,7 +1,7 @@
 // The render pipeline of a run: the engine pushes snapshots into a bounded queue; a render
 // thread draws each (DiskRenderer) and reads it back; an encoder thread converts (rgba_to_yuv420) and
 // encodes them into movie.mp4, and two PNG threads write frames/ (every n-th snapshot; zlib is
-// the slowest stage, 7-9 CPU ms a 494x1280 frame). Images go back to the render thread from
+// the slowest stage, 6.5-9 CPU ms a 494x1280 frame). Images go back to the render thread from
 // the encoder and PNG threads to be drawn into again. Each hand-off
 // is a bounded queue too, so drawing, encoding and compressing overlap on the two cores while
 // nothing is ever dropped; the engine waits only when the first queue is full (counted by it).

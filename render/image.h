@@ -27,20 +27,23 @@ struct Image {
     }
 };
 
-// zlib level 1 and no row filter: frames are flat colour, where filters only add entropy.
-// `impulse bench render` encodes its 50 default frames (494x1280) with each setting on one
-// thread: this one 6.8-9.1 CPU ms and 198 kB a frame (five runs at load 5-7); level 2 +3%
-// time for 191 kB, level 3 +35% for 181 kB; the sub, up and paeth filters +10-55% and larger
-// files; zlib's Z_RLE strategy 10-15% faster but 278 kB; libpng's defaults (level 6, adaptive
-// filters) 37-49 ms. An image whose alpha is 255 everywhere (every frame: the background is
-// opaque) is written as 8-bit RGB, losslessly: 3-7% less CPU than RGBA and 3% smaller.
+// zlib level 1, no row filter and zlib's run-length strategy (Z_RLE): frames are flat colour,
+// where filters only add entropy. `impulse bench render` encodes its 50 default frames
+// (494x1280) with each setting on one thread: Z_RLE 6.6 CPU ms and 278 kB a frame, zlib's
+// default strategy 7.1 ms and 198 kB; level 2 191 kB and level 3 181 kB for 3% and 43% more
+// time than that; the sub, up and paeth filters slower and larger; libpng's defaults (level 6,
+// adaptive filters) 39 ms. Through the run's pipeline (render thread, two PNG threads) Z_RLE
+// keeps a frame under the 13.3 CPU ms that 150 frames/s on two cores allow, where the default
+// strategy went over it in some runs; so Z_RLE, for files 40% larger. An image whose alpha is
+// 255 everywhere (every frame: the background is opaque) is written as 8-bit RGB, losslessly:
+// 3-8% less CPU than RGBA and 3% smaller.
 enum class PngFilter : std::uint8_t { None, Sub, Up, Paeth, Adaptive };  // Adaptive: libpng picks per row
 struct PngOptions {
     int compression = 1;  // zlib level
     PngFilter filter = PngFilter::None;
     // zlib's strategy (Z_DEFAULT_STRATEGY = 0, Z_FILTERED = 1, Z_RLE = 3, Z_FIXED = 4); -1:
     // libpng's choice (Z_FILTERED with filters, the default strategy without).
-    int strategy = -1;
+    int strategy = 3;
     bool rgb_when_opaque = true;  // false: always RGBA (for comparison)
 };
 

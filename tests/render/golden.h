@@ -63,7 +63,7 @@ inline void check_golden(const std::string& name, const render::Image& actual, G
     const std::filesystem::path golden = std::filesystem::path(IMPULSE_SOURCE_DIR) / "media/golden" / (name + ".png");
     const char* update = std::getenv("IMPULSE_UPDATE_GOLDEN");
     if (update && std::string(update) == "1") {
-        render::write_png(golden, actual, {9, render::PngFilter::Adaptive});  // smallest files for the repository
+        render::write_png(golden, actual, {9, render::PngFilter::Adaptive, -1});  // smallest files for the repository
         WARN("updated " << golden.string());
         return;
     }

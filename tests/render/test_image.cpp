@@ -33,7 +33,8 @@ Image gradient(int w, int h) {
 
 TEST_CASE("PNG write then read gives the same pixels at every compression setting") {
     const Image img = gradient(37, 21);  // odd sizes: no row padding assumptions
-    for (PngOptions o : {PngOptions{1, PngFilter::None}, PngOptions{6, PngFilter::Adaptive}, PngOptions{9, PngFilter::Adaptive}}) {
+    for (PngOptions o : {PngOptions{}, PngOptions{1, PngFilter::None, 0}, PngOptions{6, PngFilter::Adaptive, -1},
+                         PngOptions{9, PngFilter::Adaptive, -1}}) {
         const auto path = temp_file("roundtrip.png");
         write_png(path, img, o);
         CHECK_FALSE(std::filesystem::exists(path.string() + ".tmp"));
@@ -70,7 +71,7 @@ TEST_CASE("an opaque image is written as RGB, one with any translucent pixel as 
     Image translucent = opaque;
     translucent.pixel(36, 20)[3] = 254;  // the very last pixel: the word-wise scan's tail
     const auto path = temp_file("colour.png");
-    for (PngOptions o : {PngOptions{}, PngOptions{6, PngFilter::Adaptive}, PngOptions{1, PngFilter::Paeth, 3}}) {
+    for (PngOptions o : {PngOptions{}, PngOptions{6, PngFilter::Adaptive, -1}, PngOptions{1, PngFilter::Paeth, 0}}) {
         write_png(path, opaque, o);
         CHECK(colour_type(path) == 2);
         CHECK(read_png(path).rgba == opaque.rgba);

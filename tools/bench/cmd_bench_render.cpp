@@ -162,11 +162,11 @@ std::vector<PngSetting> png_settings(const RenderInput& in, const render::FrameS
     };
     constexpr int kDefault = 0, kRle = 3, kFixed = 4;  // zlib's Z_DEFAULT_STRATEGY, Z_RLE, Z_FIXED
     std::vector<PngSetting> set = {
-        {"default: RGB (alpha is opaque), level 1, no filter", render::PngOptions{}, {}, 0},
+        {"default: RGB (alpha is opaque), level 1, no filter, Z_RLE", render::PngOptions{}, {}, 0},
+        {"RGB, level 1, no filter, zlib's default strategy", opt(1, PngFilter::None, kDefault, true), {}, 0},
         {"RGBA, level 1, no filter (the previous default)", opt(1, PngFilter::None, -1, false), {}, 0},
         {"RGB, level 2, no filter", opt(2, PngFilter::None, -1, true), {}, 0},
         {"RGB, level 3, no filter", opt(3, PngFilter::None, -1, true), {}, 0},
-        {"RGB, level 1, no filter, Z_RLE", opt(1, PngFilter::None, kRle, true), {}, 0},
         {"RGB, level 1, no filter, Z_FIXED", opt(1, PngFilter::None, kFixed, true), {}, 0},
         {"RGB, level 1, sub filter", opt(1, PngFilter::Sub, kDefault, true), {}, 0},
         {"RGB, level 1, sub filter, Z_RLE", opt(1, PngFilter::Sub, kRle, true), {}, 0},
@@ -280,9 +280,9 @@ int bench_render(const std::filesystem::path& out, int repeats, bool quick) {
     ultrafast.preset = "ultrafast";
     ultrafast.crf = 23;
     ultrafast.x264_params = "";  // no B-frames to place
-    Rates png, png_rle, mp4, mp4_adaptive, mp4_ultrafast;
-    render::PngOptions rle;
-    rle.strategy = 3;  // zlib's Z_RLE: the fastest setting of the table below, 40% larger files
+    Rates png, png_zdefault, mp4, mp4_adaptive, mp4_ultrafast;
+    render::PngOptions zdefault;
+    zdefault.strategy = 0;  // zlib's default strategy: 8% slower than Z_RLE, files 30% smaller
     double mp4_bytes = 0, adaptive_bytes = 0, ultrafast_bytes = 0;
     auto rate = [&](bool movie, const render::VideoOptions& vo, double* bytes, Rates& rates) {
         pipeline_rate(in, style, frames, scratch, movie, vo, bytes, rates);
@@ -290,7 +290,7 @@ int bench_render(const std::filesystem::path& out, int repeats, bool quick) {
     // Interleaved, so that a change in the machine's load falls on every row alike.
     for (int rep = 0; rep < repeats; ++rep) {
         rate(false, defaults, nullptr, png);
-        pipeline_rate(in, style, frames, scratch, false, defaults, nullptr, png_rle, rle);
+        pipeline_rate(in, style, frames, scratch, false, defaults, nullptr, png_zdefault, zdefault);
         rate(true, defaults, &mp4_bytes, mp4);
         rate(true, adaptive, &adaptive_bytes, mp4_adaptive);
         rate(true, ultrafast, &ultrafast_bytes, mp4_ultrafast);
@@ -303,8 +303,10 @@ int bench_render(const std::filesystem::path& out, int repeats, bool quick) {
          {"render + MP4, default: " + x264_label(defaults) + pipeline, &mp4, 350, mp4_bytes},
          {"render + MP4, previous default: " + x264_label(adaptive) + " (adaptive B-frames)" + pipeline, &mp4_adaptive, 350, adaptive_bytes},
          {"render + MP4, " + x264_label(ultrafast) + pipeline, &mp4_ultrafast, 350, ultrafast_bytes},
-         {"render + PNG file per frame (queue, render thread, 2 PNG threads)", &png, 150, 0},
-         {"render + PNG file per frame, zlib Z_RLE (queue, render thread, 2 PNG threads)", &png_rle, 150, 0}},
+         {"render + PNG file per frame, default: RGB, zlib level 1, Z_RLE (queue, render thread, 2 PNG threads)", &png, 150,
+          0},
+         {"render + PNG file per frame, zlib's default strategy (queue, render thread, 2 PNG threads)", &png_zdefault,
+          150, 0}},
         width, height, frames, repeats);
     std::printf("\nA 2000-frame movie (2e6 events) takes %.1f s to render and encode at the default's median "
                 "rate (target: %.1f s).\n",
