@@ -301,10 +301,10 @@ void add_output_keys(std::vector<SceneKey>& k) {
     k.push_back(make_key("output.height", "px", "frame height", &S::output, &OutputDef::height));
     k.push_back(make_key("output.fps", "1/s", "movie frame rate", &S::output, &OutputDef::fps));
     k.push_back(make_key("output.video_preset", "-",
-                         "x264 preset: ultrafast (fastest, 3x the file), superfast (default), veryfast, "
-                         "faster, fast, medium (smaller files, slower)",
+                         "x264 preset: ultrafast (fastest, 3x the file), superfast, veryfast, faster, fast, "
+                         "medium (smaller files, slower)",
                          &S::output, &OutputDef::video_preset));
-    k.push_back(make_key("output.video_crf", "-", "x264 constant quality: 0 lossless .. 51 worst (25 default)",
+    k.push_back(make_key("output.video_crf", "-", "x264 constant quality: 0 lossless .. 51 worst",
                          &S::output, &OutputDef::video_crf));
     k.push_back(make_enum_key("output.colour_by",
                               "disk colours: frequent (red) / rare (grey) as in the paper, or a "

@@ -24,3 +24,7 @@ target_include_directories(impulse_render PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 # carries its include path and Eigen.
 target_link_libraries(impulse_render PUBLIC impulse_engine
     PRIVATE PkgConfig::OSMESA PkgConfig::FFMPEG PNG::PNG Freetype::Freetype)
+# The yuv420p conversion's byte loops are vectorised only with the vectoriser on, which -O2 in
+# GCC 12 leaves to a very cheap cost model that refuses them (-fopt-info-vec: "relevant stmt not
+# supported"); integer arithmetic, so the output is the same bytes either way.
+set_source_files_properties(video.cpp PROPERTIES COMPILE_OPTIONS "-ftree-vectorize;-fvect-cost-model=dynamic")

@@ -9,8 +9,9 @@
 //
 // Converting to yuv420p on the GL side instead (a fragment pass writing the three planes, 1.5
 // bytes a pixel to read back) was tried and measured slower on llvmpipe: 5 ms a 720x1280 frame
-// on two threads (12 ms on one) against ~2.5 ms for swscale (now 0.75 ms, rgba_to_yuv420) on the
-// encoder thread.
+// on two threads (12 ms on one) against ~2.5 ms for swscale on the encoder thread, when frames
+// were 720x1280 (rgba_to_yuv420 now takes the place of swscale; `impulse bench render`'s
+// conversion row shows its cost).
 #pragma once
 #include <atomic>
 #include <filesystem>

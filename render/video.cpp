@@ -84,6 +84,10 @@ constexpr AVColorSpace kColorSpace = AVCOL_SPC_BT709;
 constexpr AVColorPrimaries kPrimaries = AVCOL_PRI_BT709;
 constexpr AVColorTransferCharacteristic kTransfer = AVCOL_TRC_BT709;
 constexpr AVColorRange kRange = AVCOL_RANGE_MPEG;
+// rgba_to_yuv420 averages each 2x2 block, so a chroma sample sits at the block's centre; the
+// stream says so (H.264's default is "left", and a player honouring it shifts chroma by half a
+// pixel).
+constexpr AVChromaLocation kChromaSite = AVCHROMA_LOC_CENTER;
 
 // swscale's 16.16 fixed-point defaults: no brightness change, unit contrast and saturation.
 constexpr int kBrightness = 0, kContrast = 1 << 16, kSaturation = 1 << 16;
@@ -151,7 +155,8 @@ constexpr int kYOffset = (16 << kBits) + (1 << (kBits - 1));
 // Chroma is computed from the sum of a 2x2 block, hence two more bits.
 constexpr int kCOffset = (128 << (kBits + 2)) + (1 << (kBits + 1));
 
-// One row of Y. Plain loops over bytes, which the compiler vectorises.
+// One row of Y. Plain loops over bytes, so that the compiler can vectorise them (it does: this
+// file is compiled with -ftree-vectorize, see render/CMakeLists.txt).
 inline void luma_row(const std::uint8_t* __restrict p, std::uint8_t* __restrict y, int w) {
     for (int x = 0; x < w; ++x)
         y[x] = static_cast<std::uint8_t>((kYR * p[4 * x] + kYG * p[4 * x + 1] + kYB * p[4 * x + 2] + kYOffset) >>
@@ -263,6 +268,7 @@ struct VideoEncoder::Impl {
         codec->color_primaries = kPrimaries;
         codec->color_trc = kTransfer;
         codec->color_range = kRange;
+        codec->chroma_sample_location = kChromaSite;
         // MP4 keeps SPS/PPS in the avcC box rather than in front of every keyframe.
         if (fmt->oformat->flags & AVFMT_GLOBALHEADER) codec->flags |= AV_CODEC_FLAG_GLOBAL_HEADER;
 
@@ -307,6 +313,7 @@ struct VideoEncoder::Impl {
         frame->color_primaries = kPrimaries;
         frame->color_trc = kTransfer;
         frame->color_range = kRange;
+        frame->chroma_location = kChromaSite;
         err = av_frame_get_buffer(frame.get(), 0);
         if (err < 0) fail(path, "cannot allocate a frame", err);
 
@@ -745,6 +752,8 @@ DecodedVideo stream_header(const AVStream* stream) {
     out.codec = avcodec_get_name(stream->codecpar->codec_id);
     const char* pix = av_get_pix_fmt_name(static_cast<AVPixelFormat>(stream->codecpar->format));
     out.pixel_format = pix ? pix : "";
+    const char* site = av_chroma_location_name(stream->codecpar->chroma_location);
+    out.chroma_location = site ? site : "";
     out.time_base = av_q2d(stream->time_base);
     return out;
 }

@@ -16,8 +16,11 @@ namespace impulse::render {
 
 struct VideoOptions {
     int fps = 30;
-    // libx264 settings (the scene's output.video_preset and output.video_crf). Measured on 440
-    // frames of the default run (494x1280, 30 frames/s; CPU time of the encoder alone, 2 threads):
+    // libx264 settings (the scene's output.video_preset and output.video_crf; these defaults are
+    // the scene's, and a render test checks that they agree). Measured with ffmpeg's libx264 and
+    // its psnr filter on the 440 frames of a 1e6-collision default run when the default was
+    // chosen (494x1280, 30 frames/s; CPU time of the encoder alone, 2 threads; the comparison of
+    // today's default, with PSNR, is tools/bench/x264_options.sh):
     // superfast at crf 25 makes 3.8 Mbit/s at 7.3-7.6 ms a frame, PSNR 36.2 dB; veryfast with
     // x264's "animation" tune at crf 23, the previous default, 3.8 Mbit/s at 16-17 ms, 38.4 dB;
     // superfast with the tune at crf 26 3.7 Mbit/s at 8.1-8.3 ms, 35.9 dB; ultrafast at crf 23
@@ -40,8 +43,9 @@ struct VideoOptions {
     // Turning B-frames off instead saves about as much but makes 4.75 Mbit/s at crf 25, and at
     // crf 27 (3.70 Mbit/s) 35.5 dB with visibly softer outlines; cabac=0 4.1 Mbit/s.
     const char* x264_params = "b-adapt=0:no-8x8dct=1:scenecut=0";
-    // Two: measured 152 frames/s for the whole 720x1280 pipeline against 126 with one (bench
-    // render); the engine mostly waits on the snapshot queue meanwhile, so the cores are free.
+    // Two: measured 152 frames/s for the whole pipeline against 126 with one (bench render, when
+    // the default frame was 720x1280); the engine mostly waits on the snapshot queue meanwhile,
+    // so the cores are free.
     int threads = 2;
 };
 
@@ -70,9 +74,10 @@ private:
 
 // The encoder's colour conversion: RGBA (alpha ignored) to yuv420p, BT.709 in limited range,
 // each chroma sample the average of its 2x2 block. Width and height must be even; strides in
-// bytes. Its own code rather than swscale's: measured 0.75 ms a 494x1280 frame against 1.8 ms for
-// swscale's bilinear path (which also needed a padded copy for narrow widths), and the same
-// values within one step. Throws RenderError for odd sizes or short strides.
+// bytes. Its own code rather than swscale's: faster than swscale's bilinear path when it was
+// written (which also needed a padded copy for narrow widths), with the same values within one
+// step; its cost a frame is `impulse bench render`'s "render + yuv420p conversion" row less its
+// "render only" row. Throws RenderError for odd sizes or short strides.
 void rgba_to_yuv420(const Image& image, std::uint8_t* y, int y_stride, std::uint8_t* u, std::uint8_t* v,
                     int uv_stride);
 
@@ -87,6 +92,7 @@ struct DecodedVideo {
     int width = 0, height = 0;
     double fps = 0;
     std::string codec, pixel_format;
+    std::string chroma_location;  // where the stream says chroma samples sit ("center", "left", ...)
     std::vector<Image> frames;
     std::vector<std::int64_t> pts;  // in stream time_base units
     double time_base = 0;           // seconds per pts unit

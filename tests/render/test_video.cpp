@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "scene.h"
 #include "video.h"
 
 namespace fs = std::filesystem;
@@ -201,6 +202,23 @@ TEST_CASE("ten frames round-trip through an H.264 MP4", "[video]") {
         // Each decoded frame matches its own input, which also shows they come back in order.
         CHECK(mean_rgb_difference(v.frames[k], test_frame(static_cast<int>(k))) < 3.0);
     }
+}
+
+TEST_CASE("a movie says its chroma sits at the centre of each 2x2 block, as it is computed", "[video]") {
+    // rgba_to_yuv420 averages each block; H.264's default siting ("left") would make a player
+    // that honours it shift chroma by half a pixel.
+    TempDir dir;
+    const fs::path path = dir.path / "site.mp4";
+    encode_frames(path, 3);
+    CHECK(render::decode_video(path, 1).chroma_location == "center");
+}
+
+TEST_CASE("the movie encoder's defaults are the scene's", "[video]") {
+    const render::VideoOptions o;
+    const impulse::SceneDef s;
+    CHECK(std::string(o.preset) == s.output.video_preset);
+    CHECK(o.crf == static_cast<int>(s.output.video_crf));
+    CHECK(o.fps == static_cast<int>(s.output.fps));
 }
 
 TEST_CASE("a movie keeps saturated colours through the BT.709 round trip", "[video]") {

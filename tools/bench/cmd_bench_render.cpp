@@ -257,7 +257,8 @@ std::string render_table(const std::vector<Row>& rows, int width, int height, in
 
 int bench_render(const std::filesystem::path& out, int repeats, bool quick) {
     const RenderInput in = render_input();
-    const render::FrameStyle style = frame_style(SceneDef{}.output);  // the default frame
+    const SceneDef def;  // the default scene: its frame and encoder settings (it outlives the options' pointers)
+    const render::FrameStyle style = frame_style(def.output);
     int width = 0, height = 0;
     render::frame_size(in.view, style, width, height);
     const int frames = quick ? 40 : 300;
@@ -267,14 +268,21 @@ int bench_render(const std::filesystem::path& out, int repeats, bool quick) {
     }
     const std::filesystem::path scratch = out / "bench-render-scratch";
     std::filesystem::create_directories(scratch);
+    struct RemoveAtExit {  // also when a pipeline throws: no scratch folder is left behind
+        std::filesystem::path path;
+        ~RemoveAtExit() {
+            std::error_code ec;
+            std::filesystem::remove_all(path, ec);
+        }
+    } remove_scratch{scratch};
     const Rates draw = draw_rates(in, style, frames, repeats, false);
     const Rates draw_convert = draw_rates(in, style, frames, repeats, true);
     // The default encoder settings (a default scene's), then two to weigh them against: the
     // previous default, the same without b-adapt=0 (x264 choosing where B-frames go), and
     // ultrafast at crf 23 (faster, three times the bitrate, with ghost outlines).
     render::VideoOptions defaults, adaptive, ultrafast;
-    defaults.preset = SceneDef{}.output.video_preset.c_str();
-    defaults.crf = static_cast<int>(SceneDef{}.output.video_crf);
+    defaults.preset = def.output.video_preset.c_str();
+    defaults.crf = static_cast<int>(def.output.video_crf);
     adaptive = defaults;
     adaptive.x264_params = "";
     ultrafast.preset = "ultrafast";
@@ -295,7 +303,6 @@ int bench_render(const std::filesystem::path& out, int repeats, bool quick) {
         rate(true, adaptive, &adaptive_bytes, mp4_adaptive);
         rate(true, ultrafast, &ultrafast_bytes, mp4_ultrafast);
     }
-    std::filesystem::remove_all(scratch);
     const std::string pipeline = " (queue, render thread, encoder thread)";
     const std::string csv = render_table(
         {{"render only (draw + read-back, one thread)", &draw, 350, 0},
