@@ -5,9 +5,18 @@
 #include <fstream>
 #include <string>
 #include <thread>
+#include <time.h>
 #include <vector>
 
 namespace impulse::cli {
+
+// Seconds of CPU time the calling thread has used (the benches' steadier clock on a loaded
+// machine: time spent waiting for a core is not counted).
+inline double thread_cpu_seconds() {
+    timespec t{};
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+    return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
+}
 
 inline double median(std::vector<double> v) {
     if (v.empty()) return 0;

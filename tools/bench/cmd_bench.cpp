@@ -13,7 +13,6 @@
 #include <iostream>
 #include <memory>
 #include <thread>
-#include <time.h>
 
 #include "analysis/speed_fit.h"
 #include "bench/bench_table.h"
@@ -44,12 +43,6 @@ struct Case {
 struct Rate {
     double wall, cpu;
 };
-
-double thread_cpu_seconds() {
-    timespec ts{};
-    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
-    return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
-}
 
 Rate time_case(const Case& c) {
     Engine eng(c.scene);

@@ -134,12 +134,6 @@ struct PngSetting {
     double bytes = 0;
 };
 
-double thread_cpu_seconds() {
-    timespec t{};
-    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
-    return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
-}
-
 std::vector<PngSetting> png_settings(const RenderInput& in, const render::FrameStyle& style, int repeats) {
     using render::PngFilter;
     std::vector<render::Image> frames;
