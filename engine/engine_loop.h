@@ -229,9 +229,15 @@ private:
             rb = b.r + dt * b.v;
             vb = b.v;
         }
-        const double tau = predict_disk_disk_factor(ra - rb, va - vb, sigma2, factor);
+        take_if_sooner(predict_disk_disk_factor(ra - rb, va - vb, sigma2, factor), j, b.count, best, factor);
+    }
+
+    // Partner j (with its counter) at contact time tau replaces the best only if strictly sooner,
+    // and the bound factor follows the best.
+    [[gnu::always_inline]] static void take_if_sooner(double tau, std::uint32_t j, std::uint32_t count, Candidate& best,
+                                                      double& factor) {
         if (tau < best.tau) {
-            best = {tau, j, b.count, EventKind::Disk};
+            best = {tau, j, count, EventKind::Disk};
             factor = bound_factor(tau);
         }
     }
@@ -330,23 +336,13 @@ private:
         const __m128d miss = _mm_cmple_pd(disc, zero);
         const int rejected = _mm_movemask_pd(_mm_or_pd(_mm_or_pd(receding, too_late), miss));
         if (rejected == 3) return;
-        if (!(rejected & 1)) {
-            const double bp = _mm_cvtsd_f64(b), cp = _mm_cvtsd_f64(c), dp = _mm_cvtsd_f64(disc);
-            const double tau = std::max(0.0, cp / (-bp + std::sqrt(dp)));
-            if (tau < best.tau) {
-                best = {tau, jp, p.count, EventKind::Disk};
-                factor = bound_factor(tau);
-            }
-        }
-        if (!(rejected & 2)) {
-            const double bq = _mm_cvtsd_f64(_mm_unpackhi_pd(b, b)), cq = _mm_cvtsd_f64(_mm_unpackhi_pd(c, c)),
-                         dq = _mm_cvtsd_f64(_mm_unpackhi_pd(disc, disc));
-            const double tau = std::max(0.0, cq / (-bq + std::sqrt(dq)));
-            if (tau < best.tau) {
-                best = {tau, jq, q.count, EventKind::Disk};
-                factor = bound_factor(tau);
-            }
-        }
+        if (!(rejected & 1))
+            take_if_sooner(contact_root(_mm_cvtsd_f64(b), _mm_cvtsd_f64(c), _mm_cvtsd_f64(disc)), jp, p.count, best,
+                           factor);
+        if (!(rejected & 2))
+            take_if_sooner(contact_root(_mm_cvtsd_f64(_mm_unpackhi_pd(b, b)), _mm_cvtsd_f64(_mm_unpackhi_pd(c, c)),
+                                        _mm_cvtsd_f64(_mm_unpackhi_pd(disc, disc))),
+                           jq, q.count, best, factor);
     }
 #endif
 

@@ -38,6 +38,10 @@ namespace impulse {
 // candidate changes instead of once per pair, and calls predict_disk_disk_factor.
 inline double bound_factor(double bound) { return -2.0 * (1.0 + 1e-12) * bound; }
 
+// The sooner root of |dr + dv tau| = sigma for an approaching pair that meets (b < 0, disc > 0),
+// in the cancellation-free form; clamped at 0 for a pair that already overlaps by roundoff.
+inline double contact_root(double b, double c, double disc) { return std::max(0.0, c / (-b + std::sqrt(disc))); }
+
 inline double predict_disk_disk_factor(const Vec2& dr, const Vec2& dv, double sigma2,
                                        double factor) {
     const double b = dr.dot(dv);
@@ -48,7 +52,7 @@ inline double predict_disk_disk_factor(const Vec2& dr, const Vec2& dv, double si
     const bool too_late = (c > 0) & (c >= b * factor);  // c / (2|b|) >= bound: cannot beat it
     const bool miss = disc <= 0;
     if (receding | too_late | miss) return kInf;
-    return std::max(0.0, c / (-b + std::sqrt(disc)));
+    return contact_root(b, c, disc);
 }
 
 inline double predict_disk_disk(const Vec2& dr, const Vec2& dv, double sigma2,
