@@ -4,6 +4,9 @@ add_library(impulse_engine
     observe/blocking.cpp observe/flow.cpp observe/virial.cpp observe/histogram.cpp observe/frequent.cpp
     observe/measurements.cpp observe/snapshots.cpp)
 target_include_directories(impulse_engine PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+# The end-of-run histogram queries sum runs of 32-bit counts (FineHistogram::count_range, total);
+# GCC 12's -O2 cost model leaves those loops scalar. Integer sums, so the results are the same.
+set_source_files_properties(observe/histogram.cpp PROPERTIES COMPILE_OPTIONS "-ftree-vectorize;-fvect-cost-model=dynamic")
 target_link_libraries(impulse_engine PUBLIC Eigen3::Eigen)
 find_package(Threads REQUIRED)
 target_link_libraries(impulse_engine PUBLIC Threads::Threads)

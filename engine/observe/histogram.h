@@ -135,8 +135,17 @@ public:
 
 private:
     static constexpr std::uint64_t kMantissa = (std::uint64_t{1} << 52) - 1;
+    // f(lo, hi, count) for every non-empty bin of exponents e_lo to e_hi, in ascending order.
     template <class F>
-    void sweep(F&& f) const;  // f(lo, hi, count) for every non-empty bin, in ascending order
+    void sweep(F&& f, std::uint64_t e_lo, std::uint64_t e_hi) const;
+    // Bins of exponent e (the biased exponent of a double), and their mantissa bits.
+    int bits_of(std::uint64_t e) const {
+        const std::uint64_t r = e - lo_exp_;
+        return r < static_cast<std::uint64_t>(kWindow) && !fine_.empty() ? bits_[r] : kCoarseBits;
+    }
+    std::uint64_t bins_in(std::uint64_t e) const { return std::uint64_t{1} << bits_of(e); }
+    // The counts of bins m0 .. m1 - 1 of exponent e, summed.
+    double count_range(std::uint64_t e, std::uint64_t m0, std::uint64_t m1) const;
     int floor_bits_ = 0, per_bin_ = 1;
     std::vector<Bins> resolve_;
     double scale_ = 0;
