@@ -298,6 +298,50 @@ TEST_CASE("ratio: the I_min bin runs from 2/3 to 4/3 of i_min: samples just insi
     CHECK(r.value == Approx(12.5).epsilon(1e-12));
 }
 
+TEST_CASE("streamed ratio: the I_min bin runs from 2/3 to 4/3 of i_min, past the warm-up, and its error is the "
+          "counting error", "[measure]") {
+    // As the test above, but with enough collisions (105000 > Measurements::kWarmup) that the
+    // ratio comes from the fine histograms (the value) and the base blocks (its error). In units
+    // of <I>: 100000 samples at 1.01 (the peak bin [1.00, 1.02)), 1000 each at 0.0052 and 0.0098
+    // (inside [0.005, 0.01)), 1000 each at 0.0048 and 0.0102 (outside) and 1000 at 3.97, which
+    // makes <I> exactly 1. Ratio = (100000 / 0.02) / (2000 / 0.005) = 12.5, and for independent
+    // samples its relative error is sqrt(1/100000 + 1/2000) (the two counts' counting errors).
+    // Within a few percent of the edges (the provisional units of the blocks are the warm-up's
+    // mean, ~0.3% off): a bin edge moved by as little as 4% moves samples in or out.
+    std::vector<double> x(100000, 1.01);
+    for (double v : {0.0052, 0.0098, 0.0048, 0.0102, 3.97}) x.insert(x.end(), 1000, v);
+    Random rng(5);
+    for (std::size_t k = x.size() - 1; k > 0; --k)  // Fisher-Yates: the blocks see a stationary mix
+        std::swap(x[k], x[static_cast<std::size_t>(rng.uniform() * static_cast<double>(k + 1))]);
+    SceneDef scene;
+    scene.scene.kind = SceneKind::Box;
+    scene.particles.count = 1000;
+    scene.physics.gravity = 0;
+    const Engine eng(scene);
+    MeasureConfig mc;
+    mc.clusters = false;
+    Measurements m(mc, 1000);
+    std::vector<CollisionRecord> records(1000);
+    double t = 0;
+    for (std::size_t k = 0; k < x.size(); k += records.size()) {
+        for (std::size_t r = 0; r < records.size(); ++r)
+            records[r] = {t += 1e-3, static_cast<std::uint32_t>(r), static_cast<std::uint32_t>((r * 7 + 1) % 1000),
+                          CollisionKind::Disk, false, x[k + r], 1.0};
+        m.on_window({static_cast<std::int64_t>(k), t - 1, t, records, eng});
+    }
+    const MeasureResults res = m.results();
+    REQUIRE(res.disk_collisions == static_cast<std::int64_t>(x.size()));
+    REQUIRE(res.disk_collisions > Measurements::kWarmup);
+    REQUIRE(res.mean_impulse == Approx(1).epsilon(1e-9));  // up to the rounding of the sum
+    CHECK(res.ratio.i_peak == Approx(1.01).epsilon(1e-12));
+    CHECK(res.ratio.p_min == Approx(2000.0 / (105000 * 0.005)).epsilon(1e-9));
+    CHECK(res.ratio.value == Approx(12.5).epsilon(1e-9));
+    const double counting = 12.5 * std::sqrt(1.0 / 100000 + 1.0 / 2000);
+    INFO("blocked error " << res.ratio.error << ", counting error " << counting);
+    CHECK(res.ratio.error / counting >= 0.8);
+    CHECK(res.ratio.error / counting <= 1.25);
+}
+
 TEST_CASE("frequent colliders at the default factor 50: a disk with 22 of 1000 collisions is frequent, 18 is not",
           "[measure]") {
     // One window of K = 1000 collisions lasting dt = 1: tau_bar = 1e-3, omega0 = 1/(50 tau_bar)
