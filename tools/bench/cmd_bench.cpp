@@ -8,6 +8,7 @@
 // Each timed run starts from an equilibrated state (the warm-up is not timed). Figures go to
 // stdout as a markdown table and to DIR/bench_events.csv with the machine they came from.
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
@@ -42,6 +43,7 @@ struct Case {
 // rate counts the time the thread waited for a core.
 struct Rate {
     double wall, cpu;
+    double end_s = 0, total_s = 0;  // the end-of-run results and P(v) fit, and the whole timed part
 };
 
 Rate time_case(const Case& c) {
@@ -63,13 +65,16 @@ Rate time_case(const Case& c) {
     const auto t0 = std::chrono::steady_clock::now();
     const double c0 = thread_cpu_seconds();
     eng.run(c.timed, obs);
+    const auto t1 = std::chrono::steady_clock::now();
     if (impulses) {  // histograms, ratio and the P(v) fit: part of the cost
         MeasureResults m = impulses->results();
         analysis::fit_speed_model(m);
     }
-    const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    const auto t2 = std::chrono::steady_clock::now();
+    const double s = std::chrono::duration<double>(t2 - t0).count();
     const double cpu = thread_cpu_seconds() - c0;
-    return {static_cast<double>(c.timed) / s, static_cast<double>(c.timed) / cpu};
+    return {static_cast<double>(c.timed) / s, static_cast<double>(c.timed) / cpu,
+            std::chrono::duration<double>(t2 - t1).count(), s};
 }
 
 int bench_events(const std::filesystem::path& out, int repeats, bool quick) {
@@ -106,14 +111,20 @@ int bench_events(const std::filesystem::path& out, int repeats, bool quick) {
     std::string csv =
         "case,median_per_s,min_per_s,max_per_s,median_cpu_per_s,target_per_s,repeats,timed_collisions,machine\n";
     Rate box4096{0, 0};
+    std::string end_note;
     for (auto c : cases) {
         if (c.scene.particles.count == 1000000 && box4096.wall > 0) c.target = 0.5 * box4096.wall;
-        std::vector<double> rates, cpu_rates;
+        std::vector<double> rates, cpu_rates, end_s, total_s;
         for (int r = 0; r < repeats; ++r) {
             const Rate rate = time_case(c);
             rates.push_back(rate.wall);
             cpu_rates.push_back(rate.cpu);
+            end_s.push_back(rate.end_s);
+            total_s.push_back(rate.total_s);
         }
+        if (c.observe) end_note = "\nhopper: the end-of-run results and P(v) fit took " +
+                                  std::to_string(std::lround(1e3 * median(end_s))) + " ms of the case's " +
+                                  std::to_string(std::lround(1e3 * median(total_s))) + " ms (medians)\n";
         const double med = median(rates), med_cpu = median(cpu_rates);
         if (c.scene.scene.kind == SceneKind::Box && c.scene.particles.count == 4096) box4096 = {med, med_cpu};
         const double lo = *std::min_element(rates.begin(), rates.end());
@@ -132,6 +143,7 @@ int bench_events(const std::filesystem::path& out, int repeats, bool quick) {
                       << " by the clock, " << std::to_string(med_cpu / box4096.cpu).substr(0, 4)
                       << " by CPU time (target 0.5)\n";
     }
+    std::cout << end_note;
     write_file_atomic(out / "bench_events.csv", csv);
     std::cout << "\nwrote " << (out / "bench_events.csv").string() << "\n";
     return 0;
