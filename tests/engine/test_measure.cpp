@@ -298,6 +298,31 @@ TEST_CASE("ratio: the I_min bin runs from 2/3 to 4/3 of i_min: samples just insi
     CHECK(r.value == Approx(12.5).epsilon(1e-12));
 }
 
+namespace {
+
+// Disk-disk collisions fed to m in windows of 1000, one per impulse and approach speed given,
+// 1e-3 time units apart, among 1000 disks of a box (the windows' engine, whose disks no
+// measurement here reads).
+void feed_disk_collisions(Measurements& m, const std::vector<double>& impulse, const std::vector<double>& speed) {
+    REQUIRE(impulse.size() == speed.size());
+    REQUIRE(impulse.size() % 1000 == 0);
+    SceneDef scene;
+    scene.scene.kind = SceneKind::Box;
+    scene.particles.count = 1000;
+    scene.physics.gravity = 0;
+    const Engine eng(scene);
+    std::vector<CollisionRecord> records(1000);
+    double t = 0;
+    for (std::size_t k = 0; k < impulse.size(); k += records.size()) {
+        for (std::size_t r = 0; r < records.size(); ++r)
+            records[r] = {t += 1e-3, static_cast<std::uint32_t>(r), static_cast<std::uint32_t>((r * 7 + 1) % 1000),
+                          CollisionKind::Disk, false, impulse[k + r], speed[k + r]};
+        m.on_window({static_cast<std::int64_t>(k), t - 1, t, records, eng});
+    }
+}
+
+}  // namespace
+
 TEST_CASE("streamed ratio: the I_min bin runs from 2/3 to 4/3 of i_min, past the warm-up, and its error is the "
           "counting error", "[measure]") {
     // As the test above, but with enough collisions (105000 > Measurements::kWarmup) that the
@@ -313,22 +338,10 @@ TEST_CASE("streamed ratio: the I_min bin runs from 2/3 to 4/3 of i_min, past the
     Random rng(5);
     for (std::size_t k = x.size() - 1; k > 0; --k)  // Fisher-Yates: the blocks see a stationary mix
         std::swap(x[k], x[static_cast<std::size_t>(rng.uniform() * static_cast<double>(k + 1))]);
-    SceneDef scene;
-    scene.scene.kind = SceneKind::Box;
-    scene.particles.count = 1000;
-    scene.physics.gravity = 0;
-    const Engine eng(scene);
     MeasureConfig mc;
     mc.clusters = false;
     Measurements m(mc, 1000);
-    std::vector<CollisionRecord> records(1000);
-    double t = 0;
-    for (std::size_t k = 0; k < x.size(); k += records.size()) {
-        for (std::size_t r = 0; r < records.size(); ++r)
-            records[r] = {t += 1e-3, static_cast<std::uint32_t>(r), static_cast<std::uint32_t>((r * 7 + 1) % 1000),
-                          CollisionKind::Disk, false, x[k + r], 1.0};
-        m.on_window({static_cast<std::int64_t>(k), t - 1, t, records, eng});
-    }
+    feed_disk_collisions(m, x, std::vector<double>(x.size(), 1.0));
     const MeasureResults res = m.results();
     REQUIRE(res.disk_collisions == static_cast<std::int64_t>(x.size()));
     REQUIRE(res.disk_collisions > Measurements::kWarmup);
@@ -393,34 +406,25 @@ TEST_CASE("streamed statistics against the exact per-sample computation and the 
     // (relative width <= 2^-13) that a reported edge splits is shared in proportion, so a bin's
     // count can be off by at most the samples within 2^-13 (relative) of its two edges: that,
     // counted on the samples themselves, is the tolerance.
-    SceneDef scene;
-    scene.scene.kind = SceneKind::Box;
-    scene.particles.count = 1000;
-    scene.physics.gravity = 0;
-    const Engine eng(scene);
     MeasureConfig mc;
     mc.clusters = false;
     mc.bins = Bins{false, 0, 8, 400};
     Measurements m(mc, 1000);
     Random rng(11);
     const std::int64_t n = 2000000;
-    std::vector<double> impulse;
+    std::vector<double> impulse, speed;
     impulse.reserve(n);
-    std::vector<CollisionRecord> records(1000);
+    speed.reserve(n);
     std::int64_t zeros = 0;
-    double sum = 0, t = 0;
-    for (std::int64_t k = 0; k < n; k += 1000) {
-        for (std::size_t r = 0; r < records.size(); ++r) {
-            const std::int64_t e = k + static_cast<std::int64_t>(r);
-            const double I = e % 997 == 0 ? 0.0 : -0.5 * std::log(1 - rng.uniform());
-            zeros += I == 0;
-            sum += I;
-            impulse.push_back(I);
-            records[r] = {t += 1e-3, static_cast<std::uint32_t>(r), static_cast<std::uint32_t>((r * 7 + 1) % 1000),
-                          CollisionKind::Disk, false, I, 2 * rng.uniform()};
-        }
-        m.on_window({k, t - 1, t, records, eng});
+    double sum = 0;
+    for (std::int64_t e = 0; e < n; ++e) {
+        const double I = e % 997 == 0 ? 0.0 : -0.5 * std::log(1 - rng.uniform());
+        zeros += I == 0;
+        sum += I;
+        impulse.push_back(I);
+        speed.push_back(2 * rng.uniform());
     }
+    feed_disk_collisions(m, impulse, speed);
     const MeasureResults res = m.results();
     CHECK(res.disk_collisions == n);
     CHECK(res.zero_impulses == zeros);
