@@ -5,8 +5,11 @@ add_library(impulse_engine
     observe/measurements.cpp observe/snapshots.cpp)
 target_include_directories(impulse_engine PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 # The end-of-run histogram queries sum runs of 32-bit counts (FineHistogram::count_range, total);
-# GCC 12's -O2 cost model leaves those loops scalar. Integer sums, so the results are the same.
-set_source_files_properties(observe/histogram.cpp PROPERTIES COMPILE_OPTIONS "-ftree-vectorize;-fvect-cost-model=dynamic")
+# GCC 12's -O2 cost model leaves those loops scalar. The flags apply to the whole file, but without
+# -fassociative-math GCC keeps every floating-point sum in its order, so nothing rounds otherwise.
+# GCC's flags only: clang (the fuzzing build) refuses -fvect-cost-model=dynamic.
+set_source_files_properties(observe/histogram.cpp PROPERTIES COMPILE_OPTIONS
+    "$<$<CXX_COMPILER_ID:GNU>:-ftree-vectorize;-fvect-cost-model=dynamic>")
 target_link_libraries(impulse_engine PUBLIC Eigen3::Eigen)
 find_package(Threads REQUIRED)
 target_link_libraries(impulse_engine PUBLIC Threads::Threads)

@@ -213,7 +213,7 @@ double FineHistogram::count_range(std::uint64_t e, std::uint64_t m0, std::uint64
     const std::uint64_t r = e - lo_exp_;
     if (r < static_cast<std::uint64_t>(kWindow) && !fine_.empty()) {
         const std::uint32_t* c = fine_.data() + offset_[r];
-        std::uint64_t sum = 0;  // a plain loop: the compiler vectorises it
+        std::uint64_t sum = 0;  // vectorised (engine/CMakeLists.txt gives this file the flags)
         for (std::uint64_t m = m0; m < m1; ++m) sum += c[m];
         return static_cast<double>(sum);
     }
@@ -222,21 +222,25 @@ double FineHistogram::count_range(std::uint64_t e, std::uint64_t m0, std::uint64
     return sum;
 }
 
-// Every count is a whole number and every sum of them stays below 2^53, so adding the bins a
-// run at a time (count_range) gives the very double that adding them one by one in ascending
-// order gives: the result is the same bit for bit as the sweep over the non-empty bins that
-// this replaced, which branched on every bin of the histogram, up to its top, on each call.
-// Measurements::results() makes ~26 such calls; after 1e6 collisions of the paper's hopper it
-// took 27 ms with this against 54 ms with the sweep (and writes the same bytes).
+// Every count is a whole number (add() adds 1; a checkpoint stores the counts as they are) and
+// every sum of them stays below 2^53, so adding the bins a run at a time (count_range) gives
+// the very double that adding them one by one in ascending order gives: the result is the same
+// bit for bit as the sweep over the non-empty bins that this replaced, which branched on every
+// bin of the histogram, up to its top, on each call. Measurements::results() makes 23 such
+// calls (and 3 of sum_log); after 1e6 collisions of the paper's hopper it took 27 ms with this
+// against 54 ms with the sweep (and writes the same bytes). The callers' lists are ascending
+// (the walk then goes forward only); a value below the one before starts the walk again.
 std::vector<double> FineHistogram::below(const std::vector<double>& xs) const {
     std::vector<double> out(xs.size(), 0.0);
-    std::size_t q = 0;
-    while (q < xs.size() && !(xs[q] > 0)) ++q;  // nothing is below 0
     double acc = zeros_;
     std::uint64_t e = 0, m = 0;  // acc holds the zeros and every bin before bin m of exponent e
-    constexpr std::uint64_t kTop = 2047;  // infinity and NaN: above every bin
-    for (; q < xs.size(); ++q) {
+    double last = 0;
+    constexpr std::uint64_t kTop = 2047;  // infinity: above every bin
+    for (std::size_t q = 0; q < xs.size(); ++q) {
         const double x = xs[q];
+        if (!(x > 0)) continue;  // nothing is below 0
+        if (x < last) acc = zeros_, e = 0, m = 0;  // out of order: walk again from the start
+        last = x;
         const std::uint64_t b = std::bit_cast<std::uint64_t>(x);
         const std::uint64_t ex = b >> 52;
         for (; e < std::min(ex, kTop); ++e, m = 0) acc += count_range(e, m, bins_in(e));
@@ -258,7 +262,8 @@ std::vector<double> FineHistogram::below(const std::vector<double>& xs) const {
 }
 
 // Only the exponents that [a, b) overlaps: a bin outside adds nothing, so the sum (in the same
-// ascending order) is the same.
+// ascending order) is the same. An empty or NaN range gives 0 (callers pass 1e-3 <I> and
+// 3e-2 <I> with <I> > 0).
 double FineHistogram::sum_log(double a, double b) const {
     if (!(b > a) || !(b > 0)) return 0;
     const std::uint64_t e_lo = a > 0 ? std::bit_cast<std::uint64_t>(a) >> 52 : 0;

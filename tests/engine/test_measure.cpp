@@ -238,6 +238,37 @@ TEST_CASE("frequent by rate or by count: the two rules differ only in windows of
     }
 }
 
+TEST_CASE("fine histogram: below(x) counts the values under x, zeros included, whatever the order of the x",
+          "[measure]") {
+    // 3 zeros and 1000 values 1 + (k + 1/2) / 1000: below 1.25 and 1.5 (fine-bin edges, so no
+    // bin is split) lie 253 and 503 of them; below 1.7777, 781 (the nearest value is 2e-4 away,
+    // more than a fine bin, 2^-13 here, so at most one bin's share is split: within 1); x <= 0
+    // has nothing below it, and everything lies below 3 and infinity.
+    FineHistogram h(13, {Bins{false, 0, 4, 4}}, 4);
+    h.place(1.0);
+    for (int k = 0; k < 3; ++k) h.add(0.0);
+    for (int k = 0; k < 1000; ++k) h.add(1 + (k + 0.5) / 1000);
+    CHECK(h.total() == 1003);
+    const std::vector<double> xs{-1, 0, 1.25, 1.5, 1.7777, 3, kInf};
+    const std::vector<double> f = h.below(xs);
+    CHECK(f[0] == 0);
+    CHECK(f[1] == 0);
+    CHECK(f[2] == 253);
+    CHECK(f[3] == 503);
+    CHECK(f[4] == Approx(781).margin(1));
+    CHECK(f[5] == 1003);
+    CHECK(f[6] == 1003);
+    const std::vector<double> reversed(xs.rbegin(), xs.rend());
+    const std::vector<double> g = h.below(reversed);
+    for (std::size_t k = 0; k < xs.size(); ++k) CHECK(g[xs.size() - 1 - k] == f[k]);
+    // sum_log over [1.25, 1.5): the 250 values' logs, each at its fine bin's log-centre, so each
+    // within half a bin's relative width (2^-14) of its own log.
+    double exact = 0;
+    for (int k = 250; k < 500; ++k) exact += std::log(1 + (k + 0.5) / 1000);
+    CHECK(h.sum_log(1.25, 1.5) == Approx(exact).margin(250 * std::ldexp(1.0, -14)));
+    CHECK(h.sum_log(1.5, 1.25) == 0);
+}
+
 TEST_CASE("ratio P(I_peak)/P(I_min) on a known distribution", "[measure]") {
     // i uniform on [0, 2): P = 1/2 everywhere, so the ratio is 1; i = sqrt(u) * 2 has
     // P(i) = i / 2 on [0, 2): P(0.0075) = 0.00375 and the peak is at the top bin, 0.995 ->
@@ -331,8 +362,9 @@ TEST_CASE("streamed ratio: the I_min bin runs from 2/3 to 4/3 of i_min, past the
     // (inside [0.005, 0.01)), 1000 each at 0.0048 and 0.0102 (outside) and 1000 at 3.97, which
     // makes <I> exactly 1. Ratio = (100000 / 0.02) / (2000 / 0.005) = 12.5, and for independent
     // samples its relative error is sqrt(1/100000 + 1/2000) (the two counts' counting errors).
-    // Within a few percent of the edges (the provisional units of the blocks are the warm-up's
-    // mean, ~0.3% off): a bin edge moved by as little as 4% moves samples in or out.
+    // The samples sit 2% (upper edge) and 4% (lower edge) from the bin's edges, far more than the
+    // provisional units of the blocks (the warm-up's mean, 0.03% off here) or a fine bin; moving
+    // the lower edge by 4% or the upper by 2% moves samples in or out.
     std::vector<double> x(100000, 1.01);
     for (double v : {0.0052, 0.0098, 0.0048, 0.0102, 3.97}) x.insert(x.end(), 1000, v);
     Random rng(5);
