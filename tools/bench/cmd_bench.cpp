@@ -6,7 +6,8 @@
 //   (a) the paper's hopper with the impulse observer and the flow velocity on, nothing rendered;
 //   (b) elastic disks in a periodic box at packing fraction 0.5, N = 500 ... 1e6.
 // Each timed run starts from an equilibrated state (the warm-up is not timed). Figures go to
-// stdout as a markdown table and to DIR/bench_events.csv with the machine they came from.
+// stdout as a markdown table and to DIR/bench_events.csv with the machine they came from; after
+// the table, how long (a)'s end-of-run results and P(v) fit took of its timed part.
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -122,9 +123,10 @@ int bench_events(const std::filesystem::path& out, int repeats, bool quick) {
             end_s.push_back(rate.end_s);
             total_s.push_back(rate.total_s);
         }
-        if (c.observe) end_note = "\nhopper: the end-of-run results and P(v) fit took " +
-                                  std::to_string(std::lround(1e3 * median(end_s))) + " ms of the case's " +
-                                  std::to_string(std::lround(1e3 * median(total_s))) + " ms (medians)\n";
+        if (c.observe)  // (a), the one case with observers
+            end_note = "\nhopper: the end-of-run results and P(v) fit took " +
+                       std::to_string(std::lround(1e3 * median(end_s))) + " ms of the case's " +
+                       std::to_string(std::lround(1e3 * median(total_s))) + " ms (medians)\n";
         const double med = median(rates), med_cpu = median(cpu_rates);
         if (c.scene.scene.kind == SceneKind::Box && c.scene.particles.count == 4096) box4096 = {med, med_cpu};
         const double lo = *std::min_element(rates.begin(), rates.end());
