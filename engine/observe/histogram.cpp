@@ -195,24 +195,19 @@ template <class F>
 void FineHistogram::sweep(F&& f, std::uint64_t e_lo, std::uint64_t e_hi) const {
     const auto value = [](std::uint64_t bits) { return std::bit_cast<double>(bits); };
     for (std::uint64_t e = e_lo; e <= e_hi; ++e) {
-        const std::uint64_t r = e - lo_exp_;
-        const bool fine = r < static_cast<std::uint64_t>(kWindow) && !fine_.empty();
-        const int bits = fine ? bits_[r] : kCoarseBits;
-        const std::uint64_t n = std::uint64_t{1} << bits;
+        const bool fine = is_fine(e);
+        const std::uint64_t n = bins_in(e);
         for (std::uint64_t m = 0; m < n; ++m) {
-            const double c = fine ? static_cast<double>(fine_[offset_[r] + m]) : coarse_[(e << kCoarseBits) + m];
+            const double c = fine ? static_cast<double>(fine_[offset_[e - lo_exp_] + m]) : coarse_[(e << kCoarseBits) + m];
             if (c == 0) continue;
-            const std::uint64_t lo = (e << 52) | (m << (52 - bits));
-            const std::uint64_t hi = m + 1 == n ? (e + 1) << 52 : (e << 52) | ((m + 1) << (52 - bits));
-            f(value(lo), value(hi), c);
+            f(value(bin_lo(e, m)), value(bin_hi(e, m)), c);
         }
     }
 }
 
 double FineHistogram::count_range(std::uint64_t e, std::uint64_t m0, std::uint64_t m1) const {
-    const std::uint64_t r = e - lo_exp_;
-    if (r < static_cast<std::uint64_t>(kWindow) && !fine_.empty()) {
-        const std::uint32_t* c = fine_.data() + offset_[r];
+    if (is_fine(e)) {
+        const std::uint32_t* c = fine_.data() + offset_[e - lo_exp_];
         std::uint64_t sum = 0;  // vectorised (engine/CMakeLists.txt gives this file the flags)
         for (std::uint64_t m = m0; m < m1; ++m) sum += c[m];
         return static_cast<double>(sum);
@@ -227,8 +222,8 @@ double FineHistogram::count_range(std::uint64_t e, std::uint64_t m0, std::uint64
 // the very double that adding them one by one in ascending order gives: the result is the same
 // bit for bit as the sweep over the non-empty bins that this replaced, which branched on every
 // bin of the histogram, up to its top, on each call. Measurements::results() makes 23 such
-// calls (and 3 of sum_log); after 1e6 collisions of the paper's hopper it took 27 ms with this
-// against 54 ms with the sweep (and writes the same bytes). The callers' lists are ascending
+// calls (and 3 of sum_log); `impulse bench events` prints the time of the hopper case's whole
+// end-of-run work (28 ms after 1e6 collisions; README, Performance). The callers' lists are ascending
 // (the walk then goes forward only); a value below the one before starts the walk again.
 std::vector<double> FineHistogram::below(const std::vector<double>& xs) const {
     std::vector<double> out(xs.size(), 0.0);
@@ -248,14 +243,11 @@ std::vector<double> FineHistogram::below(const std::vector<double>& xs) const {
             out[q] = acc;
             continue;
         }
-        const int bits = bits_of(ex);
-        const std::uint64_t mx = (b & kMantissa) >> (52 - bits);
+        const std::uint64_t mx = (b & kMantissa) >> (52 - bits_of(ex));
         acc += count_range(ex, m, mx);
         m = mx;
         const double c = count_range(ex, mx, mx + 1);
-        const double lo = std::bit_cast<double>((ex << 52) | (mx << (52 - bits)));
-        const double hi = mx + 1 == bins_in(ex) ? std::bit_cast<double>((ex + 1) << 52)
-                                                : std::bit_cast<double>((ex << 52) | ((mx + 1) << (52 - bits)));
+        const double lo = std::bit_cast<double>(bin_lo(ex, mx)), hi = std::bit_cast<double>(bin_hi(ex, mx));
         out[q] = c != 0 && x > lo ? acc + c * (x - lo) / (hi - lo) : acc;
     }
     return out;

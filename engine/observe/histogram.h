@@ -138,12 +138,15 @@ private:
     // f(lo, hi, count) for every non-empty bin of exponents e_lo to e_hi, in ascending order.
     template <class F>
     void sweep(F&& f, std::uint64_t e_lo, std::uint64_t e_hi) const;
-    // Bins of exponent e (the biased exponent of a double), and their mantissa bits.
-    int bits_of(std::uint64_t e) const {
-        const std::uint64_t r = e - lo_exp_;
-        return r < static_cast<std::uint64_t>(kWindow) && !fine_.empty() ? bits_[r] : kCoarseBits;
-    }
+    // Exponent e (the biased exponent of a double) has fine bins, its mantissa bits, its bins.
+    bool is_fine(std::uint64_t e) const { return e - lo_exp_ < static_cast<std::uint64_t>(kWindow) && !fine_.empty(); }
+    int bits_of(std::uint64_t e) const { return is_fine(e) ? bits_[e - lo_exp_] : kCoarseBits; }
     std::uint64_t bins_in(std::uint64_t e) const { return std::uint64_t{1} << bits_of(e); }
+    // The edges of bin m of exponent e, as bit patterns (the last bin ends at the next exponent).
+    std::uint64_t bin_lo(std::uint64_t e, std::uint64_t m) const { return (e << 52) | (m << (52 - bits_of(e))); }
+    std::uint64_t bin_hi(std::uint64_t e, std::uint64_t m) const {
+        return m + 1 == bins_in(e) ? (e + 1) << 52 : bin_lo(e, m + 1);
+    }
     // The counts of bins m0 .. m1 - 1 of exponent e, summed.
     double count_range(std::uint64_t e, std::uint64_t m0, std::uint64_t m1) const;
     int floor_bits_ = 0, per_bin_ = 1;
