@@ -147,7 +147,7 @@ void Engine::init(const std::vector<Vec2>& pos, const std::vector<Vec2>& vel) {
         disk_[i].cell = cells_.locate(pos[i]);
         cells_.insert(static_cast<int>(i), disk_[i].cell);
     }
-    records_.reserve(static_cast<std::size_t>(p_.window));
+    records_.resize(static_cast<std::size_t>(p_.window));
     with_loop(false, [](auto& loop) { loop.predict_all(); });
 }
 
@@ -349,7 +349,7 @@ void Engine::save(CheckpointWriter& out) const {
     std::uint64_t rng[4];
     rng_.get_state(rng);
     out.pod(rng);
-    if (!records_.empty()) throw CheckpointError("checkpoint in the middle of a window");
+    if (records_used_ != 0) throw CheckpointError("checkpoint in the middle of a window");
 }
 
 void Engine::load(CheckpointReader& in) {
@@ -408,7 +408,7 @@ void Engine::load(CheckpointReader& in) {
     std::uint64_t rng[4];
     in.pod(rng);
     rng_.set_state(rng);
-    records_.clear();
+    records_used_ = 0;
 }
 
 }  // namespace impulse

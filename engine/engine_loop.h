@@ -137,14 +137,14 @@ public:
                 oldest = e.now_;
             }
             if constexpr (Record) {
-                if (static_cast<std::int64_t>(e.records_.size()) >= e.p_.window) {
+                if (static_cast<std::int64_t>(e.records_used_) >= e.p_.window) {
                     flush(observers, window_begin);
                 }
             }
             if (e.now_ > e.p_.rebase_after) rebase();
         }
         if constexpr (Record) {
-            if (!e.records_.empty()) flush(observers, window_begin);
+            if (e.records_used_ != 0) flush(observers, window_begin);
         }
     }
 
@@ -717,16 +717,17 @@ private:
     void record(std::uint32_t i, std::uint32_t j, CollisionKind kind, bool regularised,
                 double impulse, double normal_speed) {
         if constexpr (Record) {
-            e_.records_.push_back(
-                CollisionRecord{e_.time(), i, j, kind, regularised, impulse, normal_speed});
+            // One record per collision, and a window is flushed when full: records_used_ < window.
+            e_.records_[e_.records_used_++] = CollisionRecord{e_.time(), i, j, kind, regularised, impulse, normal_speed};
         }
     }
 
     void flush(const std::vector<Observer*>& observers, double& window_begin) {
-        const auto n = static_cast<std::int64_t>(e_.records_.size());
-        const Window w{e_.collisions_done_ - n, window_begin, e_.time(), e_.records_, e_};
+        const auto n = static_cast<std::int64_t>(e_.records_used_);
+        const Window w{e_.collisions_done_ - n, window_begin, e_.time(),
+                       std::span<const CollisionRecord>(e_.records_.data(), e_.records_used_), e_};
         for (Observer* o : observers) o->on_window(w);
-        e_.records_.clear();
+        e_.records_used_ = 0;
         window_begin = e_.time();
     }
 

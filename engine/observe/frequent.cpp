@@ -25,14 +25,6 @@ std::vector<std::uint8_t> classify_frequent(const std::vector<std::uint32_t>& co
     return f;
 }
 
-Attribution attribute(const CollisionRecord& r, const std::vector<std::uint8_t>& frequent) {
-    const bool a = frequent[r.i];
-    const bool b = r.kind == CollisionKind::Disk ? frequent[r.j] != 0 : a;
-    if (a && b) return Attribution::Frequent;
-    if (a || b) return Attribution::Mixed;
-    return Attribution::Rare;
-}
-
 namespace {
 // Union-find over disks; components listed in order of their smallest member.
 class Components {

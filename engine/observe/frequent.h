@@ -35,7 +35,14 @@ std::vector<std::uint32_t> collisions_per_disk(std::span<const CollisionRecord> 
 std::vector<std::uint8_t> classify_frequent(const std::vector<std::uint32_t>& counts, double dt,
                                             double tau_bar, double factor);
 
-Attribution attribute(const CollisionRecord& r, const std::vector<std::uint8_t>& frequent);
+// Inline: called once per collision by the impulse record.
+inline Attribution attribute(const CollisionRecord& r, const std::vector<std::uint8_t>& frequent) {
+    const bool a = frequent[r.i];
+    const bool b = r.kind == CollisionKind::Disk ? frequent[r.j] != 0 : a;
+    if (a && b) return Attribution::Frequent;
+    if (a || b) return Attribution::Mixed;
+    return Attribution::Rare;
+}
 
 // Connected components of frequent disks; each cluster lists its disks.
 std::vector<std::vector<std::uint32_t>> find_clusters(std::span<const CollisionRecord> records,
