@@ -629,14 +629,14 @@ std::vector<double> rebin(const Bins& bins, double unit, std::initializer_list<c
     return count;
 }
 
-// blocked_jackknife(sums, 2, sum c / sum m) with (c, m) interleaved, n rows, written out for a
-// histogram's many bins (no std::function, no allocation but `theta`): the relative error.
-double blocked_ratio_relative_error(const std::vector<double>& cm, std::size_t n, std::vector<double>& theta) {
-    double c = 0, m = 0;
-    for (std::size_t k = 0; k < n; ++k) {
-        c += cm[2 * k];
-        m += cm[2 * k + 1];
-    }
+// blocked_jackknife(sums, 2, sum c / sum m) over n rows of (c, m), written out for a histogram's
+// many bins (no std::function, no allocation but `theta`): the relative error. The rows come as
+// prefix sums, pc[b] = c_0 + ... + c_{b-1} (pc[0] = 0) and likewise pm, so that a replica (all
+// rows but one block's) costs two subtractions however long its block: every level takes time
+// in proportion to its blocks, not to n. The c and m are counts (whole numbers below 2^53), so
+// every sum and difference is exact and each replica's value is the one summing its rows gives.
+double blocked_ratio_relative_error(const double* pc, const double* pm, std::size_t n, std::vector<double>& theta) {
+    const double c = pc[n], m = pm[n];
     if (!(m > 0) || !(c > 0)) return 0;
     const double value = c / m;
     BlockLevel levels[64];
@@ -647,11 +647,7 @@ double blocked_ratio_relative_error(const std::vector<double>& cm, std::size_t n
         bool finite = true;
         for (std::size_t b = 0; b < blocks && finite; ++b) {
             const std::size_t lo = b * length, hi = b + 1 == blocks ? n : lo + length;
-            double rc = c, rm = m;
-            for (std::size_t k = lo; k < hi; ++k) {
-                rc -= cm[2 * k];
-                rm -= cm[2 * k + 1];
-            }
+            const double rc = c - (pc[hi] - pc[lo]), rm = m - (pm[hi] - pm[lo]);
             theta[b] = rm > 0 ? rc / rm : std::nan("");
             finite = std::isfinite(theta[b]);
         }
@@ -676,20 +672,17 @@ double blocked_ratio_relative_error(const std::vector<double>& cm, std::size_t n
 template <class C>
 void block_errors(Histogram& h, std::size_t rows, C count_s, const std::vector<double>& m, double min_samples) {
     if (static_cast<double>(h.samples) < min_samples) return;
-    std::vector<double> sums(2 * rows), theta;
+    std::vector<double> pc(rows + 1, 0.0), pm(rows + 1, 0.0), theta;
+    for (std::size_t b = 0; b < rows; ++b) pm[b + 1] = pm[b] + m[b];
     for (int k = 0; k < h.bins.count; ++k) {
         if (!(h.count[k] > 0)) continue;
-        double cs = 0;
-        for (std::size_t b = 0; b < rows; ++b) {
-            sums[2 * b] = count_s(b, k);
-            sums[2 * b + 1] = m[b];
-            cs += sums[2 * b];
-        }
+        for (std::size_t b = 0; b < rows; ++b) pc[b + 1] = pc[b] + count_s(b, k);
+        const double cs = pc[rows];
         if (!(cs > 0)) {
             h.error[k] = h.density[k] / std::sqrt(h.count[k]);  // counting error: nothing in s units
             continue;
         }
-        const double rel = blocked_ratio_relative_error(sums, rows, theta);
+        const double rel = blocked_ratio_relative_error(pc.data(), pm.data(), rows, theta);
         h.error[k] = std::isfinite(rel) ? h.density[k] * rel * std::sqrt(cs / h.count[k]) : 0;
     }
 }
