@@ -717,7 +717,10 @@ private:
     void record(std::uint32_t i, std::uint32_t j, CollisionKind kind, bool regularised,
                 double impulse, double normal_speed) {
         if constexpr (Record) {
-            // One record per collision, and a window is flushed when full: records_used_ < window.
+            // One record per collision, and a window is flushed as soon as it is full, so there is
+            // always room; checked all the same (a compare per collision, never taken), since a
+            // write past the end would corrupt the engine's state silently.
+            IMPULSE_CHECK_OP(e_.records_used_, <, e_.records_.size());
             e_.records_[e_.records_used_++] = CollisionRecord{e_.time(), i, j, kind, regularised, impulse, normal_speed};
         }
     }

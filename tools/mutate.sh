@@ -30,6 +30,7 @@ mutations=(
 "wall-tangential|engine/collide.h|+ (beta * vt) * t;|+ (0.99 * beta * vt) * t;|engine_tests|engine|collision|bouncing ball|hopper"
 "overlap-threshold|engine/engine_loop.h|if (overlap > 1e-6 * e_.p_.sigma) {|if (overlap > 1e-1 * e_.p_.sigma) {|impulse cli_tests|cli|watchdogs"
 "nonfinite-unchecked|engine/engine_loop.h|if (!std::isfinite(impulse)) non_finite(|if (false) non_finite(|impulse cli_tests|cli|watchdogs"
+"window-flush-late|engine/engine_loop.h|if (static_cast<std::int64_t>(e.records_used_) >= e.p_.window) {|if (static_cast<std::int64_t>(e.records_used_) > e.p_.window) {|engine_tests|engine|windows"
 "flow-x0.8|engine/observe/flow.cpp|sum -= e.velocity(i).y();|sum -= 0.8 * e.velocity(i).y();|engine_tests|engine|flow"
 "flow-unweighted|engine/observe/flow.cpp|series_.add(dt * (sum / n), dt);|series_.add(sum / n, 1.0);|engine_tests|engine|flow"
 "flow-band-edge|engine/observe/flow.cpp|if (y >= y_lo_ && y < y_hi_) {|if (y > y_lo_ && y < y_hi_) {|engine_tests|engine|flow"

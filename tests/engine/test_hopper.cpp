@@ -218,3 +218,50 @@ TEST_CASE("a deposited pile: no overlaps, every disk inside and at rest on its s
         CHECK(mean_y < 0.9 * lattice_y);
     }
 }
+
+namespace {
+// Every window as it arrived: its numbering, its span and its records.
+class WindowLog final : public Observer {
+public:
+    struct Seen {
+        std::int64_t first_event;
+        double t_begin, t_end;
+        std::vector<CollisionRecord> records;
+    };
+    void on_window(const Window& w) override {
+        seen.push_back({w.first_event, w.t_begin, w.t_end, {w.records.begin(), w.records.end()}});
+    }
+    std::vector<Seen> seen;
+};
+}  // namespace
+
+TEST_CASE("windows: analysis.window collisions each, numbered from the start, a run's rest in a last short one",
+          "[hopper]") {
+    SceneDef s;
+    s.analysis.window = 7;
+    Engine eng(s);
+    eng.run(1000);
+    WindowLog log;
+    const std::int64_t start = eng.counts().collisions();
+    eng.run(30, {&log});  // 4 full windows and one of 2
+    eng.run(12, {&log});  // a full one and one of 5: a run's windows do not straddle runs
+    const std::vector<std::size_t> sizes{7, 7, 7, 7, 2, 7, 5};
+    REQUIRE(log.seen.size() == sizes.size());
+    std::int64_t next = start;
+    double t = -1;
+    for (std::size_t k = 0; k < sizes.size(); ++k) {
+        const auto& w = log.seen[k];
+        CHECK(w.records.size() == sizes[k]);
+        CHECK(w.first_event == next);  // consecutive: no record lost or counted twice
+        next += static_cast<std::int64_t>(w.records.size());
+        CHECK(w.t_begin <= w.t_end);
+        for (const auto& r : w.records) {
+            CHECK(r.t >= t);  // in time order across windows
+            CHECK(r.t >= w.t_begin);
+            CHECK(r.t <= w.t_end);
+            t = r.t;
+        }
+    }
+    CHECK(next == eng.counts().collisions());
+    CHECK(next - start == 42);
+}
