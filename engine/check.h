@@ -35,7 +35,8 @@ template <class A, class B>
 
 }  // namespace impulse
 
-// IMPULSE_CHECK_OP(a, op, b): always on (cheap comparisons at rare points, never per neighbour).
+// IMPULSE_CHECK_OP(a, op, b): always on (cheap comparisons at rare points or once per event,
+// never per neighbour).
 #define IMPULSE_CHECK_OP(a, op, b)                                                      \
     do {                                                                                \
         const auto& impulse_a_ = (a);                                                   \

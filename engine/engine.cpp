@@ -147,7 +147,9 @@ void Engine::init(const std::vector<Vec2>& pos, const std::vector<Vec2>& vel) {
         disk_[i].cell = cells_.locate(pos[i]);
         cells_.insert(static_cast<int>(i), disk_[i].cell);
     }
-    records_.resize(static_cast<std::size_t>(p_.window));
+    // At least one: a scene built by hand with window 0 flushes after every collision.
+    records_room_ = static_cast<std::size_t>(std::max<std::int64_t>(1, p_.window));
+    records_ = std::make_unique_for_overwrite<CollisionRecord[]>(records_room_);
     with_loop(false, [](auto& loop) { loop.predict_all(); });
 }
 

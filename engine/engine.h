@@ -5,6 +5,7 @@
 #pragma once
 #include <array>
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -149,11 +150,12 @@ private:
     std::int64_t collisions_done_ = 0;
     std::int64_t stall_run_events_ = 0;
     std::vector<double> stall_ring_;  // times of the last stall_block collisions
-    // The window's collision records: room for a whole window, allocated once, and the number in
-    // use (a write and an increment per collision, where push_back kept a capacity check and an
-    // out-of-line call).
-    std::vector<CollisionRecord> records_;
-    std::size_t records_used_ = 0;
+    // The window's collision records: room for a whole window, allocated once and left
+    // uninitialised (pages are touched only as records are written, as a reserve would), and the
+    // number in use (a write and an increment per collision, where push_back kept a capacity
+    // check and an out-of-line call).
+    std::unique_ptr<CollisionRecord[]> records_;
+    std::size_t records_room_ = 0, records_used_ = 0;
 };
 
 // The geometry does not hold the scene's disks (exit code 2 like any bad input).

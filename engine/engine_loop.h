@@ -7,7 +7,7 @@
 //              `window` collisions (else nothing is written at all).
 // Per event: pop the earliest slot, re-validate, advance the one or two disks involved to the
 // event time, apply the rule, predict their next events, record. No virtual calls, no allocation
-// (the record buffer is reserved up front), no I/O.
+// (the record buffer holds a window and is allocated with the engine), no I/O.
 #pragma once
 #include <array>
 #if defined(__SSE2__)
@@ -122,6 +122,13 @@ public:
 
             ++e.collisions_done_;
             idle = 0;
+            // A full window goes to the observers before anything below can throw, so a run
+            // stopped by a stall never leaves a full buffer behind.
+            if constexpr (Record) {
+                if (static_cast<std::int64_t>(e.records_used_) >= e.p_.window) {
+                    flush(observers, window_begin);
+                }
+            }
             {
                 // Collapse or Zeno: the last `stall_block` collisions span a vanishing time.
                 double& oldest = e.stall_ring_[e.collisions_done_ % e.stall_ring_.size()];
@@ -135,11 +142,6 @@ public:
                     throw StallError(os.str());
                 }
                 oldest = e.now_;
-            }
-            if constexpr (Record) {
-                if (static_cast<std::int64_t>(e.records_used_) >= e.p_.window) {
-                    flush(observers, window_begin);
-                }
             }
             if (e.now_ > e.p_.rebase_after) rebase();
         }
@@ -720,7 +722,7 @@ private:
             // One record per collision, and a window is flushed as soon as it is full, so there is
             // always room; checked all the same (a compare per collision, never taken), since a
             // write past the end would corrupt the engine's state silently.
-            IMPULSE_CHECK_OP(e_.records_used_, <, e_.records_.size());
+            IMPULSE_CHECK_OP(e_.records_used_, <, e_.records_room_);
             e_.records_[e_.records_used_++] = CollisionRecord{e_.time(), i, j, kind, regularised, impulse, normal_speed};
         }
     }
@@ -728,7 +730,7 @@ private:
     void flush(const std::vector<Observer*>& observers, double& window_begin) {
         const auto n = static_cast<std::int64_t>(e_.records_used_);
         const Window w{e_.collisions_done_ - n, window_begin, e_.time(),
-                       std::span<const CollisionRecord>(e_.records_.data(), e_.records_used_), e_};
+                       std::span<const CollisionRecord>(e_.records_.get(), e_.records_used_), e_};
         for (Observer* o : observers) o->on_window(w);
         e_.records_used_ = 0;
         window_begin = e_.time();

@@ -88,6 +88,9 @@ std::optional<ValidationError> check_analysis(const AnalysisDef& a) {
     if (!finite_positive(a.frequent_factor))
         return fail("analysis.frequent_factor", "must be positive");
     if (a.window < 1) return fail("analysis.window", "must be at least 1 collision");
+    // A window's records are held in memory (40 bytes each): 1e12 was a bare std::bad_alloc.
+    if (a.window > 10000000)
+        return fail("analysis.window", "must be at most 1e7 collisions (a window's records, 40 bytes each, are held in memory)");
     if (!(a.i_min > 0 && a.i_min < 1)) return fail("analysis.i_min", "must lie in (0, 1)");
     if (!(a.contact_distance >= 1.0 && a.contact_distance <= 3.0))
         return fail("analysis.contact_distance", "must lie in [1, 3] diameters");

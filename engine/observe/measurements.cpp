@@ -536,7 +536,8 @@ void Measurements::end_warmup() {
     wall_at_.clear();
 }
 
-// Inlined into on_window (once per disk-disk collision; a call cost ~15 instructions of ~150).
+// Inlined into on_window (once per disk-disk collision; a call cost ~15 instructions of ~150) and
+// end_warmup.
 [[gnu::always_inline]] inline void Measurements::stream_disk(double impulse, double speed, Attribution a) {
     const auto p = static_cast<std::size_t>(a);
     // Everything read from members first: the stores through d and c below could alias them, and

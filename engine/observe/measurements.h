@@ -111,7 +111,7 @@ private:
     std::vector<std::int64_t> wall_at_;  // disk-disk collisions before each of them
     void end_warmup();
     void next_block();
-    void stream_disk(double impulse, double speed, Attribution a);
+    inline void stream_disk(double impulse, double speed, Attribution a);  // measurements.cpp
     void stream_wall(double impulse);
     void results_streamed(MeasureResults& r) const;
     // The parts of results_streamed, over the base blocks (Blocks): <I> and <v>, the

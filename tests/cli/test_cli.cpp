@@ -184,6 +184,7 @@ TEST_CASE("bad input: one line naming the key or path, exit 2, no output folder"
         {"run --set output.movie=true --set output.snapshot_every=250",
          "output.snapshot_every=250: must be a multiple of analysis.window (1000 collisions)"},
         {"run --trajectory vtp --set analysis.window=300", "output.snapshot_every: must be a multiple of analysis.window (300"},
+        {"run --set analysis.window=1e12", "analysis.window=1e12: must be at most 1e7 collisions"},
         {"live --serve 999.1.1.1:99999", "'999.1.1.1' is not an IP address"},
         {"live --serve 127.0.0.1:abc", "the port must be a number in [1, 65535]"},
         {"live --serve 127.0.0.1:99999", "the port must be a number in [1, 65535]"},
