@@ -61,7 +61,7 @@ struct ResultsHash {
     }
     void estimate(const impulse::BlockedEstimate& e) {
         for (double x : {e.value, e.error}) num(x);
-        num(static_cast<std::int64_t>(e.plateau));
+        for (std::int64_t x : {e.block_length, e.blocks, static_cast<std::int64_t>(e.plateau)}) num(x);
     }
     void halves(const impulse::HalfComparison& c) {
         estimate(c.first);
@@ -88,6 +88,9 @@ static std::uint64_t results_hash(const impulse::MeasureResults& r) {
     for (std::int64_t x : r.cluster_count) h.num(x);
     h.num(r.aspect_clusters);
     h.num(static_cast<std::int64_t>(r.s_max_error_plateau));
+    // The P(v) fit is the application's (not run here): its fields stay at their defaults.
+    for (double x : {r.fit_v0, r.fit_s, r.fit_v_star}) h.num(x);
+    h.num(static_cast<std::int64_t>(r.fit_on_rare_on_frequent));
     return h.h;
 }
 
@@ -100,7 +103,7 @@ static double thread_cpu_seconds() {
 int main(int argc, char** argv) {
     using namespace impulse;
     if (argc < 2 || (std::strcmp(argv[1], "hopper") != 0 && std::strcmp(argv[1], "box") != 0)) {
-        std::fprintf(stderr, "usage: %s hopper|box [--n N] [--discard D] [--events E]\n", argv[0]);
+        std::fprintf(stderr, "usage: %s hopper|box [--n N] [--discard D] [--events E] [--observe 1]\n", argv[0]);
         return 2;
     }
     const bool box = std::strcmp(argv[1], "box") == 0;
@@ -122,6 +125,10 @@ int main(int argc, char** argv) {
             std::fprintf(stderr, "unknown option %s\n", argv[a]);
             return 2;
         }
+    }
+    if (box && observe) {
+        std::fprintf(stderr, "--observe: the hopper's observers only (the flow band lies above its funnel)\n");
+        return 2;
     }
     SceneDef s;  // the paper's hopper, as `impulse bench events` runs it
     if (box) {   // as `impulse bench events` runs its boxes
