@@ -91,8 +91,10 @@ open(path, "w").write(text.replace(old, new))
 EOF
 }
 
-restore() {  # the original, with a fresh time stamp: the next build recompiles it
-    cp "$root/$1" "$src/$1"
+# The file as the scratch copy had it before the mutation (not the working tree's, which may have
+# been edited since the run began), with a fresh time stamp: the next build recompiles it.
+restore() {
+    cp "$scratch/unmutated" "$src/$1"
     touch "$src/$1"
 }
 
@@ -122,6 +124,7 @@ printf '%-22s %-34s %-10s %s\n' mutation file result seconds
 for m in "${mutations[@]}"; do
     IFS='|' read -r name file old new target label regex <<<"$m"
     t0=$(date +%s)
+    cp "$src/$file" "$scratch/unmutated"
     if ! apply "$src/$file" "$old" "$new"; then
         result="NOT-APPLIED"
         survived=$((survived + 1))
