@@ -31,6 +31,8 @@ mutations=(
 "overlap-threshold|engine/engine_loop.h|if (overlap > 1e-6 * e_.p_.sigma) {|if (overlap > 1e-1 * e_.p_.sigma) {|impulse cli_tests|cli|watchdogs"
 "nonfinite-unchecked|engine/engine_loop.h|if (!std::isfinite(impulse)) non_finite(|if (false) non_finite(|impulse cli_tests|cli|watchdogs"
 "window-flush-late|engine/engine_loop.h|if (static_cast<std::int64_t>(e.records_used_) >= e.p_.window) {|if (static_cast<std::int64_t>(e.records_used_) > e.p_.window) {|engine_tests|engine|windows"
+"jackknife-last-block|engine/observe/blocking.cpp|const double rc = c - (pc[hi] - pc[lo]), rm = m - (pm[hi] - pm[lo]);|const double rc = c - (pc[lo + length] - pc[lo]), rm = m - (pm[lo + length] - pm[lo]);|engine_tests|engine|blocking"
+"jackknife-replica-row|engine/observe/blocking.cpp|const double rc = c - (pc[hi] - pc[lo]), rm = m - (pm[hi] - pm[lo]);|const double rc = c - (pc[hi] - pc[lo + 1]), rm = m - (pm[hi] - pm[lo + 1]);|engine_tests|engine|blocking"
 "flow-x0.8|engine/observe/flow.cpp|sum -= e.velocity(i).y();|sum -= 0.8 * e.velocity(i).y();|engine_tests|engine|flow"
 "flow-unweighted|engine/observe/flow.cpp|series_.add(dt * (sum / n), dt);|series_.add(sum / n, 1.0);|engine_tests|engine|flow"
 "flow-band-edge|engine/observe/flow.cpp|if (y >= y_lo_ && y < y_hi_) {|if (y > y_lo_ && y < y_hi_) {|engine_tests|engine|flow"

@@ -80,6 +80,37 @@ BlockedEstimate blocked_jackknife(std::span<const double> sums, std::size_t widt
     return r;
 }
 
+double blocked_ratio_relative_error(const double* pc, const double* pm, std::size_t n, std::vector<double>& theta) {
+    const double c = pc[n], m = pm[n];
+    if (!(m > 0) || !(c > 0)) return 0;
+    const double value = c / m;
+    BlockLevel levels[64];
+    std::size_t nl = 0;
+    for (std::size_t length = 1; n / length >= static_cast<std::size_t>(kMinBlocks); length *= 2) {
+        const std::size_t blocks = n / length;
+        theta.resize(blocks);
+        bool finite = true;
+        for (std::size_t b = 0; b < blocks && finite; ++b) {
+            const std::size_t lo = b * length, hi = b + 1 == blocks ? n : lo + length;
+            const double rc = c - (pc[hi] - pc[lo]), rm = m - (pm[hi] - pm[lo]);
+            theta[b] = rm > 0 ? rc / rm : std::nan("");
+            finite = std::isfinite(theta[b]);
+        }
+        if (!finite) continue;
+        double mean = 0;
+        for (double t : theta) mean += t;
+        mean /= static_cast<double>(blocks);
+        double ss = 0;
+        for (double t : theta) ss += (t - mean) * (t - mean);
+        levels[nl++] = {std::sqrt(ss * static_cast<double>(blocks - 1) / static_cast<double>(blocks)),
+                        static_cast<std::int64_t>(length), static_cast<std::int64_t>(blocks)};
+    }
+    if (nl == 0) return 0;
+    // The level blocked_jackknife would choose (observe/blocking.h).
+    const std::size_t chosen = choose_level(std::span<const BlockLevel>(levels, nl)).index;
+    return levels[chosen].error / value;
+}
+
 BlockedEstimate blocked_mean(std::span<const double> x, std::span<const double> w, int min_blocks) {
     std::vector<double> sums;
     sums.reserve(2 * x.size());

@@ -54,6 +54,15 @@ inline constexpr int kMinBlocks = 8, kPlateauBlocks = 16;
 BlockedEstimate blocked_jackknife(std::span<const double> sums, std::size_t width,
                                   const Estimator& estimator, int min_blocks = kMinBlocks);
 
+// blocked_jackknife(sums, 2, sum c / sum m).error / value for n rows of (c, m), written out for
+// a histogram's many bins (no std::function, no allocation but `theta`); 0 when either total is
+// not positive. The rows come as prefix sums, pc[b] = c_0 + ... + c_{b-1} (pc[0] = 0, n + 1
+// values) and likewise pm, so a replica (all rows but one block's) costs two subtractions however
+// long its block: every level takes time in proportion to its blocks, not to n. For counts
+// (whole numbers below 2^53) every sum and difference is exact, and each replica is the very
+// double that summing its rows gives.
+double blocked_ratio_relative_error(const double* pc, const double* pm, std::size_t n, std::vector<double>& theta);
+
 // The weighted mean sum(w x) / sum(w) of a series and its blocked error.
 BlockedEstimate blocked_mean(std::span<const double> x, std::span<const double> w,
                              int min_blocks = kMinBlocks);

@@ -630,43 +630,6 @@ std::vector<double> rebin(const Bins& bins, double unit, std::initializer_list<c
     return count;
 }
 
-// blocked_jackknife(sums, 2, sum c / sum m) over n rows of (c, m), written out for a histogram's
-// many bins (no std::function, no allocation but `theta`): the relative error. The rows come as
-// prefix sums, pc[b] = c_0 + ... + c_{b-1} (pc[0] = 0) and likewise pm, so that a replica (all
-// rows but one block's) costs two subtractions however long its block: every level takes time
-// in proportion to its blocks, not to n. The c and m are counts (whole numbers below 2^53), so
-// every sum and difference is exact and each replica's value is the one summing its rows gives.
-double blocked_ratio_relative_error(const double* pc, const double* pm, std::size_t n, std::vector<double>& theta) {
-    const double c = pc[n], m = pm[n];
-    if (!(m > 0) || !(c > 0)) return 0;
-    const double value = c / m;
-    BlockLevel levels[64];
-    std::size_t nl = 0;
-    for (std::size_t length = 1; n / length >= static_cast<std::size_t>(kMinBlocks); length *= 2) {
-        const std::size_t blocks = n / length;
-        theta.resize(blocks);
-        bool finite = true;
-        for (std::size_t b = 0; b < blocks && finite; ++b) {
-            const std::size_t lo = b * length, hi = b + 1 == blocks ? n : lo + length;
-            const double rc = c - (pc[hi] - pc[lo]), rm = m - (pm[hi] - pm[lo]);
-            theta[b] = rm > 0 ? rc / rm : std::nan("");
-            finite = std::isfinite(theta[b]);
-        }
-        if (!finite) continue;
-        double mean = 0;
-        for (double t : theta) mean += t;
-        mean /= static_cast<double>(blocks);
-        double ss = 0;
-        for (double t : theta) ss += (t - mean) * (t - mean);
-        levels[nl++] = {std::sqrt(ss * static_cast<double>(blocks - 1) / static_cast<double>(blocks)),
-                        static_cast<std::int64_t>(length), static_cast<std::int64_t>(blocks)};
-    }
-    if (nl == 0) return 0;
-    // The level blocked_jackknife would choose (observe/blocking.h).
-    const std::size_t chosen = choose_level(std::span<const BlockLevel>(levels, nl)).index;
-    return levels[chosen].error / value;
-}
-
 // Blocked errors of a histogram whose values were rebinned: per bin, the blocked relative error
 // of (its count / m) over the base blocks, counted in provisional units (count_s(b, k)), scaled
 // by sqrt(provisional count / final count). Only with at least min_samples samples (as before).

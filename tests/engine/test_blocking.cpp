@@ -176,3 +176,31 @@ TEST_CASE("blocking: a DoublingSeries is the series itself up to 512 samples, th
     CHECK(a.value == b.value);
     CHECK(a.block_length == b.block_length);
 }
+
+TEST_CASE("blocking: a histogram bin's error from prefix sums is blocked_jackknife's ratio error, also when the last block takes the remainder",
+          "[blocking]") {
+    // The written-out form the streamed histograms use (one call per bin) against the general
+    // jackknife on the same rows of (bin count, collisions), as whole numbers like real counts.
+    // Row counts that are not powers of two make the last block of most levels longer.
+    Random rng(7);
+    const auto ratio = [](std::span<const double> s) { return s[1] > 0 ? s[0] / s[1] : std::nan(""); };
+    for (std::size_t n : {8u, 13u, 300u, 384u, 511u, 512u}) {
+        std::vector<double> sums(2 * n), pc(n + 1, 0.0), pm(n + 1, 0.0), theta;
+        for (std::size_t b = 0; b < n; ++b) {
+            const double m = std::floor(100 + 900 * rng.uniform());
+            const double c = rng.uniform() < 0.1 ? 0.0 : std::floor(m * (0.02 + 0.2 * rng.uniform()));
+            sums[2 * b] = c;
+            sums[2 * b + 1] = m;
+            pc[b + 1] = pc[b] + c;
+            pm[b + 1] = pm[b] + m;
+        }
+        const BlockedEstimate e = blocked_jackknife(sums, 2, ratio);
+        REQUIRE(e.value > 0);
+        REQUIRE(e.error > 0);
+        INFO("rows " << n << ", chosen level: blocks of " << e.block_length);
+        CHECK(blocked_ratio_relative_error(pc.data(), pm.data(), n, theta) == Approx(e.error / e.value).epsilon(1e-12));
+    }
+    // Nothing in the bin, or no collisions: no error (the caller falls back to counting).
+    std::vector<double> zero(9, 0.0), theta;
+    CHECK(blocked_ratio_relative_error(zero.data(), zero.data(), 8, theta) == 0);
+}
