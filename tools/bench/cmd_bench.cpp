@@ -18,6 +18,7 @@
 
 #include "analysis/speed_fit.h"
 #include "bench/bench_table.h"
+#include "bench/hopper_observers.h"
 #include "cli/commands.h"
 #include "engine.h"
 #include "observe/flow.h"
@@ -49,26 +50,19 @@ struct Rate {
 
 Rate time_case(const Case& c) {
     Engine eng(c.scene);
-    std::unique_ptr<FlowObserver> flow;
-    std::unique_ptr<Measurements> impulses;
+    std::unique_ptr<HopperObservers> hopper;
     std::vector<Observer*> obs;
     if (c.observe) {  // the impulse observer (frequent/rare split) and the flow velocity
-        const double top = eng.geometry().funnel_top;
-        flow = std::make_unique<FlowObserver>(top + 1, top + 6);
-        MeasureConfig mc;
-        mc.clusters = false;
-        mc.expected_collisions = c.timed;
-        impulses = std::make_unique<Measurements>(mc, eng.size());
-        obs.push_back(flow.get());
-        obs.push_back(impulses.get());
+        hopper = std::make_unique<HopperObservers>(eng, c.timed);
+        obs = {&hopper->flow, &hopper->impulses};
     }
     eng.run(c.warmup);
     const auto t0 = std::chrono::steady_clock::now();
     const double c0 = thread_cpu_seconds();
     eng.run(c.timed, obs);
     const auto t1 = std::chrono::steady_clock::now();
-    if (impulses) {  // histograms, ratio and the P(v) fit: part of the cost
-        MeasureResults m = impulses->results();
+    if (hopper) {  // histograms, ratio and the P(v) fit: part of the cost
+        MeasureResults m = hopper->impulses.results();
         analysis::fit_speed_model(m);
     }
     const auto t2 = std::chrono::steady_clock::now();
@@ -177,15 +171,9 @@ double observer_case_rate(const ObserverCase& oc, std::int64_t timed, const std:
     Engine eng(s);
     eng.run(s.run.discard);
     std::vector<Observer*> obs;
-    const double top = eng.geometry().funnel_top;
-    FlowObserver flow(top + 1, top + 6);
-    MeasureConfig mc;
-    mc.impulses = oc.impulses;
-    mc.clusters = oc.clusters;
-    mc.expected_collisions = timed;
-    Measurements meas(mc, eng.size());
-    if (oc.flow) obs.push_back(&flow);
-    if (oc.impulses || oc.clusters) obs.push_back(&meas);
+    HopperObservers hopper(eng, timed, oc.impulses, oc.clusters);
+    if (oc.flow) obs.push_back(&hopper.flow);
+    if (oc.impulses || oc.clusters) obs.push_back(&hopper.impulses);
     BoundedQueue<Snapshot> queue(16);
     SnapshotObserver snapper(1000, {&queue});
     std::thread drop;
@@ -215,7 +203,7 @@ double observer_case_rate(const ObserverCase& oc, std::int64_t timed, const std:
         std::filesystem::remove(out / "bench-effects-movie.mp4");
     }
     if (oc.impulses || oc.clusters) {  // the end-of-run work
-        MeasureResults m = meas.results();
+        MeasureResults m = hopper.impulses.results();
         analysis::fit_speed_model(m);
     }
     const double sec = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

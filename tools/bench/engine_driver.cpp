@@ -22,8 +22,7 @@
 #include <vector>
 
 #include "engine.h"
-#include "observe/flow.h"
-#include "observe/measurements.h"
+#include "hopper_observers.h"
 
 // Outside any namespace and never inlined, so that callgrind's --toggle-collect can name it.
 extern "C" __attribute__((noinline)) void measured_run(impulse::Engine* e, std::int64_t events,
@@ -140,16 +139,11 @@ int main(int argc, char** argv) {
     }
     Engine e(s);
     e.run(discard);
-    std::unique_ptr<FlowObserver> flow;
-    std::unique_ptr<Measurements> impulses;
+    std::unique_ptr<HopperObservers> hopper;
     std::vector<Observer*> observers;
-    if (observe) {  // as time_case in tools/bench/cmd_bench.cpp sets them up
-        const double top = e.geometry().funnel_top;
-        flow = std::make_unique<FlowObserver>(top + 1, top + 6);
-        MeasureConfig mc;
-        mc.clusters = false;
-        impulses = std::make_unique<Measurements>(mc, e.size());
-        observers = {flow.get(), impulses.get()};
+    if (observe) {  // as bench events' hopper case sets them up
+        hopper = std::make_unique<HopperObservers>(e, events);
+        observers = {&hopper->flow, &hopper->impulses};
     }
     // Wall time, and this thread's CPU time, which a loaded machine stretches far less (it still
     // shares the caches with whatever else runs).
@@ -158,9 +152,9 @@ int main(int argc, char** argv) {
     measured_run(&e, events, observe ? &observers : nullptr);
     const double cpu = thread_cpu_seconds() - c0;
     const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    if (impulses) {
+    if (hopper) {
         const auto r0 = std::chrono::steady_clock::now();
-        const MeasureResults m = impulses->results();
+        const MeasureResults m = hopper->impulses.results();
         std::printf("results %.1f ms, <I> %.17g, results hash %016llx\n",
                     1e3 * std::chrono::duration<double>(std::chrono::steady_clock::now() - r0).count(),
                     m.mean_impulse, static_cast<unsigned long long>(results_hash(m)));
