@@ -41,6 +41,8 @@ if(NOT IMPULSE_FUZZ)
             FILES_MATCHING PATTERN "*.toml")
     install(FILES README.md LICENSE CITATION.cff DESTINATION ${CMAKE_INSTALL_DOCDIR})
     install(DIRECTORY docs/ DESTINATION ${CMAKE_INSTALL_DOCDIR}/docs)
+    # README's picture, so that the installed README shows it too.
+    install(FILES media/hopper-frame.png DESTINATION ${CMAKE_INSTALL_DOCDIR}/media)
 endif()
 
 option(IMPULSE_FUZZ "Build only the libFuzzer targets (needs clang)" OFF)

@@ -14,7 +14,7 @@
 #
 # The first run configures and builds the scratch copy from nothing (a full Release build); each
 # mutation then recompiles the files that include the one it edits and relinks the test binaries
-# it needs. Too long for CI: see README.md (Testing) for how long a run took.
+# it needs. Too long for CI: see README.md (Tests) for how long a run took.
 set -uo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
 scratch="${MUTATE_DIR:-${TMPDIR:-/tmp}/impulse-mutate}"

@@ -46,7 +46,7 @@ TEST_CASE("hopper, 1e6 collisions: no overlap, nothing leaks, count constant, it
                           << flow.discharge_rate());
     CHECK(v.value > 0);
     CHECK(v.value > 3 * v.error);
-    // The reference: the 9 d opening's v_f = 1.0 sqrt(g d) (engine/scene.h; 0.976 +- 0.016 over
+    // The reference: the 9 d opening's v_f = 1.0 sqrt(g d) (engine/scene.h; 0.976 +- 0.021 over
     // the 1.85e6 measured collisions of the default run, docs/statistics.md). A quarter of this run
     // leaves room for its larger error, and a v_f off by 20% fails.
     CHECK(v.value == Approx(0.98).margin(std::max(0.1, 4 * v.error)));

@@ -1,7 +1,8 @@
 #!/bin/bash
 # cmake --install BUILD --prefix TMP, then: TMP/bin/impulse --version answers with the project's
 # version, every shipped scene is under share/impulse/scenes (and runs through the installed
-# binary's scene reader), and LICENSE, CITATION.cff and the docs are under share/doc/impulse.
+# binary's scene reader), and LICENSE, CITATION.cff and the docs are under share/doc/impulse,
+# with every file their relative links and images name.
 set -u
 build=$1 src=$2
 prefix=$(mktemp -d)
@@ -25,5 +26,16 @@ done
 for f in README.md LICENSE CITATION.cff docs/design.md docs/physics.md; do
     [ -f "$prefix/share/doc/impulse/$f" ] || fail "share/doc/impulse/$f missing"
 done
+# Every relative link and image of the installed README and docs points at an installed file.
+doc=$prefix/share/doc/impulse
+links=0
+for md in "$doc"/README.md "$doc"/docs/*.md; do
+    while IFS= read -r target; do
+        case $target in http://* | https://* | mailto:* | '#'*) continue ;; esac
+        [ -e "$(dirname "$md")/${target%%#*}" ] || fail "${md#"$doc"/} links to $target, which is not installed"
+        links=$((links + 1))
+    done < <(grep -o '](\([^)]*\))' "$md" | sed 's/^](\(.*\))$/\1/')
+done
+[ "$links" -gt 0 ] || fail "no relative links found in the installed docs (the check read nothing)"
 [ ! -e "$prefix/never" ] || fail "a refused run created its folder"
-echo "test_install: $n scenes, the binary and the docs installed under a fresh prefix"
+echo "test_install: $n scenes, the binary and the docs installed under a fresh prefix, $links relative links resolve"

@@ -710,7 +710,8 @@ void add_paper_command(CLI::App& app, int& exit_code) {
     CLI::App* p = app.add_subcommand("paper", "Regenerate every figure of the paper, with report.md");
     p->add_option("--out", a->out, "output folder (default paper, or the study's name)");
     p->add_option("--study", a->study, "run a study instead of the figures: small-impulses (the paper's small-impulse "
-                                       "statements tested, log-binned P(I) down to where flow stops)");
+                                       "statements tested, log-binned P(I) down to where flow stops) or choices "
+                                       "(the modelling choices the paper leaves open, each against the defaults)");
     p->add_flag("--quick", a->quick, "short runs and 3 flow velocities (for CI; not a result)");
     p->add_option("--jobs,-j", a->jobs, "points run at once (default: the number of cores)")->check(CLI::Range(1, 1024));
     p->add_flag("--quiet,-q", a->quiet, "print nothing but errors");
