@@ -405,8 +405,13 @@ void Engine::load(CheckpointReader& in) {
     }
     cells_.serialize_lists(in);
     if (!cells_.lists_fit(disk_.size())) throw CheckpointError("checkpoint: cell lists do not fit the grid");
-    for (const DiskState& d : disk_)
+    for (std::size_t i = 0; i < disk_.size(); ++i) {
+        const DiskState& d = disk_[i];
+        // A disk that left through the sieve and waits for room on the injection line is in no
+        // cell (cell -1) with an injection pending; only a hopper has such disks.
+        if (d.cell == -1 && !geometry_.periodic && pending_[i].kind == EventKind::Inject) continue;
         if (d.cell < 0 || d.cell >= cells_.nx() * cells_.ny()) throw CheckpointError("checkpoint: a disk in a cell outside the grid");
+    }
     std::uint64_t rng[4];
     in.pod(rng);
     rng_.set_state(rng);

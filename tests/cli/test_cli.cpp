@@ -748,7 +748,36 @@ TEST_CASE("sweep runs each point once, and shards plus merge give the same sweep
     CHECK(impulse("sweep --vary hopper.opening=5,40 --out " + bad.string()).code == 2);
     CHECK(impulse("sweep --vary nope.key=1 --out " + bad.string()).code == 2);
     CHECK(impulse("sweep --vary hopper.opening=5 --shard 2/2 --out " + bad.string()).code == 2);
+    // A grid that cannot be meant: each refused with one line before anything is written.
+    const std::string hundred = [] {
+        std::string v;
+        for (int k = 1; k <= 100; ++k) v += (k > 1 ? "," : "") + std::to_string(0.3 + k * 0.001);
+        return v;
+    }();
+    for (const std::string& args :
+         {std::string("--vary hopper.opening=5,6 --vary hopper.opening=7"), std::string("--vary hopper.opening=8,8"),
+          std::string("--vary hopper.opening=8,"), std::string("--vary hopper.opening=8,,9"),
+          std::string("--vary hopper.opening=8 --shard 0/99999999999999999999"),
+          "--vary hopper.sieve_reflect=" + hundred + " --vary physics.restitution=" + hundred +
+              " --vary physics.wall_tangential=" + hundred}) {
+        const Result r = impulse("sweep " + args + " --out " + bad.string());
+        INFO(args << ": " << r.err);
+        CHECK(r.code == 2);
+        CHECK(lines(r.err) == 1);
+    }
     CHECK_FALSE(fs::exists(bad));
+
+    // The folder of a sweep with other settings is refused: its finished points would be taken as
+    // this sweep's. Another list of values for the same keys reuses the points it shares.
+    const Result other = impulse("sweep " + common + " --set physics.restitution=0.5 --out " + whole.string());
+    CHECK(other.code == 2);
+    CHECK(other.err.find("plan of another sweep") != std::string::npos);
+    CHECK(slurp(whole / "hopper.opening=5,hopper.sieve_reflect=0.2" / "summary.json") == before);
+    const std::string fewer = "--vary hopper.opening=5 --vary hopper.sieve_reflect=0.2,0.6 --set run.events=20000 "
+                              "--set run.discard=5000 --set run.discard_replacements=0 -q";
+    CHECK(impulse("sweep " + fewer + " --out " + whole.string()).code == 0);
+    CHECK(lines(slurp(whole / "sweep.csv")) == 3);
+    CHECK(slurp(whole / "hopper.opening=5,hopper.sieve_reflect=0.2" / "summary.json") == before);
 }
 
 TEST_CASE("trajectory xyz: one extended-XYZ frame per snapshot", "[cli]") {
@@ -1597,6 +1626,24 @@ TEST_CASE("live: bad commands get one line each naming the line, the rest still 
     CHECK(r.err.find("line 4: ") != std::string::npos);  // would put disks outside the walls
     CHECK(r.out.find("ran 5000 collisions") != std::string::npos);
     CHECK(r.out.find("opening 9,") != std::string::npos);  // nothing was changed
+}
+
+TEST_CASE("live: load reads only a regular file (a FIFO or /dev/zero would block or never end)", "[cli]") {
+    const fs::path out = scratch("live-load-bad");
+    fs::create_directories(out);
+    const fs::path fifo = out / "fifo";
+    REQUIRE(std::system(("mkfifo " + fifo.string()).c_str()) == 0);
+    const fs::path script = out / "script.txt";
+    std::ofstream(script) << "load " << fifo.string() << "\nload /dev/zero\nload " << (out / "none").string()
+                          << "\nrun 1000 # a comment after a command\n";
+    const Result r = impulse("live -q --out " + out.string(), script.string());
+    INFO(r.err);
+    CHECK(r.code == 2);
+    CHECK(lines(r.err) == 3);
+    CHECK(r.err.find("line 1: load: " + fifo.string() + ": not a regular file") != std::string::npos);
+    CHECK(r.err.find("line 2: load: /dev/zero: not a regular file") != std::string::npos);
+    CHECK(r.err.find("line 3: load: " + (out / "none").string() + ": no such file") != std::string::npos);
+    CHECK(r.out.find("ran 1000 collisions") != std::string::npos);
 }
 
 TEST_CASE("live: stats with nothing measured (before a run, after load) says not measured yet", "[cli]") {

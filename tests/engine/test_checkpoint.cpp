@@ -60,6 +60,37 @@ TEST_CASE("engine and observers saved mid-run continue bit for bit (hopper, TC, 
     CHECK(fw.flow_velocity().value == f2.flow_velocity().value);
 }
 
+// A disk that left through the sieve and found no room on the injection line waits, in no cell,
+// for its next try: a checkpoint taken then must load and continue as if never stopped. Disks
+// re-injected at rest crowd the injection line, so many wait at any moment.
+TEST_CASE("a checkpoint taken while disks wait for re-injection loads and continues bit for bit") {
+    SceneDef scene;
+    scene.run.seed = 3;
+    scene.hopper.inject_velocity = InjectVelocity::Rest;
+    Engine whole(scene);
+    whole.run(60000);
+
+    Engine first(scene);
+    first.run(30000);
+    int waiting = 0;
+    for (std::size_t i = 0; i < first.size(); ++i) waiting += first.parked(i);
+    REQUIRE(waiting > 0);  // the case this test is about
+    CheckpointWriter w;
+    first.save(w);
+
+    Engine second(scene);
+    CheckpointReader r(w.bytes());
+    second.load(r);
+    CHECK(r.done());
+    int waiting_loaded = 0;
+    for (std::size_t i = 0; i < second.size(); ++i) waiting_loaded += second.parked(i);
+    CHECK(waiting_loaded == waiting);
+    second.run(30000);
+    CHECK(second.state_hash() == whole.state_hash());
+    CHECK(second.counts().injection == whole.counts().injection);
+    CHECK(second.counts().inject_retry == whole.counts().inject_retry);
+}
+
 TEST_CASE("measurements saved while streaming (past the warm-up and a merge of blocks) continue bit for bit") {
     // 4e5 collisions measured: the warm-up of 65536 disk-disk collisions ends, the base blocks
     // (256 collisions long at first) merge once, and the checkpoint falls between the two.

@@ -2,6 +2,7 @@
 // collision sequence converges to a finite time (inelastic collapse). Gaps (1, 1), velocities
 // (1, 0, -1.001), no gravity, inside an elastic smooth box so the disks keep meeting.
 #include <catch2/catch.hpp>
+#include <algorithm>
 #include <cmath>
 
 #include "observe/energy_watchdog.h"
@@ -148,4 +149,75 @@ TEST_CASE("energy watchdog: energy that grows in a dissipative scene, or moves i
     elastic.check(50.0 + 1e-9, 50.0, 1.0, 10);
     CHECK_THROWS_WITH(elastic.check(49.0, 49.0, 2.0, 20), Catch::Contains("energy fell") && Catch::Contains("elastic"));
     CHECK_THROWS_WITH(elastic.check(51.0, 51.0, 2.0, 20), Catch::Contains("energy grew"));
+}
+
+// The remedies' rules for a disk pair, against the closed form of head-on collisions of equal
+// masses in a line (a moving disk at v hitting one at rest: v(1 - e)/2 and v(1 + e)/2 after).
+// Disk 0 (v = 1) hits disk 1 at t = 0.5 (neither has collided: inelastic, e = 0.5, so disk 1
+// leaves at 0.75), and disk 1 then hits disk 2 after a gap of g, i.e. g / 0.75 later.
+namespace {
+struct PairOutcome {
+    double v2;         // disk 2's speed after the second collision
+    bool regularised;  // the second collision's record says the remedy made it elastic
+};
+// `at`: the middle disk's place (the first collision comes at t = at - 1). `reversed`: the same
+// line numbered from the other end (the moving disk is 2, the last one struck 0), so that the
+// partner that collided recently is once the higher and once the lower index of the pair.
+PairOutcome second_collision(Regularise reg, double parameter, double gap, double at = 1.5,
+                             bool reversed = false) {
+    SceneDef s = scene_with(0.0, 0.5, reg, parameter);
+    s.physics.v_cutoff = parameter;
+    std::vector<Vec2> r = {{0, 0}, {at, 0}, {at + 1 + gap, 0}}, v = {{1, 0}, {0, 0}, {0, 0}};
+    if (reversed) {
+        std::reverse(r.begin(), r.end());
+        std::reverse(v.begin(), v.end());
+    }
+    Engine eng(s, walled_box(-20, -5, at + 20, 5, 1.0, 1.0), r, v);
+    Recorder rec;
+    eng.run(2, {&rec});
+    REQUIRE(rec.records.size() == 2);
+    REQUIRE(rec.records[0].kind == CollisionKind::Disk);
+    REQUIRE(rec.records[1].kind == CollisionKind::Disk);
+    CHECK(!rec.records[0].regularised);
+    CHECK(eng.velocity(reversed ? 2 : 0).x() == Approx(0.25).epsilon(1e-12));
+    return {eng.velocity(reversed ? 0 : 2).x(), rec.records[1].regularised};
+}
+}  // namespace
+
+TEST_CASE("TC: a pair is made elastic when either partner collided within t_c, and only then", "[collapse]") {
+    // Disk 1 collided 1e-4 / 0.75 before it meets disk 2, which has never collided: inside
+    // t_c = 1e-3 the collision is elastic (disk 2 takes all of 0.75), whichever partner is recent.
+    for (bool reversed : {false, true}) {
+        INFO("reversed numbering: " << reversed);
+        const PairOutcome in = second_collision(Regularise::TC, 1e-3, 1e-4, 1.5, reversed);
+        CHECK(in.regularised);
+        CHECK(in.v2 == Approx(0.75).epsilon(1e-12));
+    }
+    // Outside t_c (gap 0.01: 0.0133 later) it is inelastic: 0.75 (1 + 0.5) / 2.
+    const PairOutcome out = second_collision(Regularise::TC, 1e-3, 1e-2);
+    CHECK(!out.regularised);
+    CHECK(out.v2 == Approx(0.5625).epsilon(1e-12));
+}
+
+TEST_CASE("cutoff: a pair approaching slower than v_cutoff collides elastically, a faster one does not",
+          "[collapse]") {
+    // The second collision's approach speed is 0.75: elastic with a cutoff above it, not below.
+    const PairOutcome slow = second_collision(Regularise::Cutoff, 0.8, 1e-2);
+    CHECK(slow.regularised);
+    CHECK(slow.v2 == Approx(0.75).epsilon(1e-12));
+    const PairOutcome fast = second_collision(Regularise::Cutoff, 0.7, 1e-2);
+    CHECK(!fast.regularised);
+    CHECK(fast.v2 == Approx(0.5625).epsilon(1e-12));
+}
+
+TEST_CASE("TC across a clock rebase: the last-collision clocks move with the clock", "[collapse]") {
+    // The first collision at t = 1029 passes the rebase threshold (1024), so every clock is
+    // shifted back before the second. Its t_c window must be measured from the shifted
+    // last-collision time: 0.0133 after it, outside t_c = 1e-3, so inelastic; and inside at 1e-4.
+    const PairOutcome out = second_collision(Regularise::TC, 1e-3, 1e-2, 1030);
+    CHECK(!out.regularised);
+    CHECK(out.v2 == Approx(0.5625).epsilon(1e-9));
+    const PairOutcome in = second_collision(Regularise::TC, 1e-3, 1e-4, 1030);
+    CHECK(in.regularised);
+    CHECK(in.v2 == Approx(0.75).epsilon(1e-9));
 }

@@ -1,5 +1,6 @@
 // The paper's hopper: long-run invariants and determinism.
 #include <catch2/catch.hpp>
+#include <cmath>
 
 #include "engine.h"
 #include "observe/flow.h"
@@ -21,7 +22,28 @@ public:
 };
 }  // namespace
 
-TEST_CASE("hopper, 1e6 collisions: no overlap, nothing leaks, count constant, it flows",
+TEST_CASE("the sieve reflects each arrival with probability p: the reflected fraction is binomial around p",
+          "[hopper]") {
+    // A draw per arrival, independent of the past, so the fraction's error is binomial whatever
+    // the flow's correlations. A hopper open almost as wide as it is, with 100 disks, sends
+    // most of its collisions to the sieve.
+    for (double p : {0.4, 0.8}) {
+        SceneDef s;
+        s.hopper.opening = 18;
+        s.hopper.sieve_reflect = p;
+        s.particles.count = 100;
+        REQUIRE_FALSE(validate(s));
+        Engine eng(s);
+        eng.run(300000);
+        const double arrivals = static_cast<double>(eng.counts().sieve_reflect + eng.counts().sieve_exit);
+        const double reflected = static_cast<double>(eng.counts().sieve_reflect) / arrivals;
+        INFO("p = " << p << ": " << arrivals << " arrivals, reflected fraction " << reflected);
+        REQUIRE(arrivals > 20000);
+        CHECK(std::abs(reflected - p) < 4 * std::sqrt(p * (1 - p) / arrivals));
+    }
+}
+
+TEST_CASE("hopper, 1e6 collisions: no overlap, nothing leaks, every disk back or waiting, it flows",
           "[hopper]") {
     SceneDef s;  // the paper's defaults
     REQUIRE_FALSE(validate(s));
@@ -40,7 +62,11 @@ TEST_CASE("hopper, 1e6 collisions: no overlap, nothing leaks, count constant, it
     CHECK(eng.measure_overlap() < 1e-9);
     CHECK(eng.all_inside(1e-9));
     CHECK(eng.counts().sieve_exit > 0);
-    CHECK(eng.counts().injection + eng.counts().inject_retry >= eng.counts().sieve_exit);
+    // Every disk that left is back in the hopper or waiting for room on the injection line.
+    long long waiting = 0;
+    for (std::size_t i = 0; i < eng.size(); ++i) waiting += eng.parked(i);
+    CHECK(eng.counts().injection == eng.counts().sieve_exit - waiting);
+    CHECK(waiting < 10);  // with the exit velocity the line is rarely full
     const BlockedEstimate v = flow.flow_velocity();
     INFO("flow velocity " << v.value << " +- " << v.error << ", discharge "
                           << flow.discharge_rate());

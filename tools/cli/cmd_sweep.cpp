@@ -49,8 +49,8 @@ int sweep_command(const SweepArgs& a) {
         }
         Vary x{v.substr(0, eq), {}};
         std::stringstream ss(v.substr(eq + 1));
-        for (std::string item; std::getline(ss, item, ',');)
-            if (!item.empty()) x.values.push_back(item);
+        for (std::string item; std::getline(ss, item, ',');) x.values.push_back(item);
+        if (v.back() == ',') x.values.emplace_back();  // "k=8," ends in an empty value: refused below
         if (!find_scene_key(x.key)) {
             std::cerr << "impulse: --vary " << x.key << ": " << unknown_key_reason(x.key) << "\n";
             return 2;
@@ -61,10 +61,15 @@ int sweep_command(const SweepArgs& a) {
         std::cerr << "impulse: sweep needs at least one --vary KEY=V1,V2,...\n";
         return 2;
     }
+    if (const std::string bad = check_grid(vary); !bad.empty()) {
+        std::cerr << "impulse: --vary: " << bad << "\n";
+        return 2;
+    }
     int shard = 0, shards = 1;
     if (!a.shard.empty()) {
         std::smatch m;
-        if (!std::regex_match(a.shard, m, std::regex("([0-9]+)/([0-9]+)")) ||
+        // At most 9 digits each, so that stoi cannot overflow.
+        if (!std::regex_match(a.shard, m, std::regex("([0-9]{1,9})/([0-9]{1,9})")) ||
             (shards = std::stoi(m[2])) < 1 || (shard = std::stoi(m[1])) >= shards) {
             std::cerr << "impulse: --shard " << a.shard << ": expected I/N with 0 <= I < N\n";
             return 2;
@@ -89,7 +94,10 @@ int sweep_command(const SweepArgs& a) {
         std::cerr << "impulse: " << err << "\n";
         return 2;
     }
-    write_sweep_plan(out, a.src.file, a.src.sets, vary);
+    if (auto err = write_sweep_plan(out, a.src.file, a.src.sets, vary); !err.empty()) {
+        std::cerr << "impulse: " << err << "\n";
+        return 2;
+    }
 
     std::vector<std::size_t> todo;
     int skipped = 0;

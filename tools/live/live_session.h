@@ -28,6 +28,7 @@
 #include "observe/measurements.h"
 #include "run/output.h"
 #include "run/results_io.h"
+#include "run/simulate.h"
 #include "run/scene_file.h"
 #include "scene_keys.h"
 #include "run/run_state.h"
@@ -72,7 +73,7 @@ public:
         std::string cmd;
         if (!(in >> cmd) || cmd[0] == '#') return true;
         std::vector<std::string> args;
-        for (std::string a; in >> a;) args.push_back(a);
+        for (std::string a; in >> a && a[0] != '#';) args.push_back(a);  // "# ..." comments out the rest
         auto need = [&](std::size_t n, const char* usage) {
             if (args.size() != n) throw std::runtime_error(std::string("usage: ") + usage);
         };
@@ -339,8 +340,10 @@ private:
     }
 
     void load(const std::string& file) {
-        const std::string bytes = slurp(file);
-        if (bytes.empty()) throw std::runtime_error("load: cannot read " + file);
+        std::string bytes;  // a regular file within a checkpoint's bound: not a FIFO or /dev/zero
+        if (auto err = read_bounded_file(file, kMaxCheckpointBytes, "a checkpoint", "4 GiB", bytes); !err.empty())
+            throw std::runtime_error("load: " + err);
+        if (bytes.empty()) throw std::runtime_error("load: " + file + " is empty");
         try {
             CheckpointReader r(bytes);
             if (r.str() != kLiveMagic) throw std::runtime_error("load: " + file + " is not a live checkpoint");

@@ -664,7 +664,10 @@ int paper_command(const fs::path& out, bool quick, int jobs, bool quiet) {
     }
     Vary vary{"hopper.opening", {}};
     for (double o : plan.openings) vary.values.push_back(format_double(o));
-    write_sweep_plan(out, "", common_sets(plan), {vary});
+    if (auto err = write_sweep_plan(out, "", common_sets(plan), {vary}); !err.empty()) {
+        std::cerr << "impulse: " << err << "\n";  // e.g. a --quick paper's folder, then a full one
+        return 2;
+    }
     // The two movie points first (they take longest).
     const auto todo = runs_to_do(runs, [&](std::size_t a, std::size_t b) {
         return runs.scenes[a].output.movie > runs.scenes[b].output.movie;

@@ -22,6 +22,23 @@ std::string slurp(const std::filesystem::path& p) {
     return s.str();
 }
 
+std::string read_bounded_file(const std::filesystem::path& f, std::uintmax_t max_bytes, const std::string& what,
+                              const std::string& limit, std::string& bytes) {
+    std::error_code ec;
+    const auto st = std::filesystem::status(f, ec);
+    if (ec || !std::filesystem::exists(st)) return f.string() + ": no such file";
+    if (!std::filesystem::is_regular_file(st)) return f.string() + ": not a regular file";
+    const std::uintmax_t size = std::filesystem::file_size(f, ec);
+    if (!ec && size > max_bytes)
+        return f.string() + ": " + std::to_string(size) + " bytes; " + what + " is at most " + limit + " (this is not one)";
+    std::ifstream in(f, std::ios::binary);
+    if (ec || !in) return f.string() + ": cannot read it";
+    bytes.assign(static_cast<std::size_t>(size), '\0');
+    in.read(bytes.data(), static_cast<std::streamsize>(size));
+    if (static_cast<std::uintmax_t>(in.gcount()) != size) return f.string() + ": cannot read it";
+    return "";
+}
+
 namespace {
 
 using nlohmann::ordered_json;

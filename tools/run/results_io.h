@@ -11,6 +11,13 @@ namespace impulse::cli {
 
 std::string slurp(const std::filesystem::path& p);  // "" if unreadable
 
+// Reads the whole of `f` into `bytes` if it is a regular file of at most `max_bytes` (a FIFO or
+// /dev/zero would block or never end, a huge file would exhaust memory). Returns "" or why not,
+// starting with the file's name: "not a regular file", "N bytes; WHAT is at most LIMIT (this is
+// not one)", "cannot read".
+std::string read_bounded_file(const std::filesystem::path& f, std::uintmax_t max_bytes, const std::string& what,
+                              const std::string& limit, std::string& bytes);
+
 // summary.json is read with nlohmann-json, strictly (RFC 8259: no hex, NaN, comments or trailing
 // commas). Empty text (no file) reads as a summary without fields; any other text that is not
 // one JSON object throws std::runtime_error ("summary.json is damaged: ..."), as nothing read

@@ -13,6 +13,7 @@
 #include "observe/energy_watchdog.h"
 #include "run/interrupt.h"
 #include "run/output.h"
+#include "run/results_io.h"
 #include "run/progress.h"
 #include "run/provenance.h"
 #include "run/run_state.h"
@@ -307,20 +308,9 @@ std::string read_checkpoint(const std::filesystem::path& dir, std::string& scene
     const auto st = std::filesystem::status(f, ec);
     if (ec || !std::filesystem::exists(st))
         return f.string() + ": no checkpoint here (run with --checkpoint-every N to make one)";
-    // Only a regular file, and only as many bytes as it has: /dev/zero would be read for ever.
-    if (!std::filesystem::is_regular_file(st)) return f.string() + ": not a regular file";
-    const std::uintmax_t size = std::filesystem::file_size(f, ec);
-    // It is read whole (the checksum covers all of it): a bound first. A checkpoint holds the
-    // disks (about 100 bytes each), the fixed-size statistics (about 20 MB) and a line per movie
-    // part, so 4 GiB is room for some 4e7 disks.
-    constexpr std::uintmax_t kMaxCheckpoint = std::uintmax_t{4} << 30;
-    if (!ec && size > kMaxCheckpoint)
-        return f.string() + ": " + std::to_string(size) + " bytes; a checkpoint is at most 4 GiB (this is not one)";
-    std::ifstream in(f, std::ios::binary);
-    if (ec || !in) return f.string() + ": cannot read the checkpoint";
-    bytes.assign(static_cast<std::size_t>(size), '\0');
-    in.read(bytes.data(), static_cast<std::streamsize>(size));
-    if (static_cast<std::uintmax_t>(in.gcount()) != size) return f.string() + ": cannot read the checkpoint";
+    // It is read whole (the checksum covers all of it), only from a regular file, and within a
+    // bound (kMaxCheckpointBytes).
+    if (auto err = read_bounded_file(f, kMaxCheckpointBytes, "a checkpoint", "4 GiB", bytes); !err.empty()) return err;
     try {
         CheckpointReader r(bytes);
         const std::string magic = r.str();

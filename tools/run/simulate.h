@@ -3,6 +3,7 @@
 // progress, checkpoints, and the result files (summary.json, scene.resolved.toml). Shared by
 // `impulse run` and `sweep` (so `paper` and the bench tables).
 #pragma once
+#include <cstdint>
 #include <filesystem>
 #include <string>
 
@@ -28,6 +29,10 @@ struct SimulateOptions {
     // `impulse run --continue`; `impulse run` sets it, a sweep's points keep none.
     bool keep_final_state = false;
 };
+
+// A checkpoint holds the disks (about 100 bytes each), the fixed-size statistics (about 20 MB)
+// and a line per movie part, so 4 GiB is room for some 4e7 disks: a larger file is not one.
+inline constexpr std::uintmax_t kMaxCheckpointBytes = std::uintmax_t{4} << 30;
 
 // Reads DIR/checkpoint.bin (or DIR/`file`: final.bin): the scene it embeds (as TOML) and the
 // whole file. Returns an error message, empty on success.

@@ -171,6 +171,10 @@ int merge(const fs::path& dir, bool quiet) {
         std::cerr << "impulse: " << (dir / "sweep.json").string() << ": not a sweep plan: " << what << "\n";
         return -1;
     }
+    if (const std::string bad = check_grid(vary); !bad.empty()) {
+        std::cerr << "impulse: " << (dir / "sweep.json").string() << ": not a sweep plan: " << bad << "\n";
+        return -1;
+    }
     std::string csv;
     for (const auto& v : vary) csv += v.key + ",";
     for (std::size_t k = 0; k < kSweepColumns.size(); ++k) csv += kSweepColumns[k] + (k + 1 < kSweepColumns.size() ? "," : "\n");
@@ -210,8 +214,30 @@ int merge(const fs::path& dir, bool quiet) {
     return missing;
 }
 
-void write_sweep_plan(const fs::path& out, const std::string& scene_file, const std::vector<std::string>& sets,
-                      const std::vector<Vary>& vary) {
+std::string check_grid(const std::vector<Vary>& vary) {
+    double points = 1;
+    for (std::size_t k = 0; k < vary.size(); ++k) {
+        const Vary& v = vary[k];
+        for (std::size_t j = 0; j < k; ++j)
+            if (vary[j].key == v.key) return v.key + " is varied twice (give all its values in one --vary)";
+        if (v.values.empty()) return v.key + ": no values";
+        for (std::size_t a = 0; a < v.values.size(); ++a) {
+            if (v.values[a].empty()) return v.key + ": an empty value in its list";
+            for (std::size_t b = 0; b < a; ++b)
+                if (v.values[a] == v.values[b]) return v.key + ": the value " + v.values[a] + " is given twice";
+        }
+        points *= static_cast<double>(v.values.size());
+        if (points > kMaxSweepPoints) {
+            std::ostringstream os;
+            os << "the grid has more than " << kMaxSweepPoints << " points (the product of the --vary lists' lengths)";
+            return os.str();
+        }
+    }
+    return "";
+}
+
+std::string write_sweep_plan(const fs::path& out, const std::string& scene_file, const std::vector<std::string>& sets,
+                             const std::vector<Vary>& vary) {
     nlohmann::ordered_json plan;
     plan["scene"] = scene_file.empty() ? "(embedded default)" : scene_file;
     plan["set"] = sets;
@@ -219,7 +245,25 @@ void write_sweep_plan(const fs::path& out, const std::string& scene_file, const 
     for (const auto& v : vary) plan["vary"].push_back({{"key", v.key}, {"values", v.values}});
     plan["points"] = points_of(vary).size();
     const std::string text = json_pretty(plan) + "\n";
-    write_file_atomic(out / "sweep.json", text);
+    const fs::path file = out / "sweep.json";
+    // The same scene, overrides and varied keys make a point's folder name say all of its
+    // scene, so another list of values only adds or leaves out points; anything else would
+    // mix runs of other settings into this sweep.
+    if (const std::string old = slurp(file); !old.empty() && old != text) {
+        bool same = false;
+        try {
+            const auto o = nlohmann::ordered_json::parse(old);
+            same = o.at("scene") == plan["scene"] && o.at("set") == plan["set"] && o.at("vary").size() == vary.size();
+            for (std::size_t k = 0; same && k < vary.size(); ++k) same = o.at("vary").at(k).at("key") == vary[k].key;
+        } catch (const nlohmann::ordered_json::exception&) {
+            same = false;
+        }
+        if (!same)
+            return file.string() + " is the plan of another sweep (another scene, --set or varied keys): its "
+                                   "finished points would be taken as this one's; use another --out, or delete it";
+    }
+    write_file_atomic(file, text);
+    return "";
 }
 
 int run_points(const std::vector<SceneDef>& scenes, const std::vector<fs::path>& dirs,

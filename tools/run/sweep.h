@@ -24,9 +24,18 @@ struct Point {
 // The cartesian product of the --vary lists, in order.
 std::vector<Point> points_of(const std::vector<Vary>& vary);
 
-// Writes DIR/sweep.json: the base scene, the --set overrides and the grid.
-void write_sweep_plan(const std::filesystem::path& dir, const std::string& scene_file,
-                      const std::vector<std::string>& sets, const std::vector<Vary>& vary);
+// At most this many points in a grid: more is refused before anything is built.
+inline constexpr double kMaxSweepPoints = 1e5;
+
+// "" when the grid can be run, else why not (one line): a value that is empty or given twice
+// for one key, a key varied twice, more than kMaxSweepPoints points.
+std::string check_grid(const std::vector<Vary>& vary);
+
+// Writes DIR/sweep.json: the base scene, the --set overrides and the grid. A folder that already
+// holds the plan of another sweep is refused ("" when written, else why not): its finished points
+// were run with other settings and would be taken as this sweep's.
+std::string write_sweep_plan(const std::filesystem::path& dir, const std::string& scene_file,
+                             const std::vector<std::string>& sets, const std::vector<Vary>& vary);
 
 // Has the run in `dir` finished (summary.json says "completed": true)?
 bool completed(const std::filesystem::path& dir);
