@@ -47,8 +47,12 @@ namespace {
 std::optional<ValidationError> check_particles(const ParticlesDef& p) {
     if (p.count < 1) return fail("particles.count", "must be at least 1");
     if (p.count > 50000000) return fail("particles.count", "more than 5e7 disks is not supported");
-    if (!finite_positive(p.diameter)) return fail("particles.diameter", "must be positive");
-    if (!finite_positive(p.mass)) return fail("particles.mass", "must be positive");
+    // The units are d = m = g = 1; far from them lengths, cells or energies leave what a double
+    // holds (mass 1e300 made every energy infinite, diameter 1e-300 a grid of 1e300 cells).
+    if (!(finite_positive(p.diameter) && p.diameter >= 1e-3 && p.diameter <= 1e3))
+        return fail("particles.diameter", "must lie in [1e-3, 1e3] (the unit of length is 1)");
+    if (!(finite_positive(p.mass) && p.mass >= 1e-6 && p.mass <= 1e6))
+        return fail("particles.mass", "must lie in [1e-6, 1e6] (the unit of mass is 1)");
     return std::nullopt;
 }
 
@@ -62,6 +66,7 @@ std::optional<ValidationError> check_physics(const PhysicsDef& ph) {
     if (!(std::isfinite(ph.gravity) && ph.gravity >= 0))
         return fail("physics.gravity", "must be zero or positive (set its direction with "
                                        "physics.gravity_direction)");
+    if (ph.gravity > 1e6) return fail("physics.gravity", "must be at most 1e6 (the unit is g = 1)");
     if (!std::isfinite(ph.gravity_direction)) return fail("physics.gravity_direction", "not finite");
     if (!(std::isfinite(ph.tc) && ph.tc >= 0)) return fail("physics.tc", "must not be negative");
     if (!(std::isfinite(ph.v_cutoff) && ph.v_cutoff >= 0))
@@ -139,13 +144,19 @@ std::optional<ValidationError> check_box(const SceneDef& s) {
     if (!(p.packing_fraction > 0 && p.packing_fraction <= 0.65))
         return fail("particles.packing_fraction",
                     "must lie in (0, 0.65]: denser fluids crystallise (hexatic at 0.70)");
-    if (!(std::isfinite(p.temperature) && p.temperature > 0))
-        return fail("particles.temperature", "must be positive");
+    if (!(std::isfinite(p.temperature) && p.temperature > 0 && p.temperature <= 1e6))
+        return fail("particles.temperature", "must lie in (0, 1e6]");
     if (p.count < 2) return fail("particles.count", "a box needs at least 2 disks");
     const double L = box_side(s);
     if (auto err = check_cells("particles.packing_fraction", L, L, p.diameter,
                                "fewer or denser disks (a larger particles.packing_fraction)"))
         return err;
+    // Under gravity the disks of a periodic box fall through its floor and speed up for ever:
+    // no steady state, and a dissipative box's energy grows until the watchdog stops it. A
+    // vanishing g (benchmarks of the gravity loop) is let through.
+    if (s.physics.gravity > 1e-6)
+        return fail("physics.gravity", "must be 0 in a periodic box (scene.kind = \"box\"): there the disks would "
+                                       "fall through the floor and speed up for ever");
     if (L < 3.0 * p.diameter)
         return fail("particles.count",
                     "box side " + std::to_string(L) +

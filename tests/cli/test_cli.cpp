@@ -195,6 +195,14 @@ TEST_CASE("bad input: one line naming the key or path, exit 2, no output folder"
         {"run --set hopper.width=5000", "the cell grid would have 2.18e+07 cells (about 0.7 GB); at most 1e7 cells"},
         {"run --set hopper.funnel_angle=89.9999", "hopper.funnel_angle=89.9999: the cell grid would have"},
         {"run --set scene.kind=box --set particles.packing_fraction=1e-9", "particles.packing_fraction=1e-9: the cell grid"},
+        // Magnitudes far from the units d = m = g = 1 (1e300 made every energy infinite and
+        // failed late, at the plots; a box under gravity failed at the energy watchdog).
+        {"run --set particles.mass=1e300", "particles.mass=1e300: must lie in [1e-6, 1e6]"},
+        {"run --set particles.diameter=1e-300", "particles.diameter=1e-300: must lie in [1e-3, 1e3]"},
+        {"run --set physics.gravity=1e300", "physics.gravity=1e300: must be at most 1e6"},
+        {"run --set scene.kind=box --set physics.gravity=0 --set particles.temperature=1e300",
+         "particles.temperature=1e300: must lie in (0, 1e6]"},
+        {"run --set scene.kind=box", "physics.gravity: must be 0 in a periodic box"},
     };
     for (const auto& c : cases) {
         INFO(c.args);
@@ -546,6 +554,13 @@ TEST_CASE("model --from uses the run's measured P(v) by default, says so, and sh
     CHECK(r.code == 2);
     CHECK(lines(r.err) == 1);
     CHECK(impulse("model --from " + out.string() + " --pv histogram --out " + mod.string()).code == 2);
+    // With --from the run gives P(v) and mu: options that would be ignored are refused.
+    for (const char* o : {"--v0 2", "--s 0.3", "--vstar 2", "--restitution 0.5"}) {
+        const Result ignored = impulse("model --from " + out.string() + " " + o + " --out " + mod.string());
+        INFO(o << ": " << ignored.err);
+        CHECK(ignored.code == 2);
+        CHECK(lines(ignored.err) == 1);
+    }
 }
 
 TEST_CASE("model: the illustrative table, and bad input", "[cli]") {
@@ -555,6 +570,13 @@ TEST_CASE("model: the illustrative table, and bad input", "[cli]") {
     CHECK(m.out.find("| 10 | 0.1 | 14.48 | 19.62 |") != std::string::npos);  // docs/physics.md §5
     CHECK(impulse("model --smax -3 --out " + mod.string()).code == 2);
     CHECK(impulse("model --vstar 0.5 --out " + mod.string()).code == 2);
+    for (const char* bad : {"--restitution 1", "--restitution -0.1", "--restitution nan", "--i-min 0",
+                            "--i-min 1", "--i-min nan", "--vstar inf"}) {
+        const Result b = impulse(std::string("model ") + bad + " --out " + mod.string());
+        INFO(bad << ": " << b.err);
+        CHECK(b.code == 2);
+        CHECK(lines(b.err) == 1);
+    }
     const Result r = impulse("model --from /no/such/run --out " + mod.string());
     CHECK(r.code == 2);
     CHECK(lines(r.err) == 1);
@@ -1006,6 +1028,19 @@ TEST_CASE("diff: exit 0 for equal images, 1 beyond the thresholds, 2 for a missi
     r = impulse("diff " + a + " " + (out / "missing.png").string());
     CHECK(r.code == 2);
     CHECK(lines(r.err) == 1);
+    // The diff image never replaces an input or a file that is not a regular one.
+    const std::string before = slurp(a);
+    const fs::path fifo = out / "fifo";
+    REQUIRE(std::system(("mkfifo " + fifo.string()).c_str()) == 0);
+    for (const std::string& args : {" --out " + a, " --out " + (out / "." / "impulse.png").string(),
+                                    " --out " + fifo.string(), std::string(" --max-fraction nan")}) {
+        r = impulse("diff " + a + " " + b + args);
+        INFO(args << ": " << r.err);
+        CHECK(r.code == 2);
+        CHECK(lines(r.err) == 1);
+    }
+    CHECK(slurp(a) == before);
+    CHECK(fs::is_fifo(fifo));
 }
 
 // The line of report.md that gives the verdict on the paper's statement `words`.
@@ -1502,6 +1537,13 @@ TEST_CASE("continue: no finished run, no final state, too few events, another sc
     const fs::path interrupted = scratch("cont-interrupted");
     fs::copy(done, interrupted, fs::copy_options::recursive);
     std::ofstream(interrupted / "checkpoint.bin") << "a checkpoint";
+    // A summary.json cut short, or one that only contains the words: read as JSON, not searched.
+    const fs::path cut = scratch("cont-cut"), words = scratch("cont-words");
+    fs::copy(done, cut, fs::copy_options::recursive);
+    fs::copy(done, words, fs::copy_options::recursive);
+    const std::string summary = slurp(done / "summary.json");
+    std::ofstream(cut / "summary.json") << summary.substr(0, summary.find("\"completed\": true") + 17);
+    std::ofstream(words / "summary.json") << "xx \"completed\": true yy";
     struct Refusal {
         std::string args, says;
         fs::path dir;
@@ -1512,6 +1554,9 @@ TEST_CASE("continue: no finished run, no final state, too few events, another sc
         {"--continue " + off.string() + " --events 40000", "no final state", off},
         {"--continue " + done.string() + " --events 20000", "must be more", done},
         {"--continue " + done.string() + " --events 15000", "must be more", done},
+        {"--continue " + done.string() + " --events 100", "must be more", done},  // below the discard too
+        {"--continue " + cut.string() + " --events 40000", "summary.json is damaged", cut},
+        {"--continue " + words.string() + " --events 40000", "summary.json is damaged", words},
         {"--continue " + done.string() + " --events 40000 --set hopper.opening=5", "only --events", done},
         {"--continue " + done.string() + " --events 40000 --seed 2", "only --events", done},
         {"--continue " + done.string(), "needs --events", done},
@@ -1845,6 +1890,16 @@ TEST_CASE("bench: --seeds, --jobs and --openings are for convergence and errors,
     CHECK(r.code == 2);
     CHECK(r.err.find("hopper.opening") != std::string::npos);
     CHECK(!fs::exists(out));
+    // Every bench: an --out that is a file is refused in one line, before anything runs.
+    fs::create_directories(out.parent_path());
+    const fs::path file = out.string() + "-file";
+    std::ofstream(file) << "a file";
+    for (const char* b : {"events", "memory", "render", "accuracy"}) {
+        r = impulse(std::string("bench ") + b + " --quick --out " + file.string());
+        INFO(b << ": " << r.err);
+        CHECK(r.code == 2);
+        CHECK(lines(r.err) == 1);
+    }
 }
 
 TEST_CASE("diff: a pixel differs beyond --tolerance, --max-pixels and --max-fraction set the exit code, --json reports it", "[cli]") {

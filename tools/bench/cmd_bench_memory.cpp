@@ -5,6 +5,7 @@
 // of its checkpoint, with the ratio of the long to the short run. The run's checkpoint.bin is
 // removed when a run completes, so it is read while the run finishes its last 1e5 collisions.
 // Figures go to stdout as a markdown table and to DIR/bench_memory.csv.
+#include <signal.h>
 #include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -14,11 +15,13 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <sstream>
 #include <string>
 #include <thread>
 #include <vector>
 
 #include "cli/commands.h"
+#include "run/interrupt.h"
 #include "run/output.h"
 
 namespace fs = std::filesystem;
@@ -60,9 +63,16 @@ Child run_child(const std::vector<std::string>& args, const std::string& input, 
     if (!input.empty()) (void)!write(in[1], input.data(), input.size());
     close(in[1]);
     rusage ru{};
+    bool forwarded = false;
     for (;;) {
         const pid_t r = wait4(pid, &c.status, WNOHANG, &ru);
         if (r == pid) break;
+        // A signal to the bench reaches the child too (it stops as an interrupted run would), so
+        // that no child outlives the bench.
+        if (int sig = interrupt_signal(); sig && !forwarded) {
+            kill(pid, sig);
+            forwarded = true;
+        }
         std::error_code ec;
         if (!watch.empty() && fs::exists(watch, ec)) c.checkpoint = std::max(c.checkpoint, fs::file_size(watch, ec));
         std::this_thread::sleep_for(std::chrono::milliseconds(5));
@@ -77,10 +87,22 @@ Child run_child(const std::vector<std::string>& args, const std::string& input, 
 int bench_memory(const fs::path& out, bool quick) {
     const std::vector<std::int64_t> lengths = quick ? std::vector<std::int64_t>{200000, 2000000}
                                                     : std::vector<std::int64_t>{1000000, 100000000};
-    const fs::path work = fs::temp_directory_path() / ("impulse-bench-memory-" + std::to_string(getpid()));
-    fs::create_directories(work);
-    fs::create_directories(out);
-    std::ofstream csv(out / "bench_memory.csv");
+    if (auto err = make_output_dir(out); !err.empty()) {
+        std::cerr << "impulse: " << err << "\n";
+        return 2;
+    }
+    install_interrupt_handlers();
+    // The children's run folders, removed however the bench ends (an exception, a signal).
+    struct Scratch {
+        fs::path dir;
+        ~Scratch() {
+            std::error_code ec;
+            fs::remove_all(dir, ec);
+        }
+    } work{fs::temp_directory_path() / ("impulse-bench-memory-" + std::to_string(getpid()))};
+    fs::create_directories(work.dir);
+    // Written whole at the end (atomically): a stopped bench leaves no part of a table.
+    std::ostringstream csv;
     csv << "case,collisions,peak_rss_kb,checkpoint_bytes,seconds\n";
     std::cout << "| case | collisions | peak RSS (MB) | checkpoint (bytes) | seconds |\n|---|---|---|---|---|\n";
     const auto t0 = std::chrono::steady_clock::now();
@@ -92,7 +114,7 @@ int bench_memory(const fs::path& out, bool quick) {
     std::vector<Row> rows;
     for (const std::string kind : {"run", "live"}) {
         for (std::int64_t n : lengths) {
-            const fs::path dir = work / (kind + "-" + std::to_string(n));
+            const fs::path dir = work.dir / (kind + "-" + std::to_string(n));
             Child c;
             if (kind == "run") {
                 // The discard (until the disks are replaced once) comes on top of n.
@@ -114,8 +136,13 @@ int bench_memory(const fs::path& out, bool quick) {
                       << " | " << c.checkpoint << " | " << fmt("%.1f", c.seconds) << " |" << std::endl;
             csv << kind << "," << n << "," << c.peak_kb << "," << c.checkpoint << "," << c.seconds << "\n";
             rows.push_back({kind, n, c});
+            if (int sig = interrupt_signal()) {
+                std::cerr << "impulse: bench memory interrupted; bench_memory.csv not written\n";
+                return 128 + sig;
+            }
         }
     }
+    write_file_atomic(out / "bench_memory.csv", csv.str());
     std::cout << "\n";
     for (std::size_t k = 0; k + 1 < rows.size(); k += 2) {
         const Child &a = rows[k].c, &b = rows[k + 1].c;
@@ -127,8 +154,6 @@ int bench_memory(const fs::path& out, bool quick) {
     }
     std::cout << "bench memory took " << fmt("%.0f", std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count())
               << " s\n";
-    std::error_code ec;
-    fs::remove_all(work, ec);
     return 0;
 }
 

@@ -4,7 +4,9 @@
 // differing pixels is at most --max-pixels and their fraction at most --max-fraction (each limit
 // only when given; with neither, no pixel may differ), 1 when not or when the sizes differ, 2 when
 // an image cannot be read or the diff image cannot be written.
+#include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <iostream>
 #include <nlohmann/json.hpp>
 
@@ -39,6 +41,28 @@ void add_diff_command(CLI::App& app, int& exit_code) {
     cmd->add_option("--out", args->out, "write a diff image here (|A-B| per channel x4)");
     cmd->add_flag("--json", args->json, "print the report as one JSON object instead of a line");
     cmd->callback([args, &exit_code] {
+        if (std::isnan(args->max_fraction)) {  // the range check lets NaN through: every comparison is false
+            std::cerr << "impulse: --max-fraction: nan is not a fraction\n";
+            exit_code = 2;
+            return;
+        }
+        if (!args->out.empty()) {
+            // The diff image replaces only a regular file (a device or a FIFO is not replaced by
+            // a PNG), and never one of the images compared.
+            namespace fs = std::filesystem;
+            std::error_code ec;
+            const fs::path out(args->out);
+            const auto st = fs::status(out, ec);
+            std::string bad;
+            if (fs::exists(st) && !fs::is_regular_file(st)) bad = "exists and is not a regular file";
+            for (const std::string& in : {args->a, args->b})
+                if (bad.empty() && fs::exists(st) && fs::equivalent(out, in, ec)) bad = "is one of the images compared";
+            if (!bad.empty()) {
+                std::cerr << "impulse: --out " << args->out << ": " << bad << "\n";
+                exit_code = 2;
+                return;
+            }
+        }
         render::Image a, b;
         try {
             a = render::read_png(args->a);

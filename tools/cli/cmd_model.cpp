@@ -129,9 +129,21 @@ int prepare_model(std::vector<double>& smax, const std::string& from, std::strin
         }
         if (pv_mode.empty()) pv_mode = "measured";
         restitution = r.restitution;
-        if (r.s_max > 0) smax.push_back(r.s_max);
-    } else if (!(given.s > 0) || !(given.v_star > given.v0) || !(given.v0 >= 0)) {
-        std::cerr << "impulse: P(v) needs s > 0 and vstar > v0 >= 0\n";
+        if (r.s_max > 0) {
+            if (!(r.s_max <= 1e4)) {
+                std::cerr << "impulse: " << from << ": its s_max, " << r.s_max << ", is not in (0, 1e4]\n";
+                return 2;
+            }
+            smax.push_back(r.s_max);
+        }
+    } else if (!(given.s > 0) || !(given.v_star > given.v0) || !(given.v0 >= 0) || !std::isfinite(given.v_star)) {
+        std::cerr << "impulse: P(v) needs s > 0 and vstar > v0 >= 0, all finite\n";
+        return 2;
+    }
+    // q = (1 + mu)/2 must lie in [1/2, 1): at mu = 1 the bar [q^S v, q v] has no width.
+    if (!(restitution >= 0 && restitution < 1)) {
+        std::cerr << "impulse: " << (from.empty() ? std::string("--restitution") : from + ": its restitution") << ": "
+                  << restitution << " is not in [0, 1) (the model needs inelastic collisions)\n";
         return 2;
     }
     for (double s : smax)
@@ -312,7 +324,20 @@ void add_model_command(CLI::App& app, int& exit_code) {
     m->add_option("--restitution", a->restitution, "mu; q = (1 + mu)/2 (default 0.9)");
     m->add_option("--i-min", a->i_min, "I_min in units of <I> (default 0.0075)");
     m->add_option("--out", a->out, "output folder (default model)");
-    m->callback([a, &exit_code] {
+    m->callback([a, m, &exit_code] {
+        // A run gives its own P(v) and mu: options that would be ignored are refused.
+        if (!a->from.empty())
+            for (const char* o : {"--v0", "--s", "--vstar", "--restitution"})
+                if (m->count(o)) {
+                    std::cerr << "impulse: " << o << " is not used with --from (the run gives P(v) and mu)\n";
+                    exit_code = 2;
+                    return;
+                }
+        if (!(a->i_min > 0 && a->i_min < 1)) {
+            std::cerr << "impulse: --i-min: " << a->i_min << " is not in (0, 1) (units of <I>)\n";
+            exit_code = 2;
+            return;
+        }
         exit_code = model_command(a->smax, a->from, a->pv, a->given, a->restitution, a->i_min, a->out);
     });
 }

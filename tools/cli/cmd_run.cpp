@@ -13,6 +13,7 @@
 #include <nlohmann/json.hpp>
 
 #include "cli/commands.h"
+#include "run/results_io.h"
 #include "run/scene_file.h"
 #include "scene_keys.h"
 #include "run/simulate.h"
@@ -30,11 +31,15 @@ std::string continue_scene(const std::filesystem::path& dir, const std::string& 
     if (fs::exists(dir / "checkpoint.bin", ec))
         return dir.string() + " holds an interrupted run (checkpoint.bin): finish it with impulse run --resume " +
                dir.string() + ", then continue it";
-    std::ifstream in(dir / "summary.json");
-    std::stringstream summary;
-    summary << in.rdbuf();
-    // The status comes first in summary.json and is decided last: a finished run says so.
-    if (!in || summary.str().find("\"completed\": true") == std::string::npos)
+    // The status is decided last: a finished run's summary.json says so (read as JSON: a damaged
+    // or cut-off file is not a finished run's).
+    std::string completed;
+    try {
+        completed = summary_field(slurp(dir / "summary.json"), "completed");
+    } catch (const std::runtime_error& e) {
+        return dir.string() + "/" + e.what();
+    }
+    if (completed != "true")
         return dir.string() + ": no finished run here (no summary.json saying \"completed\": true)";
     if (!fs::exists(dir / kFinalStateFile, ec))
         return (dir / kFinalStateFile).string() +
@@ -45,13 +50,17 @@ std::string continue_scene(const std::filesystem::path& dir, const std::string& 
     const std::string name = (dir / kFinalStateFile).string();
     SceneResult done = load_scene_text(toml, name);
     if (!done.error.empty()) return done.error;
-    // N through the scene's own parser (run.events), as --events is for a new run.
-    SceneResult more = load_scene_text(toml, name, {"run.events=" + events});
-    if (!more.error.empty()) return more.error;
-    if (more.scene.run.events <= done.scene.run.events)
+    // N through the scene's own parser (run.events), as --events is for a new run; compared with
+    // the collisions done first (with the discard out of the way: an N below it is refused for
+    // being below what was done, not for the discard).
+    SceneResult probe = load_scene_text(toml, name, {"run.events=" + events, "run.discard=0"});
+    if (!probe.error.empty()) return probe.error;
+    if (probe.scene.run.events <= done.scene.run.events)
         return "--events " + events + ": the run in " + dir.string() + " did " +
                std::to_string(done.scene.run.events) +
                " collisions; --events is the new total and must be more";
+    SceneResult more = load_scene_text(toml, name, {"run.events=" + events});
+    if (!more.error.empty()) return more.error;
     scene = more.scene;
     return {};
 }

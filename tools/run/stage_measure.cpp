@@ -166,7 +166,8 @@ void FlowStage::finish(const RunContext& ctx, RunEnd&, Json& s) {
         .add("flow_velocity_error_converged", v.plateau)
         .add("flow_velocity_error_block", v.block_length * ctx.scene.analysis.window)
         .add("discharge_rate", flow_.discharge_rate());
-    if (ctx.progress.discarded < 0)  // the run ended in its discard: nothing measured
+    // The run ended in its discard, or measured no time at all (run.events = 0): not measured.
+    if (ctx.progress.discarded < 0 || !(flow_.measured_time() > 0))
         s.set_null({"flow_velocity", "flow_velocity_error", "discharge_rate"});
 }
 
