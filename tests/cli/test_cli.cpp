@@ -1013,6 +1013,20 @@ TEST_CASE("run renders movie.mp4 (ffprobe reads one frame per snapshot), frames 
     CHECK(slurp(out / "impulse.png") == slurp(again / "impulse.png"));
 }
 
+TEST_CASE("run: an --out that cannot be a folder is one line, before any note about the scene", "[cli]") {
+    const fs::path dir = scratch("bad-out");
+    fs::create_directories(dir);
+    const fs::path file = dir / "a-file";
+    std::ofstream(file) << "a file";
+    for (const std::string& out : {file.string(), std::string("''")}) {
+        // 20000 collisions would print a note on the shortened discard first.
+        const Result r = impulse("run --events 20000 --out " + out);
+        INFO(out << ": " << r.err);
+        CHECK(r.code == 2);
+        CHECK(lines(r.err) == 1);
+    }
+}
+
 TEST_CASE("diff: exit 0 for equal images, 1 beyond the thresholds, 2 for a missing file", "[cli]") {
     const fs::path out = scratch("diff-run");
     REQUIRE(impulse("run --events 20000 --set run.discard=5000 --set run.discard_replacements=0 --set output.movie=false -q --out " + out.string()).code == 0);

@@ -242,8 +242,8 @@ int new_run(const RunArgs& a, const RunOptions& o) {
     SceneResult res = load_scene(src);
     if (!res.error.empty()) return refuse(res.error);
     if (auto err = clear_previous_run(a.out, a.force); !err.empty()) return refuse(err);
-    if (!res.note.empty() && !a.quiet) std::cerr << "impulse: " << res.note << "\n";
     SimulateOptions opt;
+    if (!a.quiet) opt.note = res.note;
     opt.out = a.out;
     opt.checkpoint_every = a.checkpoint_every;
     return simulate_and_report(res.scene, opt, a.quiet);

@@ -36,6 +36,7 @@ void write_file_atomic(const std::filesystem::path& path, const std::string& con
 }
 
 std::string make_output_dir(const std::filesystem::path& dir) {
+    if (dir.empty()) return "the output folder's name is empty";
     std::error_code ec;
     std::filesystem::create_directories(dir, ec);
     if (ec) return dir.string() + ": cannot create the output folder: " + ec.message();

@@ -271,6 +271,7 @@ int simulate(const SceneDef& scene, const SimulateOptions& opt) {
         std::cerr << "impulse: " << err << "\n";
         return 2;
     }
+    if (!opt.note.empty()) std::cerr << "impulse: " << opt.note << "\n";
     try {
         prepare_folder(ctx, pipe, resuming, opt.extend);
     } catch (const std::exception& e) {

@@ -15,6 +15,9 @@ namespace impulse::cli {
 
 struct SimulateOptions {
     std::filesystem::path out = "out";
+    // A note on the scene for stderr (a shortened discard), printed once the output folder is
+    // made, so that a bad --out is one line, not the note and then the error.
+    std::string note;
     bool progress = false;  // live progress line on stderr
     // Write out/checkpoint.bin every this many collisions (rounded up to whole chunks of 100
     // windows); 0: never. With it the movie is written in parts (movie.partNNN.mp4, one per
