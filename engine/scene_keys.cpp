@@ -11,6 +11,11 @@
 
 namespace impulse {
 
+std::string quoted_part(std::string_view text, std::size_t max) {
+    if (text.size() <= max) return std::string(text);
+    return std::string(text.substr(0, max)) + "... (" + std::to_string(text.size()) + " characters)";
+}
+
 std::string format_double(double x) {
     char buf[64];
     auto res = std::to_chars(buf, buf + sizeof buf, x);  // shortest round-trip form
@@ -22,21 +27,14 @@ std::string format_double(double x) {
 
 namespace {
 
-// What an error line quotes of a value: at most 100 characters (a 10 MB value must not make a
-// 10 MB error line), and how long it was when cut.
-std::string shown(const std::string& text) {
-    constexpr std::size_t kMax = 100;
-    if (text.size() <= kMax) return text;
-    return text.substr(0, kMax) + "... (" + std::to_string(text.size()) + " characters)";
-}
 
 std::optional<std::string> parse_double(const std::string& text, double& out) {
     const char* b = text.c_str();
     char* e = nullptr;
     errno = 0;
     const double v = std::strtod(b, &e);
-    if (e == b || *e != '\0') return "expected a number, got '" + shown(text) + "'";
-    if (errno == ERANGE || !std::isfinite(v)) return "number out of range: '" + shown(text) + "'";
+    if (e == b || *e != '\0') return "expected a number, got '" + quoted_part(text) + "'";
+    if (errno == ERANGE || !std::isfinite(v)) return "number out of range: '" + quoted_part(text) + "'";
     out = v;
     return std::nullopt;
 }
@@ -54,19 +52,19 @@ std::optional<std::string> parse_int(const std::string& text, Int& out) {
     constexpr auto kTomlMax = static_cast<std::uint64_t>(std::numeric_limits<std::int64_t>::max());
     if (ec == std::errc() && p == t.data() + t.size()) {
         if (std::is_unsigned_v<Int> && static_cast<std::uint64_t>(v) > kTomlMax)
-            return "integer out of range: '" + shown(text) + "' (at most 2^63 - 1, a TOML integer)";
+            return "integer out of range: '" + quoted_part(text) + "' (at most 2^63 - 1, a TOML integer)";
         out = v;
         return std::nullopt;
     }
     double d = 0;
     if (!parse_double(t, d) && d == std::floor(d) && std::fabs(d) < 9.0e15) {
-        if (d < 0 && std::is_unsigned_v<Int>) return "expected a non-negative integer, got '" + shown(text) + "'";
+        if (d < 0 && std::is_unsigned_v<Int>) return "expected a non-negative integer, got '" + quoted_part(text) + "'";
         out = static_cast<Int>(d);
         return std::nullopt;
     }
     if (ec == std::errc::result_out_of_range || (!parse_double(t, d) && std::fabs(d) >= 9.0e15))
-        return "integer out of range: '" + shown(text) + "'";
-    return "expected an integer, got '" + shown(text) + "'";
+        return "integer out of range: '" + quoted_part(text) + "'";
+    return "expected an integer, got '" + quoted_part(text) + "'";
 }
 
 std::optional<std::string> parse_bool(const std::string& text, bool& out) {
@@ -78,7 +76,7 @@ std::optional<std::string> parse_bool(const std::string& text, bool& out) {
         out = false;
         return std::nullopt;
     }
-    return "expected true or false, got '" + shown(text) + "'";
+    return "expected true or false, got '" + quoted_part(text) + "'";
 }
 
 std::string quote(const std::string& s) { return "\"" + s + "\""; }
@@ -123,7 +121,7 @@ SceneKey make_enum_key(std::string name, std::string help, Section SceneDef::*se
                 s.*sec.*mem = v;
                 return std::nullopt;
             }
-        return "expected one of " + choices + ", got '" + shown(text) + "'";
+        return "expected one of " + choices + ", got '" + quoted_part(text) + "'";
     };
     k.get = [sec, mem, names](const SceneDef& s) -> std::string {
         for (auto& [n, v] : names)
@@ -394,7 +392,7 @@ std::string unknown_key_reason(const std::string& name, const std::vector<std::s
 std::optional<ValidationError> set_scene_key(SceneDef& scene, const std::string& name,
                                              const std::string& text) {
     const SceneKey* k = find_scene_key(name);
-    if (!k) return ValidationError{shown(name), unknown_key_reason(name)};
+    if (!k) return ValidationError{quoted_part(name), unknown_key_reason(name)};
     if (auto err = k->set(scene, text)) return ValidationError{name, *err};
     return std::nullopt;
 }

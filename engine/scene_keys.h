@@ -6,6 +6,7 @@
 #include <functional>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "scene.h"
@@ -50,5 +51,9 @@ std::string scene_to_toml(const SceneDef& scene);
 
 // Shortest decimal text that reads back as the same double.
 std::string format_double(double x);
+
+// What an error line quotes of a value or a name: at most `max` characters (a 10 MB value must
+// not make a 10 MB error line), and how long it was when cut.
+std::string quoted_part(std::string_view text, std::size_t max = 100);
 
 }  // namespace impulse

@@ -1687,6 +1687,23 @@ TEST_CASE("live: bad commands get one line each naming the line, the rest still 
     CHECK(r.out.find("opening 9,") != std::string::npos);  // nothing was changed
 }
 
+TEST_CASE("live: an error line quotes at most a short part of a long word", "[cli]") {
+    const fs::path out = scratch("live-long");
+    fs::create_directories(out);
+    const fs::path script = out / "script.txt";
+    const std::string big(100000, '9'), mid(1000, 'x');
+    std::ofstream(script) << "run " << big << "\nset hopper.opening " << mid << "\n" << std::string(100000, 'y')
+                          << "\nrun " << mid << "\n";
+    const Result r = impulse("live -q --out " + out.string(), script.string());
+    CHECK(r.code == 2);
+    CHECK(lines(r.err) == 4);
+    std::istringstream in(r.err);
+    for (std::string line; std::getline(in, line);) {
+        INFO(line.substr(0, 300));
+        CHECK(line.size() < 300);
+    }
+}
+
 TEST_CASE("live: load reads only a regular file (a FIFO or /dev/zero would block or never end)", "[cli]") {
     const fs::path out = scratch("live-load-bad");
     fs::create_directories(out);

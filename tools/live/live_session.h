@@ -74,6 +74,11 @@ public:
         if (!(in >> cmd) || cmd[0] == '#') return true;
         std::vector<std::string> args;
         for (std::string a; in >> a && a[0] != '#';) args.push_back(a);  // "# ..." comments out the rest
+        // No word is longer than a path can be, so no error line quotes megabytes.
+        for (const std::string& w : args)
+            if (w.size() > 4096)
+                throw std::runtime_error(cmd.substr(0, 100) + ": a word of " + std::to_string(w.size()) +
+                                         " characters (at most 4096, the longest path)");
         auto need = [&](std::size_t n, const char* usage) {
             if (args.size() != n) throw std::runtime_error(std::string("usage: ") + usage);
         };
@@ -90,11 +95,11 @@ public:
             // A misspelt key is unknown (with the nearest key that `set` takes), not a key that
             // cannot change.
             if (!find_scene_key(args[0]))
-                throw std::runtime_error("set " + args[0] + ": " + unknown_key_reason(args[0], kSteerableKeys));
+                throw std::runtime_error("set " + quoted_part(args[0]) + ": " + unknown_key_reason(args[0], kSteerableKeys));
             double v = 0;
             std::istringstream vs(args[1]);
             if (!(vs >> v) || !vs.eof() || !std::isfinite(v))
-                throw std::runtime_error("set " + args[0] + ": expected a number, got '" + args[1] + "'");
+                throw std::runtime_error("set " + args[0] + ": expected a number, got '" + quoted_part(args[1]) + "'");
             if (auto err = engine_->steer(args[0], v); !err.empty()) throw std::runtime_error(err);
             reset_statistics();
             say("ok: " + args[0] + " = " + format_double(v) + "\n");
@@ -138,7 +143,7 @@ public:
             reset_statistics();
             say("statistics reset\n");
         } else {
-            throw std::runtime_error("unknown command '" + cmd + "' (try help)");
+            throw std::runtime_error("unknown command '" + quoted_part(cmd) + "' (try help)");
         }
         return true;
     }
@@ -221,7 +226,7 @@ private:
         char* end = nullptr;
         const double v = std::strtod(s.c_str(), &end);
         if (end == s.c_str() || *end || !(v >= 1) || v > 1e12 || v != std::floor(v))
-            throw std::runtime_error("run: N must be a whole number of collisions in [1, 1e12], not '" + s + "'");
+            throw std::runtime_error("run: N must be a whole number of collisions in [1, 1e12], not '" + quoted_part(s) + "'");
         return static_cast<std::int64_t>(v);
     }
 

@@ -34,10 +34,7 @@ std::string printable(const std::string& text) {
 
 // What an error line quotes of a name (100 characters) or of the TOML reader's message (200):
 // toml++ names the key it refuses, and a key may be a megabyte long.
-std::string cut(std::string_view text, std::size_t kMax = 100) {
-    if (text.size() <= kMax) return std::string(text);
-    return std::string(text.substr(0, kMax)) + "... (" + std::to_string(text.size()) + " characters)";
-}
+std::string cut(std::string_view text, std::size_t max = 100) { return quoted_part(text, max); }
 
 SceneResult load_text(const std::string& text, const std::string& file,
                       const std::vector<std::string>& sets);
