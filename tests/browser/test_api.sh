@@ -27,8 +27,12 @@ post '{"command":"run"}' 200 | grep -q running || fail "run"
 t0=$SECONDS; while [ "$(stat event)" = "$e1" ] && [ $((SECONDS - t0)) -lt 10 ]; do sleep 0.1; done
 [ "$(stat event)" != "$e1" ] || fail "run did not go on within 10 s"
 post '{"command":"rate","value":20000}' 200 >/dev/null; [ "$(stat rate_cap)" = "20000.0" ] || fail "rate"
-e1=$(stat event); sleep 1; e2=$(stat event)
-[ $((e2 - e1)) -le 40000 ] || fail "the rate cap of 20000/s let $((e2 - e1)) collisions through in 1 s"
+# Measured against the time that really passed between the two readings (a loaded machine can
+# stretch "sleep 1"), with one second's worth of slack for the windows in flight.
+t1=$(date +%s%N); e1=$(stat event); sleep 1; e2=$(stat event); t2=$(date +%s%N)
+allowed=$(awk -v dt="$((t2 - t1))" 'BEGIN { printf "%d", 20000 * (dt / 1e9 + 1) }')
+[ $((e2 - e1)) -le "$allowed" ] ||
+    fail "the rate cap of 20000/s let $((e2 - e1)) collisions through in $(((t2 - t1) / 1000000)) ms"
 post '{"command":"rate","value":0}' 200 >/dev/null
 for kv in "hopper.opening 10" "hopper.sieve_reflect 0.5" "physics.restitution 0.85" "physics.gravity 1.2" "physics.wall_tangential 0.95"; do
     set -- $kv

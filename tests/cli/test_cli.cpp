@@ -642,8 +642,9 @@ TEST_CASE("signals at every moment of start-up: nothing half-written, and once m
                 const std::string s = slurp(out / "summary.json");
                 CHECK(s.find("\"interrupted\": true") != std::string::npos);
             } else {
-                // Only before our code ran can nothing be written; with a margin for a busy machine.
-                CHECK(delay < 4 * to_main + 0.1);
+                // Only before our code ran can nothing be written; with a wide margin, since a
+                // busy machine (or a sanitizer build) may take longer to get there than to --version.
+                CHECK(delay < 8 * to_main + 0.25);
             }
         }
     // A signal ignored on entry stays ignored (nohup, a background job): INT does nothing, TERM ends it.

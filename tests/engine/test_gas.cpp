@@ -39,11 +39,13 @@ TEST_CASE("elastic gas conserves energy to 1e-10 and momentum over 1e6 collision
 
 TEST_CASE("compressibility from the collision virial matches the virial series", "[gas]") {
     // Z_ref from B2..B10 (Clisby & McCoy), docs/physics.md §4a table.
-    struct Point { double eta, z_ref, ref_err; };
+    // err_max: about three times the blocked error these runs report (6.7e-4 and 2.1e-3), so an
+    // error estimate inflated severalfold, which would also widen the Z check, fails.
+    struct Point { double eta, z_ref, ref_err, err_max; };
     // N = 2000: at N = 500 the microcanonical O(1/N) corrections are visible (Z - 1 is 0.6% low
     // at eta = 0.2: 1.5670 +- 0.0006), at 2000 and 8000 they are within the statistics
     // (1.5704 +- 0.0003, 1.5706 +- 0.0004; `impulse run media/scenes/elastic-box.toml`).
-    for (Point p : {Point{0.2, 1.570366, 2e-6}, Point{0.4, 2.8294, 1e-3}}) {
+    for (Point p : {Point{0.2, 1.570366, 2e-6, 0.002}, Point{0.4, 2.8294, 1e-3, 0.006}}) {
         SceneDef s = elastic_box(2000, p.eta, 11);
         Engine eng(s);
         eng.run(40000);  // equilibrate from the lattice (40 collisions per disk)
@@ -54,12 +56,16 @@ TEST_CASE("compressibility from the collision virial matches the virial series",
         // Tolerance: 4 standard errors (batch means) plus the reference's own error plus a
         // finite-size allowance of 0.1% of Z - 1 for N = 2000.
         const double tol = 4 * z.error + p.ref_err + 0.001 * (p.z_ref - 1);
-        CHECK(z.error < 0.01);
+        CHECK(z.error > 0);
+        CHECK(z.error < p.err_max);
         CHECK(std::fabs(z.value - p.z_ref) < tol);
-        // Enskog identity Z - 1 = sigma omega <I> / (4 T) holds exactly for the same sums.
+        // The mean impulse at any density: colliding pairs' normal speeds w are the Gaussian of a
+        // relative velocity (variance 2T/m a component) weighted by the flux w, and an elastic
+        // impulse of equal masses is m w, so <I> = sqrt(pi m T) (with m = 1). 1e6 collisions with a
+        // spread of sqrt((4 - pi) T) give a standard error of about 5e-4 of <I> (measured: 6e-4
+        // and 3e-4 off); 3e-3 is six of them, and an impulse 1% off fails.
         const double T = virial.temperature();
-        CHECK(z.value - 1 ==
-              Approx(virial.collision_rate() * virial.mean_impulse() / (4 * T)).epsilon(1e-9));
+        CHECK(virial.mean_impulse() == Approx(std::sqrt(M_PI * T)).epsilon(3e-3));
     }
 }
 

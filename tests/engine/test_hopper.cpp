@@ -73,9 +73,14 @@ TEST_CASE("hopper, 1e6 collisions: no overlap, nothing leaks, every disk back or
     CHECK(v.value > 0);
     CHECK(v.value > 3 * v.error);
     // The reference: the 9 d opening's v_f = 1.0 sqrt(g d) (engine/scene.h; 0.976 +- 0.021 over
-    // the 1.85e6 measured collisions of the default run, docs/statistics.md). A quarter of this run
-    // leaves room for its larger error, and a v_f off by 20% fails.
-    CHECK(v.value == Approx(0.98).margin(std::max(0.1, 4 * v.error)));
+    // the 1.85e6 measured collisions of the default run, docs/statistics.md). Runs like this one
+    // (8.5e5 measured) scatter by more than their own error bar: over seeds 1 to 16 the mean is
+    // 0.983 and the standard deviation 0.048, against a mean reported error of 0.022 (seed 13:
+    // 1.108; `impulse sweep --vary run.seed=1,...,16 --events 1000000 --set run.discard=150000
+    // --set run.discard_replacements=0 --set output.movie=false`). A margin of 0.16 is 3.3 of
+    // those standard deviations, so another trajectory of the same physics passes, and a v_f
+    // off by 20% (0.2) fails.
+    CHECK(v.value == Approx(0.98).margin(std::max(0.16, 4 * v.error)));
     CHECK(v.error < 0.05);
     // Q is the disks that left over the measured time: counted here record by record.
     REQUIRE(count.exits > 100);

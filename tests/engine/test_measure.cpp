@@ -273,19 +273,28 @@ TEST_CASE("ratio P(I_peak)/P(I_min) on a known distribution", "[measure]") {
     // i uniform on [0, 2): P = 1/2 everywhere, so the ratio is 1; i = sqrt(u) * 2 has
     // P(i) = i / 2 on [0, 2): P(0.0075) = 0.00375 and the peak is at the top bin, 0.995 ->
     // ratio ~ 0.995 / 0.00375 = 265.
+    // Each within a few of its own (independent-sample) errors, about 0.04 for the flat ratio,
+    // so a ratio 20% off fails. The flat ratio is biased upwards: its peak is the densest of
+    // some hundred equally likely bins, the largest of their counting noise (here 1.11, 2.7
+    // errors up), so it is allowed 5 errors above 1 and 2 below. The ramp's I_min bin holds
+    // few samples (P is small there), so it gets 4e6 of them.
     Random rng(5);
     std::vector<double> flat, ramp;
-    for (int k = 0; k < 400000; ++k) {
-        flat.push_back(2 * rng.uniform());
-        ramp.push_back(2 * std::sqrt(rng.uniform()));
-    }
+    for (int k = 0; k < 400000; ++k) flat.push_back(2 * rng.uniform());
+    for (int k = 0; k < 4000000; ++k) ramp.push_back(2 * std::sqrt(rng.uniform()));
     const Ratio a = ratio_peak_min(flat, 0.0075);
-    CHECK(a.value == Approx(1.0).margin(0.25));
+    INFO("flat: " << a.value << " +- " << a.error);
+    CHECK(a.error > 0);
+    CHECK(a.error < 0.1);
+    CHECK(a.value > 1.0 - 2 * a.error);
+    CHECK(a.value < 1.0 + 5 * a.error);
     const Ratio b = ratio_peak_min(ramp, 0.0075);
-    CHECK(b.p_min == Approx(0.00375).epsilon(0.3));
+    INFO("ramp: " << b.value << " +- " << b.error << ", P(I_min) " << b.p_min);
     CHECK(b.i_peak == Approx(1.99).margin(0.05));
-    CHECK(b.value == Approx(0.995 / 0.00375).epsilon(0.3));
     CHECK(b.error > 0);
+    CHECK(b.error < 0.2 * b.value);
+    CHECK(std::abs(b.value - 0.995 / 0.00375) < 4 * b.error);
+    CHECK(b.p_min == Approx(0.00375).epsilon(4 * b.error / b.value));
 }
 
 TEST_CASE("ratio P(I_peak)/P(I_min) on samples from a known P(i): a 5% bias fails", "[measure]") {

@@ -82,17 +82,26 @@ TEST_CASE("stress: a disk come to rest on a wall below the clock's resolution st
     // mu = 0.5 with t_c = 1e-6: disk 54 ends up pressed onto the right funnel wall with a normal
     // speed of ~6e-17 and an overlap of -2e-16; its next wall contact is 1e-16 away, below the
     // clock's resolution at t = 5.4. The run must stop with a stall error that says so, not hang.
-    SceneDef s;
-    s.physics.restitution = 0.5;
-    s.physics.tc = 1e-6;
-    Engine e(s);
-    try {
-        e.run(2000000);
-        FAIL("expected a stall");
-    } catch (const StallError& x) {
-        const std::string m = x.what();
-        INFO(m);
-        CHECK(m.find("simulated time stopped advancing") != std::string::npos);
-        CHECK(m.find("has come to rest on wall") != std::string::npos);
+    // Which disk and when depends on the trajectory: 5 of seeds 1 to 6 stall within 2e6
+    // collisions, so the first seed that stalls is taken (seed 1 with this binary), and a run
+    // that does not stall must have finished cleanly.
+    bool stalled = false;
+    for (std::uint64_t seed = 1; seed <= 6 && !stalled; ++seed) {
+        SceneDef s;
+        s.physics.restitution = 0.5;
+        s.physics.tc = 1e-6;
+        s.run.seed = seed;
+        Engine e(s);
+        try {
+            e.run(2000000);
+            CHECK(e.max_overlap() < 1e-9);
+        } catch (const StallError& x) {
+            const std::string m = x.what();
+            INFO("seed " << seed << ": " << m);
+            CHECK(m.find("simulated time stopped advancing") != std::string::npos);
+            CHECK(m.find("has come to rest on wall") != std::string::npos);
+            stalled = true;
+        }
     }
+    CHECK(stalled);
 }
