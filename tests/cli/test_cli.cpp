@@ -1014,6 +1014,22 @@ TEST_CASE("run renders movie.mp4 (ffprobe reads one frame per snapshot), frames 
     CHECK(slurp(out / "impulse.png") == slurp(again / "impulse.png"));
 }
 
+TEST_CASE("run: disks waiting for room on the injection line are counted, and many of them are warned about", "[cli]") {
+    const std::string args = "--events 60000 --set run.discard=10000 --set run.discard_replacements=0 "
+                             "--set output.movie=false --set output.plots=false -q";
+    const fs::path exit_v = scratch("inject-exit"), rest = scratch("inject-rest");
+    // With the exit velocity the line is rarely full: nothing worth a warning.
+    const Result a = impulse("run " + args + " --out " + exit_v.string());
+    REQUIRE(a.code == 0);
+    CHECK(json_number(slurp(exit_v / "summary.json"), "waiting_for_injection") < 25);
+    CHECK(a.err.find("waiting for room") == std::string::npos);
+    // At rest a disk stays on the line for over a time unit: the line fills and disks wait.
+    const Result b = impulse("run " + args + " --set 'hopper.inject_velocity=\"rest\"' --out " + rest.string());
+    REQUIRE(b.code == 0);
+    CHECK(json_number(slurp(rest / "summary.json"), "waiting_for_injection") > 25);
+    CHECK(b.err.find("disks were waiting for room on the injection line") != std::string::npos);
+}
+
 TEST_CASE("run: an --out that cannot be a folder is one line, before any note about the scene", "[cli]") {
     const fs::path dir = scratch("bad-out");
     fs::create_directories(dir);

@@ -44,9 +44,9 @@ const std::vector<Choice>& all_choices() {
         {"walls-inelastic", "walls inelastic in the normal direction too (e_w = 0.9)", {"physics.wall_restitution=0.9"}},
         {"walls-smooth", "smooth walls, no tangential loss (beta_w = 1)", {"physics.wall_tangential=1"}},
         {"inject-at-rest",
-         "re-injected at rest, not with the exit velocity. Disks then fall for longer, most of them are in the air "
-         "at any time, and the pile only fills the funnel: the v_f band (1 to 6 d above the funnel) then samples "
-         "falling disks, and this v_f is not the pile's",
+         "re-injected at rest, not with the exit velocity. A disk at rest stays on the injection line for over a "
+         "time unit, so the line fills and about half the disks wait for room; the pile only fills the funnel, the "
+         "v_f band (1 to 6 d above the funnel) then samples falling disks, and this v_f is not the pile's",
          {"hopper.inject_velocity=\"rest\""}},
         {"wide-30", "a hopper 30 d wide instead of 20 (the paper gives no size), with 750 disks so that the pile "
                     "stands as high above the funnel, and 4e6 collisions for the longer replacement discard",

@@ -1,6 +1,7 @@
 #include "run/stages.h"
 
 #include <cstdio>
+#include <iostream>
 
 namespace impulse::cli {
 
@@ -86,6 +87,19 @@ void RunStage::finish(const RunContext& ctx, RunEnd& end, Json& s) {
 
 void EndStateStage::finish(const RunContext& ctx, RunEnd&, Json& s) {
     const Engine& eng = ctx.engine;
+    if (ctx.scene.scene.kind == SceneKind::Hopper) {
+        // Disks that left and found no room on the injection line wait (in no cell) for their
+        // next try. Many of them mean a hopper holding fewer disks than particles.count: with
+        // hopper.inject_velocity = "rest" about half of them wait, since a disk at rest stays
+        // on the line for over a time unit.
+        std::int64_t waiting = 0;
+        for (std::size_t i = 0; i < eng.size(); ++i) waiting += eng.parked(i);
+        s.add("waiting_for_injection", waiting);
+        if (waiting > static_cast<std::int64_t>(eng.size()) / 20)
+            std::cerr << "impulse: warning: " << waiting << " of " << eng.size()
+                      << " disks were waiting for room on the injection line at the end: the hopper held fewer "
+                         "disks than particles.count\n";
+    }
     s.add("max_overlap", std::max(eng.max_overlap(), eng.measure_overlap()))
         .add("kinetic_energy", eng.kinetic_energy())
         .add("temperature", eng.temperature())
