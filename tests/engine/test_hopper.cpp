@@ -1,5 +1,6 @@
 // The paper's hopper: long-run invariants and determinism.
 #include <catch2/catch.hpp>
+#include <array>
 #include <cmath>
 
 #include "engine.h"
@@ -41,6 +42,49 @@ TEST_CASE("the sieve reflects each arrival with probability p: the reflected fra
         REQUIRE(arrivals > 20000);
         CHECK(std::abs(reflected - p) < 4 * std::sqrt(p * (1 - p) / arrivals));
     }
+}
+
+// Right after a sieve exit the disk is re-injected at once (or waits, in no cell): with a window
+// of one collision, its position at the window's end is where it was put.
+class InjectionPlaces final : public Observer {
+public:
+    void on_window(const Window& w) override {
+        for (const auto& r : w.records)
+            if (r.kind == CollisionKind::SieveExit && !w.engine.parked(r.i)) {
+                xs.push_back(w.engine.position(r.i).x());
+                ys.push_back(w.engine.position(r.i).y());
+            }
+    }
+    std::vector<double> xs, ys;
+};
+
+TEST_CASE("re-injected disks are placed uniformly along the injection line", "[hopper]") {
+    SceneDef s;
+    s.hopper.opening = 18;  // as wide open as the sieve test's: most collisions are sieve events
+    s.particles.count = 100;
+    s.analysis.window = 1;
+    REQUIRE_FALSE(validate(s));
+    Engine eng(s);
+    eng.run(20000);
+    InjectionPlaces places;
+    eng.run(100000, {&places});
+    const Geometry& g = eng.geometry();
+    const double lo = g.inject_x_lo, hi = g.inject_x_hi, n = static_cast<double>(places.xs.size());
+    REQUIRE(n > 2000);
+    // Uniform on [lo, hi): mean (lo + hi)/2 with standard error (hi - lo)/sqrt(12 n), and every
+    // quarter of the line holds a quarter of the places (binomial).
+    double mean = 0;
+    std::array<double, 4> quarter{};
+    for (double x : places.xs) {
+        CHECK(x >= lo);
+        CHECK(x <= hi);
+        mean += x / n;
+        quarter[std::min(3, static_cast<int>(4 * (x - lo) / (hi - lo)))] += 1 / n;
+    }
+    INFO(n << " injections on [" << lo << ", " << hi << "]: mean x " << mean);
+    CHECK(std::abs(mean - 0.5 * (lo + hi)) < 4 * (hi - lo) / std::sqrt(12 * n));
+    for (double q : quarter) CHECK(std::abs(q - 0.25) < 4 * std::sqrt(0.25 * 0.75 / n));
+    for (double y : places.ys) CHECK(y == g.inject_y);
 }
 
 TEST_CASE("hopper, 1e6 collisions: no overlap, nothing leaks, every disk back or waiting, it flows",
