@@ -34,7 +34,7 @@ mutations=(
 "cutoff-pair-never|engine/engine_loop.h|if (-gn < e_.p_.v_cutoff) {|if (-gn < 0) {|engine_tests|engine|TC|cutoff"
 "rebase-tlast-kept|engine/engine_loop.h|for (auto& t : e_.t_last_) t -= dt;|(void)0;|engine_tests|engine|TC|cutoff"
 "sieve-p-1.1|engine/engine_loop.h|(p > 0 && e_.rng_.uniform() < p)|(p > 0 && e_.rng_.uniform() < 1.1 * p)|engine_tests|engine|sieve"
-"injection-left-half|engine/engine_loop.h|const Vec2 r(geo.inject_x_lo + span * e_.rng_.uniform(), geo.inject_y);|const Vec2 r(geo.inject_x_lo + 0.5 * span * e_.rng_.uniform(), geo.inject_y);|engine_tests|engine|re-injected
+"injection-left-half|engine/engine_loop.h|const Vec2 r(geo.inject_x_lo + span * e_.rng_.uniform(), geo.inject_y);|const Vec2 r(geo.inject_x_lo + 0.5 * span * e_.rng_.uniform(), geo.inject_y);|engine_tests|engine|re-injected"
 "checkpoint-waiting-refused|engine/engine.cpp|if (d.cell == -1 && !geometry_.periodic && pending_[i].kind == EventKind::Inject) continue;|(void)0;|engine_tests|engine|checkpoint"
 "window-flush-late|engine/engine_loop.h|if (static_cast<std::int64_t>(e.records_used_) >= e.p_.window) {|if (static_cast<std::int64_t>(e.records_used_) > e.p_.window) {|engine_tests|engine|windows"
 "jackknife-last-block|engine/observe/blocking.cpp|const double rc = c - (pc[hi] - pc[lo]), rm = m - (pm[hi] - pm[lo]);|const double rc = c - (pc[lo + length] - pc[lo]), rm = m - (pm[lo + length] - pm[lo]);|engine_tests|engine|blocking"

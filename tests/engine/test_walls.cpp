@@ -127,6 +127,40 @@ TEST_CASE("disk in a V corner: energy falls monotonically and the clock advances
     }
 }
 
+TEST_CASE("a disk comes to rest in the hopper's 120-degree corner between funnel and sieve", "[walls]") {
+    // The paper's hopper with one disk, a sieve that reflects everything, inelastic walls, and
+    // gravity tilted 5 degrees to the right, so the disk ends in the right-hand corner: at
+    // rest it touches the sieve and the funnel wall, its centre on the corner's bisector at
+    // R / sin(60 deg) from the vertex, i.e. (vertex.x - R / tan(60 deg), vertex.y + R).
+    SceneDef s;
+    s.particles.count = 1;
+    s.hopper.sieve_reflect = 1;
+    s.hopper.sieve_restitution = 0.8;
+    s.physics.wall_restitution = 0.8;
+    s.physics.gravity_direction = -85;
+    s.physics.regularise = Regularise::Cutoff;  // elastic below 1e-4: a rest state, not a stall
+    s.analysis.window = 1;
+    REQUIRE_FALSE(validate(s));
+    Engine eng(s);
+    EnergyTrace trace;
+    eng.run(60000, {&trace});  // it reaches the corner after about 40000 (t = 30.46)
+    const double t_rest = eng.time();
+    eng.run(2000);
+    CHECK(eng.time() > t_rest);  // at rest it micro-bounces, and the clock still advances
+    const Wall* sieve = nullptr;
+    for (const Wall& w : eng.geometry().walls)
+        if (w.kind == WallKind::Sieve) sieve = &w;
+    REQUIRE(sieve);
+    const Vec2 vertex = sieve->p0.x() > sieve->p1.x() ? sieve->p0 : sieve->p1;  // the right-hand end
+    const Vec2 rest(vertex.x() - 0.5 / std::tan(M_PI / 3), vertex.y() + 0.5);
+    INFO("at " << eng.position(0).transpose() << ", rest " << rest.transpose() << ", t = " << eng.time());
+    CHECK((eng.position(0) - rest).norm() < 1e-6);
+    CHECK(eng.max_overlap() < 1e-12);
+    CHECK(eng.all_inside());
+    for (std::size_t k = 1; k < trace.energy.size(); ++k)
+        if (!(trace.energy[k] <= trace.energy[k - 1] + 1e-12)) FAIL("energy rose at collision " << k);
+}
+
 TEST_CASE("near-parallel approach to a funnel wall from a roundoff overlap: no tunnelling",
           "[walls]") {
     // A disk resting against the 60-degree funnel wall of the paper's hopper, overlapping it by
