@@ -670,6 +670,8 @@ TEST_CASE("hostile scene paths and values: refused in one short line before anyt
     // A value of 900 000 characters (under the 1 MiB cap; a command-line argument cannot be that long).
     const fs::path huge = dir / "huge.toml";
     std::ofstream(huge) << "[hopper]\nopening = \"" << std::string(900000, '7') << "\"\n";
+    fs::create_symlink(dir / "loop-b.toml", dir / "loop-a.toml");
+    fs::create_symlink(dir / "loop-a.toml", dir / "loop-b.toml");
     struct Case {
         std::string args, says;
     };
@@ -682,6 +684,7 @@ TEST_CASE("hostile scene paths and values: refused in one short line before anyt
         {"run --events 99999999999999999999", "out of range"},
         {"run --seed -5", "non-negative"},
         {"run " + huge.string(), "(900000 characters)"},
+        {"run " + (dir / "loop-a.toml").string(), "Too many levels of symbolic links"},  // not "no such file"
     };
     for (const Case& c : cases) {
         const fs::path out = scratch("hostile-out");
@@ -2267,6 +2270,18 @@ TEST_CASE("an unknown command is named, with the nearest command when one is clo
     CHECK(far.code == 2);
     CHECK(far.err == "impulse: xylophone: unknown command (see impulse --help)\n");
     CHECK(impulse("--version").code == 0);  // options before a command are still CLI11's
+    CHECK(impulse("--help").code == 0);
+    // An option before any command is named (CLI11 said only that a command is required), and
+    // --version takes nothing after it.
+    const Result opt = impulse("--bogus");
+    CHECK(opt.code == 2);
+    CHECK(opt.err == "impulse: --bogus: not an option here; options come after a command (see impulse --help)\n");
+    CHECK(impulse("--version extra").code == 2);
+    // A bench opening that is not a positive number is named in one short line.
+    const Result neg = impulse("bench errors --openings -1");
+    CHECK(neg.code == 2);
+    CHECK(neg.err.find("-1 is not a positive number of disk diameters") != std::string::npos);
+    CHECK(neg.err.size() < 200);
 }
 
 TEST_CASE("every --set error names the key and the value given", "[cli]") {

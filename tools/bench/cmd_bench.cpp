@@ -353,7 +353,15 @@ void add_bench_command(CLI::App& app, int& exit_code) {
         bench->add_option("--openings", args->openings,
                           "convergence, errors: hopper openings in d (default 7,9,14.5 and 9,14.5; --quick 9,14.5)")
             ->delimiter(',')
-            ->check(CLI::PositiveNumber);
+            ->check(CLI::Validator(
+                [](std::string& v) {
+                    try {
+                        if (std::stod(v) > 0) return std::string();
+                    } catch (const std::exception&) {
+                    }
+                    return v.substr(0, 100) + " is not a positive number of disk diameters";
+                },
+                "POSITIVE"));
     CLI::Option* remedies =
         bench->add_option("--remedies", args->remedies,
                           "convergence: only these remedies (tc:T, cutoff:V, none; none is always run as the reference)")

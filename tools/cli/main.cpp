@@ -52,6 +52,17 @@ int main(int argc, char** argv) {
                   << (best.empty() ? "" : "; did you mean " + best + "?") << " (see impulse --help)\n";
         return 2;
     }
+    // An option before any command (impulse --bogus): CLI11 again says only that a command is
+    // required. --help and --version are the only options that stand alone.
+    if (argc > 1 && argv[1][0] == '-' && std::strcmp(argv[1], "--help") != 0 && std::strcmp(argv[1], "-h") != 0 &&
+        std::strcmp(argv[1], "--version") != 0) {
+        std::cerr << "impulse: " << argv[1] << ": not an option here; options come after a command (see impulse --help)\n";
+        return 2;
+    }
+    if (argc > 2 && std::strcmp(argv[1], "--version") == 0) {
+        std::cerr << "impulse: --version takes nothing after it\n";
+        return 2;
+    }
     try {
         app.parse(argc, argv);
     } catch (const CLI::CallForHelp& e) {

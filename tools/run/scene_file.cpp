@@ -189,6 +189,7 @@ std::string read_scene_file(const std::string& file, std::string& text) {
     namespace fs = std::filesystem;
     std::error_code ec;
     const fs::file_status st = fs::status(file, ec);
+    if (ec && ec != std::errc::no_such_file_or_directory) return file + ": " + ec.message();  // a link loop, no permission
     if (ec || !fs::exists(st)) return file + ": no such scene file";
     if (fs::is_directory(st)) return file + ": is a directory, not a scene file";
     if (!fs::is_regular_file(st))
