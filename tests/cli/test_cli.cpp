@@ -804,6 +804,12 @@ TEST_CASE("sweep runs each point once, and shards plus merge give the same sweep
     CHECK(impulse("sweep " + fewer + " --out " + whole.string()).code == 0);
     CHECK(lines(slurp(whole / "sweep.csv")) == 3);
     CHECK(slurp(whole / "hopper.opening=5,hopper.sieve_reflect=0.2" / "summary.json") == before);
+    // Nor into the folder of a run: the sweep's files would mix with the run's.
+    const fs::path point = whole / "hopper.opening=5,hopper.sieve_reflect=0.2";
+    const Result into_run = impulse("sweep " + fewer + " --out " + point.string());
+    CHECK(into_run.code == 2);
+    CHECK(into_run.err.find("holds a run") != std::string::npos);
+    CHECK_FALSE(fs::exists(point / "sweep.json"));
 }
 
 TEST_CASE("trajectory xyz: one extended-XYZ frame per snapshot", "[cli]") {

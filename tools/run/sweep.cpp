@@ -246,6 +246,9 @@ std::string write_sweep_plan(const fs::path& out, const std::string& scene_file,
     plan["points"] = points_of(vary).size();
     const std::string text = json_pretty(plan) + "\n";
     const fs::path file = out / "sweep.json";
+    std::error_code ec;
+    if (!fs::exists(file, ec) && fs::exists(out / "summary.json", ec))
+        return out.string() + " holds a run (its summary.json), not a sweep: use another --out";
     // The same scene, overrides and varied keys make a point's folder name say all of its
     // scene, so another list of values only adds or leaves out points; anything else would
     // mix runs of other settings into this sweep.
