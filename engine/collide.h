@@ -16,6 +16,12 @@ inline double collide_disks(Vec2& vi, Vec2& vj, const Vec2& n, double gn, double
     return -m * q;
 }
 
+// The TC remedy's rule for a pair (Luding & McNamara): the collision is made elastic when either
+// partner collided less than t_c ago. last_i, last_j: their last collisions' times.
+inline bool tc_elastic(double now, double last_i, double last_j, double tc) {
+    return now - last_i < tc || now - last_j < tc;
+}
+
 // Disk-wall with normal restitution e and tangential restitution beta:
 // v' = -e v_n n + beta v_t t. Returns |J| = m |v' - v|.
 inline double collide_wall(Vec2& v, const Vec2& n, const Vec2& t, double e, double beta, double m) {

@@ -588,7 +588,7 @@ private:
         double e = e_.p_.restitution;
         bool regularised = false;
         if constexpr (Reg == Regularise::TC) {
-            if (e_.now_ - e_.t_last_[i] < e_.p_.tc || e_.now_ - e_.t_last_[j] < e_.p_.tc) {
+            if (tc_elastic(e_.now_, e_.t_last_[i], e_.t_last_[j], e_.p_.tc)) {
                 regularised = e < 1;
                 e = 1;
             }

@@ -155,8 +155,8 @@ std::optional<ValidationError> check_box(const SceneDef& s) {
     // no steady state, and a dissipative box's energy grows until the watchdog stops it. A
     // vanishing g (benchmarks of the gravity loop) is let through.
     if (s.physics.gravity > 1e-6)
-        return fail("physics.gravity", "must be 0 in a periodic box (scene.kind = \"box\"): there the disks would "
-                                       "fall through the floor and speed up for ever");
+        return fail("physics.gravity", "must be 0 (at most 1e-6) in a periodic box (scene.kind = \"box\"): there the "
+                                       "disks would fall through the floor and speed up for ever");
     if (L < 3.0 * p.diameter)
         return fail("particles.count",
                     "box side " + std::to_string(L) +

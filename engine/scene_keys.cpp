@@ -27,7 +27,6 @@ std::string format_double(double x) {
 
 namespace {
 
-
 std::optional<std::string> parse_double(const std::string& text, double& out) {
     const char* b = text.c_str();
     char* e = nullptr;

@@ -571,7 +571,7 @@ TEST_CASE("model: the illustrative table, and bad input", "[cli]") {
     CHECK(impulse("model --smax -3 --out " + mod.string()).code == 2);
     CHECK(impulse("model --vstar 0.5 --out " + mod.string()).code == 2);
     for (const char* bad : {"--restitution 1", "--restitution -0.1", "--restitution nan", "--i-min 0",
-                            "--i-min 1", "--i-min nan", "--vstar inf"}) {
+                            "--i-min 1", "--i-min nan", "--vstar inf", "--s inf"}) {
         const Result b = impulse(std::string("model ") + bad + " --out " + mod.string());
         INFO(bad << ": " << b.err);
         CHECK(b.code == 2);
@@ -804,12 +804,28 @@ TEST_CASE("sweep runs each point once, and shards plus merge give the same sweep
     CHECK(impulse("sweep " + fewer + " --out " + whole.string()).code == 0);
     CHECK(lines(slurp(whole / "sweep.csv")) == 3);
     CHECK(slurp(whole / "hopper.opening=5,hopper.sieve_reflect=0.2" / "summary.json") == before);
-    // Nor into the folder of a run: the sweep's files would mix with the run's.
+    // Nor into the folder of a run: the sweep's files would mix with the run's. One line, even
+    // where the scene would earn a note (a shortened discard).
     const fs::path point = whole / "hopper.opening=5,hopper.sieve_reflect=0.2";
-    const Result into_run = impulse("sweep " + fewer + " --out " + point.string());
+    const Result into_run = impulse("sweep --vary hopper.opening=5 --events 20000 --out " + point.string());
     CHECK(into_run.code == 2);
+    CHECK(lines(into_run.err) == 1);
     CHECK(into_run.err.find("holds a run") != std::string::npos);
     CHECK_FALSE(fs::exists(point / "sweep.json"));
+
+    // A scene file is known by its bytes: the same file by another path is the same sweep, the
+    // file edited in place is not.
+    const fs::path files = scratch("sweep-scene-files"), by_file = scratch("sweep-by-file");
+    fs::create_directories(files);
+    std::ofstream(files / "s.toml") << "[hopper]\nwidth = 20\n";
+    const std::string grid = " --vary hopper.opening=5 --set run.events=20000 --set run.discard=5000 "
+                             "--set run.discard_replacements=0 -q --out " + by_file.string();
+    REQUIRE(impulse("sweep " + (files / "s.toml").string() + grid).code == 0);
+    CHECK(impulse("sweep " + (files / "." / "s.toml").string() + grid).code == 0);
+    std::ofstream(files / "s.toml") << "[hopper]\nwidth = 22\n";
+    const Result edited = impulse("sweep " + (files / "s.toml").string() + grid);
+    CHECK(edited.code == 2);
+    CHECK(edited.err.find("plan of another sweep") != std::string::npos);
 }
 
 TEST_CASE("trajectory xyz: one extended-XYZ frame per snapshot", "[cli]") {

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "collide.h"
 #include "observe/energy_watchdog.h"
 #include "worlds.h"
 
@@ -161,8 +162,9 @@ struct PairOutcome {
     bool regularised;  // the second collision's record says the remedy made it elastic
 };
 // `at`: the middle disk's place (the first collision comes at t = at - 1). `reversed`: the same
-// line numbered from the other end (the moving disk is 2, the last one struck 0), so that the
-// partner that collided recently is once the higher and once the lower index of the pair.
+// line numbered from the other end (the moving disk is 2, the last one struck 0). Either way
+// the event is the recent disk's own (it predicted it after its collision), so the engine
+// applies the rule with the recent partner first; the rule itself is tested for both above.
 PairOutcome second_collision(Regularise reg, double parameter, double gap, double at = 1.5,
                              bool reversed = false) {
     SceneDef s = scene_with(0.0, 0.5, reg, parameter);
@@ -183,6 +185,20 @@ PairOutcome second_collision(Regularise reg, double parameter, double gap, doubl
     return {eng.velocity(reversed ? 0 : 2).x(), rec.records[1].regularised};
 }
 }  // namespace
+
+TEST_CASE("TC's rule: elastic when either partner's last collision is less than t_c ago, whichever it is",
+          "[collapse]") {
+    // In the engine the disk whose event it is has usually collided last itself, so the rule's
+    // other half is checked here, on the rule, for both partners.
+    const double tc = 1e-3, now = 10;
+    CHECK(tc_elastic(now, now - 1e-4, -kInf, tc));
+    CHECK(tc_elastic(now, -kInf, now - 1e-4, tc));
+    CHECK(tc_elastic(now, now - 1e-4, now - 1e-4, tc));
+    CHECK_FALSE(tc_elastic(now, now - 2e-3, -kInf, tc));
+    CHECK_FALSE(tc_elastic(now, -kInf, now - 2e-3, tc));
+    CHECK_FALSE(tc_elastic(now, now - 2e-3, now - 2e-3, tc));
+    CHECK_FALSE(tc_elastic(now, -kInf, -kInf, tc));
+}
 
 TEST_CASE("TC: a pair is made elastic when either partner collided within t_c, and only then", "[collapse]") {
     // Disk 1 collided 1e-4 / 0.75 before it meets disk 2, which has never collided: inside

@@ -294,7 +294,8 @@ TEST_CASE("ratio P(I_peak)/P(I_min) on a known distribution", "[measure]") {
     CHECK(b.error > 0);
     CHECK(b.error < 0.2 * b.value);
     CHECK(std::abs(b.value - 0.995 / 0.00375) < 4 * b.error);
-    CHECK(b.p_min == Approx(0.00375).epsilon(4 * b.error / b.value));
+    CHECK(b.value == Approx(0.995 / 0.00375).epsilon(0.3));  // 2.4 of its errors: as tight as before, now 10x the samples
+    CHECK(b.p_min == Approx(0.00375).epsilon(0.3));
 }
 
 TEST_CASE("ratio P(I_peak)/P(I_min) on samples from a known P(i): a 5% bias fails", "[measure]") {

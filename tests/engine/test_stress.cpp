@@ -1,7 +1,7 @@
 // Stress: each hard case for many collisions with every invariant checked between chunks of 1e5
 // (the engine's own watchdogs — overlap > 1e-6 d, leaving the grid, non-finite impulse, stalled
 // clock — throw inside the loop). [stress]: 1e6 collisions a case, in every CI build.
-// [stress-long]: 1e7 a case (the figure), in the release build only (ctest -L stress-long).
+// [stress-long]: 1e7 a case, in the release build only (ctest -L stress-long).
 #include <catch2/catch.hpp>
 
 #include <cmath>

@@ -37,7 +37,7 @@ struct Case {
     SceneDef scene;
     std::int64_t warmup, timed;
     bool observe;
-    double target;  // collisions/s the engine issue asks for, 0 if none
+    double target;  // the collisions/s this project set itself as a target, 0 if none
 };
 
 // Collisions per second by the clock and by this thread's CPU time (the engine and its observers

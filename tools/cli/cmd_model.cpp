@@ -136,7 +136,8 @@ int prepare_model(std::vector<double>& smax, const std::string& from, std::strin
             }
             smax.push_back(r.s_max);
         }
-    } else if (!(given.s > 0) || !(given.v_star > given.v0) || !(given.v0 >= 0) || !std::isfinite(given.v_star)) {
+    } else if (!(given.s > 0) || !(given.v_star > given.v0) || !(given.v0 >= 0) || !std::isfinite(given.v_star) ||
+               !std::isfinite(given.s)) {
         std::cerr << "impulse: P(v) needs s > 0 and vstar > v0 >= 0, all finite\n";
         return 2;
     }

@@ -37,7 +37,7 @@ std::string continue_scene(const std::filesystem::path& dir, const std::string& 
     try {
         completed = summary_field(slurp(dir / "summary.json"), "completed");
     } catch (const std::runtime_error& e) {
-        return dir.string() + "/" + e.what();
+        return dir.string() + "/" + quoted_part(e.what(), 200);
     }
     if (completed != "true")
         return dir.string() + ": no finished run here (no summary.json saying \"completed\": true)";

@@ -77,6 +77,7 @@ int sweep_command(const SweepArgs& a) {
     }
     const auto points = points_of(vary);
     std::vector<SceneDef> scenes;
+    std::string note;  // printed once the folder and its plan are accepted: a refusal is one line
     for (const auto& p : points) {
         SceneSource src = a.src;
         src.sets.insert(src.sets.end(), p.sets.begin(), p.sets.end());
@@ -86,7 +87,7 @@ int sweep_command(const SweepArgs& a) {
             return 2;
         }
         // Once, not per point: the points share the run length unless run.events is varied.
-        if (!r.note.empty() && !a.quiet && scenes.empty()) std::cerr << "impulse: " << r.note << "\n";
+        if (scenes.empty() && !a.quiet) note = r.note;
         scenes.push_back(r.scene);
     }
     const fs::path out = a.out;
@@ -98,6 +99,7 @@ int sweep_command(const SweepArgs& a) {
         std::cerr << "impulse: " << err << "\n";
         return 2;
     }
+    if (!note.empty()) std::cerr << "impulse: " << note << "\n";
 
     std::vector<std::size_t> todo;
     int skipped = 0;

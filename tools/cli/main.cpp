@@ -56,7 +56,7 @@ int main(int argc, char** argv) {
     // required. --help and --version are the only options that stand alone.
     if (argc > 1 && argv[1][0] == '-' && std::strcmp(argv[1], "--help") != 0 && std::strcmp(argv[1], "-h") != 0 &&
         std::strcmp(argv[1], "--version") != 0) {
-        std::cerr << "impulse: " << argv[1] << ": not an option here; options come after a command (see impulse --help)\n";
+        std::cerr << "impulse: " << std::string(argv[1]).substr(0, 100) << ": not an option here; options come after a command (see impulse --help)\n";
         return 2;
     }
     if (argc > 2 && std::strcmp(argv[1], "--version") == 0) {

@@ -26,6 +26,7 @@ std::string read_bounded_file(const std::filesystem::path& f, std::uintmax_t max
                               const std::string& limit, std::string& bytes) {
     std::error_code ec;
     const auto st = std::filesystem::status(f, ec);
+    if (ec && ec != std::errc::no_such_file_or_directory) return f.string() + ": " + ec.message();  // a link loop
     if (ec || !std::filesystem::exists(st)) return f.string() + ": no such file";
     if (!std::filesystem::is_regular_file(st)) return f.string() + ": not a regular file";
     const std::uintmax_t size = std::filesystem::file_size(f, ec);

@@ -1,23 +1,23 @@
 #include "run/sweep.h"
 
 #include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <cstdio>
 #include <fstream>
 #include <iostream>
-#include <sstream>
-
-#include <cmath>
-
-#include <atomic>
 #include <mutex>
+#include <sstream>
 #include <thread>
 
 #include <nlohmann/json.hpp>
 
 #include "run/figures.h"
 #include "run/interrupt.h"
-#include "run/simulate.h"
 #include "run/output.h"
 #include "run/results_io.h"
+#include "run/run_state.h"
+#include "run/simulate.h"
 #include "scene_keys.h"
 
 namespace impulse::cli {
@@ -240,6 +240,15 @@ std::string write_sweep_plan(const fs::path& out, const std::string& scene_file,
                              const std::vector<Vary>& vary) {
     nlohmann::ordered_json plan;
     plan["scene"] = scene_file.empty() ? "(embedded default)" : scene_file;
+    // The scene file's digest (FNV-1a of its bytes): the same file named by another path is the
+    // same sweep, and a file edited in place is not.
+    if (!scene_file.empty()) {
+        const std::string text = slurp(scene_file);
+        char digest[17];
+        std::snprintf(digest, sizeof digest, "%016llx",
+                      static_cast<unsigned long long>(digest_more(kDigestStart, text.data(), text.size())));
+        plan["scene_digest"] = digest;
+    }
     plan["set"] = sets;
     plan["vary"] = nlohmann::ordered_json::array();
     for (const auto& v : vary) plan["vary"].push_back({{"key", v.key}, {"values", v.values}});
@@ -256,7 +265,10 @@ std::string write_sweep_plan(const fs::path& out, const std::string& scene_file,
         bool same = false;
         try {
             const auto o = nlohmann::ordered_json::parse(old);
-            same = o.at("scene") == plan["scene"] && o.at("set") == plan["set"] && o.at("vary").size() == vary.size();
+            const bool same_scene = o.contains("scene_digest") || plan.contains("scene_digest")
+                                        ? o.value("scene_digest", "") == plan.value("scene_digest", "")
+                                        : o.at("scene") == plan["scene"];
+            same = same_scene && o.at("set") == plan["set"] && o.at("vary").size() == vary.size();
             for (std::size_t k = 0; same && k < vary.size(); ++k) same = o.at("vary").at(k).at("key") == vary[k].key;
         } catch (const nlohmann::ordered_json::exception&) {
             same = false;
