@@ -202,7 +202,7 @@ TEST_CASE("bad input: one line naming the key or path, exit 2, no output folder"
         {"run --set physics.gravity=1e300", "physics.gravity=1e300: must be at most 1e6"},
         {"run --set scene.kind=box --set physics.gravity=0 --set particles.temperature=1e300",
          "particles.temperature=1e300: must lie in (0, 1e6]"},
-        {"run --set scene.kind=box", "physics.gravity: must be 0 in a periodic box"},
+        {"run --set scene.kind=box", "physics.gravity: must be 0 (at most 1e-6) in a periodic box"},
     };
     for (const auto& c : cases) {
         INFO(c.args);
