@@ -13,10 +13,10 @@
 #include <nlohmann/json.hpp>
 
 #include "cli/commands.h"
-#include "run/results_io.h"
 #include "run/scene_file.h"
 #include "scene_keys.h"
 #include "run/simulate.h"
+#include "run/sweep.h"
 
 namespace impulse::cli {
 
@@ -33,13 +33,13 @@ std::string continue_scene(const std::filesystem::path& dir, const std::string& 
                dir.string() + ", then continue it";
     // The status is decided last: a finished run's summary.json says so (read as JSON: a damaged
     // or cut-off file is not a finished run's).
-    std::string completed;
+    bool finished = false;
     try {
-        completed = summary_field(slurp(dir / "summary.json"), "completed");
+        finished = completed(dir);
     } catch (const std::runtime_error& e) {
-        return dir.string() + "/" + quoted_part(e.what(), 200);
+        return quoted_part(e.what(), 200);
     }
-    if (completed != "true")
+    if (!finished)
         return dir.string() + ": no finished run here (no summary.json saying \"completed\": true)";
     if (!fs::exists(dir / kFinalStateFile, ec))
         return (dir / kFinalStateFile).string() +

@@ -32,9 +32,6 @@ std::string printable(const std::string& text) {
     return out;
 }
 
-// What an error line quotes of a name (100 characters) or of the TOML reader's message (200):
-// toml++ names the key it refuses, and a key may be a megabyte long.
-std::string cut(std::string_view text, std::size_t max = 100) { return quoted_part(text, max); }
 
 SceneResult load_text(const std::string& text, const std::string& file,
                       const std::vector<std::string>& sets);
@@ -116,7 +113,7 @@ std::string prescan(const std::string& text) {
 std::optional<std::string> value_text(const toml::node& node, SceneValue type, std::string& out) {
     auto got = [&]() -> std::string {
         switch (node.type()) {
-        case toml::node_type::string: return "the string '" + cut(node.as_string()->get()) + "'";
+        case toml::node_type::string: return "the string '" + quoted_part(node.as_string()->get()) + "'";
         case toml::node_type::integer: return "the integer " + std::to_string(node.as_integer()->get());
         case toml::node_type::floating_point: return "the float " + format_double(node.as_floating_point()->get());
         case toml::node_type::boolean: return node.as_boolean()->get() ? "true" : "false";
@@ -265,7 +262,7 @@ SceneResult load_text(const std::string& text, const std::string& file,
         try {
             table = toml::parse(std::string_view(text), std::string_view(file));
         } catch (const toml::parse_error& e) {
-            res.error = at(file, e.source().begin) + "not valid TOML: " + cut(e.description(), 200);
+            res.error = at(file, e.source().begin) + "not valid TOML: " + quoted_part(e.description(), 200);  // toml++ may quote a megabyte-long key
             return res;
         }
         std::vector<Entry> entries;
@@ -282,7 +279,7 @@ SceneResult load_text(const std::string& text, const std::string& file,
                 const std::string why = is_section(e.name) ? "is a section, not a key (write [" + e.name + "] and its keys under it)"
                            : e.quoted_dot ? "unknown key (a quoted name with a dot is one key, not section.key)"
                                           : unknown_key_reason(e.name);
-                res.error = where + cut(e.name) + ": " + why;
+                res.error = where + quoted_part(e.name) + ": " + why;
                 return res;
             }
             std::string value;
@@ -301,7 +298,7 @@ SceneResult load_text(const std::string& text, const std::string& file,
     for (const auto& s : sets) {
         const auto eq = s.find('=');
         if (eq == std::string::npos || eq == 0) {
-            res.error = "--set " + cut(s) + ": expected KEY=VALUE";
+            res.error = "--set " + quoted_part(s) + ": expected KEY=VALUE";
             return res;
         }
         const std::string name = s.substr(0, eq);
@@ -309,11 +306,11 @@ SceneResult load_text(const std::string& text, const std::string& file,
         const std::string value = key ? set_value_text(*key, s.substr(eq + 1)) : s.substr(eq + 1);
         // The error names what was typed, key and value, so a long command line shows which --set.
         if (auto err = set_scene_key(res.scene, name, value)) {
-            res.error = "--set " + cut(s) + ": " + err->reason;
+            res.error = "--set " + quoted_part(s) + ": " + err->reason;
             return res;
         }
         line_of.erase(name);
-        from_set[name] = cut(s);
+        from_set[name] = quoted_part(s);
     }
     // A short run with the default discard: the default (150000) would exceed run.events below
     // 150000 and leave little to measure below 600000, so a run under four times it discards a
